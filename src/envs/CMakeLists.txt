@@ -1,0 +1,1 @@
+gwrl_library(gwrl_envs gwrl_util)

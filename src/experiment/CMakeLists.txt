@@ -1,0 +1,1 @@
+gwrl_library(gwrl_experiment gwrl_rl gwrl_models gwrl_envs gwrl_store gwrl_nn gwrl_util)
