@@ -210,17 +210,51 @@ void shape_outline(const ShapeState& s, int image_size, std::vector<Point>& out)
   out.pop_back();  // the last point closes onto the first
 }
 
+namespace {
+
+// The rows and columns a polygon can touch, clipped to the image: [r0, r1) x [c0, c1).
+struct Bounds {
+  int r0, r1, c0, c1;
+};
+
+Bounds bounds_of(std::span<const Point> polygon, int size) {
+  double x0 = 1e30, x1 = -1e30, y0 = 1e30, y1 = -1e30;
+  for (const Point& p : polygon) {
+    x0 = std::min(x0, p.x);
+    x1 = std::max(x1, p.x);
+    y0 = std::min(y0, p.y);
+    y1 = std::max(y1, p.y);
+  }
+  auto clip = [size](double v) { return int(std::clamp(v, 0.0, double(size))); };
+  Bounds b{clip(std::floor(y0)), clip(std::ceil(y1)), clip(std::floor(x0)), clip(std::ceil(x1) + 1)};
+  if (b.r1 < b.r0) b.r1 = b.r0;
+  return b;
+}
+
+// Accumulates the polygon's edges into `acc` ([size, size + 2]); only rows b.r0..b.r1 are
+// cleared first, since nothing lands outside them.
+void accumulate_polygon(std::span<const Point> polygon, int size, const Bounds& b, float* acc) {
+  const int stride = size + 2;
+  std::fill(acc + size_t(b.r0) * stride, acc + size_t(b.r1) * stride, 0.0f);
+  for (size_t i = 0; i < polygon.size(); ++i)
+    add_clipped_edge(polygon[i], polygon[(i + 1) % polygon.size()], size, acc);
+}
+
+}  // namespace
+
 void polygon_coverage(std::span<const Point> polygon, int image_size, float* coverage) {
   const int stride = image_size + 2;
   thread_local std::vector<float> acc;
-  acc.assign(size_t(stride) * image_size, 0.0f);
-  for (size_t i = 0; i < polygon.size(); ++i)
-    add_clipped_edge(polygon[i], polygon[(i + 1) % polygon.size()], image_size, acc.data());
-  for (int row = 0; row < image_size; ++row) {
+  acc.resize(size_t(stride) * image_size);
+  std::fill(coverage, coverage + size_t(image_size) * image_size, 0.0f);
+  if (polygon.size() < 3) return;
+  const Bounds b = bounds_of(polygon, image_size);
+  accumulate_polygon(polygon, image_size, b, acc.data());
+  for (int row = b.r0; row < b.r1; ++row) {
     const float* line = acc.data() + size_t(row) * stride;
     float* out = coverage + size_t(row) * image_size;
     float sum = 0.0f;
-    for (int x = 0; x < image_size; ++x) {
+    for (int x = b.c0; x < b.c1; ++x) {
       sum += line[x];
       out[x] = std::min(1.0f, std::fabs(sum));
     }
@@ -229,17 +263,26 @@ void polygon_coverage(std::span<const Point> polygon, int image_size, float* cov
 
 void render_shape(const ShapeState& s, int image_size, uint8_t* rgb, EdgeMode mode) {
   thread_local std::vector<Point> outline;
-  thread_local std::vector<float> coverage;
+  thread_local std::vector<float> acc;
   shape_outline(s, image_size, outline);
-  coverage.resize(size_t(image_size) * image_size);
-  polygon_coverage(outline, image_size, coverage.data());
-  const float r = s.rgb[0], g = s.rgb[1], b = s.rgb[2];
-  for (size_t i = 0; i < coverage.size(); ++i) {
-    float a = coverage[i];
-    if (mode == EdgeMode::kThreshold) a = a >= 0.5f ? 1.0f : 0.0f;
-    rgb[3 * i + 0] = uint8_t(r * a + 0.5f);
-    rgb[3 * i + 1] = uint8_t(g * a + 0.5f);
-    rgb[3 * i + 2] = uint8_t(b * a + 0.5f);
+  const int stride = image_size + 2;
+  acc.resize(size_t(stride) * image_size);
+  std::fill(rgb, rgb + size_t(image_size) * image_size * 3, uint8_t(0));
+  const Bounds b = bounds_of(outline, image_size);
+  accumulate_polygon(outline, image_size, b, acc.data());
+  const float r = s.rgb[0], g = s.rgb[1], bl = s.rgb[2];
+  for (int row = b.r0; row < b.r1; ++row) {
+    const float* line = acc.data() + size_t(row) * stride;
+    uint8_t* out = rgb + size_t(row) * image_size * 3;
+    float sum = 0.0f;
+    for (int x = b.c0; x < b.c1; ++x) {
+      sum += line[x];
+      float a = std::min(1.0f, std::fabs(sum));
+      if (mode == EdgeMode::kThreshold) a = a >= 0.5f ? 1.0f : 0.0f;
+      out[3 * x + 0] = uint8_t(r * a + 0.5f);
+      out[3 * x + 1] = uint8_t(g * a + 0.5f);
+      out[3 * x + 2] = uint8_t(bl * a + 0.5f);
+    }
   }
 }
 
