@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "envs/env.h"
+#include "envs/factory_env.h"
 #include "envs/simple_shapes.h"
 
 namespace gwrl::envs {
@@ -17,6 +18,7 @@ struct EnvEntry {
 const std::vector<EnvEntry>& env_table() {
   static const std::vector<EnvEntry> table = {
       {"simple-shapes", [] { return std::make_unique<SimpleShapesEnv>(); }},
+      {"factory", [] { return std::make_unique<FactoryEnv>(); }},
   };
   return table;
 }
