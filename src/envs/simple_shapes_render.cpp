@@ -240,6 +240,17 @@ void accumulate_polygon(std::span<const Point> polygon, int size, const Bounds& 
     add_clipped_edge(polygon[i], polygon[(i + 1) % polygon.size()], size, acc);
 }
 
+// Agg's 8-bit coverage: the cell area in 1/256 units, truncated, at most 255.
+uint32_t agg_cover(float coverage) { return std::min(255u, uint32_t(coverage * 256.0f)); }
+
+// matplotlib's fixed_blender_rgba_plain on an opaque black pixel, in its integer
+// arithmetic; full coverage copies the colour (Agg's blend_solid_hspan).
+uint8_t blend_over_black(uint32_t c, uint32_t cover) {
+  if (cover == 255) return uint8_t(c);
+  if (cover == 0) return 0;
+  return uint8_t((c * 256 * cover) / (65280 + cover));
+}
+
 }  // namespace
 
 void polygon_coverage(std::span<const Point> polygon, int image_size, float* coverage) {
@@ -270,18 +281,16 @@ void render_shape(const ShapeState& s, int image_size, uint8_t* rgb, EdgeMode mo
   std::fill(rgb, rgb + size_t(image_size) * image_size * 3, uint8_t(0));
   const Bounds b = bounds_of(outline, image_size);
   accumulate_polygon(outline, image_size, b, acc.data());
-  const float r = s.rgb[0], g = s.rgb[1], bl = s.rgb[2];
+  const uint32_t colour[3] = {s.rgb[0], s.rgb[1], s.rgb[2]};
   for (int row = b.r0; row < b.r1; ++row) {
     const float* line = acc.data() + size_t(row) * stride;
     uint8_t* out = rgb + size_t(row) * image_size * 3;
     float sum = 0.0f;
     for (int x = b.c0; x < b.c1; ++x) {
       sum += line[x];
-      float a = std::min(1.0f, std::fabs(sum));
-      if (mode == EdgeMode::kThreshold) a = a >= 0.5f ? 1.0f : 0.0f;
-      out[3 * x + 0] = uint8_t(r * a + 0.5f);
-      out[3 * x + 1] = uint8_t(g * a + 0.5f);
-      out[3 * x + 2] = uint8_t(bl * a + 0.5f);
+      const float a = std::min(1.0f, std::fabs(sum));
+      const uint32_t cover = mode == EdgeMode::kThreshold ? (a >= 0.5f ? 255u : 0u) : agg_cover(a);
+      for (int k = 0; k < 3; ++k) out[3 * x + k] = blend_over_black(colour[k], cover);
     }
   }
 }

@@ -1,6 +1,7 @@
 // Renders a Simple Shapes state the way the authors' matplotlib drawing does (Agg
 // backend): outline in axes units with y up, the egg's cubic Beziers flattened with Agg's
-// curve4_div subdivision, then filled with exact area coverage over a black background.
+// curve4_div subdivision, filled with exact area coverage over a black background and
+// blended with Agg's 8-bit arithmetic (golden check: tests/golden/simple_shapes).
 #pragma once
 
 #include <cstdint>

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <stb_image.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -47,6 +48,12 @@ std::vector<GoldenCase> load_golden() {
   return cases;
 }
 
+int max_abs_diff(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b) {
+  int m = 0;
+  for (size_t i = 0; i < a.size(); ++i) m = std::max(m, std::abs(int(a[i]) - int(b[i])));
+  return m;
+}
+
 double mae(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b) {
   double sum = 0;
   for (size_t i = 0; i < a.size(); ++i) sum += std::abs(int(a[i]) - int(b[i]));
@@ -54,15 +61,17 @@ double mae(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b) {
 }
 
 // Mean absolute error over the golden set, on a 0..1 scale.
-double golden_mae(EdgeMode mode, float shift_x = 0, bool verbose = false) {
+double golden_mae(EdgeMode mode, float shift_x = 0, bool verbose = false, int* worst = nullptr) {
   const auto cases = load_golden();
   double total = 0;
+  if (worst) *worst = 0;
   for (const auto& c : cases) {
     ShapeState s = c.state;
     s.x += shift_x;
     std::vector<uint8_t> img(size_t(kImageSize) * kImageSize * 3);
     render_shape(s, kImageSize, img.data(), mode);
     const double e = mae(img, c.image);
+    if (worst) *worst = std::max(*worst, max_abs_diff(img, c.image));
     if (verbose) std::printf("  %s class %d: MAE %.5f\n", c.file.c_str(), c.state.cls, e);
     total += e;
   }
@@ -70,9 +79,13 @@ double golden_mae(EdgeMode mode, float shift_x = 0, bool verbose = false) {
 }
 
 TEST(SimpleShapesRender, MatchesMatplotlibGoldenImages) {
-  const double e = golden_mae(EdgeMode::kCoverage, 0, true);
-  std::printf("golden MAE (coverage renderer): %.5f\n", e);
+  int worst = 0;
+  const double e = golden_mae(EdgeMode::kCoverage, 0, true, &worst);
+  std::printf("golden MAE (coverage renderer): %.5f, worst pixel off by %d/255\n", e, worst);
   EXPECT_LT(e, 0.002);
+  // Agg's integer blending is reproduced too, so no pixel is off by more than a few levels
+  // (what is left comes from Agg's 1/256-pixel fixed-point cells).
+  EXPECT_LE(worst, 3);
 }
 
 // The golden check must tell a coverage renderer from near misses.
