@@ -365,4 +365,24 @@ const float* Dataset::state(int64_t i) const {
   return states_ + size_t(i) * state_dim_;
 }
 
+void Dataset::gather_images(std::span<const int64_t> items, float* out) const {
+  const size_t plane = size_t(image_size_) * image_size_;
+  for (size_t b = 0; b < items.size(); ++b) {
+    const uint8_t* src = image(items[b]);
+    float* dst = out + b * 3 * plane;
+    for (size_t p = 0; p < plane; ++p)
+      for (size_t c = 0; c < 3; ++c) dst[c * plane + p] = float(src[p * 3 + c]) * (1.0f / 255.0f);
+  }
+}
+
+void Dataset::gather_attrs(std::span<const int64_t> items, float* out) const {
+  for (size_t b = 0; b < items.size(); ++b)
+    std::copy_n(attr(items[b]), attr_dim_, out + b * size_t(attr_dim_));
+}
+
+void Dataset::gather_states(std::span<const int64_t> items, float* out) const {
+  for (size_t b = 0; b < items.size(); ++b)
+    std::copy_n(state(items[b]), state_dim_, out + b * size_t(state_dim_));
+}
+
 }  // namespace gwrl::envs

@@ -64,6 +64,12 @@ class Dataset {
   const float* attr(int64_t i) const;     // [attr_dim], in [-1, 1]
   const float* state(int64_t i) const;    // [state_dim]
 
+  // Batches for training: out[b] holds item items[b]. Images as float32 NCHW in [0, 1]
+  // ([B, 3, H, W]), attributes and states as [B, attr_dim] / [B, state_dim].
+  void gather_images(std::span<const int64_t> items, float* out) const;
+  void gather_attrs(std::span<const int64_t> items, float* out) const;
+  void gather_states(std::span<const int64_t> items, float* out) const;
+
   std::span<const int64_t> u_v() const { return u_v_; }
   std::span<const int64_t> u_attr() const { return u_attr_; }
   std::span<const int64_t> paired() const { return paired_; }  // M

@@ -97,6 +97,19 @@ TEST(Dataset, WriteAndReadBack) {
     for (size_t k = 0; k < img.size(); ++k) diff = std::max(diff, std::abs(again[k] - img[k]));
     EXPECT_LE(diff, 1);
   }
+  // Batches: NCHW floats in [0, 1], in the order asked for.
+  const std::vector<int64_t> batch = {5, 2, 219};
+  std::vector<float> imgs(batch.size() * 3 * 32 * 32), attrs(batch.size() * 11);
+  ds.gather_images(batch, imgs.data());
+  ds.gather_attrs(batch, attrs.data());
+  for (size_t b = 0; b < batch.size(); ++b) {
+    const uint8_t* src = ds.image(batch[b]);
+    for (int c = 0; c < 3; ++c)
+      for (int p = 0; p < 32 * 32; p += 97)
+        EXPECT_FLOAT_EQ(imgs[(b * 3 + size_t(c)) * 1024 + size_t(p)], src[p * 3 + c] / 255.0f);
+    for (int k = 0; k < 11; ++k) EXPECT_EQ(attrs[b * 11 + size_t(k)], ds.attr(batch[b])[k]);
+  }
+  EXPECT_THROW(ds.gather_attrs(std::vector<int64_t>{300}, attrs.data()), std::out_of_range);
   EXPECT_THROW(ds.image(220), std::out_of_range);
   EXPECT_THROW(ds.attr(-1), std::out_of_range);
   Dataset moved = Dataset(dir.str());
