@@ -84,6 +84,16 @@ World build_world() {
   auto tu = [](int t) { return texels_per_metre_u(t); };
   auto tv = [](int t) { return texels_per_metre_v(t); };
   auto& tris = w.triangles;
+  w.props = {
+      {3.4f, -2.6f, 4.0f, -0.4f, 2.0f, kRackTexture},       // shelving rack, east wall
+      {-4.0f, 2.8f, -3.0f, 4.0f, 1.0f, kWoodTexture},       // crates, north-west corner
+      {1.8f, -4.0f, 2.8f, -3.5f, 1.7f, kMetalTexture},      // cabinet, south wall
+      {-4.0f, -2.5f, -3.2f, -1.2f, 1.3f, kMachineTexture},  // machine, west wall
+      {0.8f, 3.3f, 2.0f, 4.0f, 0.9f, kCardboardTexture},    // pallet of boxes, north wall
+  };
+  for (const Prop& p : w.props)
+    add_box(tris, 0.5f * (p.x0 + p.x1), 0.5f * (p.y0 + p.y1), 0.5f * (p.x1 - p.x0),
+            0.5f * (p.y1 - p.y0), 0.0f, 0.0f, p.height, p.texture, tu(p.texture), tv(p.texture), 0);
   // Floor and ceiling: u east, v south (row 0 of the texture is the north edge).
   {
     const float fu = tu(kFloorTexture), fv = tv(kFloorTexture);
@@ -112,16 +122,6 @@ World build_world() {
     add_quad(tris, {ws.left, ws.right, ws.right + Vec3{0, 0, z}, ws.left + Vec3{0, 0, z}},
              {0, wu, wu, 0}, {wv, wv, 0, 0}, ws.normal, ws.texture, 0);
   }
-  w.props = {
-      {3.4f, -2.6f, 4.0f, -0.4f, 2.0f, kRackTexture},       // shelving rack, east wall
-      {-4.0f, 2.8f, -3.0f, 4.0f, 1.0f, kWoodTexture},       // crates, north-west corner
-      {1.8f, -4.0f, 2.8f, -3.5f, 1.7f, kMetalTexture},      // cabinet, south wall
-      {-4.0f, -2.5f, -3.2f, -1.2f, 1.3f, kMachineTexture},  // machine, west wall
-      {0.8f, 3.3f, 2.0f, 4.0f, 0.9f, kCardboardTexture},    // pallet of boxes, north wall
-  };
-  for (const Prop& p : w.props)
-    add_box(tris, 0.5f * (p.x0 + p.x1), 0.5f * (p.y0 + p.y1), 0.5f * (p.x1 - p.x0),
-            0.5f * (p.y1 - p.y0), 0.0f, 0.0f, p.height, p.texture, tu(p.texture), tv(p.texture), 0);
   return w;
 }
 
@@ -263,13 +263,15 @@ int render(const State& s, RasterRenderer& renderer, uint8_t* rgb) {
   const World& w = world();
   const RasterCamera camera = robot_camera(s, renderer.internal_size());
   renderer.clear(0);
-  renderer.draw(camera, w.triangles, w.textures);
   float colour[3];
   hue_to_rgb(s.table_hue, colour);
   RasterTexture table_texture(0, 0);
   table_texture.set(0, 0, colour[0], colour[1], colour[2]);
+  // Nearer things first (table, props, then the enclosing hall) so that the depth test
+  // rejects hidden samples before they are textured.
   const std::vector<RasterTriangle> table = table_triangles(s);
   renderer.draw(camera, table, std::span<const RasterTexture>(&table_texture, 1));
+  renderer.draw(camera, w.triangles, w.textures);
   renderer.resolve(rgb);
   return renderer.count_object_pixels(kTableObject);
 }

@@ -215,20 +215,26 @@ void RasterRenderer::raster(const ScreenVertex& a, const ScreenVertex& b0, const
   plane(a.vz, b->vz, c->vz, dvz_dx, dvz_dy);
 
   constexpr double kEps = 1e-7;
+  // Each edge bounds the span on one side: x >= (or <=) slope * y + offset; a horizontal
+  // edge either admits the whole row or none of it.
+  double lo_slope[3], lo_offset[3], hi_slope[3], hi_offset[3], flat_b[3], flat_c[3];
+  int n_lo = 0, n_hi = 0, n_flat = 0;
+  for (int i = 0; i < 3; ++i) {
+    if (A[i] > 0) {
+      lo_slope[n_lo] = -B[i] / A[i], lo_offset[n_lo++] = -C[i] / A[i];
+    } else if (A[i] < 0) {
+      hi_slope[n_hi] = -B[i] / A[i], hi_offset[n_hi++] = -C[i] / A[i];
+    } else {
+      flat_b[n_flat] = B[i], flat_c[n_flat++] = C[i];
+    }
+  }
   for (int py = y0; py <= y1; ++py) {
     const double yc = py + 0.5;
     double xl = -1e30, xr = 1e30;
     bool empty = false;
-    for (int i = 0; i < 3; ++i) {
-      const double r = B[i] * yc + C[i];
-      if (A[i] > 0) {
-        xl = std::max(xl, -r / A[i]);
-      } else if (A[i] < 0) {
-        xr = std::min(xr, -r / A[i]);
-      } else if (r < 0) {
-        empty = true;
-      }
-    }
+    for (int i = 0; i < n_lo; ++i) xl = std::max(xl, lo_slope[i] * yc + lo_offset[i]);
+    for (int i = 0; i < n_hi; ++i) xr = std::min(xr, hi_slope[i] * yc + hi_offset[i]);
+    for (int i = 0; i < n_flat; ++i) empty |= flat_b[i] * yc + flat_c[i] < 0;
     if (empty) continue;
     const int x0 = std::max(bx0, int(std::ceil(std::max(xl, -1e9) - 0.5 - kEps)));
     const int x1 = std::min(bx1, int(std::floor(std::min(xr, 1e9) - 0.5 + kEps)));
