@@ -51,7 +51,7 @@ bool ArgParser::parse(const std::vector<std::string>& args) {
     if (it == specs_.end()) throw UsageError(program_ + ": unknown flag '--" + name + "' (see --help)");
     if (it->second.is_flag) {
       if (inline_value) throw UsageError(program_ + ": --" + name + " takes no value");
-      value = "1";
+      value.assign(1, '1');  // not = "1": g++ 12 -O3 warns falsely (-Wrestrict, GCC PR105329)
     } else if (!inline_value) {
       if (i + 1 >= args.size()) throw UsageError(program_ + ": --" + name + " needs a value");
       value = args[++i];
