@@ -83,6 +83,25 @@ double projected_row(double rho, double h) {
   return 64.0 - kFocal * yc / zc;
 }
 
+TEST(FactoryEnv, RegisteredUnderItsName) {
+  const auto env = make_env("factory");
+  EXPECT_EQ(env->name(), "factory");
+  EXPECT_EQ(env->attr_dim(), 10);
+  const Observation obs = env->observe();
+  EXPECT_EQ(obs.image.size(), size_t(128) * 128 * 3);
+}
+
+TEST(FactoryEnv, CloneStepsIndependently) {
+  FactoryEnv env;
+  env.reset(9);
+  const auto copy = env.clone();
+  const float act[2] = {1.0f, 1.0f};
+  copy->step(act);
+  EXPECT_NE(copy->state(), env.state());
+  env.step(act);
+  EXPECT_EQ(copy->state(), env.state());
+}
+
 TEST(FactoryGeometry, TableStraightAheadIsCentred) {
   // Facing the table square on (rotation = heading mod pi), the view is mirror-symmetric.
   const State cases[] = {make_state(0, 0, 0, 2.5f, 0, 0),
