@@ -14,6 +14,8 @@
 
 namespace gwrl::envs {
 
+// One instance renders into its own frame buffers, so it is not thread-safe even through
+// const methods: give each thread its own clone().
 class FactoryEnv final : public Env {
  public:
   static constexpr int kAttrDim = 10;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #if defined(__AVX512F__)
 #include <immintrin.h>
@@ -74,6 +75,9 @@ void RasterRenderer::draw(const RasterCamera& camera, std::span<const RasterTria
   for (const RasterTriangle& t : triangles) {
     const Vec3 normal = cross(t.p[1] - t.p[0], t.p[2] - t.p[0]);
     if (dot(normal, camera.position - t.p[0]) <= 0.0f) continue;  // back face
+    if (t.texture < 0 || size_t(t.texture) >= textures.size())
+      throw std::out_of_range("RasterRenderer::draw: texture " + std::to_string(t.texture) +
+                              " of " + std::to_string(textures.size()));
     draw_clipped(camera, t, textures[size_t(t.texture)]);
   }
 }

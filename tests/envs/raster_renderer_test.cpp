@@ -129,6 +129,8 @@ TEST(RasterRenderer, CullsBackFaces) {
   r.clear(0);
   r.draw(cam, ground, tex);
   EXPECT_EQ(r.count_object(1), 0);
+  for (auto& t : ground) std::swap(t.p[1], t.p[2]), t.texture = 1;  // visible again, bad texture
+  EXPECT_THROW(r.draw(cam, ground, tex), std::out_of_range);
 }
 
 TEST(RasterRenderer, SupersamplingGivesPartialCoverageAtEdges) {
