@@ -2,6 +2,7 @@
 // termination and reward, attribute coding, reset and dataset sampling, determinism.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -281,6 +282,28 @@ TEST(FactoryDynamics, SameSeedSameEpisode) {
   const auto copy = a.clone();
   EXPECT_EQ(copy->state(), a.state());
   EXPECT_EQ(copy->observe().image, a.observe().image);
+}
+
+TEST(FactoryDynamics, AGreedyPolicyReachesTheTable) {
+  // Turn towards the table, drive once facing it: every episode ends in success.
+  FactoryEnv env;
+  for (uint64_t seed = 0; seed < 50; ++seed) {
+    env.reset(seed);
+    StepResult r;
+    int steps = 0;
+    do {
+      const State& s = env.world_state();
+      const float d = std::remainder(
+          std::atan2(s.table_y - s.robot_y, s.table_x - s.robot_x) - s.robot_heading, 2 * kPi);
+      const float turn = std::clamp(d / FactoryEnv::kTurn, -1.0f, 1.0f);
+      const float act[2] = {std::abs(d - turn * FactoryEnv::kTurn) < 0.05f ? 1.0f : 0.0f, turn};
+      r = env.step(act);
+      ++steps;
+    } while (!r.terminated && !r.truncated);
+    EXPECT_TRUE(r.terminated) << seed;
+    EXPECT_GT(r.reward, -100.0f) << seed;  // success, not a collision
+    EXPECT_LT(steps, 150) << seed;
+  }
 }
 
 TEST(FactoryReset, FollowsTheResetDistribution) {
