@@ -1,0 +1,42 @@
+// Convolution kernels on plain Tensors: the fast path is im2col / col2im plus one large
+// Eigen GEMM per batch chunk (batch folded into the GEMM's N dimension); the transposed
+// convolution is the adjoint of the convolution (its forward is conv2d's input gradient).
+// Each fast kernel has a direct-loop reference next to it for tests.
+#pragma once
+
+#include "nn/tensor.h"
+
+namespace gwrl::nn {
+
+struct Conv2dGrads {
+  Tensor* x = nullptr;  // accumulated into when not null
+  Tensor* w = nullptr;
+  Tensor* b = nullptr;
+};
+
+// x [N, C, H, W], w [O, C, kh, kw], b [O] or nullptr -> [N, O, Ho, Wo]
+Tensor conv2d_forward(const Tensor& x, const Tensor& w, const Tensor* b, int stride, int padding);
+// Accumulates the gradients of conv2d_forward given gy [N, O, Ho, Wo].
+void conv2d_backward(const Tensor& x, const Tensor& w, const Tensor& gy, int stride, int padding,
+                     Conv2dGrads grads);
+
+// x [N, Ci, H, W], w [Ci, Co, kh, kw], b [Co] or nullptr -> [N, Co, Ho, Wo]
+Tensor conv_transpose2d_forward(const Tensor& x, const Tensor& w, const Tensor* b, int stride,
+                                int padding, int output_padding);
+void conv_transpose2d_backward(const Tensor& x, const Tensor& w, const Tensor& gy, int stride,
+                               int padding, Conv2dGrads grads);
+
+// Direct loops, for tests.
+Tensor conv2d_reference(const Tensor& x, const Tensor& w, const Tensor* b, int stride, int padding);
+void conv2d_backward_reference(const Tensor& x, const Tensor& w, const Tensor& gy, int stride,
+                               int padding, Conv2dGrads grads);
+Tensor conv_transpose2d_reference(const Tensor& x, const Tensor& w, const Tensor* b, int stride,
+                                  int padding, int output_padding);
+void conv_transpose2d_backward_reference(const Tensor& x, const Tensor& w, const Tensor& gy,
+                                         int stride, int padding, Conv2dGrads grads);
+
+// Output size of a convolution / transposed convolution along one dimension.
+int64_t conv_output_size(int64_t in, int64_t k, int stride, int padding);
+int64_t conv_transpose_output_size(int64_t in, int64_t k, int stride, int padding, int output_padding);
+
+}  // namespace gwrl::nn

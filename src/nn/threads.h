@@ -1,0 +1,41 @@
+// Thread control for the nn kernels: Eigen's GEMM and our own loops both run on OpenMP, so
+// one setting governs both. Default: every core.
+#pragma once
+
+#include <cstdint>
+
+namespace gwrl::nn {
+
+void set_num_threads(int n);
+int num_threads();
+
+// Splits [0, n) into one contiguous chunk per thread and calls f(begin, end) on each; runs
+// inline when n is below `grain` per thread or when already inside a parallel region.
+template <class F>
+void parallel_chunks(int64_t n, int64_t grain, F&& f);
+
+}  // namespace gwrl::nn
+
+#include <omp.h>
+
+namespace gwrl::nn {
+
+template <class F>
+void parallel_chunks(int64_t n, int64_t grain, F&& f) {
+  const int threads = num_threads();
+  if (threads <= 1 || n < 2 * grain || omp_in_parallel()) {
+    if (n > 0) f(int64_t{0}, n);
+    return;
+  }
+  const int64_t max_chunks = n / grain;
+  const int use = static_cast<int>(max_chunks < threads ? max_chunks : threads);
+#pragma omp parallel num_threads(use)
+  {
+    const int64_t t = omp_get_thread_num();
+    const int64_t count = omp_get_num_threads();
+    const int64_t begin = n * t / count, end = n * (t + 1) / count;
+    if (end > begin) f(begin, end);
+  }
+}
+
+}  // namespace gwrl::nn
