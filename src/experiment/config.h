@@ -1,0 +1,64 @@
+// An experiment of the paper (DESIGN.md section 1) as a JSON config: environments with
+// their dataset, model and algorithm settings, data regimes, representations, training
+// modalities, policy seeds and evaluation episodes. Parsing validates everything before
+// anything runs and names the offending field; the canonical JSON (every default filled
+// in, keys sorted) is what the experiment stores and hashes.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace gwrl::experiment {
+
+// A config that cannot run. `field` is the JSON path ("config.regimes[1]"), `message`
+// what is wrong with it; what() is "field: message".
+struct ConfigError : std::invalid_argument {
+  ConfigError(std::string field, std::string message);
+  std::string field, message;
+};
+
+// Numeric settings of one stage family (dataset, vae, gw, avae, ppo, a2c), by name.
+// The accepted names, ranges and defaults per environment are in config.cpp.
+using Params = std::map<std::string, double>;
+
+struct EnvConfig {
+  std::string name;                     // "simple-shapes" | "factory"
+  std::vector<std::string> algorithms;  // subset of {ppo, a2c}
+  double low_paired_fraction = 0.01;    // |M| / |U| in the low regime
+  Params dataset, vae, gw, avae;
+  std::map<std::string, Params> algorithm_params;  // "ppo" -> {...}
+  int64_t param_int(const Params& p, const std::string& key) const;
+};
+
+struct ExperimentConfig {
+  std::string name;
+  uint64_t seed = 0;  // seeds the dataset and the representation models
+  std::vector<EnvConfig> environments;
+  std::vector<std::string> regimes;           // subset of {full, low}
+  std::vector<std::string> representations;   // subset of {attr, v, gw, gw_nocycle, clip, avae}
+  std::vector<std::string> train_modalities;  // subset of {attr, v}
+  std::vector<int64_t> seeds;                 // policy seeds
+  int64_t eval_episodes = 100;
+
+  nlohmann::json to_json() const;  // canonical: every field, defaults filled in
+  std::string canonical() const { return to_json().dump(); }
+  const EnvConfig& env(const std::string& name) const;
+};
+
+// Validates and fills defaults; throws ConfigError naming the first bad field.
+ExperimentConfig parse_config(const nlohmann::json& j);
+// Parses JSON text first (a syntax error is a ConfigError on "config").
+ExperimentConfig parse_config_text(const std::string& text);
+
+const std::vector<std::string>& known_environments();
+const std::vector<std::string>& known_regimes();
+const std::vector<std::string>& known_representations();
+const std::vector<std::string>& known_algorithms();
+bool is_unimodal(const std::string& representation);  // attr, v
+
+}  // namespace gwrl::experiment

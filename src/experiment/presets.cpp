@@ -1,0 +1,130 @@
+// The named experiment configs (see presets.h). The sizes of `quick` and `standard` were
+// chosen by timing the whole pipeline on the 2-core target machine (docs/pipeline.md).
+#include "experiment/presets.h"
+
+#include <stdexcept>
+
+namespace gwrl::experiment {
+namespace {
+
+using nlohmann::json;
+
+json quick() {
+  return json::parse(R"({
+    "name": "quick",
+    "seed": 0,
+    "environments": {
+      "simple-shapes": {
+        "algorithms": ["ppo"],
+        "dataset": {"size": 20000, "held_out": 1000},
+        "vae": {"width": 32, "epochs": 6, "batch_size": 128},
+        "gw": {"hidden": 128, "layers": 3, "steps": 4000, "batch_size": 256},
+        "avae": {"width": 32, "epochs": 6, "batch_size": 128},
+        "ppo": {"timesteps": 100000, "n_steps": 2048, "batch_size": 64, "epochs": 10}
+      }
+    },
+    "regimes": ["full", "low"],
+    "representations": ["attr", "v", "gw", "gw_nocycle", "clip", "avae"],
+    "train_modalities": ["attr", "v"],
+    "seeds": 2,
+    "eval_episodes": 50
+  })");
+}
+
+json standard() {
+  return json::parse(R"({
+    "name": "standard",
+    "seed": 0,
+    "environments": {
+      "simple-shapes": {
+        "algorithms": ["ppo", "a2c"],
+        "dataset": {"size": 50000, "held_out": 2000},
+        "vae": {"width": 32, "epochs": 8, "batch_size": 128},
+        "gw": {"hidden": 128, "layers": 3, "steps": 8000, "batch_size": 256},
+        "avae": {"width": 32, "epochs": 8, "batch_size": 128},
+        "ppo": {"timesteps": 200000},
+        "a2c": {"timesteps": 200000}
+      },
+      "factory": {
+        "algorithms": ["ppo"],
+        "dataset": {"size": 20000, "held_out": 1000},
+        "vae": {"width": 32, "epochs": 6, "batch_size": 64},
+        "gw": {"hidden": 256, "layers": 3, "steps": 8000, "batch_size": 256},
+        "avae": {"width": 32, "epochs": 6, "batch_size": 64},
+        "ppo": {"timesteps": 200000}
+      }
+    },
+    "regimes": ["full", "low"],
+    "representations": ["attr", "v", "gw", "gw_nocycle", "clip", "avae"],
+    "train_modalities": ["attr", "v"],
+    "seeds": 5,
+    "eval_episodes": 100
+  })");
+}
+
+json paper() {
+  return json::parse(R"({
+    "name": "paper",
+    "seed": 0,
+    "environments": {
+      "simple-shapes": {
+        "algorithms": ["ppo", "a2c"],
+        "dataset": {"size": 500000, "held_out": 10000},
+        "vae": {"width": 1024, "latent": 12, "epochs": 50, "batch_size": 64},
+        "gw": {"hidden": 128, "layers": 3, "steps": 100000, "batch_size": 256},
+        "avae": {"width": 1024, "latent": 12, "hidden": 128, "epochs": 50, "batch_size": 64},
+        "ppo": {"timesteps": 2500000, "n_steps": 4096, "batch_size": 128, "gamma": 0.9},
+        "a2c": {"timesteps": 2500000, "gamma": 0.9}
+      },
+      "factory": {
+        "algorithms": ["ppo"],
+        "dataset": {"size": 200000, "held_out": 5000},
+        "vae": {"width": 1024, "latent": 10, "epochs": 50, "batch_size": 64},
+        "gw": {"hidden": 512, "layers": 5, "steps": 100000, "batch_size": 256},
+        "avae": {"width": 1024, "latent": 40, "hidden": 512, "epochs": 50, "batch_size": 64},
+        "ppo": {"timesteps": 10000000, "n_steps": 4096, "batch_size": 128, "gamma": 0.9}
+      }
+    },
+    "regimes": ["full", "low"],
+    "representations": ["attr", "v", "gw", "gw_nocycle", "clip", "avae"],
+    "train_modalities": ["attr", "v"],
+    "seeds": 5,
+    "eval_episodes": 1000
+  })");
+}
+
+json smoke() {
+  return json::parse(R"({
+    "name": "smoke",
+    "seed": 0,
+    "environments": {
+      "simple-shapes": {
+        "algorithms": ["ppo"],
+        "dataset": {"size": 512, "held_out": 64},
+        "vae": {"width": 8, "epochs": 1, "batch_size": 64},
+        "gw": {"hidden": 16, "layers": 1, "steps": 100, "batch_size": 64},
+        "avae": {"width": 8, "hidden": 16, "epochs": 1, "batch_size": 64},
+        "ppo": {"timesteps": 1024, "n_steps": 256, "batch_size": 64, "epochs": 2}
+      }
+    },
+    "regimes": ["full", "low"],
+    "representations": ["attr", "v", "gw", "avae"],
+    "train_modalities": ["attr", "v"],
+    "seeds": 1,
+    "eval_episodes": 3
+  })");
+}
+
+}  // namespace
+
+std::vector<std::string> preset_names() { return {"quick", "standard", "paper", "smoke"}; }
+
+nlohmann::json preset_config(const std::string& name) {
+  if (name == "quick") return quick();
+  if (name == "standard") return standard();
+  if (name == "paper") return paper();
+  if (name == "smoke") return smoke();
+  throw std::invalid_argument("unknown preset '" + name + "' (expected quick, standard, paper, smoke)");
+}
+
+}  // namespace gwrl::experiment

@@ -1,0 +1,18 @@
+// Named experiment configs: `quick` (Simple Shapes, minutes), `standard` (both
+// environments, about two hours on 2 cores), `paper` (the paper's data and model sizes),
+// and `smoke` (a few seconds, for tests of the pipeline machinery).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace gwrl::experiment {
+
+std::vector<std::string> preset_names();
+// The preset's JSON config (unvalidated form; parse_config fills the defaults).
+// Throws std::invalid_argument naming the known presets.
+nlohmann::json preset_config(const std::string& name);
+
+}  // namespace gwrl::experiment

@@ -1,0 +1,427 @@
+// The stage job runner (see runner.h).
+#include "experiment/runner.h"
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+
+#include "experiment/stages.h"
+#include "store/sha256.h"
+
+namespace gwrl::experiment {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr double kStaleHeartbeat = 10.0;  // seconds without a heartbeat = owner is dead
+
+bool finished_ok(const std::string& status) { return status == "done"; }
+bool finished_bad(const std::string& status) {
+  return status == "failed" || status == "blocked" || status == "cancelled";
+}
+
+json read_json(const fs::path& p) {
+  std::ifstream in(p);
+  if (!in) throw std::runtime_error("cannot read " + p.string());
+  return json::parse(in);
+}
+
+void write_json_atomic(const fs::path& p, const json& j) {
+  const fs::path tmp = p.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << j.dump(2) << "\n";
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+  }
+  fs::rename(tmp, p);
+}
+
+json rows_to_json(const std::vector<store::ResultRow>& rows) {
+  json a = json::array();
+  for (const auto& r : rows)
+    a.push_back({{"env", r.env}, {"regime", r.regime}, {"model", r.model}, {"algorithm", r.algorithm},
+                 {"seed", r.seed}, {"train_modality", r.train_modality}, {"test_modality", r.test_modality},
+                 {"episodes", r.episodes}, {"mean_return", r.mean_return},
+                 {"random_return", r.random_return}, {"normalised_return", r.normalised_return}});
+  return a;
+}
+
+std::vector<store::ResultRow> rows_from_json(const json& a) {
+  std::vector<store::ResultRow> rows;
+  for (const auto& j : a) {
+    store::ResultRow r;
+    r.env = j.at("env");
+    r.regime = j.at("regime");
+    r.model = j.at("model");
+    r.algorithm = j.at("algorithm");
+    r.seed = j.at("seed");
+    r.train_modality = j.at("train_modality");
+    r.test_modality = j.at("test_modality");
+    r.episodes = j.at("episodes");
+    r.mean_return = j.at("mean_return");
+    r.random_return = j.at("random_return");
+    r.normalised_return = j.at("normalised_return");
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+// Every file of a finished stage directory (except the manifest) with size and checksum.
+json scan_files(const fs::path& dir) {
+  json files = json::array();
+  std::vector<fs::path> paths;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file() && e.path().filename() != "manifest.json") paths.push_back(e.path());
+  std::sort(paths.begin(), paths.end());
+  for (const auto& p : paths)
+    files.push_back({{"name", fs::relative(p, dir).string()},
+                     {"size", int64_t(fs::file_size(p))},
+                     {"sha256", store::sha256_file(p.string())}});
+  return files;
+}
+
+std::vector<store::ArtifactRecord> artifacts_from_manifest(const json& m, const std::string& rel_dir) {
+  std::vector<store::ArtifactRecord> out;
+  for (const auto& f : m.at("files")) {
+    store::ArtifactRecord a;
+    a.name = f.at("name");
+    a.path = rel_dir + "/" + a.name;
+    a.size = f.at("size");
+    a.sha256 = f.at("sha256");
+    out.push_back(a);
+  }
+  return out;
+}
+
+int hardware_cores() {
+  const unsigned n = std::thread::hardware_concurrency();
+  return n ? int(n) : 1;
+}
+
+}  // namespace
+
+const std::string& StageContext::input(const std::string& role) const {
+  auto it = inputs.find(role);
+  if (it == inputs.end()) throw std::logic_error("stage " + key + " has no input '" + role + "'");
+  return it->second;
+}
+
+bool process_alive(int64_t pid) { return pid > 0 && (::kill(pid_t(pid), 0) == 0 || errno == EPERM); }
+
+Runner::Runner(store::RunStore& store, RunnerOptions options) : store_(store), options_(std::move(options)) {
+  if (options_.concurrency <= 0) options_.concurrency = hardware_cores();
+  if (options_.cores <= 0) options_.cores = hardware_cores();
+  fs::create_directories(fs::path(options_.data_dir) / "cache");
+  for (int i = 0; i < options_.concurrency; ++i) workers_.emplace_back([this] { worker_loop(); });
+  heartbeat_ = std::thread([this] { heartbeat_loop(); });
+}
+
+Runner::~Runner() { shutdown(); }
+
+void Runner::shutdown() {
+  {
+    std::lock_guard lk(mu_);
+    if (stopping_ && workers_.empty()) return;
+    stopping_ = true;
+    stop_flag_ = true;
+  }
+  cv_.notify_all();
+  for (auto& t : workers_) t.join();
+  workers_.clear();
+  if (heartbeat_.joinable()) heartbeat_.join();
+  std::lock_guard lk(mu_);
+  for (auto& [id, exp] : active_) {
+    store_.set_experiment_status(id, "interrupted");
+    store_.set_experiment_owner(id, 0);
+  }
+  active_.clear();
+  cv_.notify_all();
+}
+
+void Runner::start(int64_t id) {
+  auto rec = store_.experiment(id);
+  if (!rec) throw std::runtime_error("no experiment " + std::to_string(id));
+  std::lock_guard lk(mu_);
+  if (stopping_) throw std::runtime_error("the runner is shutting down");
+  if (active_.count(id)) return;
+  const int64_t me = getpid();
+  if (rec->owner_pid != 0 && rec->owner_pid != me && process_alive(rec->owner_pid) &&
+      store::now_seconds() - rec->heartbeat_at < kStaleHeartbeat)
+    throw std::runtime_error("experiment " + std::to_string(id) + " is being run by process " +
+                             std::to_string(rec->owner_pid));
+  store_.set_experiment_owner(id, me);
+  store_.reset_unfinished_stages(id, /*include_failed=*/true);
+  store_.set_experiment_status(id, "running");
+  auto exp = std::make_shared<Active>();
+  exp->id = id;
+  exp->stages = store_.stages(id);
+  for (size_t i = 0; i < exp->stages.size(); ++i) exp->index[exp->stages[i].key] = i;
+  for (const auto& st : exp->stages) {
+    std::vector<size_t> d;
+    const json deps = json::parse(st.deps);
+    for (const auto& [role, key] : deps.items()) {
+      auto it = exp->index.find(key.get<std::string>());
+      if (it == exp->index.end())
+        throw std::runtime_error("stage " + st.key + " needs missing stage " + key.get<std::string>());
+      d.push_back(it->second);
+    }
+    exp->deps.push_back(d);
+  }
+  active_[id] = exp;
+  maybe_finish(exp);  // an experiment with nothing left to do ends at once
+  cv_.notify_all();
+}
+
+void Runner::cancel(int64_t id) {
+  std::lock_guard lk(mu_);
+  auto it = active_.find(id);
+  if (it == active_.end()) return;
+  it->second->cancel = true;
+  maybe_finish(it->second);
+  cv_.notify_all();
+}
+
+bool Runner::is_active(int64_t id) {
+  std::lock_guard lk(mu_);
+  return active_.count(id) > 0;
+}
+
+void Runner::wait(int64_t id) {
+  std::unique_lock lk(mu_);
+  cv_.wait(lk, [&] { return !active_.count(id); });
+}
+
+bool Runner::wait_for(int64_t id, int timeout_ms) {
+  std::unique_lock lk(mu_);
+  return cv_.wait_for(lk, std::chrono::milliseconds(timeout_ms), [&] { return !active_.count(id); });
+}
+
+void Runner::heartbeat_loop() {
+  std::unique_lock lk(mu_);
+  while (!stopping_) {
+    cv_.wait_for(lk, std::chrono::seconds(2));
+    if (stopping_) break;
+    for (auto& [id, exp] : active_) {
+      try {
+        store_.heartbeat(id);
+      } catch (...) {
+        // A busy database delays one heartbeat; the next one retries.
+      }
+    }
+  }
+}
+
+bool Runner::update_blocked(Active& exp) {
+  bool changed = false;
+  for (auto& s : exp.stages) {
+    if (s.status != "pending") continue;
+    for (size_t d : exp.deps[size_t(&s - exp.stages.data())]) {
+      const auto& dep = exp.stages[d];
+      if (finished_bad(dep.status)) {
+        s.status = "blocked";
+        s.error = "input " + dep.key + " " + dep.status;
+        store::RunStore::Completion c;
+        c.status = "blocked";
+        c.error = s.error;
+        store_.finish_stage(s.id, 0, c);
+        changed = true;
+        break;
+      }
+    }
+  }
+  return changed;
+}
+
+bool Runner::pick(Pick& out) {
+  int best_priority = -1;
+  for (auto& [id, exp] : active_) {
+    if (exp->cancel) continue;
+    while (update_blocked(*exp)) {
+    }
+    for (size_t i = 0; i < exp->stages.size(); ++i) {
+      const auto& s = exp->stages[i];
+      if (s.status != "pending" || running_hashes_.count(s.hash)) continue;
+      bool ready = true;
+      for (size_t d : exp->deps[i])
+        if (!finished_ok(exp->stages[d].status)) ready = false;
+      if (!ready) continue;
+      const int p = stage_priority(s.kind);
+      if (p > best_priority) {
+        best_priority = p;
+        out = {exp, i};
+      }
+    }
+  }
+  return best_priority >= 0;
+}
+
+void Runner::maybe_finish(const std::shared_ptr<Active>& exp) {
+  if (exp->running > 0) return;
+  bool all_done = true, any_pending = false, any_failed = false;
+  for (const auto& s : exp->stages) {
+    all_done &= finished_ok(s.status);
+    any_pending |= s.status == "pending" || s.status == "running";
+    any_failed |= s.status == "failed";
+  }
+  if (!exp->cancel && any_pending) return;
+  std::string status = all_done ? "done" : exp->cancel ? "cancelled" : any_failed ? "failed" : "failed";
+  std::string error;
+  if (status == "failed")
+    for (const auto& s : exp->stages)
+      if (s.status == "failed") {
+        error = s.key + ": " + s.error;
+        break;
+      }
+  store_.set_experiment_status(exp->id, status, error);
+  store_.set_experiment_owner(exp->id, 0);
+  active_.erase(exp->id);
+  cv_.notify_all();
+}
+
+void Runner::worker_loop() {
+  std::unique_lock lk(mu_);
+  while (true) {
+    Pick p;
+    cv_.wait(lk, [&] { return stopping_ || pick(p); });
+    if (stopping_) return;
+    auto& s = p.exp->stages[p.stage];
+    s.status = "running";
+    p.exp->running++;
+    running_total_++;
+    running_hashes_.insert(s.hash);
+    lk.unlock();
+    execute(p);
+    lk.lock();
+    p.exp->running--;
+    running_total_--;
+    running_hashes_.erase(p.exp->stages[p.stage].hash);
+    maybe_finish(p.exp);
+    cv_.notify_all();
+  }
+}
+
+void Runner::fill_inputs(const Active& exp, const store::StageRecord& s, StageContext& ctx) {
+  const json deps = json::parse(s.deps);
+  for (const auto& [role, key] : deps.items()) {
+    const auto& dep = exp.stages[exp.index.at(key.get<std::string>())];
+    ctx.inputs[role] = (fs::path(options_.data_dir) / dep.dir).string();
+    ctx.input_configs[role] = json::parse(dep.config);
+  }
+}
+
+// A finished output for this hash: from the cache table (any experiment), or left in
+// place by a run that died between renaming its directory and recording it.
+bool Runner::try_reuse(const store::StageRecord& s, store::RunStore::Completion& c) {
+  std::string rel = stage_dir(s.kind, s.hash);
+  bool from_cache = false;
+  if (auto entry = store_.cache_lookup(s.hash)) {
+    rel = entry->dir;
+    from_cache = true;
+  }
+  const fs::path dir = fs::path(options_.data_dir) / rel;
+  const fs::path manifest = dir / "manifest.json";
+  if (!fs::exists(manifest)) {
+    if (from_cache) store_.cache_remove(s.hash);
+    return false;
+  }
+  const json m = read_json(manifest);
+  if (m.value("hash", "") != s.hash) return false;
+  c.status = "done";
+  c.cached = from_cache;
+  c.dir = rel;
+  c.artifacts = artifacts_from_manifest(m, rel);
+  if (fs::exists(dir / "results.json")) c.results = rows_from_json(read_json(dir / "results.json"));
+  c.cache_entry = store::CacheEntry{s.hash, s.kind, rel, 0};
+  return true;
+}
+
+void Runner::execute(const Pick& p) {
+  store::StageRecord s;
+  int threads;
+  {
+    std::lock_guard lk(mu_);
+    s = p.exp->stages[p.stage];
+    threads = std::max(1, options_.cores / std::max(1, running_total_));
+  }
+  auto set_status = [&](const store::RunStore::Completion& c) {
+    std::lock_guard lk(mu_);
+    auto& live = p.exp->stages[p.stage];
+    live.status = c.status;
+    live.error = c.error;
+    if (!c.dir.empty()) live.dir = c.dir;
+  };
+
+  store::RunStore::Completion c;
+  try {
+    if (try_reuse(s, c)) {
+      store_.finish_stage(s.id, 0, c);
+      set_status(c);
+      return;
+    }
+  } catch (const std::exception& e) {
+    c = {};  // an unreadable cache entry is recomputed
+  }
+
+  const std::string rel = stage_dir(s.kind, s.hash);
+  const fs::path final_dir = fs::path(options_.data_dir) / rel;
+  const fs::path partial = final_dir.string() + ".partial";
+  const int64_t run_id = store_.start_stage(s.id, getpid());
+  c = {};
+  try {
+    auto ex = options_.executors.find(s.kind);
+    if (ex == options_.executors.end()) throw std::runtime_error("no executor for stage kind '" + s.kind + "'");
+    fs::create_directories(partial);
+    StageContext ctx;
+    ctx.key = s.key;
+    ctx.kind = s.kind;
+    ctx.hash = s.hash;
+    ctx.config = json::parse(s.config);
+    {
+      std::lock_guard lk(mu_);
+      fill_inputs(*p.exp, s, ctx);
+    }
+    ctx.out_dir = partial.string();
+    ctx.threads = threads;
+    ctx.metrics = store_.metrics_sink(s.id);
+    auto last = std::make_shared<std::chrono::steady_clock::time_point>();
+    ctx.progress = [this, id = s.id, last](double f) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - *last < std::chrono::milliseconds(500) && f < 1.0) return;
+      *last = now;
+      store_.set_stage_progress(id, std::clamp(f, 0.0, 1.0));
+    };
+    ctx.cancelled = [this, exp = p.exp] { return exp->cancel.load() || stopping_flag(); };
+    ex->second(ctx);
+    ctx.check_cancelled();
+
+    write_json_atomic(partial / "results.json", rows_to_json(ctx.results));
+    json manifest = {{"hash", s.hash}, {"kind", s.kind}, {"key", s.key}, {"files", scan_files(partial)}};
+    write_json_atomic(partial / "manifest.json", manifest);
+    if (fs::exists(final_dir)) fs::remove_all(final_dir);
+    fs::rename(partial, final_dir);
+    c.status = "done";
+    c.dir = rel;
+    c.artifacts = artifacts_from_manifest(manifest, rel);
+    c.results = ctx.results;
+    c.cache_entry = store::CacheEntry{s.hash, s.kind, rel, 0};
+  } catch (const StageCancelled&) {
+    c.status = p.exp->cancel ? "cancelled" : "pending";
+  } catch (const std::exception& e) {
+    c.status = stopping_flag() ? "pending" : "failed";
+    c.error = e.what();
+  }
+  try {
+    store_.finish_stage(s.id, run_id, c);
+  } catch (const std::exception& e) {
+    c.status = "failed";
+    c.error = std::string("recording the stage failed: ") + e.what();
+  }
+  set_status(c);
+}
+
+}  // namespace gwrl::experiment

@@ -1,0 +1,96 @@
+// The job runner: executes the stages of experiments on a pool of worker threads, at
+// most `concurrency` at a time, each as soon as its inputs are done. A stage whose hash
+// was already computed (by any experiment) reuses that output instead of running.
+// Crash recovery: start() on an experiment left by a dead process puts its interrupted
+// stages back to pending; they run again from their partial directory (checkpoints),
+// finished ones are never redone. Stage outputs are written to "<dir>.partial" and renamed
+// into place before the store records them as done.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "experiment/stage_context.h"
+#include "store/run_store.h"
+
+namespace gwrl::experiment {
+
+struct RunnerOptions {
+  std::string data_dir = "gwrl-data";
+  int concurrency = 0;  // stages at once; 0 = the number of cores
+  int cores = 0;        // threads shared among running stages; 0 = the number of cores
+  ExecutorMap executors;
+};
+
+class Runner {
+ public:
+  Runner(store::RunStore& store, RunnerOptions options);
+  ~Runner();  // shutdown()
+  Runner(const Runner&) = delete;
+  Runner& operator=(const Runner&) = delete;
+
+  // Takes experiment `id` into this process and schedules its unfinished stages.
+  // Throws std::runtime_error if another live process is running it.
+  void start(int64_t id);
+  // Stops an experiment: running stages are interrupted (status cancelled), nothing new
+  // starts. start() again resumes it.
+  void cancel(int64_t id);
+  bool is_active(int64_t id);
+  // Blocks until the experiment is no longer active (done, failed or cancelled).
+  void wait(int64_t id);
+  bool wait_for(int64_t id, int timeout_ms);
+  // Interrupts everything (stages go back to pending, experiments to "interrupted") and
+  // joins the workers. Called by the destructor.
+  void shutdown();
+
+  const std::string& data_dir() const { return options_.data_dir; }
+  int concurrency() const { return options_.concurrency; }
+
+ private:
+  struct Active {
+    int64_t id = 0;
+    std::vector<store::StageRecord> stages;
+    std::map<std::string, size_t> index;  // key -> position in stages
+    std::vector<std::vector<size_t>> deps;  // positions of each stage's inputs
+    std::atomic<bool> cancel{false};
+    int running = 0;
+  };
+  struct Pick {
+    std::shared_ptr<Active> exp;
+    size_t stage = 0;
+  };
+
+  void worker_loop();
+  void heartbeat_loop();
+  bool pick(Pick& out);                      // hold mu_
+  bool update_blocked(Active& exp);          // hold mu_; true if anything changed
+  void maybe_finish(const std::shared_ptr<Active>& exp);  // hold mu_
+  void execute(const Pick& p);
+  bool try_reuse(const store::StageRecord& s, store::RunStore::Completion& c);
+  void fill_inputs(const Active& exp, const store::StageRecord& s, StageContext& ctx);
+
+  store::RunStore& store_;
+  RunnerOptions options_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::map<int64_t, std::shared_ptr<Active>> active_;
+  std::set<std::string> running_hashes_;
+  int running_total_ = 0;
+  bool stopping_ = false;
+  std::atomic<bool> stop_flag_{false};  // stopping_, readable without mu_
+  bool stopping_flag() const { return stop_flag_.load(); }
+  std::vector<std::thread> workers_;
+  std::thread heartbeat_;
+};
+
+bool process_alive(int64_t pid);
+
+}  // namespace gwrl::experiment

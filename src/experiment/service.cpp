@@ -1,0 +1,174 @@
+// ExperimentService (see service.h).
+#include "experiment/service.h"
+
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "experiment/executors.h"
+#include "experiment/presets.h"
+#include "experiment/results.h"
+#include "experiment/stages.h"
+#include "store/sha256.h"
+
+namespace gwrl::experiment {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+ExperimentService::ExperimentService(ServiceOptions options) : options_(std::move(options)) {
+  fs::create_directories(options_.data_dir);
+  store_ = std::make_unique<store::RunStore>((fs::path(options_.data_dir) / "gwrl.db").string());
+  RunnerOptions ro;
+  ro.data_dir = options_.data_dir;
+  ro.concurrency = options_.concurrency;
+  ro.cores = options_.cores;
+  ro.executors = options_.executors ? *options_.executors : default_executors();
+  runner_ = std::make_unique<Runner>(*store_, std::move(ro));
+  if (options_.resume_interrupted)
+    for (const auto& e : store_->experiments())
+      if ((e.status == "running" || e.status == "interrupted") &&
+          !(e.owner_pid && process_alive(e.owner_pid) && e.owner_pid != getpid())) {
+        try {
+          runner_->start(e.id);
+        } catch (const std::exception&) {
+          // owned by another live process: leave it to that one
+        }
+      }
+}
+
+ExperimentService::~ExperimentService() {
+  runner_->shutdown();
+  runner_.reset();
+  store_.reset();
+}
+
+int64_t ExperimentService::insert(const ExperimentConfig& config, bool start) {
+  const auto specs = expand_stages(config);
+  store::ExperimentRecord e;
+  e.name = config.name;
+  e.config = config.canonical();
+  e.config_hash = store::sha256_hex(e.config);
+  std::vector<store::StageRecord> stages;
+  for (const auto& s : specs) {
+    store::StageRecord r;
+    r.key = s.key;
+    r.kind = s.kind;
+    r.hash = s.hash;
+    r.config = s.config.dump();
+    r.deps = json(s.deps).dump();
+    stages.push_back(r);
+  }
+  const int64_t id = store_->create_experiment(e, stages);
+  if (start) runner_->start(id);
+  return id;
+}
+
+int64_t ExperimentService::create(const json& config, bool start) { return insert(parse_config(config), start); }
+
+int64_t ExperimentService::create_preset(const std::string& preset, bool start) {
+  return create(preset_config(preset), start);
+}
+
+int64_t ExperimentService::create_or_resume(const json& config, bool* resumed) {
+  const auto c = parse_config(config);
+  if (auto e = store_->find_unfinished(store::sha256_hex(c.canonical()))) {
+    runner_->start(e->id);
+    if (resumed) *resumed = true;
+    return e->id;
+  }
+  if (resumed) *resumed = false;
+  return insert(c, true);
+}
+
+void ExperimentService::start(int64_t id) { runner_->start(id); }
+void ExperimentService::cancel(int64_t id) { runner_->cancel(id); }
+bool ExperimentService::is_running(int64_t id) { return runner_->is_active(id); }
+void ExperimentService::wait(int64_t id) { runner_->wait(id); }
+bool ExperimentService::wait_for(int64_t id, int timeout_ms) { return runner_->wait_for(id, timeout_ms); }
+
+void ExperimentService::remove(int64_t id) {
+  auto e = store_->experiment(id);
+  if (!e) throw std::out_of_range("no experiment " + std::to_string(id));
+  if (runner_->is_active(id) ||
+      (e->owner_pid && e->owner_pid != getpid() && process_alive(e->owner_pid) &&
+       store::now_seconds() - e->heartbeat_at < 10))
+    throw std::runtime_error("experiment " + std::to_string(id) + " is running: cancel it first");
+  store_->delete_experiment(id);
+}
+
+std::vector<store::ExperimentRecord> ExperimentService::list() { return store_->experiments(); }
+std::optional<store::ExperimentRecord> ExperimentService::get(int64_t id) { return store_->experiment(id); }
+
+ExperimentSummary ExperimentService::summary(int64_t id) {
+  auto e = store_->experiment(id);
+  if (!e) throw std::out_of_range("no experiment " + std::to_string(id));
+  ExperimentSummary s;
+  s.experiment = *e;
+  for (const auto& st : store_->stages(id)) {
+    s.total++;
+    if (st.status == "pending") s.pending++;
+    else if (st.status == "running") s.running++;
+    else if (st.status == "done") s.done++;
+    else if (st.status == "failed") s.failed++;
+    else if (st.status == "blocked") s.blocked++;
+    else if (st.status == "cancelled") s.cancelled++;
+    if (st.cached) s.cached++;
+    s.progress += st.status == "done" ? 1.0 : st.status == "running" ? st.progress : 0.0;
+  }
+  if (s.total) s.progress /= s.total;
+  return s;
+}
+
+std::vector<store::StageRecord> ExperimentService::stages(int64_t id) { return store_->stages(id); }
+std::optional<store::StageRecord> ExperimentService::stage(int64_t stage_id) { return store_->stage(stage_id); }
+std::vector<store::MetricPoint> ExperimentService::metrics(int64_t stage_id, int64_t since, int64_t limit) {
+  return store_->metrics(stage_id, since, limit);
+}
+std::vector<std::string> ExperimentService::metric_names(int64_t stage_id) { return store_->metric_names(stage_id); }
+std::vector<store::ArtifactRecord> ExperimentService::artifacts(int64_t stage_id) { return store_->artifacts(stage_id); }
+std::vector<store::ArtifactRecord> ExperimentService::experiment_artifacts(int64_t id) {
+  return store_->experiment_artifacts(id);
+}
+std::optional<store::ArtifactRecord> ExperimentService::artifact(int64_t artifact_id) {
+  return store_->artifact(artifact_id);
+}
+std::string ExperimentService::artifact_file(const store::ArtifactRecord& a) const {
+  return fs::absolute(fs::path(options_.data_dir) / a.path).string();
+}
+std::vector<store::ResultRow> ExperimentService::results(int64_t id) { return store_->results(id); }
+
+json experiment_json(const store::ExperimentRecord& e, bool with_config) {
+  json j = {{"id", e.id}, {"name", e.name}, {"status", e.status}, {"config_hash", e.config_hash},
+            {"created_at", e.created_at}, {"started_at", e.started_at}, {"finished_at", e.finished_at},
+            {"error", e.error}, {"owner_pid", e.owner_pid}};
+  if (with_config) j["config"] = json::parse(e.config);
+  return j;
+}
+
+json summary_json(const ExperimentSummary& s) {
+  json j = experiment_json(s.experiment);
+  j["stages"] = {{"total", s.total}, {"pending", s.pending}, {"running", s.running}, {"done", s.done},
+                 {"failed", s.failed}, {"blocked", s.blocked}, {"cancelled", s.cancelled}, {"cached", s.cached}};
+  j["progress"] = s.progress;
+  return j;
+}
+
+json stage_json(const store::StageRecord& s) {
+  return {{"id", s.id}, {"experiment_id", s.experiment_id}, {"key", s.key}, {"kind", s.kind},
+          {"hash", s.hash}, {"config", json::parse(s.config)}, {"deps", json::parse(s.deps)},
+          {"status", s.status}, {"progress", s.progress}, {"started_at", s.started_at},
+          {"finished_at", s.finished_at}, {"error", s.error}, {"attempts", s.attempts},
+          {"cached", s.cached}, {"dir", s.dir}};
+}
+
+json metric_json(const store::MetricPoint& m) {
+  return {{"id", m.id}, {"stage_id", m.stage_id}, {"step", m.step}, {"name", m.name}, {"value", m.value},
+          {"time", m.time}};
+}
+
+json artifact_json(const store::ArtifactRecord& a) {
+  return {{"id", a.id}, {"stage_id", a.stage_id}, {"name", a.name}, {"path", a.path}, {"size", a.size},
+          {"sha256", a.sha256}};
+}
+
+}  // namespace gwrl::experiment

@@ -1,0 +1,107 @@
+// ExperimentService: the library API over the pipeline that the CLI (`gwrl run`,
+// `gwrl results`, `gwrl figures`) and the dashboard server use. It owns the run store
+// (<data_dir>/gwrl.db) and the job runner; every method is thread-safe.
+//
+// Data directory layout:
+//   <data_dir>/gwrl.db                      SQLite run store (WAL: also -wal, -shm)
+//   <data_dir>/cache/<kind>-<hash>/         the finished output of a stage, shared by every
+//                                           experiment whose stage has that config hash
+//   <data_dir>/cache/<kind>-<hash>.partial/ a stage in progress (its checkpoints)
+// Every finished stage directory holds manifest.json (files with size and sha256) and
+// results.json (result rows, empty except for eval stages), plus what its kind writes
+// (see executors.h). The store's artifact rows list those files with paths relative to
+// the data directory; artifact_file() resolves one to an absolute path.
+//
+// Live updates: version() increases with every change in the store (stage status and
+// progress, metric batches about once a second, results); wait_for_change() blocks
+// until it does, for server-sent events.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "experiment/config.h"
+#include "experiment/runner.h"
+#include "experiment/stage_context.h"
+#include "store/records.h"
+#include "store/run_store.h"
+
+namespace gwrl::experiment {
+
+struct ServiceOptions {
+  std::string data_dir = "gwrl-data";
+  int concurrency = 0;            // stages at once (0 = the number of cores)
+  int cores = 0;                  // threads shared by running stages (0 = the number of cores)
+  bool resume_interrupted = false;  // on construction, resume experiments a dead process left
+  std::optional<ExecutorMap> executors;  // default: default_executors()
+};
+
+// Counts of an experiment's stages by status, and overall progress in [0, 1].
+struct ExperimentSummary {
+  store::ExperimentRecord experiment;
+  int total = 0, pending = 0, running = 0, done = 0, failed = 0, blocked = 0, cancelled = 0, cached = 0;
+  double progress = 0;
+};
+
+class ExperimentService {
+ public:
+  explicit ExperimentService(ServiceOptions options = {});
+  ~ExperimentService();  // interrupts running stages; they resume on the next start
+
+  // Validates (throws ConfigError naming the field), expands into stages, stores the
+  // experiment and, if `start`, schedules it. Returns its id.
+  int64_t create(const nlohmann::json& config, bool start = true);
+  int64_t create_preset(const std::string& preset, bool start = true);  // std::invalid_argument if unknown
+  // Like create, but if an unfinished experiment with the same canonical config exists,
+  // resumes that one instead (`resumed` tells which happened).
+  int64_t create_or_resume(const nlohmann::json& config, bool* resumed = nullptr);
+
+  void start(int64_t id);   // (re)start an unfinished experiment; its finished stages stay
+  void cancel(int64_t id);  // interrupts it; start() resumes later
+  // Deletes the experiment and its rows; refuses a running one (std::runtime_error).
+  // Shared cache directories stay (other experiments may use them).
+  void remove(int64_t id);
+  bool is_running(int64_t id);
+  void wait(int64_t id);
+  bool wait_for(int64_t id, int timeout_ms);
+
+  std::vector<store::ExperimentRecord> list();
+  std::optional<store::ExperimentRecord> get(int64_t id);
+  ExperimentSummary summary(int64_t id);  // std::out_of_range if unknown
+  std::vector<store::StageRecord> stages(int64_t id);
+  std::optional<store::StageRecord> stage(int64_t stage_id);
+  std::vector<store::MetricPoint> metrics(int64_t stage_id, int64_t since = 0, int64_t limit = 100000);
+  std::vector<std::string> metric_names(int64_t stage_id);
+  std::vector<store::ArtifactRecord> artifacts(int64_t stage_id);
+  std::vector<store::ArtifactRecord> experiment_artifacts(int64_t id);
+  std::optional<store::ArtifactRecord> artifact(int64_t artifact_id);
+  std::string artifact_file(const store::ArtifactRecord& a) const;  // absolute path
+  std::vector<store::ResultRow> results(int64_t id);
+
+  uint64_t version() const { return store_->version(); }
+  uint64_t wait_for_change(uint64_t since, int timeout_ms) { return store_->wait_for_change(since, timeout_ms); }
+
+  const std::string& data_dir() const { return options_.data_dir; }
+  store::RunStore& store() { return *store_; }
+  Runner& runner() { return *runner_; }
+
+ private:
+  int64_t insert(const ExperimentConfig& config, bool start);
+
+  ServiceOptions options_;
+  std::unique_ptr<store::RunStore> store_;
+  std::unique_ptr<Runner> runner_;
+};
+
+// JSON views of the records, the shapes the dashboard's HTTP API returns.
+nlohmann::json experiment_json(const store::ExperimentRecord& e, bool with_config = false);
+nlohmann::json summary_json(const ExperimentSummary& s);
+nlohmann::json stage_json(const store::StageRecord& s);
+nlohmann::json metric_json(const store::MetricPoint& m);
+nlohmann::json artifact_json(const store::ArtifactRecord& a);
+
+}  // namespace gwrl::experiment

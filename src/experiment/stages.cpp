@@ -1,0 +1,170 @@
+// Stage DAG expansion and hashing (see stages.h).
+#include "experiment/stages.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "store/sha256.h"
+
+namespace gwrl::experiment {
+namespace {
+
+using nlohmann::json;
+
+// GW loss coefficients (alpha tr, beta cont, gamma dcy, theta cy), DESIGN.md section 5.
+json gw_coefficients(const std::string& env, const std::string& variant, const std::string& regime) {
+  if (variant == "gw_nocycle") return {1.0, 0.1, 0.0, 0.0};
+  if (variant == "clip") return {0.0, 1.0, 0.0, 0.0};
+  if (env == "factory") return regime == "full" ? json{1.0, 0.1, 1.0, 1.0} : json{1.0, 0.1, 5.0, 5.0};
+  return regime == "full" ? json{1.0, 0.1, 5.0, 5.0} : json{1.0, 0.1, 10.0, 10.0};
+}
+
+json params_json(const Params& p) {
+  json j = json::object();
+  for (const auto& [k, v] : p) j[k] = v;
+  return j;
+}
+
+class Builder {
+ public:
+  const StageSpec& add(std::string key, std::string kind, json config,
+                       std::map<std::string, std::string> deps) {
+    if (index_.count(key)) throw std::logic_error("stage '" + key + "' expanded twice");
+    StageSpec s{std::move(key), std::move(kind), std::move(config), std::move(deps), ""};
+    json h;
+    h["kind"] = s.kind;
+    h["code_version"] = stage_code_version(s.kind);
+    h["config"] = s.config;
+    json inputs = json::object();
+    for (const auto& [role, dep] : s.deps) {
+      auto it = index_.find(dep);
+      if (it == index_.end()) throw std::logic_error("stage '" + s.key + "' needs unknown '" + dep + "'");
+      inputs[role] = stages_[it->second].hash;
+    }
+    h["inputs"] = inputs;
+    s.hash = store::sha256_hex(h.dump()).substr(0, 20);
+    index_[s.key] = stages_.size();
+    stages_.push_back(std::move(s));
+    return stages_.back();
+  }
+  bool has(const std::string& key) const { return index_.count(key) > 0; }
+  std::vector<StageSpec> take() { return std::move(stages_); }
+
+ private:
+  std::vector<StageSpec> stages_;
+  std::map<std::string, size_t> index_;
+};
+
+bool contains(const std::vector<std::string>& v, const std::string& x) {
+  return std::find(v.begin(), v.end(), x) != v.end();
+}
+
+}  // namespace
+
+int stage_code_version(const std::string& kind) {
+  static const std::map<std::string, int> versions = {
+      {"dataset", 1}, {"vae", 1}, {"gw", 1}, {"avae", 1}, {"random", 1},
+      {"policy", 1},  {"eval", 1}, {"report", 1}};
+  auto it = versions.find(kind);
+  if (it == versions.end()) throw std::invalid_argument("unknown stage kind '" + kind + "'");
+  return it->second;
+}
+
+std::string stage_dir(const std::string& kind, const std::string& hash) {
+  return "cache/" + kind + "-" + hash;
+}
+
+int stage_priority(const std::string& kind) {
+  static const std::map<std::string, int> p = {{"report", 7}, {"eval", 6}, {"policy", 5}, {"gw", 4},
+                                               {"avae", 3},   {"vae", 3},  {"random", 2}, {"dataset", 1}};
+  auto it = p.find(kind);
+  return it == p.end() ? 0 : it->second;
+}
+
+std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
+  Builder b;
+  std::vector<std::string> evals;
+  const auto& reps = c.representations;
+  const bool needs_vae = std::any_of(reps.begin(), reps.end(), [](auto& r) { return r != "attr" && r != "avae"; });
+  for (const auto& env : c.environments) {
+    const std::string e = env.name;
+    json ds = params_json(env.dataset);
+    ds["env"] = e;
+    ds["seed"] = c.seed;
+    const std::string dataset = "dataset/" + e;
+    b.add(dataset, "dataset", ds, {});
+    const std::string vae = "vae/" + e;
+    if (needs_vae) {
+      json v = params_json(env.vae);
+      v["env"] = e;
+      v["seed"] = c.seed;
+      b.add(vae, "vae", v, {{"dataset", dataset}});
+    }
+    const std::string random = "random/" + e;
+    b.add(random, "random", {{"env", e}, {"episodes", c.eval_episodes}, {"seed", c.seed}}, {});
+
+    // Representation models, per regime.
+    for (const auto& regime : c.regimes) {
+      const double fraction = regime == "full" ? 1.0 : env.low_paired_fraction;
+      for (const auto& m : reps) {
+        if (is_unimodal(m)) continue;
+        json mc = params_json(m == "avae" ? env.avae : env.gw);
+        mc["env"] = e;
+        mc["regime"] = regime;
+        mc["paired_fraction"] = fraction;
+        mc["seed"] = c.seed;
+        if (m == "avae") {
+          b.add("avae/" + e + "/" + regime, "avae", mc, {{"dataset", dataset}});
+        } else {
+          mc["variant"] = m;
+          mc["coefficients"] = gw_coefficients(e, m, regime);
+          b.add("gw/" + e + "/" + m + "/" + regime, "gw", mc, {{"dataset", dataset}, {"vae", vae}});
+        }
+      }
+    }
+
+    // Policies and their evaluations.
+    for (const auto& algo : env.algorithms) {
+      const json ap = params_json(env.algorithm_params.at(algo));
+      for (const auto& m : reps) {
+        const bool uni = is_unimodal(m);
+        const std::vector<std::string> regimes = uni ? std::vector<std::string>{"all"} : c.regimes;
+        const std::vector<std::string> mods = uni ? std::vector<std::string>{m} : c.train_modalities;
+        for (const auto& regime : regimes)
+          for (const auto& mod : mods)
+            for (int64_t seed : c.seeds) {
+              const std::string tail = e + "/" + m + "/" + regime + "/" + mod + "/" + algo + "/s" + std::to_string(seed);
+              std::map<std::string, std::string> deps;
+              if (!uni) deps["model"] = (m == "avae" ? "avae/" + e + "/" + regime : "gw/" + e + "/" + m + "/" + regime);
+              if (m != "attr" && m != "avae") deps["vae"] = vae;
+              json pc = ap;
+              pc["env"] = e;
+              pc["representation"] = m;
+              pc["regime"] = regime;
+              pc["train_modality"] = mod;
+              pc["algorithm"] = algo;
+              pc["seed"] = seed;
+              const std::string policy = "policy/" + tail;
+              b.add(policy, "policy", pc, deps);
+
+              json ec = {{"env", e}, {"representation", m}, {"regime", regime}, {"train_modality", mod},
+                         {"algorithm", algo}, {"seed", seed}, {"episodes", c.eval_episodes},
+                         {"eval_seed", c.seed}};
+              ec["test_modalities"] = uni ? json{mod} : json{"attr", "v"};
+              auto edeps = deps;
+              edeps["policy"] = policy;
+              edeps["random"] = random;
+              const std::string eval = "eval/" + tail;
+              b.add(eval, "eval", ec, edeps);
+              evals.push_back(eval);
+            }
+      }
+    }
+  }
+  std::map<std::string, std::string> report_deps;
+  for (size_t i = 0; i < evals.size(); ++i) report_deps["eval" + std::to_string(i)] = evals[i];
+  b.add("report", "report", {{"figures", true}}, report_deps);
+  return b.take();
+}
+
+}  // namespace gwrl::experiment

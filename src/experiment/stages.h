@@ -1,0 +1,42 @@
+// Expansion of an experiment config into its stage DAG:
+//   dataset -> vae -> {gw, gw_nocycle, clip} per regime;  dataset -> avae per regime;
+//   -> policy per representation x training modality x algorithm x seed
+//   -> eval of each policy on its own modality (and the other one for multimodal models)
+//   -> report (result tables and figures).
+// Each stage's hash is the sha256 of the canonical JSON of its kind, code version, own
+// settings and its inputs' hashes, so equal hashes mean equal outputs (the cache key).
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "experiment/config.h"
+
+namespace gwrl::experiment {
+
+struct StageSpec {
+  std::string key;   // unique in the experiment: "gw/simple-shapes/gw_nocycle/low"
+  std::string kind;  // dataset, vae, gw, avae, random, policy, eval, report
+  nlohmann::json config;
+  std::map<std::string, std::string> deps;  // role -> key of the stage it reads
+  std::string hash;                         // 20 hex digits
+};
+
+// In dependency order (every stage after its inputs).
+std::vector<StageSpec> expand_stages(const ExperimentConfig& config);
+
+// The version of each stage kind's executor; bump it when an executor's output changes
+// so that stale cache entries are not reused.
+int stage_code_version(const std::string& kind);
+
+// Stage output directory name relative to the data dir: "cache/<kind>-<hash>".
+std::string stage_dir(const std::string& kind, const std::string& hash);
+
+// Ordering preference when several stages are ready: later pipeline stages first, so
+// results appear early and checkpoints do not pile up.
+int stage_priority(const std::string& kind);
+
+}  // namespace gwrl::experiment
