@@ -239,10 +239,14 @@ bool Runner::update_blocked(Active& exp) {
 
 bool Runner::pick(Pick& out) {
   int best_priority = -1;
-  for (auto& [id, exp] : active_) {
+  std::vector<std::shared_ptr<Active>> exps;
+  for (auto& [id, exp] : active_) exps.push_back(exp);
+  for (auto& exp : exps) {
     if (exp->cancel) continue;
     while (update_blocked(*exp)) {
     }
+    maybe_finish(exp);  // everything left may just have become blocked
+    if (!active_.count(exp->id)) continue;
     for (size_t i = 0; i < exp->stages.size(); ++i) {
       const auto& s = exp->stages[i];
       if (s.status != "pending" || running_hashes_.count(s.hash)) continue;
@@ -391,7 +395,7 @@ void Runner::execute(const Pick& p) {
     auto last = std::make_shared<std::chrono::steady_clock::time_point>();
     ctx.progress = [this, id = s.id, last](double f) {
       const auto now = std::chrono::steady_clock::now();
-      if (now - *last < std::chrono::milliseconds(500) && f < 1.0) return;
+      if (now - *last < std::chrono::milliseconds(200) && f < 1.0) return;
       *last = now;
       store_.set_stage_progress(id, std::clamp(f, 0.0, 1.0));
     };

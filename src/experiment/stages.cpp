@@ -88,11 +88,18 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
   const bool needs_vae = std::any_of(reps.begin(), reps.end(), [](auto& r) { return r != "attr" && r != "avae"; });
   for (const auto& env : c.environments) {
     const std::string e = env.name;
-    json ds = params_json(env.dataset);
-    ds["env"] = e;
-    ds["seed"] = c.seed;
-    const std::string dataset = "dataset/" + e;
-    b.add(dataset, "dataset", ds, {});
+    // One dataset per regime: the same items, with a different paired subset M.
+    auto dataset_of = [&](const std::string& regime) { return "dataset/" + e + "/" + regime; };
+    for (const std::string regime : {"full", "low"}) {
+      if (regime == "low" && !contains(c.regimes, "low")) continue;
+      json ds = params_json(env.dataset);
+      ds["env"] = e;
+      ds["seed"] = c.seed;
+      ds["regime"] = regime;
+      ds["paired_fraction"] = regime == "full" ? 1.0 : env.low_paired_fraction;
+      b.add(dataset_of(regime), "dataset", ds, {});
+    }
+    const std::string dataset = dataset_of("full");
     const std::string vae = "vae/" + e;
     if (needs_vae) {
       json v = params_json(env.vae);
@@ -114,11 +121,11 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
         mc["paired_fraction"] = fraction;
         mc["seed"] = c.seed;
         if (m == "avae") {
-          b.add("avae/" + e + "/" + regime, "avae", mc, {{"dataset", dataset}});
+          b.add("avae/" + e + "/" + regime, "avae", mc, {{"dataset", dataset_of(regime)}});
         } else {
           mc["variant"] = m;
           mc["coefficients"] = gw_coefficients(e, m, regime);
-          b.add("gw/" + e + "/" + m + "/" + regime, "gw", mc, {{"dataset", dataset}, {"vae", vae}});
+          b.add("gw/" + e + "/" + m + "/" + regime, "gw", mc, {{"dataset", dataset_of(regime)}, {"vae", vae}});
         }
       }
     }

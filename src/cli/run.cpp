@@ -1,0 +1,120 @@
+// `gwrl run`: runs an experiment (a preset or a JSON config) to the end with live
+// progress in the terminal, resuming an unfinished run of the same config.
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "cli/command.h"
+#include "experiment/config.h"
+#include "experiment/presets.h"
+#include "experiment/results.h"
+#include "experiment/service.h"
+#include "util/args.h"
+#include "util/progress.h"
+
+namespace gwrl::cli {
+namespace {
+
+volatile std::sig_atomic_t g_interrupted = 0;
+void on_signal(int) { g_interrupted = 1; }
+
+nlohmann::json load_config(const ArgParser& args) {
+  if (args.given("preset") == args.given("config"))
+    throw UsageError("give exactly one of --preset NAME or --config FILE");
+  if (args.given("preset")) {
+    try {
+      return experiment::preset_config(args.get("preset"));
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+  }
+  std::ifstream in(args.get("config"));
+  if (!in) throw std::runtime_error("cannot read config file " + args.get("config"));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  try {
+    return nlohmann::json::parse(ss.str());
+  } catch (const nlohmann::json::parse_error& e) {
+    throw experiment::ConfigError("config", std::string("not valid JSON: ") + e.what());
+  }
+}
+
+std::string running_status(experiment::ExperimentService& service, int64_t id) {
+  std::string s;
+  for (const auto& st : service.stages(id))
+    if (st.status == "running") {
+      if (!s.empty()) s += " | ";
+      s += st.key + " " + std::to_string(int(st.progress * 100)) + "%";
+    }
+  return s;
+}
+
+int run(const std::vector<std::string>& argv) {
+  ArgParser args("gwrl run", "Run an experiment of the paper: dataset, VAE, GW models, policies, evaluation.");
+  args.option("preset", "", "a named experiment: quick, standard, paper, smoke")
+      .option("config", "", "a JSON experiment config (docs/pipeline.md)")
+      .option("data", "gwrl-data", "data directory (run store and stage outputs)")
+      .option("concurrency", "0", "stages at once (0 = number of cores)")
+      .option("resume", "", "resume experiment ID instead of starting one")
+      .flag("new", "start a new experiment even if an unfinished one has the same config")
+      .flag("quiet", "no progress bar");
+  if (!args.parse(argv)) return 0;
+
+  experiment::ServiceOptions opts;
+  opts.data_dir = args.get("data");
+  opts.concurrency = int(args.get_int("concurrency"));
+  int64_t id = 0;
+  bool resumed = false;
+  std::unique_ptr<experiment::ExperimentService> service;
+  try {
+    if (args.given("resume")) {
+      service = std::make_unique<experiment::ExperimentService>(opts);
+      id = args.get_int("resume");
+      service->start(id);
+      resumed = true;
+    } else {
+      const auto config = load_config(args);
+      experiment::parse_config(config);  // refuse a bad config before opening anything
+      service = std::make_unique<experiment::ExperimentService>(opts);
+      id = args.get_flag("new") ? service->create(config) : service->create_or_resume(config, &resumed);
+    }
+  } catch (const experiment::ConfigError& e) {
+    std::fprintf(stderr, "gwrl run: invalid config: %s\n", e.what());
+    return 2;
+  }
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  auto sum = service->summary(id);
+  std::fprintf(stderr, "experiment %lld '%s' (%s): %d stages, %d already done; data in %s\n", (long long)id,
+               sum.experiment.name.c_str(), resumed ? "resumed" : "new", sum.total, sum.done,
+               opts.data_dir.c_str());
+  ProgressBar bar("stages", sum.total, !args.get_flag("quiet"));
+  while (!service->wait_for(id, 500)) {
+    if (g_interrupted) break;
+    sum = service->summary(id);
+    bar.update(sum.done, running_status(*service, id));
+  }
+  if (g_interrupted) {
+    service.reset();  // interrupts running stages; they resume from their checkpoints
+    std::fprintf(stderr, "\ninterrupted: run the same command again (or --resume %lld) to continue\n", (long long)id);
+    return 130;
+  }
+  sum = service->summary(id);
+  bar.finish(sum.experiment.status);
+  std::fprintf(stderr, "experiment %lld %s: %d done (%d reused from cache), %d failed, %d blocked\n",
+               (long long)id, sum.experiment.status.c_str(), sum.done, sum.cached, sum.failed, sum.blocked);
+  if (!sum.experiment.error.empty()) std::fprintf(stderr, "first error: %s\n", sum.experiment.error.c_str());
+  const auto rows = service->results(id);
+  if (!rows.empty()) std::printf("%s", experiment::results_markdown(experiment::aggregate_results(rows)).c_str());
+  for (const auto& st : service->stages(id))
+    if (st.kind == "report" && st.status == "done")
+      std::fprintf(stderr, "tables and figures: %s/%s\n", opts.data_dir.c_str(), st.dir.c_str());
+  return sum.experiment.status == "done" ? 0 : 1;
+}
+
+CommandRegistrar reg({"run", "run an experiment (--preset quick|standard|paper or --config FILE)", run});
+
+}  // namespace
+}  // namespace gwrl::cli

@@ -1,0 +1,128 @@
+// Config validation names the offending field; defaults and presets are valid; the
+// canonical form round-trips.
+#include <gtest/gtest.h>
+
+#include "experiment/config.h"
+#include "experiment/presets.h"
+
+using namespace gwrl::experiment;
+using nlohmann::json;
+
+namespace {
+
+// The field and message of the error a config raises ("" if it is accepted).
+std::string error_of(const json& j) {
+  try {
+    parse_config(j);
+    return "";
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+}
+
+json minimal() { return json{{"environments", {"simple-shapes"}}}; }
+
+}  // namespace
+
+TEST(Config, MinimalConfigGetsDefaults) {
+  auto c = parse_config(minimal());
+  ASSERT_EQ(c.environments.size(), 1u);
+  EXPECT_EQ(c.environments[0].name, "simple-shapes");
+  EXPECT_EQ(c.regimes, (std::vector<std::string>{"full", "low"}));
+  EXPECT_EQ(c.representations.size(), 6u);
+  EXPECT_EQ(c.seeds.size(), 5u);
+  EXPECT_DOUBLE_EQ(c.environments[0].low_paired_fraction, 0.01);
+  EXPECT_DOUBLE_EQ(c.environments[0].vae.at("beta"), 0.1);
+  EXPECT_DOUBLE_EQ(c.environments[0].algorithm_params.at("ppo").at("n_steps"), 2048);
+  auto f = parse_config(json{{"environments", {"factory"}}});
+  EXPECT_DOUBLE_EQ(f.environments[0].low_paired_fraction, 0.25);
+  EXPECT_DOUBLE_EQ(f.environments[0].gw.at("layers"), 5);
+}
+
+TEST(Config, ErrorsNameTheField) {
+  auto j = minimal();
+  j["regimes"] = {"full", "mid"};
+  EXPECT_EQ(error_of(j), "config.regimes[1]: unknown regime 'mid' (expected full, low)");
+
+  j = minimal();
+  j["colour"] = 1;
+  EXPECT_EQ(error_of(j).rfind("config.colour: unknown field", 0), 0u) << error_of(j);
+
+  j = json{{"environments", {{"simple-shapes", {{"vae", {{"widht", 8}}}}}}}};
+  EXPECT_EQ(error_of(j).rfind("config.environments.simple-shapes.vae.widht: unknown field", 0), 0u)
+      << error_of(j);
+
+  j = json{{"environments", {{"simple-shapes", {{"vae", {{"width", 3.5}}}}}}}};
+  EXPECT_EQ(error_of(j), "config.environments.simple-shapes.vae.width: must be an integer (got 3.5)");
+
+  j = json{{"environments", {{"simple-shapes", {{"ppo", {{"gamma", 2}}}}}}}};
+  EXPECT_EQ(error_of(j).rfind("config.environments.simple-shapes.ppo.gamma: must be in [0, 1]", 0), 0u)
+      << error_of(j);
+
+  j = json{{"environments", {{"simple-shapes", {{"a2c", {{"timesteps", 10}}}}}}}};
+  EXPECT_NE(error_of(j).find("config.environments.simple-shapes.a2c: settings for algorithm 'a2c'"),
+            std::string::npos)
+      << error_of(j);
+
+  j = json{{"environments", {{"atari", json::object()}}}};
+  EXPECT_EQ(error_of(j), "config.environments.atari: unknown environment 'atari' (expected simple-shapes, factory)");
+
+  EXPECT_EQ(error_of(json::object()), "config.environments: missing (name at least one environment)");
+
+  j = minimal();
+  j["seeds"] = {0, 1, 1};
+  EXPECT_EQ(error_of(j), "config.seeds[2]: seed 1 listed twice");
+
+  j = minimal();
+  j["representations"] = {"gw", 3};
+  EXPECT_EQ(error_of(j), "config.representations[1]: must be a string (got 3)");
+
+  j = minimal();
+  j["train_modalities"] = json::array();
+  EXPECT_EQ(error_of(j), "config.train_modalities: must name at least one modality");
+
+  j = minimal();
+  j["eval_episodes"] = "many";
+  EXPECT_EQ(error_of(j), "config.eval_episodes: must be a number (got \"many\")");
+}
+
+TEST(Config, BadJsonTextIsAConfigError) {
+  try {
+    parse_config_text("{\"environments\": [");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field, "config");
+    EXPECT_NE(e.message.find("not valid JSON"), std::string::npos);
+  }
+}
+
+TEST(Config, CanonicalFormRoundTrips) {
+  auto c = parse_config(preset_config("quick"));
+  const std::string canon = c.canonical();
+  EXPECT_EQ(parse_config(json::parse(canon)).canonical(), canon);
+  // Writing a default explicitly does not change the canonical form.
+  auto j = minimal();
+  auto with_default = j;
+  with_default["regimes"] = {"full", "low"};
+  EXPECT_EQ(parse_config(j).canonical(), parse_config(with_default).canonical());
+}
+
+TEST(Config, EveryPresetIsValid) {
+  for (const auto& name : preset_names()) {
+    SCOPED_TRACE(name);
+    auto c = parse_config(preset_config(name));
+    EXPECT_EQ(c.name, name);
+  }
+  EXPECT_THROW(preset_config("huge"), std::invalid_argument);
+  auto q = parse_config(preset_config("quick"));
+  EXPECT_EQ(q.environments.size(), 1u);
+  EXPECT_EQ(q.seeds.size(), 2u);
+  EXPECT_EQ(q.representations.size(), 6u);
+  auto s = parse_config(preset_config("standard"));
+  EXPECT_EQ(s.environments.size(), 2u);
+  EXPECT_EQ(s.seeds.size(), 5u);
+  EXPECT_EQ(s.env("simple-shapes").algorithms, (std::vector<std::string>{"ppo", "a2c"}));
+  auto p = parse_config(preset_config("paper"));
+  EXPECT_DOUBLE_EQ(p.env("simple-shapes").dataset.at("size"), 500000);
+  EXPECT_DOUBLE_EQ(p.env("factory").vae.at("width"), 1024);
+}

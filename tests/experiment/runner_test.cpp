@@ -1,0 +1,228 @@
+// The job runner on a tiny experiment (real dataset/random/report executors, small
+// training stand-ins): a full run, cache reuse across experiments, reuse of exactly the
+// unchanged stages, cancellation and resume, failure propagation, and refusal of an
+// invalid config before anything is stored.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <map>
+
+#include "experiment/results.h"
+#include "experiment/service.h"
+#include "stage_fixtures.h"
+
+using namespace gwrl;
+using namespace gwrl::experiment;
+using nlohmann::json;
+
+namespace {
+
+json tiny() {
+  return json::parse(R"({
+    "name": "tiny",
+    "environments": {"simple-shapes": {"algorithms": ["ppo"], "dataset": {"size": 128, "held_out": 16},
+                                       "ppo": {"timesteps": 1000}}},
+    "regimes": ["full", "low"],
+    "representations": ["attr", "gw", "avae"],
+    "train_modalities": ["attr", "v"],
+    "seeds": 1,
+    "eval_episodes": 2
+  })");
+}
+
+ServiceOptions options(const test::TempDir& dir, int step_ms = 2) {
+  ServiceOptions o;
+  o.data_dir = dir.str();
+  o.concurrency = 2;
+  o.executors = test::fixture_executors(step_ms);
+  return o;
+}
+
+int total_runs(ExperimentService& s, int64_t id) {
+  int n = 0;
+  for (const auto& st : s.stages(id)) n += int(s.store().stage_runs(st.id).size());
+  return n;
+}
+
+std::map<std::string, int> runs_by_kind(ExperimentService& s, int64_t id) {
+  std::map<std::string, int> m;
+  for (const auto& st : s.stages(id)) m[st.kind] += int(s.store().stage_runs(st.id).size());
+  return m;
+}
+
+}  // namespace
+
+TEST(Runner, RunsATinyExperimentToTheEnd) {
+  test::TempDir dir("runner");
+  ExperimentService s(options(dir));
+  const int64_t id = s.create(tiny());
+  s.wait(id);
+  auto sum = s.summary(id);
+  EXPECT_EQ(sum.experiment.status, "done") << sum.experiment.error;
+  EXPECT_EQ(sum.done, sum.total);
+  EXPECT_EQ(total_runs(s, id), sum.total);  // each stage ran exactly once
+  // attr: 1 policy x 1 test; gw, avae: 2 regimes x 2 train modalities x 2 tests
+  const auto rows = s.results(id);
+  EXPECT_EQ(rows.size(), 1u + 2 * 2 * 2 * 2);
+  for (const auto& st : s.stages(id)) {
+    EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(dir.str()) / st.dir / "manifest.json")) << st.key;
+    EXPECT_FALSE(s.artifacts(st.id).empty()) << st.key;
+  }
+  // Metrics and artifacts of a training stage are recorded.
+  for (const auto& st : s.stages(id))
+    if (st.kind == "policy") {
+      EXPECT_EQ(s.metrics(st.id).size(), 10u);
+      bool has_ckpt = false;
+      for (const auto& a : s.artifacts(st.id)) {
+        has_ckpt |= a.name == "checkpoint.txt";
+        EXPECT_EQ(a.sha256.size(), 64u);
+        EXPECT_TRUE(std::filesystem::exists(s.artifact_file(a)));
+      }
+      EXPECT_TRUE(has_ckpt);
+    }
+  // The report stage wrote the tables and figures.
+  for (const auto& st : s.stages(id))
+    if (st.kind == "report") {
+      const auto d = std::filesystem::path(dir.str()) / st.dir;
+      EXPECT_TRUE(std::filesystem::exists(d / "results.csv"));
+      EXPECT_TRUE(std::filesystem::exists(d / "fig3_simple-shapes_ppo.svg"));
+    }
+}
+
+TEST(Runner, ReusesCachedStagesAcrossExperiments) {
+  test::TempDir dir("runner");
+  ExperimentService s(options(dir));
+  const int64_t a = s.create(tiny());
+  s.wait(a);
+  ASSERT_EQ(s.get(a)->status, "done");
+
+  const int64_t b = s.create(tiny());  // same config: nothing runs
+  s.wait(b);
+  auto sum = s.summary(b);
+  EXPECT_EQ(sum.experiment.status, "done");
+  EXPECT_EQ(sum.cached, sum.total);
+  EXPECT_EQ(total_runs(s, b), 0);
+  // Same results, attributed to the new experiment.
+  auto ra = s.results(a), rb = s.results(b);
+  ASSERT_EQ(ra.size(), rb.size());
+  for (size_t i = 0; i < ra.size(); ++i) {
+    EXPECT_EQ(rb[i].experiment_id, b);
+    EXPECT_DOUBLE_EQ(ra[i].normalised_return, rb[i].normalised_return);
+  }
+
+  // Changing the policy budget recomputes policies, evals and the report only.
+  auto changed = tiny();
+  changed["environments"]["simple-shapes"]["ppo"]["timesteps"] = 2000;
+  const int64_t c = s.create(changed);
+  s.wait(c);
+  ASSERT_EQ(s.get(c)->status, "done");
+  auto runs = runs_by_kind(s, c);
+  EXPECT_EQ(runs["dataset"], 0);
+  EXPECT_EQ(runs["vae"], 0);
+  EXPECT_EQ(runs["gw"], 0);
+  EXPECT_EQ(runs["avae"], 0);
+  EXPECT_EQ(runs["random"], 0);
+  EXPECT_EQ(runs["policy"], 9);
+  EXPECT_EQ(runs["eval"], 9);
+  EXPECT_EQ(runs["report"], 1);
+}
+
+TEST(Runner, CreateOrResumeFindsTheUnfinishedExperiment) {
+  test::TempDir dir("runner");
+  int64_t id;
+  {
+    ExperimentService s(options(dir, 20));
+    id = s.create(tiny());
+    // Let some stages finish, then shut down mid-run (stages go back to pending).
+    while (s.summary(id).done < 5) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ExperimentService s(options(dir));
+  EXPECT_EQ(s.get(id)->status, "interrupted");
+  bool resumed = false;
+  EXPECT_EQ(s.create_or_resume(tiny(), &resumed), id);
+  EXPECT_TRUE(resumed);
+  s.wait(id);
+  EXPECT_EQ(s.get(id)->status, "done");
+  for (const auto& st : s.stages(id)) {
+    const auto runs = s.store().stage_runs(st.id);
+    ASSERT_GE(runs.size(), 1u) << st.key;
+    int done = 0;
+    for (const auto& r : runs) done += r.outcome == "done";
+    EXPECT_EQ(done, 1) << st.key;  // finished once; an interrupted run may precede it
+    for (size_t i = 0; i + 1 < runs.size(); ++i) EXPECT_EQ(runs[i].outcome, "interrupted") << st.key;
+  }
+}
+
+TEST(Runner, CancelStopsAndStartResumesFromCheckpoints) {
+  test::TempDir dir("runner");
+  ExperimentService s(options(dir, 40));
+  const int64_t id = s.create(tiny());
+  // Cancel while a training stage is part-way.
+  int64_t partial_stage = 0;
+  for (int i = 0; i < 2000 && !partial_stage; ++i) {
+    for (const auto& st : s.stages(id))
+      if (st.kind != "dataset" && st.status == "running" && st.progress > 0 && st.progress < 0.5) partial_stage = st.id;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_NE(partial_stage, 0);
+  s.cancel(id);
+  s.wait(id);
+  EXPECT_EQ(s.get(id)->status, "cancelled");
+  EXPECT_EQ(s.stage(partial_stage)->status, "cancelled");
+  const auto points_before = s.metrics(partial_stage).size();
+  EXPECT_LT(points_before, 10u);
+
+  s.start(id);
+  s.wait(id);
+  EXPECT_EQ(s.get(id)->status, "done");
+  // The resumed stage continued from its checkpoint: 10 steps in total, not 10 more.
+  EXPECT_EQ(s.metrics(partial_stage).size(), 10u);
+  EXPECT_EQ(s.store().stage_runs(partial_stage).size(), 2u);
+}
+
+TEST(Runner, FailureBlocksDependentsAndKeepsOthersRunning) {
+  test::TempDir dir("runner");
+  auto o = options(dir);
+  o.executors->at("avae") = [](StageContext& ctx) {
+    if (ctx.config.at("regime") == "low") throw std::runtime_error("diverged");
+    test::stepping_executor(2, 1)(ctx);
+  };
+  ExperimentService s(o);
+  const int64_t id = s.create(tiny());
+  s.wait(id);
+  auto e = *s.get(id);
+  EXPECT_EQ(e.status, "failed");
+  EXPECT_NE(e.error.find("avae/simple-shapes/low: diverged"), std::string::npos) << e.error;
+  for (const auto& st : s.stages(id)) {
+    if (st.key == "avae/simple-shapes/low") EXPECT_EQ(st.status, "failed");
+    else if (st.key.find("/avae/low/") != std::string::npos || st.kind == "report") EXPECT_EQ(st.status, "blocked") << st.key;
+    else EXPECT_EQ(st.status, "done") << st.key;
+  }
+  // A fixed executor and a restart retry only what did not finish.
+  s.runner().shutdown();
+}
+
+TEST(Runner, InvalidConfigIsRefusedBeforeAnythingIsStored) {
+  test::TempDir dir("runner");
+  ExperimentService s(options(dir));
+  auto bad = tiny();
+  bad["regimes"] = {"full", "mid"};
+  try {
+    s.create(bad);
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field, "config.regimes[1]");
+  }
+  EXPECT_TRUE(s.list().empty());
+}
+
+TEST(Runner, RemoveRefusesARunningExperiment) {
+  test::TempDir dir("runner");
+  ExperimentService s(options(dir, 20));
+  const int64_t id = s.create(tiny());
+  EXPECT_THROW(s.remove(id), std::runtime_error);
+  s.cancel(id);
+  s.wait(id);
+  s.remove(id);
+  EXPECT_FALSE(s.get(id));
+}

@@ -1,0 +1,106 @@
+// Stage expansion of a small config: the expected stages, inputs before their users,
+// stable hashes, and a changed setting re-hashing exactly the stages downstream of it.
+#include <gtest/gtest.h>
+
+#include <map>
+#include <set>
+
+#include "experiment/config.h"
+#include "experiment/stages.h"
+
+using namespace gwrl::experiment;
+using nlohmann::json;
+
+namespace {
+
+json small() {
+  return json::parse(R"({
+    "environments": {"simple-shapes": {"algorithms": ["ppo"]}},
+    "regimes": ["full", "low"],
+    "representations": ["attr", "v", "gw", "avae"],
+    "train_modalities": ["attr", "v"],
+    "seeds": [0, 1],
+    "eval_episodes": 5
+  })");
+}
+
+std::map<std::string, StageSpec> by_key(const std::vector<StageSpec>& v) {
+  std::map<std::string, StageSpec> m;
+  for (const auto& s : v) m[s.key] = s;
+  return m;
+}
+
+}  // namespace
+
+TEST(Stages, ExpandsTheExpectedDag) {
+  const auto stages = expand_stages(parse_config(small()));
+  std::map<std::string, int> kinds;
+  for (const auto& s : stages) kinds[s.kind]++;
+  EXPECT_EQ(kinds["dataset"], 2);  // full and low pairings
+  EXPECT_EQ(kinds["vae"], 1);
+  EXPECT_EQ(kinds["random"], 1);
+  EXPECT_EQ(kinds["gw"], 2);    // gw x {full, low}
+  EXPECT_EQ(kinds["avae"], 2);  // avae x {full, low}
+  // unimodal: (attr, v) x 2 seeds; multimodal: (gw, avae) x 2 regimes x 2 modalities x 2 seeds
+  EXPECT_EQ(kinds["policy"], 4 + 16);
+  EXPECT_EQ(kinds["eval"], 20);
+  EXPECT_EQ(kinds["report"], 1);
+
+  auto m = by_key(stages);
+  const auto& p = m.at("policy/simple-shapes/gw/low/v/ppo/s1");
+  EXPECT_EQ(p.deps.at("model"), "gw/simple-shapes/gw/low");
+  EXPECT_EQ(p.deps.at("vae"), "vae/simple-shapes");
+  EXPECT_EQ(m.at("gw/simple-shapes/gw/low").deps.at("dataset"), "dataset/simple-shapes/low");
+  EXPECT_EQ(m.at("vae/simple-shapes").deps.at("dataset"), "dataset/simple-shapes/full");
+  EXPECT_EQ(m.at("gw/simple-shapes/gw/low").config.at("coefficients"), json({1.0, 0.1, 10.0, 10.0}));
+  EXPECT_DOUBLE_EQ(m.at("dataset/simple-shapes/low").config.at("paired_fraction").get<double>(), 0.01);
+  const auto& e = m.at("eval/simple-shapes/avae/full/attr/ppo/s0");
+  EXPECT_EQ(e.config.at("test_modalities"), json({"attr", "v"}));
+  EXPECT_EQ(e.deps.at("policy"), "policy/simple-shapes/avae/full/attr/ppo/s0");
+  EXPECT_EQ(e.deps.count("vae"), 0u);  // AVAE encodes raw images itself
+  EXPECT_EQ(m.at("eval/simple-shapes/v/all/v/ppo/s0").config.at("test_modalities"), json({"v"}));
+  EXPECT_EQ(m.at("report").deps.size(), 20u);
+
+  // Every stage comes after its inputs; keys and hashes are unique.
+  std::set<std::string> seen, hashes;
+  for (const auto& s : stages) {
+    for (const auto& [role, dep] : s.deps) EXPECT_TRUE(seen.count(dep)) << s.key << " before " << dep;
+    seen.insert(s.key);
+    hashes.insert(s.hash);
+  }
+  EXPECT_EQ(hashes.size(), stages.size());
+}
+
+TEST(Stages, HashesAreStableAndPropagate) {
+  const auto a = by_key(expand_stages(parse_config(small())));
+  const auto b = by_key(expand_stages(parse_config(small())));
+  for (const auto& [k, s] : a) EXPECT_EQ(s.hash, b.at(k).hash) << k;
+
+  auto changed = small();
+  changed["environments"]["simple-shapes"]["gw"] = {{"steps", 123}};
+  const auto c = by_key(expand_stages(parse_config(changed)));
+  EXPECT_EQ(a.at("vae/simple-shapes").hash, c.at("vae/simple-shapes").hash);
+  EXPECT_EQ(a.at("avae/simple-shapes/low").hash, c.at("avae/simple-shapes/low").hash);
+  EXPECT_NE(a.at("gw/simple-shapes/gw/low").hash, c.at("gw/simple-shapes/gw/low").hash);
+  EXPECT_NE(a.at("policy/simple-shapes/gw/low/v/ppo/s1").hash, c.at("policy/simple-shapes/gw/low/v/ppo/s1").hash);
+  EXPECT_NE(a.at("eval/simple-shapes/gw/low/v/ppo/s1").hash, c.at("eval/simple-shapes/gw/low/v/ppo/s1").hash);
+  EXPECT_EQ(a.at("policy/simple-shapes/avae/low/v/ppo/s1").hash, c.at("policy/simple-shapes/avae/low/v/ppo/s1").hash);
+  EXPECT_EQ(a.at("policy/simple-shapes/attr/all/attr/ppo/s0").hash,
+            c.at("policy/simple-shapes/attr/all/attr/ppo/s0").hash);
+  EXPECT_NE(a.at("report").hash, c.at("report").hash);
+
+  // The experiment's name is not part of any stage: renaming reuses everything.
+  auto renamed = small();
+  renamed["name"] = "other";
+  const auto r = by_key(expand_stages(parse_config(renamed)));
+  for (const auto& [k, s] : a) EXPECT_EQ(s.hash, r.at(k).hash) << k;
+}
+
+TEST(Stages, AttrOnlyNeedsNoVae) {
+  auto j = small();
+  j["representations"] = {"attr", "avae"};
+  const auto m = by_key(expand_stages(parse_config(j)));
+  EXPECT_EQ(m.count("vae/simple-shapes"), 0u);
+  EXPECT_EQ(m.count("gw/simple-shapes/gw/full"), 0u);
+  EXPECT_EQ(m.count("avae/simple-shapes/full"), 1u);
+}

@@ -1,0 +1,247 @@
+// The run store: schema migrations from an older version, experiments with stages,
+// stage runs, atomic completion, metrics batching, cache entries and error reporting.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "store/migrations.h"
+#include "store/run_store.h"
+#include "store/sha256.h"
+#include "store/sqlite.h"
+
+namespace fs = std::filesystem;
+using namespace gwrl::store;
+
+namespace {
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    path = fs::temp_directory_path() / ("gwrl_store_test_" + std::to_string(::getpid()) + "_" +
+                                        std::to_string(counter()++));
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() { fs::remove_all(path); }
+  static int& counter() {
+    static int c = 0;
+    return c;
+  }
+  std::string db() const { return (path / "gwrl.db").string(); }
+};
+
+StageRecord stage(const std::string& key, const std::string& hash) {
+  StageRecord s;
+  s.key = key;
+  s.kind = "dataset";
+  s.hash = hash;
+  s.config = "{}";
+  s.deps = "{}";
+  return s;
+}
+
+int64_t make_experiment(RunStore& store) {
+  ExperimentRecord e;
+  e.name = "t";
+  e.config = "{}";
+  e.config_hash = "h";
+  return store.create_experiment(e, {stage("a", "ha"), stage("b", "hb")});
+}
+
+}  // namespace
+
+TEST(Sha256, KnownVectors) {
+  EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(sha256_hex(std::string(1000000, 'a')),
+            "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+TEST(RunStore, CreatesLatestSchema) {
+  TempDir t;
+  RunStore store(t.db());
+  EXPECT_EQ(store.schema_version(), latest_schema_version());
+  EXPECT_GE(latest_schema_version(), 2);
+}
+
+TEST(RunStore, MigratesAnOlderSchemaKeepingRows) {
+  TempDir t;
+  {
+    Database db(t.db());
+    migrate(db, 1);
+    ASSERT_EQ(schema_version(db), 1);
+    db.exec("INSERT INTO experiments(name, config, config_hash, status, created_at) "
+            "VALUES('old', '{}', 'x', 'done', 1.0)");
+    db.exec("INSERT INTO stages(experiment_id, key, kind, hash, config, deps, status) "
+            "VALUES(1, 'dataset/a', 'dataset', 'h1', '{}', '{}', 'done')");
+  }
+  RunStore store(t.db());
+  EXPECT_EQ(store.schema_version(), latest_schema_version());
+  auto e = store.experiment(1);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->name, "old");
+  EXPECT_EQ(e->owner_pid, 0);  // the column added by step 2 got its default
+  auto stages = store.stages(1);
+  ASSERT_EQ(stages.size(), 1u);
+  EXPECT_EQ(stages[0].key, "dataset/a");
+  EXPECT_TRUE(store.stage_runs(stages[0].id).empty());  // the table added by step 2 exists
+}
+
+TEST(RunStore, RefusesANewerSchema) {
+  TempDir t;
+  {
+    Database db(t.db());
+    migrate(db);
+    db.exec("INSERT INTO schema_version(version, applied_at) VALUES(999, 0)");
+  }
+  try {
+    RunStore store(t.db());
+    FAIL() << "opened a database from the future";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("newer than this gwrl"), std::string::npos);
+  }
+}
+
+TEST(RunStore, CorruptFileIsAClearError) {
+  TempDir t;
+  {
+    std::ofstream out(t.db());
+    out << std::string(8192, 'x');
+  }
+  try {
+    RunStore store(t.db());
+    FAIL() << "opened garbage";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("damaged"), std::string::npos) << e.what();
+  }
+}
+
+TEST(RunStore, StageLifecycleAndAtomicCompletion) {
+  TempDir t;
+  RunStore store(t.db());
+  const int64_t id = make_experiment(store);
+  auto stages = store.stages(id);
+  ASSERT_EQ(stages.size(), 2u);
+  EXPECT_EQ(stages[0].status, "pending");
+
+  const int64_t run = store.start_stage(stages[0].id, 42);
+  EXPECT_EQ(store.stage(stages[0].id)->status, "running");
+  EXPECT_EQ(store.stage(stages[0].id)->attempts, 1);
+
+  RunStore::Completion c;
+  c.status = "done";
+  c.dir = "cache/dataset-ha";
+  c.artifacts = {{0, 0, "data.bin", "cache/dataset-ha/data.bin", 10, "abc"}};
+  ResultRow r;
+  r.env = "simple-shapes";
+  r.regime = "full";
+  r.model = "gw";
+  r.algorithm = "ppo";
+  r.train_modality = "attr";
+  r.test_modality = "v";
+  r.episodes = 5;
+  r.mean_return = -300;
+  r.random_return = -2000;
+  r.normalised_return = 1700;
+  c.results = {r};
+  c.cache_entry = CacheEntry{"ha", "dataset", "cache/dataset-ha", 0};
+  const uint64_t v = store.version();
+  store.finish_stage(stages[0].id, run, c);
+  EXPECT_GT(store.version(), v);
+
+  auto s = *store.stage(stages[0].id);
+  EXPECT_EQ(s.status, "done");
+  EXPECT_DOUBLE_EQ(s.progress, 1.0);
+  EXPECT_EQ(s.dir, "cache/dataset-ha");
+  ASSERT_EQ(store.artifacts(s.id).size(), 1u);
+  EXPECT_EQ(store.artifacts(s.id)[0].sha256, "abc");
+  ASSERT_EQ(store.results(id).size(), 1u);
+  EXPECT_EQ(store.results(id)[0].experiment_id, id);
+  EXPECT_DOUBLE_EQ(store.results(id)[0].normalised_return, 1700);
+  ASSERT_TRUE(store.cache_lookup("ha"));
+  EXPECT_EQ(store.cache_lookup("ha")->dir, "cache/dataset-ha");
+  EXPECT_FALSE(store.cache_lookup("hb"));
+  auto runs = store.stage_runs(s.id);
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_EQ(runs[0].outcome, "done");
+  EXPECT_EQ(runs[0].pid, 42);
+}
+
+TEST(RunStore, ResetPutsInterruptedStagesBackToPending) {
+  TempDir t;
+  RunStore store(t.db());
+  const int64_t id = make_experiment(store);
+  auto stages = store.stages(id);
+  store.start_stage(stages[0].id, 1);  // a process died while running it
+  EXPECT_EQ(store.reset_unfinished_stages(id, false), 1);
+  EXPECT_EQ(store.stage(stages[0].id)->status, "pending");
+  EXPECT_EQ(store.stage_runs(stages[0].id)[0].outcome, "interrupted");
+  EXPECT_EQ(store.stage(stages[1].id)->status, "pending");
+}
+
+TEST(RunStore, MetricsAreBufferedThenReadable) {
+  TempDir t;
+  RunStore store(t.db());
+  const int64_t id = make_experiment(store);
+  const int64_t sid = store.stages(id)[0].id;
+  auto sink = store.metrics_sink(sid);
+  for (int i = 0; i < 5000; ++i) sink(i, i % 2 ? "loss" : "return", double(i));
+  store.flush_metrics();
+  auto all = store.metrics(sid);
+  ASSERT_EQ(all.size(), 5000u);
+  EXPECT_EQ(all[10].step, 10);
+  EXPECT_EQ(all[10].name, "return");
+  auto newer = store.metrics(sid, all[4990].id);
+  EXPECT_EQ(newer.size(), 9u);
+  EXPECT_EQ(store.metric_names(sid), (std::vector<std::string>{"loss", "return"}));
+}
+
+TEST(RunStore, MetricsFlushOnTheirOwnWithinSeconds) {
+  TempDir t;
+  RunStore store(t.db());
+  const int64_t id = make_experiment(store);
+  const int64_t sid = store.stages(id)[0].id;
+  store.record_metric(sid, 1, "x", 1.0);
+  // A second connection sees the point only once the background flush committed it.
+  bool seen = false;
+  for (int i = 0; i < 100 && !seen; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    RunStore other(t.db());
+    seen = other.metrics(sid).size() == 1;
+  }
+  EXPECT_TRUE(seen);
+}
+
+TEST(RunStore, ConcurrentWritersStayConsistent) {
+  TempDir t;
+  RunStore store(t.db());
+  const int64_t id = make_experiment(store);
+  const int64_t sid = store.stages(id)[0].id;
+  std::vector<std::thread> threads;
+  for (int k = 0; k < 4; ++k)
+    threads.emplace_back([&, k] {
+      const std::string name(1, char('a' + k));
+      for (int i = 0; i < 200; ++i) {
+        store.record_metric(sid, i, name, i);
+        store.set_stage_progress(sid, i / 200.0);
+        store.stages(id);
+      }
+    });
+  for (auto& th : threads) th.join();
+  store.flush_metrics();
+  EXPECT_EQ(store.metrics(sid).size(), 800u);
+}
+
+TEST(RunStore, DeleteExperimentRemovesEverything) {
+  TempDir t;
+  RunStore store(t.db());
+  const int64_t id = make_experiment(store);
+  const int64_t sid = store.stages(id)[0].id;
+  store.record_metric(sid, 1, "x", 1);
+  store.delete_experiment(id);
+  EXPECT_FALSE(store.experiment(id));
+  EXPECT_TRUE(store.stages(id).empty());
+  EXPECT_TRUE(store.metrics(sid).empty());
+}
