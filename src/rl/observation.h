@@ -1,0 +1,54 @@
+// Representation adapters: turn a batch of environment observations into the feature
+// vectors a policy sees. `attr` is the normalised attribute vector itself; `v` the
+// beta-VAE posterior mean of the rendered image; `M_attr` / `M_v` (M in gw, gw_nocycle,
+// clip, avae) a multimodal model's encoding of the attributes or of the image (paper,
+// section "Policy training"). A policy trained on M_x can be evaluated on M_y unchanged.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "envs/env.h"
+
+namespace gwrl::rl {
+
+// What a representation name means.
+struct ReprSpec {
+  std::string name;      // "attr", "v", "gw_attr", ...
+  std::string model;     // "" for attr, "vae" for v, else gw | gw_nocycle | clip | avae
+  std::string modality;  // "attr" | "v"
+  bool needs_image() const { return modality == "v"; }
+  bool unimodal() const { return model.empty() || model == "vae"; }
+};
+ReprSpec parse_repr(const std::string& name);  // throws std::invalid_argument
+std::vector<std::string> repr_names();
+// Whether a policy trained on `trained` may be evaluated on `evaluated`: the same name,
+// or the two modalities of one multimodal model.
+bool same_representation_space(const ReprSpec& trained, const ReprSpec& evaluated);
+
+// Model checkpoints an encoder loads; the ones a representation does not use are ignored.
+struct ModelPaths {
+  std::string vae;   // the image beta-VAE (v, and M_v for gw, gw_nocycle, clip)
+  std::string model; // the multimodal model (gw*, clip, avae)
+};
+
+class ObservationEncoder {
+ public:
+  virtual ~ObservationEncoder() = default;
+  virtual const ReprSpec& spec() const = 0;
+  virtual int dim() const = 0;
+  bool needs_image() const { return spec().needs_image(); }
+  // Encodes n observations into out [n, dim()]; images must be rendered if needs_image().
+  virtual void encode(const envs::Observation* const* obs, int n, float* out) = 0;
+  // The model files used, recorded in policy checkpoints.
+  virtual ModelPaths model_paths() const { return {}; }
+};
+
+// Builds the encoder of `repr` for `env` (throws std::invalid_argument for an unknown
+// name, std::runtime_error for a model file that is missing or belongs to another env).
+std::unique_ptr<ObservationEncoder> make_observation_encoder(const std::string& repr,
+                                                             const envs::Env& env,
+                                                             const ModelPaths& models);
+
+}  // namespace gwrl::rl

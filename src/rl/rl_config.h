@@ -1,0 +1,69 @@
+// Hyper-parameters of the on-policy algorithms (PPO, A2C) and of the actor-critic policy,
+// with Stable-Baselines3 2.2 defaults (DESIGN.md section 7) and the authors' PPO preset.
+// JSON parsing refuses unknown or ill-typed fields and names the bad one.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+namespace gwrl::rl {
+
+enum class Algo { ppo, a2c };
+Algo parse_algo(const std::string& name);  // "ppo" | "a2c", throws std::invalid_argument
+std::string algo_name(Algo algo);
+
+// SB3 ActorCriticPolicy with net_arch dict(pi=[64,64], vf=[64,64]) and Tanh.
+struct PolicyConfig {
+  std::vector<int> pi_hidden{64, 64};
+  std::vector<int> vf_hidden{64, 64};
+  bool ortho_init = true;     // gains sqrt(2) hidden, 0.01 action head, 1 value head
+  float log_std_init = 0.0f;  // continuous actions only
+};
+
+struct AlgoConfig {
+  Algo algo = Algo::ppo;
+  // n_steps is per environment: one rollout holds n_steps * n_envs transitions. n_envs 1
+  // is SB3's single-environment (DummyVecEnv of one) setting the authors used.
+  int n_envs = 1;
+  int n_steps = 2048;
+  int batch_size = 64;  // PPO minibatch size (A2C uses the whole rollout)
+  int n_epochs = 10;    // PPO only
+  double learning_rate = 3e-4;
+  std::string lr_schedule = "constant";  // "constant" | "linear" (SB3 progress_remaining)
+  double gamma = 0.99;
+  double gae_lambda = 0.95;
+  double clip_range = 0.2;  // PPO only
+  bool normalize_advantage = true;
+  double ent_coef = 0.0;
+  double vf_coef = 0.5;
+  double max_grad_norm = 0.5;
+  double target_kl = 0.0;  // <= 0: no early stopping (SB3 target_kl=None)
+  // Optimiser: Adam for PPO, RMSprop for A2C (SB3 use_rms_prop=True), PyTorch semantics.
+  std::string optimizer = "adam";  // "adam" | "rmsprop"
+  double adam_beta1 = 0.9, adam_beta2 = 0.999, adam_eps = 1e-5;
+  double rms_alpha = 0.99, rms_eps = 1e-5;
+  // Episode statistics (rollout/ep_rew_mean, ep_len_mean) average the last this many.
+  int stats_window = 100;
+  PolicyConfig policy;
+
+  // Throws std::invalid_argument naming the first bad field.
+  void validate() const;
+};
+
+AlgoConfig ppo_defaults();   // SB3 PPO defaults
+AlgoConfig a2c_defaults();   // SB3 A2C defaults (n_steps 5, lr 7e-4, RMSprop, lambda 1)
+AlgoConfig authors_ppo();    // PPO with n_steps 4096, batch 128, gamma 0.9
+// "ppo" | "a2c" | "authors-ppo"
+AlgoConfig algo_preset(const std::string& name);
+std::vector<std::string> algo_preset_names();
+
+// Applies the fields present in `j` (an object) on top of `base`; unknown fields, wrong
+// types and invalid values throw std::invalid_argument("rl config: field 'x': ...").
+AlgoConfig algo_config_from_json(const nlohmann::json& j, AlgoConfig base);
+nlohmann::json algo_config_to_json(const AlgoConfig& config);
+// Applies one "key=value" override (value parsed as JSON, else as a string).
+void apply_override(AlgoConfig& config, const std::string& key_value);
+
+}  // namespace gwrl::rl
