@@ -24,14 +24,22 @@ using MutRowVec = Eigen::Map<Eigen::RowVectorXf>;
 
 // Eigen would split these small GEMMs over OpenMP threads (its heuristic fires from
 // 128x64x64 on), which costs more than it gains and oversubscribes the trainer's own
-// chunk threads; the guard keeps them on the calling thread (a thread-local setting).
+// chunk threads. The guard keeps them on the calling thread: OpenMP's thread count is a
+// per-thread setting; Eigen's own (nn::set_num_threads sets it) is process-wide, so while
+// it is lowered other threads' Eigen products also run serially (slower, never wrong).
 struct SerialEigen {
-  int previous = omp_get_max_threads();
+  int omp_previous = omp_get_max_threads();
+  int eigen_previous = 0;
   SerialEigen() {
-    if (previous != 1) omp_set_num_threads(1);
+    if (omp_previous != 1) omp_set_num_threads(1);
+    if (Eigen::nbThreads() != 1) {
+      eigen_previous = Eigen::nbThreads();
+      Eigen::setNbThreads(1);
+    }
   }
   ~SerialEigen() {
-    if (previous != 1) omp_set_num_threads(previous);
+    if (eigen_previous) Eigen::setNbThreads(eigen_previous);
+    if (omp_previous != 1) omp_set_num_threads(omp_previous);
   }
 };
 
@@ -158,31 +166,32 @@ void ActorCriticPolicy::predict_values(const float* obs, int n, PolicyWorkspace&
   std::copy(ws.value.data(), ws.value.data() + n, out);
 }
 
+float ActorCriticPolicy::select_action(PolicyWorkspace& ws, int i, bool deterministic, Rng& rng,
+                                       float* action) const {
+  const int k = head_dim();
+  const float* head = ws.head.data() + static_cast<size_t>(i) * k;
+  if (space_.discrete) {
+    if (ws.log_probs.rows() < ws.head.rows() || ws.log_probs.cols() != k)
+      ws.log_probs.resize(ws.head.rows(), k);
+    float* lp = ws.log_probs.data() + static_cast<size_t>(i) * k;
+    categorical_log_softmax(head, k, lp);
+    const int a = deterministic ? categorical_argmax(head, k) : categorical_sample(lp, k, rng);
+    action[0] = static_cast<float>(a);
+    return lp[a];
+  }
+  const float* ls = log_std();
+  if (deterministic) std::copy(head, head + k, action);
+  else gaussian_sample(head, ls, k, rng, action);
+  return gaussian_log_prob(head, ls, action, k);
+}
+
 void ActorCriticPolicy::act(const float* obs, int n, bool deterministic, Rng& rng,
                             PolicyWorkspace& ws, float* actions, float* values,
                             float* log_probs) const {
   forward(obs, n, ws);
-  const int k = head_dim();
-  if (space_.discrete) {
-    ensure_size(ws.log_probs, n, k);
-    for (int i = 0; i < n; ++i) {
-      const float* logits = ws.head.data() + static_cast<size_t>(i) * k;
-      float* lp = ws.log_probs.data() + static_cast<size_t>(i) * k;
-      categorical_log_softmax(logits, k, lp);
-      const int a = deterministic ? categorical_argmax(logits, k) : categorical_sample(lp, k, rng);
-      actions[i] = static_cast<float>(a);
-      log_probs[i] = lp[a];
-    }
-  } else {
-    const float* ls = log_std();
-    for (int i = 0; i < n; ++i) {
-      const float* mean = ws.head.data() + static_cast<size_t>(i) * k;
-      float* a = actions + static_cast<size_t>(i) * k;
-      if (deterministic) std::copy(mean, mean + k, a);
-      else gaussian_sample(mean, ls, k, rng, a);
-      log_probs[i] = gaussian_log_prob(mean, ls, a, k);
-    }
-  }
+  for (int i = 0; i < n; ++i)
+    log_probs[i] = select_action(ws, i, deterministic, rng,
+                                 actions + static_cast<size_t>(i) * action_dim());
   std::copy(ws.value.data(), ws.value.data() + n, values);
 }
 

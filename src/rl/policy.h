@@ -66,6 +66,10 @@ class ActorCriticPolicy {
   // log-probabilities; deterministic = argmax / mean. Actions are not clipped here.
   void act(const float* obs, int n, bool deterministic, Rng& rng, PolicyWorkspace& ws,
            float* actions, float* values, float* log_probs) const;
+  // After forward: the action of row i of the batch, drawn with `rng` (or argmax / mean);
+  // returns its log-probability.
+  float select_action(PolicyWorkspace& ws, int i, bool deterministic, Rng& rng,
+                      float* action) const;
   // SB3 evaluate_actions: forward, then ws.log_prob, ws.entropy, ws.value for `actions`.
   void evaluate_actions(const float* obs, const float* actions, int n, PolicyWorkspace& ws) const;
   // After evaluate_actions on the same batch: adds to grad [num_params] the gradient of

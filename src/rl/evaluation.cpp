@@ -1,0 +1,199 @@
+// Batched evaluation over many episodes, the random baseline, and the live-episode runner.
+#include "rl/evaluation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "envs/random_policy.h"
+
+namespace gwrl::rl {
+namespace {
+
+constexpr uint64_t kEvalActionStream = 0x61637473;
+
+Rng episode_action_rng(uint64_t seed, int episode) {
+  return Rng(mix_seed(mix_seed(seed, kEvalActionStream), static_cast<uint64_t>(episode)));
+}
+
+void finish(EvalResult& r, int terminated) {
+  const double n = static_cast<double>(r.returns.size());
+  double s = 0, l = 0;
+  for (size_t i = 0; i < r.returns.size(); ++i) {
+    s += r.returns[i];
+    l += r.lengths[i];
+  }
+  r.mean_return = s / n;
+  r.mean_length = l / n;
+  double v = 0;
+  for (double x : r.returns) v += (x - r.mean_return) * (x - r.mean_return);
+  r.std_return = std::sqrt(v / n);
+  r.terminated_fraction = terminated / n;
+}
+
+void check_options(const EvalOptions& o) {
+  if (o.episodes < 1) throw std::invalid_argument("evaluation: episodes must be >= 1");
+  if (o.parallel_episodes < 1)
+    throw std::invalid_argument("evaluation: parallel_episodes must be >= 1");
+}
+
+// Runs episodes in parallel slots; `choose` fills the actions of the active slots.
+template <typename Choose>
+EvalResult run_episodes(const envs::Env& prototype, const EvalOptions& options, bool render,
+                        Choose&& choose) {
+  check_options(options);
+  const envs::ActionSpace space = prototype.action_space();
+  const int ad = space.discrete ? 1 : space.n;
+  const int slots = std::min(options.episodes, options.parallel_episodes);
+  struct Slot {
+    std::unique_ptr<envs::Env> env;
+    envs::Observation obs;
+    Rng rng{0};
+    int episode = -1;
+    double ret = 0;
+    int length = 0;
+  };
+  std::vector<Slot> s(slots);
+  EvalResult result;
+  result.returns.assign(options.episodes, 0.0);
+  result.lengths.assign(options.episodes, 0);
+  int next = 0, terminated = 0;
+  auto start = [&](Slot& slot) {
+    if (next >= options.episodes) {
+      slot.episode = -1;
+      return;
+    }
+    slot.episode = next++;
+    slot.obs = slot.env->reset(eval_episode_seed(options.seed, slot.episode));
+    slot.rng = episode_action_rng(options.seed, slot.episode);
+    slot.ret = 0;
+    slot.length = 0;
+  };
+  for (auto& slot : s) {
+    slot.env = prototype.clone();
+    slot.env->set_render(render);
+    start(slot);
+  }
+  std::vector<Slot*> active;
+  std::vector<const envs::Observation*> obs;
+  std::vector<Rng*> rngs;
+  std::vector<float> actions, clipped(ad);
+  for (;;) {
+    active.clear();
+    for (auto& slot : s)
+      if (slot.episode >= 0) active.push_back(&slot);
+    if (active.empty()) break;
+    obs.clear();
+    rngs.clear();
+    for (Slot* slot : active) {
+      obs.push_back(&slot->obs);
+      rngs.push_back(&slot->rng);
+    }
+    actions.resize(active.size() * ad);
+    choose(obs, rngs, actions.data());
+    for (size_t i = 0; i < active.size(); ++i) {
+      Slot& slot = *active[i];
+      const float* a = actions.data() + i * ad;
+      if (!space.discrete) {
+        for (int k = 0; k < ad; ++k) clipped[k] = std::clamp(a[k], space.low, space.high);
+        a = clipped.data();
+      }
+      envs::StepResult r = slot.env->step(std::span<const float>(a, ad));
+      slot.ret += r.reward;
+      ++slot.length;
+      if (r.terminated || r.truncated) {
+        result.returns[slot.episode] = slot.ret;
+        result.lengths[slot.episode] = slot.length;
+        if (r.terminated) ++terminated;
+        start(slot);
+      } else {
+        slot.obs = std::move(r.obs);
+      }
+    }
+  }
+  finish(result, terminated);
+  return result;
+}
+
+}  // namespace
+
+uint64_t eval_episode_seed(uint64_t seed, int episode) { return envs::episode_seed(seed, episode); }
+
+EvalResult evaluate_policy(const ActorCriticPolicy& policy, const envs::Env& prototype,
+                           ObservationEncoder& encoder, const EvalOptions& options) {
+  if (encoder.dim() != policy.obs_dim())
+    throw std::invalid_argument("evaluation: observation '" + encoder.spec().name + "' has " +
+                                std::to_string(encoder.dim()) + " features, the policy expects " +
+                                std::to_string(policy.obs_dim()));
+  PolicyWorkspace ws;
+  AlignedFloats features;
+  const int ad = policy.action_dim();
+  return run_episodes(prototype, options, encoder.needs_image(),
+                      [&](const std::vector<const envs::Observation*>& obs,
+                          const std::vector<Rng*>& rngs, float* actions) {
+                        const int n = static_cast<int>(obs.size());
+                        features.resize(static_cast<size_t>(n) * encoder.dim());
+                        encoder.encode(obs.data(), n, features.data());
+                        policy.forward(features.data(), n, ws);
+                        for (int i = 0; i < n; ++i)
+                          policy.select_action(ws, i, options.deterministic, *rngs[i],
+                                               actions + static_cast<size_t>(i) * ad);
+                      });
+}
+
+EvalResult random_policy_return(const envs::Env& prototype, const EvalOptions& options) {
+  const envs::ActionSpace space = prototype.action_space();
+  const int ad = space.discrete ? 1 : space.n;
+  return run_episodes(prototype, options, false,
+                      [&](const std::vector<const envs::Observation*>& obs,
+                          const std::vector<Rng*>& rngs, float* actions) {
+                        for (size_t i = 0; i < obs.size(); ++i)
+                          envs::sample_uniform_action(space, *rngs[i], actions + i * ad);
+                      });
+}
+
+LiveEpisode::LiveEpisode(const ActorCriticPolicy& policy, const envs::Env& prototype,
+                         ObservationEncoder& encoder, uint64_t seed, bool deterministic)
+    : policy_(policy),
+      encoder_(encoder),
+      env_(prototype.clone()),
+      rng_(episode_action_rng(seed, 0)),
+      deterministic_(deterministic) {
+  if (encoder.dim() != policy.obs_dim())
+    throw std::invalid_argument("live episode: observation has " + std::to_string(encoder.dim()) +
+                                " features, the policy expects " + std::to_string(policy.obs_dim()));
+  env_->set_render(true);
+  obs_ = env_->reset(eval_episode_seed(seed, 0));
+  capture(obs_);
+}
+
+void LiveEpisode::capture(const envs::Observation& obs) {
+  frame_.image = obs.image.empty() ? env_->observe().image : obs.image;
+  frame_.attr = obs.attr;
+  frame_.state = env_->state();
+}
+
+const EpisodeFrame& LiveEpisode::step() {
+  if (done()) throw std::logic_error("live episode: the episode is over");
+  const envs::Observation* p = &obs_;
+  features_.resize(encoder_.dim());
+  encoder_.encode(&p, 1, features_.data());
+  policy_.forward(features_.data(), 1, ws_);
+  std::vector<float> action(policy_.action_dim());
+  policy_.select_action(ws_, 0, deterministic_, rng_, action.data());
+  const envs::ActionSpace& space = policy_.action_space();
+  if (!space.discrete)
+    for (auto& a : action) a = std::clamp(a, space.low, space.high);
+  envs::StepResult r = env_->step(action);
+  frame_.step += 1;
+  frame_.action = action;
+  frame_.reward = r.reward;
+  frame_.episode_return += r.reward;
+  frame_.terminated = r.terminated;
+  frame_.truncated = r.truncated;
+  obs_ = std::move(r.obs);
+  capture(obs_);
+  return frame_;
+}
+
+}  // namespace gwrl::rl

@@ -1,0 +1,78 @@
+// Policy evaluation as in the paper: N episodes (1000 by the authors), stochastic actions
+// by default, each episode's reset seed and action draws fixed by (seed, episode index),
+// so a trained policy and the uniformly random baseline see the same episodes.
+// Normalised return = mean return - mean return of the random policy. Also a frame-by-
+// frame runner of one live episode for the dashboard.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "envs/env.h"
+#include "rl/observation.h"
+#include "rl/policy.h"
+
+namespace gwrl::rl {
+
+struct EvalOptions {
+  int episodes = 1000;
+  uint64_t seed = 0;
+  bool deterministic = false;  // argmax / mean actions instead of sampling
+  int parallel_episodes = 64;  // episodes stepped together (batched encoding); no effect on results
+};
+
+struct EvalResult {
+  std::vector<double> returns;  // per episode, in episode order
+  std::vector<int> lengths;
+  double mean_return = 0, std_return = 0, mean_length = 0;
+  double terminated_fraction = 0;  // episodes that ended by termination (success / crash)
+};
+
+// The reset seed of evaluation episode i (envs::episode_seed, as envs::random_policy_return).
+uint64_t eval_episode_seed(uint64_t seed, int episode);
+
+// Runs the policy on options.episodes episodes of prototype's environment, observing it
+// through `encoder` (which must produce policy.obs_dim() features).
+EvalResult evaluate_policy(const ActorCriticPolicy& policy, const envs::Env& prototype,
+                           ObservationEncoder& encoder, const EvalOptions& options);
+// The same episodes with uniformly random actions (Discrete: uniform index; Box: uniform
+// in the box, as gym's Space.sample()).
+EvalResult random_policy_return(const envs::Env& prototype, const EvalOptions& options);
+
+// One frame of a live episode.
+struct EpisodeFrame {
+  int step = 0;                 // 0 = just after reset
+  std::vector<uint8_t> image;   // [H, W, 3] RGB
+  std::vector<float> attr;      // the normalised attributes
+  std::vector<float> state;     // the raw state (env.state_names())
+  std::vector<float> action;    // the action that led here (empty at step 0)
+  float reward = 0;             // its reward
+  double episode_return = 0;    // the sum so far
+  bool terminated = false, truncated = false;
+};
+
+// Steps one episode of a policy frame by frame (for the dashboard's live view).
+class LiveEpisode {
+ public:
+  LiveEpisode(const ActorCriticPolicy& policy, const envs::Env& prototype,
+              ObservationEncoder& encoder, uint64_t seed, bool deterministic);
+  const EpisodeFrame& frame() const { return frame_; }
+  bool done() const { return frame_.terminated || frame_.truncated; }
+  // Advances one step (throws std::logic_error once done) and returns the new frame.
+  const EpisodeFrame& step();
+
+ private:
+  void capture(const envs::Observation& obs);
+
+  const ActorCriticPolicy& policy_;
+  ObservationEncoder& encoder_;
+  std::unique_ptr<envs::Env> env_;
+  Rng rng_;
+  bool deterministic_;
+  envs::Observation obs_;
+  PolicyWorkspace ws_;
+  AlignedFloats features_;
+  EpisodeFrame frame_;
+};
+
+}  // namespace gwrl::rl
