@@ -11,6 +11,7 @@
 
 #include "cli/command.h"
 #include "envs/env.h"
+#include "nn/threads.h"
 #include "rl/observation.h"
 #include "rl/on_policy.h"
 #include "util/args.h"
@@ -53,13 +54,16 @@ int run_bench_rl(const std::vector<std::string>& args) {
       .option("env", "simple-shapes", "environment")
       .option("steps", "40960", "steps per end-to-end measurement (10 rollouts of 4096)")
       .option("image-steps", "8192", "steps for observations that need images")
-      .option("threads", "2", "threads")
+      .option("threads", "2", "threads of the observation encoders (nn kernels)")
+      .option("grad-threads", "1", "threads of the minibatch gradients")
       .option("n-envs", "1", "environment copies (n_steps is scaled to keep 4096 per rollout)")
       .option("vae", "", "image VAE checkpoint (default: a fresh one)")
       .option("model", "", "multimodal model checkpoint (default: a fresh one)")
       .flag("json", "print one JSON object");
   if (!p.parse(args)) return 0;
   const int threads = static_cast<int>(p.get_int("threads"));
+  const int grad_threads = static_cast<int>(p.get_int("grad-threads"));
+  nn::set_num_threads(threads);
   const int n_envs = static_cast<int>(p.get_int("n-envs"));
   if (n_envs < 1 || 4096 % n_envs != 0) throw UsageError("gwrl bench rl: --n-envs must divide 4096");
   rl::AlgoConfig cfg = rl::authors_ppo();
@@ -67,14 +71,15 @@ int run_bench_rl(const std::vector<std::string>& args) {
   cfg.n_steps = 4096 / n_envs;
   const auto env = envs::make_env(p.get("env"));
   nlohmann::json out{{"env", env->name()}, {"algo", "ppo (authors' settings)"},
-                     {"threads", threads}, {"n_envs", n_envs}};
+                     {"threads", threads}, {"grad_threads", grad_threads},
+                     {"n_envs", n_envs}};
   std::stringstream ss(p.get("obs"));
   std::string repr;
   while (std::getline(ss, repr, ',')) {
     if (repr.empty()) continue;
     auto enc = rl::make_observation_encoder(repr, *env, {p.get("vae"), p.get("model")});
     const int64_t steps = enc->needs_image() ? p.get_int("image-steps") : p.get_int("steps");
-    const Figures f = measure(*env, *enc, cfg, steps, threads);
+    const Figures f = measure(*env, *enc, cfg, steps, grad_threads);
     out[repr + "_steps_per_s"] = f.end_to_end;
     out[repr + "_rollout_steps_per_s"] = f.rollout;
     if (!p.get_flag("json"))

@@ -11,6 +11,7 @@
 
 #include "cli/command.h"
 #include "envs/env.h"
+#include "nn/threads.h"
 #include "rl/observation.h"
 #include "rl/train.h"
 #include "util/args.h"
@@ -57,7 +58,9 @@ int run_train_policy(const std::vector<std::string>& args) {
       .option("n-envs", "", "parallel environment copies (n_steps is per copy)")
       .option("steps", "200000", "environment steps (rounded up to whole rollouts)")
       .option("seed", "0", "seed of the policy init, actions and episodes")
-      .option("threads", "2", "threads for the gradient (results do not depend on it)")
+      .option("threads", "2", "threads for the observation encoders (nn kernels)")
+      .option("grad-threads", "1", "threads for PPO/A2C minibatch gradients (results do not "
+                                   "depend on it; 1 is fastest on a busy machine)")
       .option("out", "policy.ckpt", "policy checkpoint to write")
       .option("checkpoint-every", "0", "also checkpoint every N steps (0: only at the end)")
       .option("vae", "", "image VAE checkpoint (v and *_v observations)")
@@ -79,7 +82,8 @@ int run_train_policy(const std::vector<std::string>& args) {
   rl::TrainOptions o;
   o.seed = static_cast<uint64_t>(p.get_int("seed"));
   o.total_steps = p.get_int("steps");
-  o.threads = static_cast<int>(p.get_int("threads"));
+  nn::set_num_threads(static_cast<int>(p.get_int("threads")));
+  o.threads = static_cast<int>(p.get_int("grad-threads"));
   o.checkpoint_path = p.get("out");
   o.checkpoint_every = p.get_int("checkpoint-every");
   o.resume = p.get_flag("resume");

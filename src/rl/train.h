@@ -23,7 +23,10 @@ namespace gwrl::rl {
 struct TrainOptions {
   uint64_t seed = 0;
   int64_t total_steps = 200000;  // environment steps (rounded up to whole rollouts)
-  int threads = 1;               // gradient chunks in parallel; results do not depend on it
+  // Minibatch gradient threads (two row chunks); results do not depend on it. On a busy
+  // 2-core machine the per-minibatch synchronisation costs more than it saves: keep 1.
+  // Observation encoders use nn::set_num_threads.
+  int threads = 1;
   MetricsSink metrics;           // SB3-named metrics (rollout/ep_rew_mean, train/approx_kl...)
   std::string checkpoint_path;   // empty: none written
   int64_t checkpoint_every = 0;  // steps between checkpoints; 0: only at the end

@@ -1,0 +1,182 @@
+// RL config parsing, bootstrap intervals, evaluation and random baseline, policy
+// checkpoints, and resuming train_policy from its checkpoint file.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "envs/random_policy.h"
+#include "rl/bootstrap.h"
+#include "rl/evaluation.h"
+#include "rl/policy_checkpoint.h"
+#include "rl/rl_config.h"
+#include "rl/toy_env.h"
+#include "rl/train.h"
+
+namespace gwrl::rl {
+namespace {
+
+using testing::SignEnv;
+
+std::string error_of(const nlohmann::json& j) {
+  try {
+    algo_config_from_json(j, ppo_defaults());
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(RlConfig, PresetsMatchSb3AndTheAuthors) {
+  const AlgoConfig ppo = ppo_defaults(), a2c = a2c_defaults(), au = authors_ppo();
+  EXPECT_EQ(ppo.n_steps, 2048);
+  EXPECT_EQ(ppo.batch_size, 64);
+  EXPECT_EQ(ppo.n_epochs, 10);
+  EXPECT_DOUBLE_EQ(ppo.learning_rate, 3e-4);
+  EXPECT_DOUBLE_EQ(ppo.gae_lambda, 0.95);
+  EXPECT_DOUBLE_EQ(ppo.adam_eps, 1e-5);
+  EXPECT_EQ(a2c.n_steps, 5);
+  EXPECT_DOUBLE_EQ(a2c.learning_rate, 7e-4);
+  EXPECT_DOUBLE_EQ(a2c.gae_lambda, 1.0);
+  EXPECT_EQ(a2c.optimizer, "rmsprop");
+  EXPECT_FALSE(a2c.normalize_advantage);
+  EXPECT_EQ(au.n_steps, 4096);
+  EXPECT_EQ(au.batch_size, 128);
+  EXPECT_DOUBLE_EQ(au.gamma, 0.9);
+}
+
+TEST(RlConfig, JsonRoundTripAndErrorsNameTheField) {
+  AlgoConfig c = authors_ppo();
+  c.ent_coef = 0.01;
+  c.policy.pi_hidden = {32};
+  const AlgoConfig back = algo_config_from_json(algo_config_to_json(c), AlgoConfig{});
+  EXPECT_EQ(algo_config_to_json(back), algo_config_to_json(c));
+  EXPECT_NE(error_of({{"gama", 0.9}}).find("'gama'"), std::string::npos);
+  EXPECT_NE(error_of({{"gamma", "high"}}).find("'gamma'"), std::string::npos);
+  EXPECT_NE(error_of({{"gamma", 1.5}}).find("'gamma'"), std::string::npos);
+  EXPECT_NE(error_of({{"n_steps", 2.5}}).find("'n_steps'"), std::string::npos);
+  EXPECT_NE(error_of({{"optimizer", "sgd"}}).find("'optimizer'"), std::string::npos);
+  EXPECT_NE(error_of({{"algo", "dqn"}}).find("'algo'"), std::string::npos);
+  AlgoConfig o = ppo_defaults();
+  apply_override(o, "gamma=0.5");
+  apply_override(o, "lr_schedule=linear");
+  EXPECT_DOUBLE_EQ(o.gamma, 0.5);
+  EXPECT_EQ(o.lr_schedule, "linear");
+  EXPECT_THROW(apply_override(o, "gamma"), std::invalid_argument);
+}
+
+TEST(Bootstrap, IntervalContainsTheMeanAndShrinksWithAgreement) {
+  Rng rng(1);
+  const ConfidenceInterval wide = bootstrap_ci({1, 5, 9, 2, 8}, 10000, 0.95, rng);
+  EXPECT_NEAR(wide.mean, 5.0, 1e-12);
+  EXPECT_LT(wide.low, 5.0);
+  EXPECT_GT(wide.high, 5.0);
+  EXPECT_GE(wide.low, 1.0);
+  EXPECT_LE(wide.high, 9.0);
+  const ConfidenceInterval tight = bootstrap_ci({4.9, 5.0, 5.1, 5.0, 5.0}, 10000, 0.95, rng);
+  EXPECT_LT(tight.high - tight.low, 0.25);
+  const ConfidenceInterval one = bootstrap_ci({3.0}, 100, 0.95, rng);
+  EXPECT_EQ(one.low, 3.0);
+  EXPECT_EQ(one.high, 3.0);
+  EXPECT_THROW(bootstrap_ci({}, 100, 0.95, rng), std::invalid_argument);
+  // Same seed, same interval.
+  Rng a(7), b(7);
+  EXPECT_EQ(bootstrap_ci({1, 2, 3}, 500, 0.9, a).low, bootstrap_ci({1, 2, 3}, 500, 0.9, b).low);
+}
+
+TEST(Evaluation, RandomBaselineAndPolicyOnTheSameEpisodes) {
+  SignEnv env(true, 10);
+  EvalOptions o;
+  o.episodes = 400;
+  o.seed = 3;
+  const EvalResult r = random_policy_return(env, o);
+  EXPECT_NEAR(r.mean_return, 5.0, 0.4);  // half the actions are right
+  EXPECT_EQ(r.mean_length, 10.0);
+  // The envs library's baseline runs the same episodes (other action draws).
+  EXPECT_NEAR(envs::random_policy_return(env, 400, 3).mean_return, r.mean_return, 0.5);
+  // Batching does not change results.
+  EvalOptions o1 = o;
+  o1.parallel_episodes = 1;
+  EXPECT_EQ(random_policy_return(env, o1).returns, r.returns);
+
+  Rng rng(0);
+  ActorCriticPolicy p(2, env.action_space(), PolicyConfig{}, rng);
+  auto enc = make_observation_encoder("attr", env, {});
+  EvalOptions d = o;
+  d.deterministic = true;
+  const EvalResult a = evaluate_policy(p, env, *enc, d);
+  d.parallel_episodes = 7;
+  EXPECT_EQ(evaluate_policy(p, env, *enc, d).returns, a.returns);
+  EXPECT_EQ(a.returns.size(), 400u);
+}
+
+TEST(LiveEpisode, StepsFrameByFrameUntilTheTimeLimit) {
+  SignEnv env(true, 4);
+  Rng rng(0);
+  ActorCriticPolicy p(2, env.action_space(), PolicyConfig{}, rng);
+  auto enc = make_observation_encoder("attr", env, {});
+  LiveEpisode live(p, env, *enc, 5, false);
+  EXPECT_EQ(live.frame().step, 0);
+  EXPECT_FALSE(live.frame().image.empty());
+  double sum = 0;
+  while (!live.done()) {
+    const EpisodeFrame& f = live.step();
+    sum += f.reward;
+    EXPECT_EQ(f.action.size(), 1u);
+    EXPECT_NEAR(f.episode_return, sum, 1e-9);
+  }
+  EXPECT_EQ(live.frame().step, 4);
+  EXPECT_TRUE(live.frame().truncated);
+  EXPECT_THROW(live.step(), std::logic_error);
+}
+
+TEST(PolicyCheckpoint, RoundTripAndResumeThroughTheFile) {
+  const std::string dir = ::testing::TempDir() + "/gwrl_rl_ckpt";
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/p.ckpt";
+  std::filesystem::remove(path);
+  SignEnv env(false, 7);
+  auto enc = make_observation_encoder("attr", env, {});
+  AlgoConfig cfg = ppo_defaults();
+  cfg.n_steps = 64;
+  cfg.n_envs = 2;
+  cfg.batch_size = 32;
+  cfg.n_epochs = 2;
+  TrainOptions full;
+  full.seed = 4;
+  full.total_steps = 4 * 128;
+  const TrainResult uninterrupted = train_policy(env, *enc, cfg, full);
+
+  TrainOptions first = full;
+  first.total_steps = 2 * 128;
+  first.checkpoint_path = path;
+  train_policy(env, *enc, cfg, first);
+  const PolicyCheckpoint saved = load_policy_checkpoint(path);
+  EXPECT_EQ(saved.env, "sign");
+  EXPECT_EQ(saved.repr, "attr");
+  EXPECT_EQ(saved.num_timesteps, 256);
+  ASSERT_TRUE(saved.trainer.has_value());
+  EXPECT_EQ(saved.trainer->slots.size(), 2u);
+
+  TrainOptions again = full;
+  again.checkpoint_path = path;
+  again.resume = true;
+  const TrainResult resumed = train_policy(env, *enc, cfg, again);
+  EXPECT_TRUE(resumed.resumed);
+  EXPECT_EQ(resumed.checkpoint.policy->params(), uninterrupted.checkpoint.policy->params());
+
+  // Another seed or config may not resume this file.
+  TrainOptions other = again;
+  other.seed = 5;
+  EXPECT_THROW(train_policy(env, *enc, cfg, other), std::invalid_argument);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(PolicyCheckpoint, RejectsOtherFiles) {
+  EXPECT_THROW(load_policy_checkpoint("/nonexistent/p.ckpt"), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace gwrl::rl
