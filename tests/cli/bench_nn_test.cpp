@@ -1,0 +1,61 @@
+// Runs `gwrl bench nn` on tiny settings: the JSON it prints has the documented keys with
+// sane values (no timing thresholds here; those are for docs/benchmarks.md), and bad flags
+// exit with code 2.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace {
+
+struct Result {
+  int code;
+  std::string out;
+};
+
+Result run(const std::string& args, bool with_stderr = true) {
+  const std::string cmd = std::string(GWRL_BINARY) + " " + args + (with_stderr ? " 2>&1" : "");
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
+  const int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+TEST(BenchNn, ListsTheCases) {
+  auto r = run("bench nn --list");
+  EXPECT_EQ(r.code, 0);
+  for (const char* name : {"gemm", "vae_ss_w64", "vae_ss_w256", "vae_ss_w1024"})
+    EXPECT_NE(r.out.find(name), std::string::npos) << name;
+}
+
+TEST(BenchNn, TinyRunPrintsTheJsonKeys) {
+  auto r = run("bench nn --json --only gemm,vae_ss_w64 --batch 4 --threads 1 --min-seconds 0 "
+               "--max-steps 1",
+               false);
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j.at("threads").get<int>(), 1);
+  EXPECT_EQ(j.at("batch").get<int>(), 4);
+  EXPECT_GT(j.at("gemm_gflops").get<double>(), 0.0);
+  EXPECT_GT(j.at("vae_ss_w64_train_samples_per_s").get<double>(), 0.0);
+  EXPECT_GT(j.at("vae_ss_w64_train_gflops").get<double>(), 0.0);
+  EXPECT_GT(j.at("vae_ss_w64_peak_rss_mib").get<double>(), 1.0);
+  // 6 x multiply-adds of the width-64 stack, batch 4 (see bench_nn.cpp forward_macs).
+  EXPECT_NEAR(j.at("vae_ss_w64_train_gflop_per_step").get<double>(), 6.0 * 5527552 * 4 / 1e9,
+              1e-9);
+  EXPECT_FALSE(j.contains("vae_ss_w256_train_samples_per_s"));
+}
+
+TEST(BenchNn, BadFlagsExit2) {
+  EXPECT_EQ(run("bench nn --only nosuchcase").code, 2);
+  EXPECT_EQ(run("bench nn --batch 1").code, 2);
+  EXPECT_EQ(run("bench nn --frobnicate").code, 2);
+}
+
+}  // namespace
