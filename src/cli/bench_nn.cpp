@@ -6,6 +6,7 @@
 #include "cli/bench_nn.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -201,12 +202,22 @@ void bench_vae_train(int64_t width, const BenchSettings& settings, nlohmann::jso
   nn::Adam adam(vae.parameters(), options);
   const Var x(Tensor::uniform({settings.batch, 3, 32, 32}, 0.0f, 1.0f, rng));
   float last_loss = 0.0f;
+  using clock = std::chrono::steady_clock;
+  auto seconds = [](clock::time_point a, clock::time_point b) {
+    return std::chrono::duration<double>(b - a).count();
+  };
+  std::vector<std::array<double, 3>> phases;  // forward, backward, optimiser per call
   const Timing t = time_repeated(settings, [&] {
+    const auto t0 = clock::now();
     adam.zero_grad();
     Var loss = vae.loss(x, rng);
+    const auto t1 = clock::now();
     loss.backward();
+    const auto t2 = clock::now();
     adam.step();
+    const auto t3 = clock::now();
     last_loss = loss.item();
+    phases.push_back({seconds(t0, t1), seconds(t1, t2), seconds(t2, t3)});
   });
   if (!std::isfinite(last_loss))
     throw std::runtime_error("bench vae w" + std::to_string(width) + ": loss is not finite");
@@ -217,6 +228,13 @@ void bench_vae_train(int64_t width, const BenchSettings& settings, nlohmann::jso
   out[key + "median_s"] = t.median_s;
   out[key + "steps_timed"] = t.repetitions;
   out[key + "gflop_per_step"] = flops / 1e9;
+  // Mean split of a timed step (the first call was the warm-up).
+  std::array<double, 3> mean_phase{};
+  for (size_t i = 1; i < phases.size(); ++i)
+    for (int k = 0; k < 3; ++k) mean_phase[k] += phases[i][k] / double(phases.size() - 1);
+  out[key + "forward_s"] = mean_phase[0];
+  out[key + "backward_s"] = mean_phase[1];
+  out[key + "optimizer_s"] = mean_phase[2];
   out["vae_ss_w" + std::to_string(width) + "_peak_rss_mib"] = peak_rss_mib();
   if (!reset) out["peak_rss_reset_failed"] = true;  // peaks then include earlier cases
 }
