@@ -56,7 +56,7 @@ namespace gwrl::nn::detail {
 template <class F>
 Tensor broadcast_apply(const Tensor& a, const Tensor& b, const char* op, F f) {
   if (a.shape() == b.shape()) {
-    Tensor out(a.shape());
+    Tensor out = Tensor::uninitialized(a.shape());
     const float* pa = a.data();
     const float* pb = b.data();
     float* po = out.data();
@@ -65,7 +65,7 @@ Tensor broadcast_apply(const Tensor& a, const Tensor& b, const char* op, F f) {
     });
     return out;
   }
-  Tensor out(broadcast_shape(a.shape(), b.shape(), op));
+  Tensor out = Tensor::uninitialized(broadcast_shape(a.shape(), b.shape(), op));
   const BroadcastPlan plan = make_plan(out.shape(), a.shape(), b.shape());
   const float* pa = a.data();
   const float* pb = b.data();

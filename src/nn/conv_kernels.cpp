@@ -6,6 +6,7 @@
 #include "nn/conv_kernels.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -27,12 +28,13 @@ struct Geom {
   int64_t image() const { return c * h * w; }
 };
 
-// Up to this many floats in the column buffer per chunk (64 MiB): large GEMMs, bounded memory.
-constexpr int64_t kMaxColFloats = int64_t{16} << 20;
+// Up to this many floats in the column buffer per chunk (64 MiB by default): large GEMMs,
+// bounded memory.
+std::atomic<int64_t> g_max_col_floats{int64_t{16} << 20};
 
 int64_t chunk_size(const Geom& g, int64_t n) {
   const int64_t per = std::max<int64_t>(1, g.ck() * g.grid());
-  return std::clamp<int64_t>(kMaxColFloats / per, 1, std::max<int64_t>(1, n));
+  return std::clamp<int64_t>(g_max_col_floats.load() / per, 1, std::max<int64_t>(1, n));
 }
 
 // Valid grid columns [lo, hi) for kernel column kj: 0 <= ow*s - p + kj < w.
@@ -182,7 +184,87 @@ Geom conv_transpose_geom(const Tensor& x, const Tensor& w, int stride, int paddi
   return g;
 }
 
+
+// ---- direct loops for convolutions with few output channels (the decoder's final RGB
+// conv): there im2col's column matrix is ~C*k*k times the output while the GEMM is a
+// skinny, memory-bound product, so plain loops over image rows are much faster (measured
+// 0.87 s -> 0.07 s for the forward of [128, 64, 33, 33] -> [128, 3, 32, 32] on one core).
+
+std::atomic<int64_t> g_direct_max_out{8};
+
+bool use_direct(int64_t out_channels) { return out_channels <= g_direct_max_out.load(); }
+
+void direct_forward(const Tensor& x, const Tensor& w, const Geom& g, float* y) {
+  const int64_t N = x.dim(0), O = w.dim(0), P = g.grid(), kk = g.kh * g.kw;
+  parallel_chunks(N * O, 1, [&](int64_t qb, int64_t qe) {
+    for (int64_t q = qb; q < qe; ++q) {
+      const int64_t n = q / O, o = q % O;
+      float* yp = y + q * P;
+      std::fill(yp, yp + P, 0.0f);
+      for (int64_t c = 0; c < g.c; ++c) {
+        const float* xp = x.data() + (n * g.c + c) * g.h * g.w;
+        const float* wp = w.data() + (o * g.c + c) * kk;
+        for (int64_t ki = 0; ki < g.kh; ++ki)
+          for (int64_t kj = 0; kj < g.kw; ++kj) {
+            const float wv = wp[ki * g.kw + kj];
+            int64_t lo, hi;
+            valid_range(g.w, g.s, g.p, kj, g.wo, lo, hi);
+            for (int64_t oh = 0; oh < g.ho; ++oh) {
+              const int64_t ih = oh * g.s - g.p + ki;
+              if (ih < 0 || ih >= g.h) continue;
+              const float* src = xp + ih * g.w - g.p + kj;
+              float* dst = yp + oh * g.wo;
+              if (g.s == 1)
+                for (int64_t ow = lo; ow < hi; ++ow) dst[ow] += wv * src[ow];
+              else
+                for (int64_t ow = lo; ow < hi; ++ow) dst[ow] += wv * src[ow * g.s];
+            }
+          }
+      }
+    }
+  });
+}
+
+void direct_backward_input(const Tensor& w, const Tensor& gy, const Geom& g, int64_t N, float* gx) {
+  const int64_t O = w.dim(0), P = g.grid(), kk = g.kh * g.kw;
+  parallel_chunks(N * g.c, 1, [&](int64_t qb, int64_t qe) {
+    for (int64_t q = qb; q < qe; ++q) {
+      const int64_t n = q / g.c, c = q % g.c;
+      float* gxp = gx + q * g.h * g.w;
+      for (int64_t o = 0; o < O; ++o) {
+        const float* gyp = gy.data() + (n * O + o) * P;
+        const float* wp = w.data() + (o * g.c + c) * kk;
+        for (int64_t ki = 0; ki < g.kh; ++ki)
+          for (int64_t kj = 0; kj < g.kw; ++kj) {
+            const float wv = wp[ki * g.kw + kj];
+            int64_t lo, hi;
+            valid_range(g.w, g.s, g.p, kj, g.wo, lo, hi);
+            for (int64_t oh = 0; oh < g.ho; ++oh) {
+              const int64_t ih = oh * g.s - g.p + ki;
+              if (ih < 0 || ih >= g.h) continue;
+              const float* src = gyp + oh * g.wo;
+              float* dst = gxp + ih * g.w - g.p + kj;
+              if (g.s == 1)
+                for (int64_t ow = lo; ow < hi; ++ow) dst[ow] += wv * src[ow];
+              else
+                for (int64_t ow = lo; ow < hi; ++ow) dst[ow * g.s] += wv * src[ow];
+            }
+          }
+      }
+    }
+  });
+}
+
 }  // namespace
+
+void set_conv_direct_threshold(int64_t max_out_channels) { g_direct_max_out = max_out_channels; }
+int64_t conv_direct_threshold() { return g_direct_max_out.load(); }
+
+namespace {
+}  // namespace
+
+void set_conv_workspace_limit(int64_t floats) { g_max_col_floats = std::max<int64_t>(1, floats); }
+int64_t conv_workspace_limit() { return g_max_col_floats.load(); }
 
 int64_t conv_output_size(int64_t in, int64_t k, int stride, int padding) {
   return (in + 2 * padding - k) / stride + 1;
@@ -196,7 +278,12 @@ Tensor conv2d_forward(const Tensor& x, const Tensor& w, const Tensor* b, int str
   const Geom g = conv_geom(x, w, stride, padding);
   check_conv_args("conv2d", x, w, b, w.dim(0), stride, padding);
   const int64_t N = x.dim(0), O = w.dim(0), P = g.grid(), nb = chunk_size(g, N);
-  Tensor y(Shape{N, O, g.ho, g.wo});
+  Tensor y = Tensor::uninitialized(Shape{N, O, g.ho, g.wo});
+  if (use_direct(O)) {
+    direct_forward(x, w, g, y.data());
+    if (b) add_channel_bias(y, *b);
+    return y;
+  }
   Storage cols(static_cast<size_t>(g.ck() * nb * P)), out(static_cast<size_t>(O * nb * P));
   const ConstMap wm(w.data(), O, g.ck());
   for (int64_t n0 = 0; n0 < N; n0 += nb) {
@@ -215,6 +302,13 @@ void conv2d_backward(const Tensor& x, const Tensor& w, const Tensor& gy, int str
   if (gy.shape() != Shape{N, O, g.ho, g.wo}) throw_shape_error("conv2d backward", gy.shape(), {N, O, g.ho, g.wo}, "(grad, output) differ");
   if (grads.b) accumulate_channel_sum(gy, *grads.b);
   if (!grads.x && !grads.w) return;
+  // Direct loops win for the input gradient of few-channel convs; the weight gradient
+  // stays a GEMM (a long reduction, which the GEMM vectorises well).
+  if (use_direct(O) && grads.x) {
+    direct_backward_input(w, gy, g, N, grads.x->data());
+    grads.x = nullptr;
+    if (!grads.w) return;
+  }
   Storage cols(static_cast<size_t>(g.ck() * nb * P)), gym(static_cast<size_t>(O * nb * P));
   const ConstMap wm(w.data(), O, g.ck());
   for (int64_t n0 = 0; n0 < N; n0 += nb) {

@@ -35,6 +35,16 @@ Tensor conv_transpose2d_reference(const Tensor& x, const Tensor& w, const Tensor
 void conv_transpose2d_backward_reference(const Tensor& x, const Tensor& w, const Tensor& gy,
                                          int stride, int padding, Conv2dGrads grads);
 
+// Column-buffer budget per batch chunk, in floats (the batch is split into chunks whose
+// im2col matrix fits); tests shrink it to exercise chunking.
+void set_conv_workspace_limit(int64_t floats);
+int64_t conv_workspace_limit();
+
+// conv2d with at most this many output channels uses direct loops instead of im2col + GEMM
+// (default 8; 0 forces GEMM everywhere). Tests cover both paths.
+void set_conv_direct_threshold(int64_t max_out_channels);
+int64_t conv_direct_threshold();
+
 // Output size of a convolution / transposed convolution along one dimension.
 int64_t conv_output_size(int64_t in, int64_t k, int stride, int padding);
 int64_t conv_transpose_output_size(int64_t in, int64_t k, int stride, int padding, int output_padding);

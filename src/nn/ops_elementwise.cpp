@@ -13,7 +13,7 @@ constexpr int64_t kGrain = 1 << 15;
 
 template <class F>
 Tensor map_unary(const Tensor& x, F f) {
-  Tensor out(x.shape());
+  Tensor out = Tensor::uninitialized(x.shape());
   const float* px = x.data();
   float* po = out.data();
   parallel_chunks(x.numel(), kGrain, [&](int64_t b, int64_t e) {

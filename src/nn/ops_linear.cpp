@@ -18,7 +18,7 @@ Var matmul(const Var& a, const Var& b) {
   require_2d(a, "matmul", "a");
   require_2d(b, "matmul", "b");
   if (a.dim(1) != b.dim(0)) throw_shape_error("matmul", a.shape(), b.shape(), "are not compatible");
-  Tensor y(Shape{a.dim(0), b.dim(1)});
+  Tensor y = Tensor::uninitialized(Shape{a.dim(0), b.dim(1)});
   y.matrix().noalias() = a.value().matrix() * b.value().matrix();
   return make_op_result(std::move(y), {a, b}, [](Node& self) {
     const auto g = self.grad.matrix();
@@ -33,7 +33,7 @@ Var linear(const Var& x, const Var& w, const Var& b) {
   if (x.dim(1) != w.dim(1)) throw_shape_error("linear", x.shape(), w.shape(), "(input, weight [out, in]) are not compatible");
   const int64_t out = w.dim(0);
   if (b.defined() && (b.rank() != 1 || b.dim(0) != out)) throw_shape_error("linear", w.shape(), b.shape(), "(weight, bias) are not compatible");
-  Tensor y(Shape{x.dim(0), out});
+  Tensor y = Tensor::uninitialized(Shape{x.dim(0), out});
   auto ym = y.matrix();
   ym.noalias() = x.value().matrix() * w.value().matrix().transpose();
   if (b.defined()) ym.rowwise() += Eigen::Map<const Eigen::RowVectorXf>(b.value().data(), out);
@@ -50,7 +50,7 @@ Var linear(const Var& x, const Var& w, const Var& b) {
 
 Var transpose(const Var& x) {
   require_2d(x, "transpose", "x");
-  Tensor y(Shape{x.dim(1), x.dim(0)});
+  Tensor y = Tensor::uninitialized(Shape{x.dim(1), x.dim(0)});
   y.matrix() = x.value().matrix().transpose();
   return make_op_result(std::move(y), {x}, [](Node& self) {
     self.parent_grad(0).matrix() += self.grad.matrix().transpose();

@@ -53,7 +53,7 @@ Var batch_norm(const Var& x, const Var& gamma, const Var& beta, Tensor& running_
     }
   }
 
-  Tensor y(x.shape());
+  Tensor y = Tensor::uninitialized(x.shape());
   float* py = y.data();
   const float* pg = gamma.defined() ? gamma.value().data() : nullptr;
   const float* pb = beta.defined() ? beta.value().data() : nullptr;

@@ -105,7 +105,7 @@ Var mean(const Var& x, int axis, bool keepdim) { return reduce_along(x, axis, ke
 Var softmax(const Var& x, int axis) {
   const int a = normalize_axis(axis, x.rank(), "softmax");
   const AxisView v = axis_view(x.shape(), a);
-  Tensor y(x.shape());
+  Tensor y = Tensor::uninitialized(x.shape());
   const float* px = x.value().data();
   float* py = y.data();
   for_each_line(v, [&](int64_t base, int64_t st) {
@@ -131,7 +131,7 @@ Var softmax(const Var& x, int axis) {
 Var log_softmax(const Var& x, int axis) {
   const int a = normalize_axis(axis, x.rank(), "log_softmax");
   const AxisView v = axis_view(x.shape(), a);
-  Tensor y(x.shape());
+  Tensor y = Tensor::uninitialized(x.shape());
   const float* px = x.value().data();
   float* py = y.data();
   for_each_line(v, [&](int64_t base, int64_t st) {
@@ -157,7 +157,7 @@ Var log_softmax(const Var& x, int axis) {
 Var l2_normalize(const Var& x, int axis, float eps) {
   const int a = normalize_axis(axis, x.rank(), "l2_normalize");
   const AxisView v = axis_view(x.shape(), a);
-  Tensor y(x.shape());
+  Tensor y = Tensor::uninitialized(x.shape());
   Tensor norms(Shape{v.outer * v.inner});
   const float* px = x.value().data();
   float* py = y.data();

@@ -36,7 +36,7 @@ Var concat(const std::vector<Var>& xs, int axis) {
     out_shape[a] += s[a];
   }
   const Split v = split_at(s0, a);
-  Tensor y(out_shape);
+  Tensor y = Tensor::uninitialized(out_shape);
   const int64_t row = out_shape[a] * v.inner;
   int64_t offset = 0;
   for (size_t j = 0; j < xs.size(); ++j) {
@@ -71,7 +71,7 @@ Var slice(const Var& x, int axis, int64_t begin, int64_t end) {
   out_shape[a] = end - begin;
   const Split v = split_at(s, a);
   const int64_t in_row = s[a] * v.inner, len = (end - begin) * v.inner, off = begin * v.inner;
-  Tensor y(out_shape);
+  Tensor y = Tensor::uninitialized(out_shape);
   const float* src = x.value().data();
   for (int64_t o = 0; o < v.outer; ++o) std::memcpy(y.data() + o * len, src + o * in_row + off, len * sizeof(float));
   return make_op_result(std::move(y), {x}, [v, in_row, len, off](Node& self) {

@@ -71,6 +71,13 @@ Tensor::Tensor() : shape_{0} {}
 Tensor::Tensor(Shape shape, float fill)
     : shape_(std::move(shape)), data_(static_cast<size_t>(shape_numel(shape_)), fill) {}
 
+Tensor Tensor::uninitialized(Shape shape) {
+  Tensor t;
+  t.data_ = Storage(static_cast<size_t>(shape_numel(shape)));
+  t.shape_ = std::move(shape);
+  return t;
+}
+
 Tensor Tensor::from_data(Shape shape, const std::vector<float>& data) {
   return from_storage(std::move(shape), Storage(data.begin(), data.end()));
 }

@@ -9,12 +9,12 @@
 #include <string>
 #include <vector>
 
+#include "nn/memory.h"
 #include "util/rng.h"
 
 namespace gwrl::nn {
 
 using Shape = std::vector<int64_t>;
-using Storage = std::vector<float, Eigen::aligned_allocator<float>>;
 using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using MatrixMap = Eigen::Map<RowMatrix, Eigen::Aligned16>;
 using ConstMatrixMap = Eigen::Map<const RowMatrix, Eigen::Aligned16>;
@@ -36,6 +36,8 @@ class Tensor {
   static Tensor ones(Shape shape) { return Tensor(std::move(shape), 1.0f); }
   static Tensor full(Shape shape, float value) { return Tensor(std::move(shape), value); }
   static Tensor scalar(float value) { return Tensor(Shape{}, value); }
+  // Contents unspecified: for outputs that are fully overwritten.
+  static Tensor uninitialized(Shape shape);
   static Tensor from_data(Shape shape, const std::vector<float>& data);
   static Tensor from_storage(Shape shape, Storage data);
   static Tensor randn(Shape shape, Rng& rng);

@@ -62,7 +62,24 @@ std::string describe(const ConvShape& s) {
   return out.str();
 }
 
+// Runs body under every kernel configuration: GEMM everywhere / direct loops everywhere
+// (conv2d), and whole-batch / one-sample column chunks.
+template <class F>
+void for_each_kernel_config(F body) {
+  const int64_t direct = conv_direct_threshold(), limit = conv_workspace_limit();
+  for (int64_t d : {int64_t{0}, int64_t{1000}})
+    for (int64_t l : {limit, int64_t{1}}) {
+      set_conv_direct_threshold(d);
+      set_conv_workspace_limit(l);
+      SCOPED_TRACE("direct<=" + std::to_string(d) + " workspace " + std::to_string(l));
+      body();
+    }
+  set_conv_direct_threshold(direct);
+  set_conv_workspace_limit(limit);
+}
+
 TEST(Conv, Conv2dFastMatchesReference) {
+  for_each_kernel_config([] {
   Rng rng(7);
   for (const ConvShape& s : random_shapes(rng, 40, false)) {
     SCOPED_TRACE(describe(s));
@@ -79,9 +96,11 @@ TEST(Conv, Conv2dFastMatchesReference) {
     expect_close(gw, rw, 1e-5f, "grad w");
     expect_close(gb, rb, 1e-5f, "grad b");
   }
+  });
 }
 
 TEST(Conv, ConvTranspose2dFastMatchesReference) {
+  for_each_kernel_config([] {
   Rng rng(8);
   for (const ConvShape& s : random_shapes(rng, 40, true)) {
     SCOPED_TRACE(describe(s));
@@ -98,6 +117,7 @@ TEST(Conv, ConvTranspose2dFastMatchesReference) {
     expect_close(gw, rw, 1e-5f, "grad w");
     expect_close(gb, rb, 1e-5f, "grad b");
   }
+  });
 }
 
 TEST(Conv, TransposedIsAdjointOfConv) {

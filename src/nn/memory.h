@@ -1,0 +1,47 @@
+// Storage allocation for tensors: 64-byte aligned, not zero-filled unless asked, and large
+// blocks are recycled through a size-keyed cache. Training allocates the same tensor sizes
+// every step; recycling avoids the page faults and kernel zeroing of fresh mmap'd memory.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <new>
+#include <utility>
+#include <vector>
+
+namespace gwrl::nn {
+
+void* storage_allocate(size_t bytes);
+void storage_deallocate(void* p, size_t bytes);
+// Bytes currently parked in the recycling cache.
+size_t storage_cached_bytes();
+// Frees every cached block.
+void storage_release_cache();
+
+// std::allocator-compatible: default construction leaves floats uninitialised, so
+// Storage(n) is cheap and Storage(n, v) fills.
+template <class T>
+struct TensorAllocator {
+  using value_type = T;
+  TensorAllocator() noexcept = default;
+  template <class U>
+  TensorAllocator(const TensorAllocator<U>&) noexcept {}
+  T* allocate(size_t n) { return static_cast<T*>(storage_allocate(n * sizeof(T))); }
+  void deallocate(T* p, size_t n) noexcept { storage_deallocate(p, n * sizeof(T)); }
+  template <class U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+  template <class U>
+  bool operator==(const TensorAllocator<U>&) const noexcept {
+    return true;
+  }
+};
+
+using Storage = std::vector<float, TensorAllocator<float>>;
+
+}  // namespace gwrl::nn
