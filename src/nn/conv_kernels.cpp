@@ -255,6 +255,13 @@ void direct_backward_input(const Tensor& w, const Tensor& gy, const Geom& g, int
   });
 }
 
+
+// A transposed conv of a 1x1 input without padding (the decoder's first layer, latent ->
+// k x k map) writes each output pixel from exactly one tap: y[N, Co*k*k] = x[N, Ci] W.
+bool is_pointwise_expand(const Tensor& x, int padding, int output_padding) {
+  return x.dim(2) == 1 && x.dim(3) == 1 && padding == 0 && output_padding == 0;
+}
+
 }  // namespace
 
 void set_conv_direct_threshold(int64_t max_out_channels) { g_direct_max_out = max_out_channels; }
@@ -331,9 +338,15 @@ Tensor conv_transpose2d_forward(const Tensor& x, const Tensor& w, const Tensor* 
   const Geom g = conv_transpose_geom(x, w, stride, padding, output_padding);
   check_conv_args("conv_transpose2d", x, w, b, w.dim(1), stride, padding);
   const int64_t N = x.dim(0), Ci = x.dim(1), P = g.grid(), nb = chunk_size(g, N);
+  const ConstMap wm(w.data(), Ci, g.ck());
+  if (is_pointwise_expand(x, padding, output_padding)) {
+    Tensor y = Tensor::uninitialized(Shape{N, g.c, g.h, g.w});
+    Map(y.data(), N, g.ck()).noalias() = ConstMap(x.data(), N, Ci) * wm;
+    if (b) add_channel_bias(y, *b);
+    return y;
+  }
   Tensor y(Shape{N, g.c, g.h, g.w}, 0.0f);
   Storage cols(static_cast<size_t>(g.ck() * nb * P)), xm(static_cast<size_t>(Ci * nb * P));
-  const ConstMap wm(w.data(), Ci, g.ck());
   for (int64_t n0 = 0; n0 < N; n0 += nb) {
     const int64_t cur = std::min(nb, N - n0);
     to_channel_major(x.data() + n0 * Ci * P, cur, Ci, P, xm.data());
@@ -355,8 +368,14 @@ void conv_transpose2d_backward(const Tensor& x, const Tensor& w, const Tensor& g
   const int64_t P = g.grid(), nb = chunk_size(g, N);
   if (grads.b) accumulate_channel_sum(gy, *grads.b);
   if (!grads.x && !grads.w) return;
-  Storage cols(static_cast<size_t>(g.ck() * nb * P)), xm(static_cast<size_t>(Ci * nb * P));
   const ConstMap wm(w.data(), Ci, g.ck());
+  if (is_pointwise_expand(x, padding, output_padding)) {
+    const ConstMap gm(gy.data(), N, g.ck());
+    if (grads.x) Map(grads.x->data(), N, Ci).noalias() += gm * wm.transpose();
+    if (grads.w) Map(grads.w->data(), Ci, g.ck()).noalias() += ConstMap(x.data(), N, Ci).transpose() * gm;
+    return;
+  }
+  Storage cols(static_cast<size_t>(g.ck() * nb * P)), xm(static_cast<size_t>(Ci * nb * P));
   for (int64_t n0 = 0; n0 < N; n0 += nb) {
     const int64_t cur = std::min(nb, N - n0);
     im2col(gy.data() + n0 * g.image(), g, cur, cols.data());
