@@ -24,6 +24,7 @@ function(gwrl_test_suite name)
   target_include_directories(test_${name} PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/tests)
   target_compile_definitions(test_${name} PRIVATE
     GWRL_SOURCE_DIR="${CMAKE_SOURCE_DIR}" GWRL_BINARY="$<TARGET_FILE:gwrl>")
+  add_dependencies(test_${name} gwrl)  # CLI tests run the built binary
   gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60
                        PROPERTIES ENVIRONMENT "GWRL_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
 endfunction()

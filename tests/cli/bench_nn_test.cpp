@@ -2,40 +2,25 @@
 // sane values (no timing thresholds here; those are for docs/benchmarks.md), and bad flags
 // exit with code 2.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
-#include <cstdio>
+#include "common/run_binary.h"
+
 #include <nlohmann/json.hpp>
 #include <string>
 
 namespace {
 
-struct Result {
-  int code;
-  std::string out;
-};
-
-Result run(const std::string& args, bool with_stderr = true) {
-  const std::string cmd = std::string(GWRL_BINARY) + " " + args + (with_stderr ? " 2>&1" : "");
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using gwrl::test::run_gwrl;
 
 TEST(BenchNn, ListsTheCases) {
-  auto r = run("bench nn --list");
+  auto r = run_gwrl("bench nn --list");
   EXPECT_EQ(r.code, 0);
   for (const char* name : {"gemm", "vae_ss_w64", "vae_ss_w256", "vae_ss_w1024"})
     EXPECT_NE(r.out.find(name), std::string::npos) << name;
 }
 
 TEST(BenchNn, TinyRunPrintsTheJsonKeys) {
-  auto r = run("bench nn --json --only gemm,vae_ss_w64 --batch 4 --threads 1 --min-seconds 0 "
+  auto r = run_gwrl("bench nn --json --only gemm,vae_ss_w64 --batch 4 --threads 1 --min-seconds 0 "
                "--max-steps 1",
                false);
   ASSERT_EQ(r.code, 0) << r.out;
@@ -53,9 +38,9 @@ TEST(BenchNn, TinyRunPrintsTheJsonKeys) {
 }
 
 TEST(BenchNn, BadFlagsExit2) {
-  EXPECT_EQ(run("bench nn --only nosuchcase").code, 2);
-  EXPECT_EQ(run("bench nn --batch 1").code, 2);
-  EXPECT_EQ(run("bench nn --frobnicate").code, 2);
+  EXPECT_EQ(run_gwrl("bench nn --only nosuchcase").code, 2);
+  EXPECT_EQ(run_gwrl("bench nn --batch 1").code, 2);
+  EXPECT_EQ(run_gwrl("bench nn --frobnicate").code, 2);
 }
 
 }  // namespace

@@ -1,10 +1,9 @@
 // `gwrl dataset`, `gwrl render` and `gwrl bench env` run as a user would run them.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
+
+#include "common/run_binary.h"
 #include <unistd.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -14,21 +13,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code;
-  std::string out;
-};
-
-Result run(const std::string& args) {
-  const std::string cmd = std::string(GWRL_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using gwrl::test::run_gwrl;
 
 fs::path temp_dir(const std::string& name) {
   fs::path p = fs::temp_directory_path() / ("gwrl_cli_" + name + "_" + std::to_string(::getpid()));
@@ -40,10 +25,10 @@ TEST(EnvsCli, DatasetWritesFilesAndIsDeterministic) {
   const fs::path a = temp_dir("ds_a"), b = temp_dir("ds_b");
   const std::string flags = " --env simple-shapes --size 300 --held-out 10 --paired-fraction 0.01 "
                             "--seed 4 --no-progress --out ";
-  Result r = run("dataset" + flags + a.string());
+  gwrl::test::RunResult r = run_gwrl("dataset" + flags + a.string());
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("|M| = 3"), std::string::npos) << r.out;
-  ASSERT_EQ(run("dataset" + flags + b.string() + " --threads 2").code, 0);
+  ASSERT_EQ(run_gwrl("dataset" + flags + b.string() + " --threads 2").code, 0);
   for (const char* f : {"data.gwds", "meta.json", "contact_sheet.png"}) EXPECT_TRUE(fs::exists(a / f)) << f;
   std::ifstream fa(a / "data.gwds", std::ios::binary), fb(b / "data.gwds", std::ios::binary);
   EXPECT_EQ(std::string(std::istreambuf_iterator<char>(fa), {}),
@@ -51,15 +36,15 @@ TEST(EnvsCli, DatasetWritesFilesAndIsDeterministic) {
   const auto meta = nlohmann::json::parse(std::ifstream(a / "meta.json"));
   EXPECT_EQ(meta.at("paired_size"), 3);
   EXPECT_EQ(meta.at("u_v_size"), 300);
-  EXPECT_EQ(run("dataset --size 10 --paired-fraction 2 --out " + a.string()).code, 2);
-  EXPECT_EQ(run("dataset --env nowhere --size 10 --out " + a.string()).code, 1);
+  EXPECT_EQ(run_gwrl("dataset --size 10 --paired-fraction 2 --out " + a.string()).code, 2);
+  EXPECT_EQ(run_gwrl("dataset --env nowhere --size 10 --out " + a.string()).code, 1);
   fs::remove_all(a);
   fs::remove_all(b);
 }
 
 TEST(EnvsCli, RenderWritesPngsAndStates) {
   const fs::path d = temp_dir("render");
-  Result r = run("render --env simple-shapes --seed 2 --count 5 --out " + d.string());
+  gwrl::test::RunResult r = run_gwrl("render --env simple-shapes --seed 2 --count 5 --out " + d.string());
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(std::ifstream(d / "states.json"));
   ASSERT_EQ(j.at("states").size(), 5u);
@@ -72,7 +57,7 @@ TEST(EnvsCli, RenderWritesPngsAndStates) {
 }
 
 TEST(EnvsCli, BenchEnvReportsEveryEnvironment) {
-  Result r = run("bench env --json --seconds 0.05");
+  gwrl::test::RunResult r = run_gwrl("bench env --json --seconds 0.05");
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_GT(j.at("simple_shapes_steps_per_s").get<double>(), 0);

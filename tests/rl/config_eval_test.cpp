@@ -2,6 +2,8 @@
 // checkpoints, and resuming train_policy from its checkpoint file.
 #include <gtest/gtest.h>
 
+#include "common/temp_dir.h"
+
 #include <cmath>
 #include <filesystem>
 
@@ -133,8 +135,8 @@ TEST(LiveEpisode, StepsFrameByFrameUntilTheTimeLimit) {
 }
 
 TEST(PolicyCheckpoint, RoundTripAndResumeThroughTheFile) {
-  const std::string dir = ::testing::TempDir() + "/gwrl_rl_ckpt";
-  std::filesystem::create_directories(dir);
+  const gwrl::test::TempDir temp("rl_ckpt");
+  const std::string dir = temp.str();
   const std::string path = dir + "/p.ckpt";
   std::filesystem::remove(path);
   SignEnv env(false, 7);
