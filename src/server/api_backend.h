@@ -1,0 +1,80 @@
+// What the HTTP server needs from the rest of gwrl, as one abstract class: the
+// experiments (create, list, cancel, delete, stages, metrics, artifacts, results), the
+// trained policies and live episodes. pipeline_backend.cpp implements it on the real run
+// store and pipeline; the server only speaks JSON, so the wire format is set here.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace gwrl::server {
+
+using json = nlohmann::json;
+
+// A request the backend refuses. status: 400 bad value, 404 unknown id, 409 conflict
+// (e.g. deleting a running experiment). `field` is the JSON path of the bad value
+// ("config.seeds"), empty when no single field is to blame.
+struct ApiError : std::runtime_error {
+  ApiError(int status, std::string message, std::string field = "")
+      : std::runtime_error(std::move(message)), status(status), field(std::move(field)) {}
+  int status;
+  std::string field;
+};
+
+struct Blob {
+  std::string bytes;
+  std::string mime;  // "image/png"
+};
+
+// One episode a trained policy plays, stepped on demand. Frames are JSON objects:
+// {step, done, reward, return, action, attributes: {names, values}, image (data URL),
+//  modality, reconstruction: {from, image (data URL)}, terminated, truncated}.
+class EpisodeSession {
+ public:
+  virtual ~EpisodeSession() = default;
+  virtual json info() const = 0;   // policy, modality, env, seed, max_steps
+  virtual json frame() const = 0;  // the current frame (step 0 right after reset)
+  virtual json step() = 0;         // acts once and returns the new frame; throws when done
+  virtual bool done() const = 0;
+};
+
+// An event for live pages: type "experiment" (status/progress changed), "stage",
+// "metric" (new points), "removed"; data carries at least the experiment id.
+using EventSink = std::function<void(const std::string& type, const json& data)>;
+
+class ApiBackend {
+ public:
+  virtual ~ApiBackend() = default;
+
+  // Everything the launch form offers: environments, presets (with their settings),
+  // regimes, representations, algorithms, limits.
+  virtual json options() = 0;
+
+  virtual json list_experiments() = 0;
+  // request: {"name"?, "preset", "config"?: {overrides}}; returns the new experiment.
+  virtual json create_experiment(const json& request) = 0;
+  virtual json get_experiment(const std::string& id) = 0;
+  virtual json cancel_experiment(const std::string& id) = 0;
+  virtual void remove_experiment(const std::string& id) = 0;
+
+  virtual json stages(const std::string& id) = 0;
+  // {stage: {metric: [[step, value], ...]}} for one stage, or every stage when empty.
+  virtual json metrics(const std::string& id, const std::string& stage) = 0;
+  virtual json artifacts(const std::string& id) = 0;
+  virtual Blob artifact(const std::string& id, const std::string& name) = 0;
+  virtual json results(const std::string& id) = 0;
+  virtual std::string results_csv(const std::string& id) = 0;
+
+  virtual json policies() = 0;
+  // request: {"policy", "modality", "seed"?}
+  virtual std::unique_ptr<EpisodeSession> start_episode(const json& request) = 0;
+
+  // The backend calls `sink` from any thread whenever something changes.
+  virtual void set_event_sink(EventSink sink) = 0;
+};
+
+}  // namespace gwrl::server

@@ -1,0 +1,109 @@
+// /api/episodes: start a live episode of a trained policy, step it, or stream its frames
+// as server-sent events ("frame" per step, then "end"), paced for watching.
+#include <httplib.h>
+
+#include <thread>
+
+#include "server/episode_registry.h"
+#include "server/event_hub.h"
+#include "server/http_server.h"
+#include "server/http_util.h"
+
+namespace gwrl::server {
+
+namespace {
+using Req = httplib::Request;
+using Res = httplib::Response;
+
+std::string sse(const std::string& type, const json& data) {
+  return EventHub::format({0, type, data.dump()}).substr(std::string("id: 0\n").size());
+}
+
+json frame_of(LiveEpisode& e) {
+  std::lock_guard lock(e.mutex);
+  return e.session->frame();
+}
+}  // namespace
+
+void HttpServer::add_episode_routes() {
+  auto& b = backend_;
+  auto* episodes = episodes_.get();
+  http_->Post("/api/episodes", guarded([&b, episodes](const Req& req, Res& res) {
+                check_query_params(req, {});
+                const json body = parse_body_object(req, {"policy", "modality", "seed"});
+                if (!body.contains("policy") || !body["policy"].is_string())
+                  throw ApiError(400, "'policy' (a policy id string) is required", "policy");
+                check_id(body["policy"].get<std::string>(), "policy");
+                if (!body.contains("modality") || !body["modality"].is_string())
+                  throw ApiError(400, "'modality' (\"v\" or \"attr\") is required", "modality");
+                if (body.contains("seed") &&
+                    (!body["seed"].is_number_integer() || body["seed"].get<int64_t>() < 0))
+                  throw ApiError(400, "'seed' must be a non-negative integer", "seed");
+                auto episode = episodes->add(b.start_episode(body));
+                json out = {{"id", episode->id}};
+                {
+                  std::lock_guard lock(episode->mutex);
+                  out["info"] = episode->session->info();
+                  out["frame"] = episode->session->frame();
+                }
+                send_json(res, out, 201);
+              }));
+  http_->Get(R"(/api/episodes/([^/]+))", guarded([episodes](const Req& req, Res& res) {
+               check_query_params(req, {});
+               auto e = episodes->get(req.matches[1]);
+               std::lock_guard lock(e->mutex);
+               send_json(res, {{"id", e->id}, {"info", e->session->info()},
+                               {"frame", e->session->frame()}});
+             }));
+  http_->Post(R"(/api/episodes/([^/]+)/step)", guarded([episodes](const Req& req, Res& res) {
+                check_query_params(req, {});
+                if (!req.body.empty()) parse_body_object(req, {});
+                auto e = episodes->get(req.matches[1]);
+                std::lock_guard lock(e->mutex);
+                if (e->session->done()) throw ApiError(409, "the episode is over", "episode");
+                send_json(res, {{"id", e->id}, {"frame", e->session->step()}});
+              }));
+  http_->Delete(R"(/api/episodes/([^/]+))", guarded([episodes](const Req& req, Res& res) {
+                  check_query_params(req, {});
+                  const std::string id = req.matches[1];
+                  episodes->remove(id);
+                  send_json(res, {{"removed", id}});
+                }));
+  // Streams from the current step on: the current frame first, then one step every
+  // interval_ms until the episode ends. Closing the stream pauses the episode.
+  http_->Get(R"(/api/episodes/([^/]+)/stream)", guarded([this, episodes](const Req& req, Res& res) {
+               check_query_params(req, {"interval_ms"});
+               const auto interval = query_int(req, "interval_ms", 150, 0, 5000);
+               auto episode = episodes->get(req.matches[1]);
+               auto started = std::make_shared<bool>(false);
+               auto* hub = events_.get();
+               res.set_header("Cache-Control", "no-store");
+               res.set_chunked_content_provider(
+                   "text/event-stream",
+                   [episode, started, interval, hub](size_t, httplib::DataSink& sink) {
+                     std::string out;
+                     bool finished = false;
+                     if (!*started) {
+                       *started = true;
+                       const json frame = frame_of(*episode);
+                       out = "retry: 100000\n" + sse("frame", frame);
+                       finished = frame.value("done", false);
+                     } else {
+                       std::this_thread::sleep_for(std::chrono::milliseconds(interval));
+                       if (hub->closed()) {
+                         sink.done();
+                         return true;
+                       }
+                       std::lock_guard lock(episode->mutex);
+                       if (!episode->session->done()) out = sse("frame", episode->session->step());
+                       finished = episode->session->done();
+                     }
+                     if (finished) out += sse("end", {{"id", episode->id}});
+                     if (!sink.write(out.data(), out.size())) return false;
+                     if (finished) sink.done();
+                     return true;
+                   });
+             }));
+}
+
+}  // namespace gwrl::server

@@ -1,0 +1,19 @@
+// The ApiBackend of `gwrl serve`: experiments in the SQLite run store under the data
+// directory, run by the pipeline's job runner.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "server/api_backend.h"
+
+namespace gwrl::server {
+
+struct BackendOptions {
+  std::string data_dir = "gwrl-data";
+  int jobs = 1;  // stages run at once
+};
+
+std::unique_ptr<ApiBackend> make_pipeline_backend(const BackendOptions& options);
+
+}  // namespace gwrl::server

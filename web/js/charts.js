@@ -1,0 +1,137 @@
+// Hand-drawn SVG charts: line charts of training metrics, the stage graph, and the
+// grouped bar charts of the paper's Figure 3. Shapes carry text labels or patterns, so
+// nothing depends on colour alone.
+const NS = "http://www.w3.org/2000/svg";
+
+export function svg(tag, attrs = {}, ...children) {
+  const node = document.createElementNS(NS, tag);
+  for (const [k, v] of Object.entries(attrs)) if (v !== undefined && v !== null) node.setAttribute(k, v);
+  for (const c of children.flat()) if (c !== undefined && c !== null && c !== false)
+    node.append(c instanceof Node ? c : document.createTextNode(String(c)));
+  return node;
+}
+
+// About `count` round tick values covering [lo, hi].
+export function niceTicks(lo, hi, count = 5) {
+  if (!(hi > lo)) { const d = Math.abs(lo) || 1; lo -= d / 2; hi += d / 2; }
+  const raw = (hi - lo) / count;
+  const mag = Math.pow(10, Math.floor(Math.log10(raw)));
+  const step = [1, 2, 2.5, 5, 10].map((f) => f * mag).find((s) => s >= raw) || 10 * mag;
+  const ticks = [];
+  for (let t = Math.ceil(lo / step) * step; t <= hi + step * 1e-9; t += step) ticks.push(Number(t.toPrecision(12)));
+  return ticks;
+}
+
+function formatTick(v) {
+  const a = Math.abs(v);
+  if (a >= 1e6) return `${+(v / 1e6).toPrecision(3)}M`;
+  if (a >= 1e4) return `${+(v / 1e3).toPrecision(3)}k`;
+  if (a !== 0 && a < 1e-2) return v.toExponential(0);
+  return String(+v.toPrecision(4));
+}
+
+// One metric over steps. points: [[step, value], ...].
+export function lineChart(title, points, { width = 340, height = 190 } = {}) {
+  const m = { left: 52, right: 12, top: 24, bottom: 30 };
+  const w = width - m.left - m.right, h = height - m.top - m.bottom;
+  const root = svg("svg", { viewBox: `0 0 ${width} ${height}`, width, height, role: "img",
+                            "aria-label": `${title}: ${points.length} points` });
+  root.append(svg("text", { x: m.left, y: 15, "font-size": 13, "font-weight": 600 }, title));
+  const finite = points.filter((p) => Number.isFinite(p[1]));
+  if (!finite.length) {
+    root.append(svg("text", { x: width / 2, y: height / 2, "text-anchor": "middle", "font-size": 12, fill: "#5b6475" }, "no data yet"));
+    return root;
+  }
+  const xs = finite.map((p) => p[0]), ys = finite.map((p) => p[1]);
+  const xt = niceTicks(Math.min(...xs), Math.max(...xs), 4), yt = niceTicks(Math.min(...ys), Math.max(...ys), 4);
+  const x0 = Math.min(xt[0], ...xs), x1 = Math.max(xt[xt.length - 1], ...xs);
+  const y0 = Math.min(yt[0], ...ys), y1 = Math.max(yt[yt.length - 1], ...ys);
+  const X = (x) => m.left + (x1 > x0 ? (x - x0) / (x1 - x0) : 0.5) * w;
+  const Y = (y) => m.top + h - (y1 > y0 ? (y - y0) / (y1 - y0) : 0.5) * h;
+  const axis = svg("g", { "font-size": 11 });
+  for (const t of yt) {
+    axis.append(svg("line", { x1: m.left, x2: m.left + w, y1: Y(t), y2: Y(t), stroke: "#e3e6ec" }));
+    axis.append(svg("text", { x: m.left - 5, y: Y(t) + 4, "text-anchor": "end" }, formatTick(t)));
+  }
+  for (const t of xt) axis.append(svg("text", { x: X(t), y: m.top + h + 16, "text-anchor": "middle" }, formatTick(t)));
+  axis.append(svg("text", { x: m.left + w, y: height - 2, "text-anchor": "end", "font-size": 10, fill: "#5b6475" }, "step"));
+  axis.append(svg("line", { x1: m.left, x2: m.left + w, y1: m.top + h, y2: m.top + h, stroke: "#5b6475" }));
+  axis.append(svg("line", { x1: m.left, x2: m.left, y1: m.top, y2: m.top + h, stroke: "#5b6475" }));
+  root.append(axis);
+  // Thin long series so the path stays light: keep about one point per pixel.
+  const stride = Math.max(1, Math.floor(finite.length / w));
+  const kept = finite.filter((_, i) => i % stride === 0 || i === finite.length - 1);
+  const d = kept.map((p, i) => `${i ? "L" : "M"}${X(p[0]).toFixed(1)},${Y(p[1]).toFixed(1)}`).join("");
+  root.append(svg("path", { d, fill: "none", stroke: "#2357c6", "stroke-width": 1.6 }));
+  const last = finite[finite.length - 1];
+  root.append(svg("circle", { cx: X(last[0]), cy: Y(last[1]), r: 2.5, fill: "#2357c6" }));
+  root.append(svg("text", { x: m.left + w, y: 15, "text-anchor": "end", "font-size": 11, fill: "#5b6475" },
+                  `last ${formatTick(last[1])} @ ${formatTick(last[0])}`));
+  return root;
+}
+
+const STAGE_FILL = { pending: "#ffffff", queued: "#ffffff", running: "#e7eefc", done: "#e5f4ea",
+                     failed: "#fbe4e2", cancelled: "#fbf0dc" };
+const STAGE_STROKE = { pending: "#8a93a3", queued: "#8a93a3", running: "#2357c6", done: "#1b7f3b",
+                       failed: "#b3261e", cancelled: "#8a5a00" };
+const STAGE_SYMBOL = { pending: "\u25CB", queued: "\u25CB", running: "\u25B6", done: "\u2713", failed: "\u2717", cancelled: "\u25A0" };
+
+// The stage DAG in columns by depth (longest path from a root); edges from each
+// dependency. stages: [{id, label, status, progress, deps}]. onSelect(id) on click.
+export function stageGraph(stages, selected, onSelect) {
+  const byId = new Map(stages.map((s) => [s.id, s]));
+  const depth = new Map();
+  const depthOf = (s, seen = new Set()) => {
+    if (depth.has(s.id)) return depth.get(s.id);
+    if (seen.has(s.id)) return 0;
+    seen.add(s.id);
+    let d = 0;
+    for (const dep of s.deps || []) if (byId.has(dep)) d = Math.max(d, depthOf(byId.get(dep), seen) + 1);
+    depth.set(s.id, d);
+    return d;
+  };
+  stages.forEach((s) => depthOf(s));
+  const columns = [];
+  for (const s of stages) (columns[depth.get(s.id)] ||= []).push(s);
+  const nodeW = 170, nodeH = 46, gapX = 46, gapY = 12;
+  const rows = Math.max(...columns.map((c) => (c ? c.length : 0)), 1);
+  const width = columns.length * (nodeW + gapX) - gapX + 20, height = rows * (nodeH + gapY) + 10;
+  const pos = new Map();
+  columns.forEach((col, i) => (col || []).forEach((s, j) => {
+    const offset = ((rows - col.length) * (nodeH + gapY)) / 2;
+    pos.set(s.id, { x: 10 + i * (nodeW + gapX), y: 5 + offset + j * (nodeH + gapY) });
+  }));
+  const root = svg("svg", { viewBox: `0 0 ${width} ${height}`, width, height, role: "img",
+                            "aria-label": `stage graph, ${stages.length} stages` });
+  root.append(svg("defs", {}, svg("marker", { id: "arrow", viewBox: "0 0 8 8", refX: 8, refY: 4, markerWidth: 7, markerHeight: 7, orient: "auto" },
+                                  svg("path", { d: "M0,0L8,4L0,8z", fill: "#8a93a3" }))));
+  for (const s of stages) for (const dep of s.deps || []) {
+    const a = pos.get(dep), b = pos.get(s.id);
+    if (!a || !b) continue;
+    const x1 = a.x + nodeW, y1 = a.y + nodeH / 2, x2 = b.x, y2 = b.y + nodeH / 2, mx = (x1 + x2) / 2;
+    root.append(svg("path", { d: `M${x1},${y1}C${mx},${y1} ${mx},${y2} ${x2 - 1},${y2}`, fill: "none",
+                              stroke: "#8a93a3", "stroke-width": 1.2, "marker-end": "url(#arrow)" }));
+  }
+  for (const s of stages) {
+    const p = pos.get(s.id), status = s.status || "pending";
+    const label = (s.label || s.id).length > 24 ? `${(s.label || s.id).slice(0, 23)}\u2026` : (s.label || s.id);
+    const pct = Math.round(Math.max(0, Math.min(1, s.progress || 0)) * 100);
+    const g = svg("g", { class: `node${s.id === selected ? " selected" : ""}`, transform: `translate(${p.x},${p.y})`,
+                         tabindex: 0, role: "button", "data-stage": s.id, "data-status": status,
+                         "aria-label": `${s.label || s.id}: ${status} ${pct}%` },
+                  svg("title", {}, `${s.label || s.id} \u2014 ${status}, ${pct}%${s.error ? `\n${s.error}` : ""}`),
+                  svg("rect", { class: "box", width: nodeW, height: nodeH, rx: 5, fill: STAGE_FILL[status] || "#fff",
+                                stroke: STAGE_STROKE[status] || "#8a93a3", "stroke-width": 1.4,
+                                "stroke-dasharray": status === "pending" || status === "queued" ? "4 3" : null }),
+                  svg("text", { x: 8, y: 17, "font-size": 12, "font-weight": 600 }, label),
+                  svg("text", { x: 8, y: 33, "font-size": 11, fill: "#39414f" }, `${STAGE_SYMBOL[status] || ""} ${status}`),
+                  svg("text", { x: nodeW - 8, y: 33, "font-size": 11, "text-anchor": "end", fill: "#39414f" }, `${pct}%`),
+                  svg("rect", { x: 8, y: 38, width: nodeW - 16, height: 4, fill: "#e3e6ec" }),
+                  svg("rect", { x: 8, y: 38, width: ((nodeW - 16) * pct) / 100, height: 4, fill: STAGE_STROKE[status] || "#2357c6" }));
+    const pick = () => onSelect && onSelect(s.id);
+    g.addEventListener("click", pick);
+    g.addEventListener("keydown", (e) => { if (e.key === "Enter" || e.key === " ") { e.preventDefault(); pick(); } });
+    root.append(g);
+  }
+  return root;
+}

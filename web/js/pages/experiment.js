@@ -1,0 +1,118 @@
+// One experiment: status and progress, the stage graph (live), the training curves of
+// the selected stage, and the pictures the stages saved: VAE latent traversals and
+// reconstructions, GW translations (image imagined from attributes beside the real one).
+import { api, clear, el, elapsed, errorBanner, formatDuration, formatTime, progressBar, statusBadge } from "../util.js";
+import { lineChart, stageGraph } from "../charts.js";
+import { onServerEvent } from "../app.js";
+
+const KIND_TITLE = { traversal: "VAE latent traversals", reconstruction: "VAE reconstructions",
+                     translation: "GW translations", episode: "Episodes", other: "Other pictures" };
+
+export async function experimentView(id) {
+  const base = `/api/experiments/${encodeURIComponent(id)}`;
+  const header = el("div", { class: "panel", id: "experiment-header" });
+  const graph = el("div", { class: "stage-graph panel", id: "stage-graph" });
+  const curvesTitle = el("h2", {}, "Training curves");
+  const stagePicker = el("select", { id: "stage-picker", "aria-label": "stage" });
+  const curves = el("div", { class: "charts", id: "curves" });
+  const gallery = el("div", { id: "artifacts" });
+  const message = el("div");
+  const node = el("section", {}, message, header, el("h2", {}, "Stages"), graph,
+                  el("div", { class: "row" }, curvesTitle, el("span", { class: "spacer" }),
+                     el("label", {}, "stage ", stagePicker)), curves,
+                  el("h2", {}, "Pictures"), gallery);
+  let experiment = null, stages = [], selected = null, artifactNames = "";
+
+  const renderHeader = () => {
+    const e = experiment;
+    const cancel = el("button", { class: "secondary", id: "cancel", disabled: !["queued", "running"].includes(e.status) || null,
+      onclick: async () => { try { await api(`${base}/cancel`, { method: "POST" }); refresh(); } catch (err) { clear(message).append(errorBanner(err)); } } }, "Cancel");
+    const remove = el("button", { class: "danger", id: "delete",
+      onclick: async () => {
+        if (!confirm(`Delete experiment ${e.name || e.id} and its files?`)) return;
+        try { await api(base, { method: "DELETE" }); location.hash = "#/experiments"; } catch (err) { clear(message).append(errorBanner(err)); }
+      } }, "Delete");
+    clear(header).append(
+      el("div", { class: "row" }, el("h1", {}, e.name || e.id), statusBadge(e.status), el("span", { class: "spacer" }),
+         el("a", { class: "button secondary", href: `#/results/${encodeURIComponent(e.id)}` }, "Results"), cancel, remove),
+      el("div", { class: "row" },
+         el("div", { style: "flex: 1; min-width: 260px", id: "experiment-progress" }, progressBar(e.progress, e.status)),
+         el("dl", { class: "kv" }, el("dt", {}, "preset"), el("dd", {}, e.preset || "\u2013"),
+            el("dt", {}, "started"), el("dd", {}, formatTime(e.started_at)),
+            el("dt", {}, "duration"), el("dd", { "data-duration": "" }, formatDuration(elapsed(e))))),
+      ...(e.error ? [el("div", { class: "banner error" }, e.error)] : []));
+  };
+  const renderGraph = () => {
+    clear(graph).append(stages.length ? stageGraph(stages, selected, (s) => { selected = s; renderGraph(); loadMetrics(); })
+                                      : el("p", { class: "muted" }, "No stages."));
+    const options = stages.map((s) => el("option", { value: s.id, selected: s.id === selected || null }, `${s.label || s.id} (${s.status})`));
+    clear(stagePicker).append(...options);
+  };
+  const pickDefaultStage = () => {
+    if (selected && stages.some((s) => s.id === selected)) return;
+    const running = stages.find((s) => s.status === "running");
+    const done = [...stages].reverse().find((s) => s.status === "done");
+    selected = (running || done || stages[0] || {}).id || null;
+  };
+  const loadMetrics = async () => {
+    if (!selected) return;
+    const stage = selected;
+    const data = (await api(`${base}/metrics?stage=${encodeURIComponent(stage)}`)).metrics[stage] || {};
+    if (stage !== selected) return;
+    const label = (stages.find((s) => s.id === stage) || {}).label || stage;
+    curvesTitle.textContent = `Training curves \u2014 ${label}`;
+    const names = Object.keys(data).sort();
+    clear(curves).append(...(names.length ? names.map((n) => el("div", { class: "chart", "data-metric": n }, lineChart(n, data[n])))
+                                          : [el("p", { class: "muted" }, "This stage has recorded no metrics yet.")]));
+  };
+  const loadArtifacts = async () => {
+    const list = (await api(`${base}/artifacts`)).artifacts;
+    const key = list.map((a) => a.name).join("|");
+    if (key === artifactNames) return;
+    artifactNames = key;
+    clear(gallery);
+    if (!list.length) { gallery.append(el("p", { class: "muted" }, "No pictures yet: the VAE and GW stages save them when they finish.")); return; }
+    const kinds = [...new Set(list.map((a) => a.kind || "other"))];
+    for (const kind of kinds) {
+      gallery.append(el("h3", {}, KIND_TITLE[kind] || kind));
+      gallery.append(el("div", { class: "gallery", "data-kind": kind }, list.filter((a) => (a.kind || "other") === kind).map((a) =>
+        el("figure", {}, el("img", { src: `${base}/artifacts/${a.name.split("/").map(encodeURIComponent).join("/")}`, alt: a.caption || a.name, loading: "lazy" }),
+           el("figcaption", {}, `${a.stage ? `${a.stage}: ` : ""}${a.caption || a.name}`)))));
+    }
+  };
+  const refresh = async () => {
+    try {
+      [experiment, stages] = await Promise.all([api(base), api(`${base}/stages`).then((r) => r.stages)]);
+      pickDefaultStage();
+      renderHeader();
+      renderGraph();
+      clear(message);
+    } catch (error) {
+      clear(message).append(errorBanner(error));
+    }
+  };
+  stagePicker.addEventListener("change", () => { selected = stagePicker.value; renderGraph(); loadMetrics(); });
+
+  experiment = await api(base);  // a 404 here shows as the page's error
+  await refresh();
+  await Promise.all([loadMetrics(), loadArtifacts()]).catch((e) => message.append(errorBanner(e)));
+
+  const timers = {};
+  const later = (name, fn, ms) => { timers[name] ||= setTimeout(() => { timers[name] = null; fn(); }, ms); };
+  const stop = onServerEvent((type, data) => {
+    if ((data.experiment || data.id) !== id) return;
+    if (type === "removed") { location.hash = "#/experiments"; return; }
+    if (type === "experiment" || type === "stage") later("refresh", refresh, 250);
+    if (type === "metric" && (!data.stage || data.stage === selected)) later("metrics", () => loadMetrics().catch(() => {}), 700);
+    if (type === "artifact" || type === "stage") later("artifacts", () => loadArtifacts().catch(() => {}), 500);
+  });
+  // Also poll slowly, in case the event stream was down for a while.
+  const poll = setInterval(() => {
+    if (experiment && ["queued", "running"].includes(experiment.status)) {
+      refresh(); loadMetrics().catch(() => {}); loadArtifacts().catch(() => {});
+    }
+    const cell = header.querySelector("[data-duration]");
+    if (cell && experiment) cell.textContent = formatDuration(elapsed(experiment));
+  }, 3000);
+  return { node, teardown: () => { stop(); clearInterval(poll); Object.values(timers).forEach(clearTimeout); } };
+}

@@ -1,0 +1,137 @@
+// The launch form, built from /api/options: a preset, then the environments, regimes,
+// representations, algorithms, seeds and step budgets it sets (all editable). Messages
+// appear next to the field they are about, from the checks here or from the server's
+// validation (its error names the field path, e.g. "config.seeds").
+import { api, clear, el, errorBanner } from "../util.js";
+
+const idOf = (v) => (typeof v === "object" ? v.id : v);
+const labelOf = (v) => (typeof v === "object" ? v.label || v.id : v);
+
+function getPath(obj, path) {
+  return path.split(".").reduce((o, k) => (o && typeof o === "object" ? o[k] : undefined), obj);
+}
+function setPath(obj, path, value) {
+  const keys = path.split(".");
+  let o = obj;
+  for (const k of keys.slice(0, -1)) o = o[k] ||= {};
+  o[keys[keys.length - 1]] = value;
+}
+
+export async function launchView() {
+  const options = await api("/api/options");
+  const banner = el("div");
+  const form = el("form", { class: "launch panel", id: "launch-form", novalidate: true });
+  const errors = new Map();  // field path -> message element
+  const errorSlot = (path) => {
+    const slot = el("div", { class: "error", id: `error-${path.replace(/\W/g, "-")}`, "data-error-for": path, role: "alert" });
+    errors.set(path, slot);
+    return slot;
+  };
+
+  const presetSelect = el("select", { id: "preset", name: "preset", "data-field": "preset" },
+    options.presets.map((p) => el("option", { value: p.name }, p.name)));
+  const presetHint = el("div", { class: "hint" });
+  const nameInput = el("input", { type: "text", id: "name", name: "name", "data-field": "name", placeholder: "optional", maxlength: 80 });
+  form.append(el("label", { for: "name" }, "Name"), el("div", { class: "field" }, nameInput, errorSlot("name")));
+  form.append(el("label", { for: "preset" }, "Preset"), el("div", { class: "field" }, presetSelect, presetHint, errorSlot("preset")));
+
+  const choiceInputs = new Map();  // key -> [checkbox]
+  for (const choice of options.choices) {
+    const path = `config.${choice.key}`;
+    const boxes = choice.values.map((v) => el("input", { type: "checkbox", name: choice.key, value: idOf(v), "data-field": path }));
+    choiceInputs.set(choice.key, boxes);
+    form.append(el("div", { class: "label", id: `label-${choice.key}` }, choice.label),
+      el("div", { class: "field", role: "group", "aria-labelledby": `label-${choice.key}` },
+         el("div", { class: "choices" }, boxes.map((box, i) => el("label", {}, box, " ", labelOf(choice.values[i])))),
+         choice.hint ? el("div", { class: "hint" }, choice.hint) : null,
+         errorSlot(path)));
+  }
+  const numberInputs = new Map();
+  const budgets = el("div", { class: "budgets" });
+  for (const number of options.numbers) {
+    const path = `config.${number.key}`;
+    const input = el("input", { type: "number", id: `number-${number.key.replace(/\W/g, "-")}`, name: number.key, "data-field": path,
+                                min: number.min, max: number.max, step: 1, required: true });
+    numberInputs.set(number.key, input);
+    budgets.append(el("label", {}, number.label, input, number.hint ? el("span", { class: "hint" }, number.hint) : null, errorSlot(path)));
+  }
+  form.append(el("div", { class: "label" }, "Seeds and step budgets"), el("div", { class: "field" }, budgets));
+  const submit = el("button", { type: "submit", id: "launch" }, "Launch");
+  form.append(el("span"), el("div", { class: "row" }, submit, el("span", { class: "hint" }, "The job runner starts it as soon as a slot is free.")));
+
+  const applyPreset = () => {
+    const preset = options.presets.find((p) => p.name === presetSelect.value);
+    if (!preset) return;
+    presetHint.textContent = preset.description || "";
+    for (const [key, boxes] of choiceInputs) {
+      const chosen = (getPath(preset.config, key) || []).map(String);
+      for (const box of boxes) box.checked = chosen.includes(box.value);
+    }
+    for (const [key, input] of numberInputs) {
+      const v = getPath(preset.config, key);
+      input.value = v === undefined ? "" : v;
+    }
+    clearErrors();
+  };
+  const clearErrors = () => {
+    for (const slot of errors.values()) slot.textContent = "";
+    for (const n of form.querySelectorAll(".invalid")) n.classList.remove("invalid");
+    clear(banner);
+  };
+  const showError = (field, message) => {
+    // The closest field we have a slot for: "config.seeds[0]" -> "config.seeds".
+    let path = field || "";
+    while (path && !errors.has(path)) path = path.replace(/(\.[^.]*|\[[^\]]*\])$/, "");
+    if (path && errors.has(path)) {
+      errors.get(path).textContent = message;
+      for (const n of form.querySelectorAll(`[data-field="${path}"]`)) n.classList.add("invalid");
+      errors.get(path).scrollIntoView({ block: "nearest" });
+    } else {
+      banner.append(el("div", { class: "banner error", role: "alert" }, message));
+    }
+  };
+  presetSelect.addEventListener("change", applyPreset);
+  if (options.presets.length) presetSelect.value = (options.presets.find((p) => p.name === "quick") || options.presets[0]).name;
+  applyPreset();
+
+  const collect = () => {
+    const config = {};
+    let ok = true;
+    for (const choice of options.choices) {
+      const chosen = choiceInputs.get(choice.key).filter((b) => b.checked).map((b) => b.value);
+      if (chosen.length < (choice.min ?? 1)) { showError(`config.${choice.key}`, `choose at least ${choice.min ?? 1}`); ok = false; }
+      setPath(config, choice.key, chosen);
+    }
+    for (const number of options.numbers) {
+      const input = numberInputs.get(number.key), text = input.value.trim(), v = Number(text);
+      if (!text || !Number.isInteger(v)) { showError(`config.${number.key}`, "a whole number is needed"); ok = false; continue; }
+      if ((number.min !== undefined && v < number.min) || (number.max !== undefined && v > number.max)) {
+        showError(`config.${number.key}`, `must be between ${number.min} and ${number.max}`); ok = false; continue;
+      }
+      setPath(config, number.key, v);
+    }
+    return ok ? config : null;
+  };
+
+  form.addEventListener("submit", async (event) => {
+    event.preventDefault();
+    clearErrors();
+    const config = collect();
+    if (!config) return;
+    const request = { preset: presetSelect.value, config };
+    if (nameInput.value.trim()) request.name = nameInput.value.trim();
+    submit.disabled = true;
+    try {
+      const created = await api("/api/experiments", { method: "POST", body: request });
+      location.hash = `#/experiment/${encodeURIComponent(created.id)}`;
+    } catch (error) {
+      if (error.status && error.status < 500) showError(error.field, error.message);
+      else banner.append(errorBanner(error));
+    } finally {
+      submit.disabled = false;
+    }
+  });
+
+  const node = el("section", {}, el("h1", {}, "Launch an experiment"), banner, form);
+  return { node };
+}
