@@ -1,312 +1,385 @@
-// DEVELOPMENT STAND-IN until the pipeline lands: an in-memory backend with simulated
-// progress, so the pages can be built. Replaced by the real adapter.
+// The ApiBackend of `gwrl serve` on the real pipeline: an experiment::ExperimentService
+// (SQLite run store + job runner) under the data directory. Translates the service's
+// records into the JSON of docs/api.md, the launch form's overrides into a pipeline
+// config, config errors into field-named 400s, and store changes into events.
 #include "server/pipeline_backend.h"
 
 #include <atomic>
-#include <chrono>
-#include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <mutex>
+#include <sstream>
 #include <thread>
 
-#include "server/data_url.h"
-#include "util/image.h"
-#include "util/rng.h"
+#include "experiment/config.h"
+#include "experiment/presets.h"
+#include "experiment/results.h"
+#include "experiment/service.h"
+#include "server/launch_form.h"
+#include "server/live_episode.h"
+#include "server/web_assets.h"
 
 namespace gwrl::server {
 namespace {
 
-double now_s() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+namespace fs = std::filesystem;
+using experiment::ExperimentService;
+
+json time_or_null(double t) { return t > 0 ? json(t) : json(nullptr); }
+
+int64_t parse_int_id(const std::string& text, const std::string& what) {
+  int64_t v = 0;
+  bool ok = !text.empty() && text.size() <= 18;
+  for (char c : text) ok = ok && c >= '0' && c <= '9';
+  if (ok) v = std::stoll(text);
+  if (!ok || v <= 0) throw ApiError(404, "no " + what + " '" + text + "'", what);
+  return v;
 }
 
-Image blob_image(float x, float y, float hue, int size = 32) {
-  Image im(size, size);
-  for (int j = 0; j < size; ++j)
-    for (int i = 0; i < size; ++i) {
-      const float d = std::hypot(i - x, j - y);
-      if (d < 5) {
-        auto* p = im.pixel(i, j);
-        p[0] = uint8_t(127 + 127 * std::cos(hue));
-        p[1] = uint8_t(127 + 127 * std::cos(hue + 2));
-        p[2] = uint8_t(127 + 127 * std::cos(hue + 4));
-      }
-    }
-  return im;
+json stage_json(const store::StageRecord& s, const std::map<std::string, int64_t>& id_of_key) {
+  json deps = json::array();
+  for (const auto& [role, key] : json::parse(s.deps).items()) {
+    const auto it = id_of_key.find(key.get<std::string>());
+    if (it != id_of_key.end()) deps.push_back(std::to_string(it->second));
+  }
+  return {{"id", std::to_string(s.id)}, {"key", s.key}, {"kind", s.kind}, {"label", s.key},
+          {"status", s.status}, {"progress", s.status == "done" ? 1.0 : s.progress},
+          {"deps", deps}, {"started_at", time_or_null(s.started_at)},
+          {"finished_at", time_or_null(s.finished_at)},
+          {"error", s.error.empty() ? json(nullptr) : json(s.error)}, {"cached", s.cached}};
 }
 
-struct Exp {
-  json meta;
-  json stages = json::array();
-  json metrics = json::object();
-  bool cancel = false;
-};
+std::string artifact_kind(const std::string& name) {
+  if (name.find("travers") != std::string::npos) return "traversal";
+  if (name.find("reconstruct") != std::string::npos) return "reconstruction";
+  if (name.find("translat") != std::string::npos) return "translation";
+  if (name.find("fig") != std::string::npos) return "figure";
+  if (name.find("contact") != std::string::npos || name.find("sample") != std::string::npos) return "dataset";
+  return "other";
+}
 
-class DevEpisode : public EpisodeSession {
+bool is_picture(const std::string& name) {
+  const auto ext = fs::path(name).extension().string();
+  return ext == ".png" || ext == ".svg";
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+class PipelineBackend : public ApiBackend {
  public:
-  DevEpisode(std::string policy, std::string modality, uint64_t seed)
-      : policy_(std::move(policy)), modality_(std::move(modality)), rng_(seed) {
-    x_ = float(rng_.randint(7, 24));
-    y_ = float(rng_.randint(7, 24));
+  explicit PipelineBackend(const BackendOptions& options) {
+    experiment::ServiceOptions so;
+    so.data_dir = options.data_dir;
+    so.concurrency = options.jobs;
+    so.resume_interrupted = true;
+    service_ = std::make_unique<ExperimentService>(so);
+    data_dir_ = fs::weakly_canonical(fs::absolute(options.data_dir));
+    watcher_ = std::thread([this] { watch(); });
   }
-  json info() const override {
-    return {{"policy", policy_}, {"modality", modality_}, {"environment", "simple-shapes"},
-            {"max_steps", 100}};
-  }
-  json frame() const override {
-    const float a[2] = {x_ / 16 - 1, y_ / 16 - 1};
-    return {{"step", step_}, {"done", done()}, {"reward", reward_}, {"return", ret_},
-            {"action", action_}, {"terminated", x_ == 16 && y_ == 16}, {"truncated", step_ >= 100},
-            {"modality", modality_},
-            {"attributes", {{"names", {"x", "y"}}, {"values", {a[0], a[1]}}}},
-            {"image", png_data_url(upscale(blob_image(x_, y_, 1), 4))},
-            {"reconstruction",
-             {{"from", modality_ == "v" ? "attr" : "v"},
-              {"image", png_data_url(upscale(blob_image(x_ + 1, y_, 1.3f), 4))}}}};
-  }
-  json step() override {
-    if (done()) throw ApiError(409, "the episode is over");
-    action_ = x_ < 16 ? 1 : x_ > 16 ? 3 : y_ < 16 ? 2 : 4;
-    x_ += action_ == 1 ? 1 : action_ == 3 ? -1 : 0;
-    y_ += action_ == 2 ? 1 : action_ == 4 ? -1 : 0;
-    ++step_;
-    reward_ = -std::hypot(x_ - 16, y_ - 16);
-    ret_ += reward_;
-    return frame();
-  }
-  bool done() const override { return step_ >= 100 || (x_ == 16 && y_ == 16); }
 
- private:
-  std::string policy_, modality_;
-  Rng rng_;
-  float x_, y_, reward_ = 0, ret_ = 0;
-  int step_ = 0, action_ = 0;
-};
-
-class DevBackend : public ApiBackend {
- public:
-  DevBackend() : worker_([this] { loop(); }) {}
-  ~DevBackend() override {
+  ~PipelineBackend() override {
     stop_ = true;
-    worker_.join();
+    watcher_.join();
+    service_.reset();
   }
 
-  json options() override {
-    json qc = {{"environments", {"simple-shapes"}}, {"regimes", {"full"}}, {"representations", {"unimodal", "gw"}},
-               {"algorithms", {"ppo"}}, {"seeds", 2}, {"rl_steps", 20000}, {"vae_steps", 500}, {"gw_steps", 500}};
-    return {{"environments", {{{"id", "simple-shapes"}, {"label", "Simple Shapes"}}, {{"id", "factory"}, {"label", "Factory"}}}},
-            {"representations", {{{"id", "unimodal"}, {"label", "unimodal"}}, {{"id", "gw"}, {"label", "GW"}},
-                                 {{"id", "gw-no-cycles"}, {"label", "GW w/o cycles"}}, {{"id", "clip"}, {"label", "CLIP-like"}},
-                                 {{"id", "avae"}, {"label", "AVAE"}}}},
-            {"presets", {{{"name", "quick"}, {"description", "minutes"}, {"config", qc}},
-                         {{"name", "paper"}, {"description", "days"}, {"config", qc}}}},
-            {"choices", {{{"key", "environments"}, {"label", "Environments"}, {"values", {"simple-shapes", "factory"}}},
-                         {{"key", "regimes"}, {"label", "Data regimes"}, {"values", {"full", "low"}}},
-                         {{"key", "representations"}, {"label", "Representations"}, {"values", {"unimodal", "gw", "gw-no-cycles", "clip", "avae"}}},
-                         {{"key", "algorithms"}, {"label", "Algorithms"}, {"values", {"ppo", "a2c"}}}}},
-            {"numbers", {{{"key", "seeds"}, {"label", "Policy seeds"}, {"min", 1}, {"max", 10}},
-                         {{"key", "vae_steps"}, {"label", "VAE steps"}, {"min", 1}, {"max", 1000000}},
-                         {{"key", "gw_steps"}, {"label", "GW steps"}, {"min", 1}, {"max", 1000000}},
-                         {{"key", "rl_steps"}, {"label", "RL steps"}, {"min", 1}, {"max", 10000000}}}}};
-  }
+  json options() override { return launch_form_options(); }
+
   json list_experiments() override {
-    std::lock_guard l(m_);
     json out = json::array();
-    for (auto& [id, e] : exps_) out.push_back(e.meta);
+    for (const auto& e : service_->list()) out.push_back(experiment_view(e.id));
     return out;
   }
-  json create_experiment(const json& req) override {
-    const json cfg = req.value("config", json::object());
-    if (cfg.contains("seeds") && (!cfg["seeds"].is_number_integer() || cfg["seeds"] < 1 || cfg["seeds"] > 10))
-      throw ApiError(400, "seeds must be an integer in 1..10", "config.seeds");
-    for (auto& [k, v] : cfg.items())
-      if (k != "seeds" && k != "environments" && k != "regimes" && k != "representations" &&
-          k != "algorithms" && k != "rl_steps" && k != "vae_steps" && k != "gw_steps")
-        throw ApiError(400, "unknown config field '" + k + "'", "config." + k);
-    std::lock_guard l(m_);
-    const std::string id = "e" + std::to_string(next_++);
-    Exp e;
-    e.meta = {{"id", id}, {"name", req.value("name", id)}, {"preset", req.value("preset", "quick")},
-              {"status", "queued"}, {"progress", 0.0}, {"created_at", now_s()},
-              {"started_at", nullptr}, {"finished_at", nullptr}, {"config", cfg}};
-    const char* names[] = {"dataset", "vae", "gw", "ppo-attr-s0", "ppo-v-s0", "eval"};
-    for (int i = 0; i < 6; ++i) {
-      json deps = json::array();
-      if (i > 0 && i < 3) deps.push_back(names[i - 1]);
-      if (i == 3 || i == 4) deps.push_back("gw");
-      if (i == 5) deps = {"ppo-attr-s0", "ppo-v-s0"};
-      e.stages.push_back({{"id", names[i]}, {"kind", names[i]}, {"label", names[i]},
-                          {"status", "pending"}, {"progress", 0.0}, {"deps", deps}});
+
+  json create_experiment(const json& request) override {
+    const json config = build_config(request);  // ApiError on bad overrides
+    try {
+      const int64_t id = service_->create(config, true);
+      return experiment_view(id);
+    } catch (const experiment::ConfigError& e) {
+      throw ApiError(400, e.field + ": " + e.message, form_field(e.field, request));
     }
-    exps_[id] = e;
-    publish("experiment", exps_[id].meta);
-    return exps_[id].meta;
   }
-  json get_experiment(const std::string& id) override {
-    std::lock_guard l(m_);
-    return find(id).meta;
-  }
+
+  json get_experiment(const std::string& id) override { return experiment_view(experiment_id(id)); }
+
   json cancel_experiment(const std::string& id) override {
-    std::lock_guard l(m_);
-    auto& e = find(id);
-    if (e.meta["status"] == "done") throw ApiError(409, "already done");
-    e.meta["status"] = "cancelled";
-    publish("experiment", e.meta);
-    return e.meta;
+    const int64_t eid = experiment_id(id);
+    const auto e = service_->get(eid);
+    if (e->status == "done" || e->status == "failed" || e->status == "cancelled")
+      throw ApiError(409, "experiment " + id + " has already ended (" + e->status + ")");
+    service_->cancel(eid);
+    return experiment_view(eid);
   }
+
   void remove_experiment(const std::string& id) override {
-    std::lock_guard l(m_);
-    find(id);
-    exps_.erase(id);
-    publish("removed", {{"id", id}});
+    const int64_t eid = experiment_id(id);
+    try {
+      service_->remove(eid);
+    } catch (const std::runtime_error& e) {
+      throw ApiError(409, e.what());
+    }
   }
+
   json stages(const std::string& id) override {
-    std::lock_guard l(m_);
-    return find(id).stages;
-  }
-  json metrics(const std::string& id, const std::string& stage) override {
-    std::lock_guard l(m_);
-    auto& e = find(id);
-    if (stage.empty()) return e.metrics;
-    if (!e.metrics.contains(stage)) return json::object();
-    return {{stage, e.metrics[stage]}};
-  }
-  json artifacts(const std::string& id) override {
-    std::lock_guard l(m_);
-    auto& e = find(id);
+    const auto records = service_->stages(experiment_id(id));
+    std::map<std::string, int64_t> id_of_key;
+    for (const auto& s : records) id_of_key[s.key] = s.id;
     json out = json::array();
-    if (e.meta["progress"].get<double>() > 0.3) {
-      out.push_back({{"name", "vae/traversal.png"}, {"stage", "vae"}, {"kind", "traversal"},
-                     {"caption", "latent traversals"}});
-      out.push_back({{"name", "vae/reconstruction.png"}, {"stage", "vae"}, {"kind", "reconstruction"},
-                     {"caption", "top: inputs, bottom: reconstructions"}});
-      out.push_back({{"name", "gw/translation.png"}, {"stage", "gw"}, {"kind", "translation"},
-                     {"caption", "real | imagined from attributes"}});
+    for (const auto& s : records) out.push_back(stage_json(s, id_of_key));
+    return out;
+  }
+
+  json metrics(const std::string& id, const std::string& stage) override {
+    const int64_t eid = experiment_id(id);
+    json out = json::object();
+    for (const auto& s : service_->stages(eid)) {
+      if (!stage.empty() && std::to_string(s.id) != stage) continue;
+      out[std::to_string(s.id)] = stage_metrics(s.id);
+    }
+    if (!stage.empty() && out.empty())
+      throw ApiError(404, "experiment " + id + " has no stage '" + stage + "'", "stage");
+    return out;
+  }
+
+  json artifacts(const std::string& id) override {
+    const int64_t eid = experiment_id(id);
+    std::map<int64_t, std::string> stage_key;
+    for (const auto& s : service_->stages(eid)) stage_key[s.id] = s.key;
+    json out = json::array();
+    for (const auto& a : service_->experiment_artifacts(eid)) {
+      if (!is_picture(a.name)) continue;
+      out.push_back({{"name", std::to_string(a.id) + "/" + a.name}, {"stage", stage_key[a.stage_id]},
+                     {"stage_id", std::to_string(a.stage_id)}, {"kind", artifact_kind(a.name)},
+                     {"caption", a.name}, {"size", a.size}});
     }
     return out;
   }
+
   Blob artifact(const std::string& id, const std::string& name) override {
-    std::lock_guard l(m_);
-    find(id);
-    std::vector<Image> tiles;
-    for (int i = 0; i < 16; ++i) tiles.push_back(blob_image(8 + i, 16, i * 0.3f));
-    const auto png = encode_png(upscale(tile_images(tiles, 8), 2));
-    if (name.find("png") == std::string::npos) throw ApiError(404, "no artifact '" + name + "'");
-    return {std::string(png.begin(), png.end()), "image/png"};
+    const int64_t eid = experiment_id(id);
+    const auto slash = name.find('/');
+    const auto missing = ApiError(404, "experiment " + id + " has no artifact '" + name + "'", "artifact");
+    if (slash == std::string::npos) throw missing;
+    int64_t aid = 0;
+    try {
+      aid = parse_int_id(name.substr(0, slash), "artifact");
+    } catch (const ApiError&) {
+      throw missing;
+    }
+    const auto a = service_->artifact(aid);
+    if (!a || a->name != name.substr(slash + 1)) throw missing;
+    const auto s = service_->stage(a->stage_id);
+    if (!s || s->experiment_id != eid) throw missing;
+    // The path comes from the store, but check it stays inside the data directory anyway.
+    const fs::path file = fs::weakly_canonical(service_->artifact_file(*a));
+    const auto rel = file.lexically_relative(data_dir_);
+    if (rel.empty() || *rel.begin() == "..") throw missing;
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw ApiError(404, "the file of artifact '" + name + "' is gone", "artifact");
+    std::ostringstream bytes;
+    bytes << in.rdbuf();
+    return {bytes.str(), mime_for_path(file.string())};
   }
+
   json results(const std::string& id) override {
-    std::lock_guard l(m_);
-    auto& e = find(id);
+    const int64_t eid = experiment_id(id);
+    const auto e = service_->get(eid);
     json rows = json::array();
-    if (e.meta["status"] != "done") return {{"rows", rows}, {"complete", false}};
-    Rng r(1);
-    for (std::string env : {"simple-shapes", "factory"})
-      for (std::string regime : {"full", "low"})
-        for (std::string rep : {"unimodal", "gw", "gw-no-cycles", "clip", "avae"})
-          for (std::string tr : {"attr", "v"})
-            for (std::string te : {"attr", "v"}) {
-              if (rep == "unimodal" && tr != te) continue;
-              const double m = 1900 * (tr == te ? 1.0 : (rep == "gw" ? 0.95 : 0.2)) - r.uniform() * 400;
-              rows.push_back({{"environment", env}, {"regime", regime}, {"representation", rep},
-                              {"algorithm", "ppo"}, {"train_modality", tr}, {"test_modality", te},
-                              {"setting", rep == "unimodal" ? "unimodal" : tr == te ? "multimodal" : "cross-modal"},
-                              {"mean", m}, {"ci_low", m - 150}, {"ci_high", m + 120}, {"seeds", 2}});
-            }
-    return {{"rows", rows}, {"complete", true}};
+    for (const auto& a : experiment::aggregate_results(service_->results(eid)))
+      rows.push_back({{"environment", a.env}, {"regime", a.regime}, {"representation", a.model},
+                      {"algorithm", a.algorithm}, {"train_modality", a.train_modality},
+                      {"test_modality", a.test_modality}, {"setting", a.setting}, {"seeds", a.n},
+                      {"mean", a.mean}, {"ci_low", a.ci_low}, {"ci_high", a.ci_high},
+                      {"mean_return", a.mean_return}, {"random_return", a.random_return}});
+    return {{"experiment", id}, {"complete", e->status == "done"}, {"rows", rows}};
   }
+
   std::string results_csv(const std::string& id) override {
     const json r = results(id);
-    std::string out = "environment,regime,representation,algorithm,train_modality,test_modality,setting,mean,ci_low,ci_high,seeds\n";
-    for (auto& row : r["rows"])
-      out += row["environment"].get<std::string>() + "," + row["regime"].get<std::string>() + "," +
-             row["representation"].get<std::string>() + ",ppo," + row["train_modality"].get<std::string>() +
-             "," + row["test_modality"].get<std::string>() + "," + row["setting"].get<std::string>() + "," +
-             std::to_string(row["mean"].get<double>()) + "," + std::to_string(row["ci_low"].get<double>()) +
-             "," + std::to_string(row["ci_high"].get<double>()) + ",2\n";
-    return out;
+    static const char* columns[] = {"environment", "regime", "representation", "algorithm",
+                                    "train_modality", "test_modality", "setting", "seeds",
+                                    "mean", "ci_low", "ci_high", "mean_return", "random_return"};
+    std::ostringstream os;
+    for (size_t i = 0; i < std::size(columns); ++i) os << (i ? "," : "") << columns[i];
+    os << "\n";
+    for (const auto& row : r["rows"]) {
+      for (size_t i = 0; i < std::size(columns); ++i) {
+        const json& v = row[columns[i]];
+        os << (i ? "," : "");
+        if (v.is_string()) os << csv_field(v.get<std::string>());
+        else if (v.is_number_integer()) os << v.get<int64_t>();
+        else os << v.get<double>();
+      }
+      os << "\n";
+    }
+    return os.str();
   }
+
   json policies() override {
-    std::lock_guard l(m_);
     json out = json::array();
-    for (auto& [id, e] : exps_)
-      if (e.meta["status"] == "done")
-        for (std::string m : {"attr", "v"})
-          out.push_back({{"id", id + "-gw-ppo-" + m + "-s0"}, {"experiment", id}, {"environment", "simple-shapes"},
-                         {"representation", "gw"}, {"algorithm", "ppo"}, {"train_modality", m}, {"seed", 0},
-                         {"label", "GW / PPO trained on " + m + " (seed 0)"}});
+    for (const auto& e : service_->list())
+      for (const auto& s : service_->stages(e.id)) {
+        if (s.kind != "policy" || s.status != "done") continue;
+        out.push_back(policy_json(e, s));
+      }
     return out;
   }
-  std::unique_ptr<EpisodeSession> start_episode(const json& req) override {
-    const std::string p = req["policy"], m = req["modality"];
-    if (m != "v" && m != "attr") throw ApiError(400, "modality must be 'v' or 'attr'", "modality");
-    bool found = false;
-    for (auto& pol : policies()) found |= pol["id"] == p;
-    if (!found) throw ApiError(404, "no policy '" + p + "'", "policy");
-    return std::make_unique<DevEpisode>(p, m, req.value("seed", 0));
+
+  std::unique_ptr<EpisodeSession> start_episode(const json& request) override {
+    const std::string policy = request["policy"];
+    const std::string modality = request["modality"];
+    if (modality != "attr" && modality != "v")
+      throw ApiError(400, "modality must be \"attr\" or \"v\", got \"" + modality + "\"", "modality");
+    const auto missing = ApiError(404, "no trained policy '" + policy + "'", "policy");
+    int64_t sid = 0;
+    try {
+      sid = parse_int_id(policy, "policy");
+    } catch (const ApiError&) {
+      throw missing;
+    }
+    const auto s = service_->stage(sid);
+    if (!s || s->kind != "policy" || s->status != "done") throw missing;
+    // The policy's inputs (VAE, GW or AVAE) by role, as output directories.
+    std::map<std::string, fs::path> inputs;
+    std::map<std::string, int64_t> id_of_key;
+    for (const auto& other : service_->stages(s->experiment_id)) id_of_key[other.key] = other.id;
+    for (const auto& [role, key] : json::parse(s->deps).items()) {
+      const auto in = service_->stage(id_of_key.at(key.get<std::string>()));
+      inputs[role] = data_dir_ / in->dir;
+    }
+    LiveEpisodeSpec spec;
+    spec.policy_id = policy;
+    spec.policy_dir = data_dir_ / s->dir;
+    spec.config = json::parse(s->config);
+    spec.inputs = inputs;
+    spec.modality = modality;
+    spec.seed = request.value("seed", uint64_t(0));
+    return make_live_episode(spec);
   }
+
   void set_event_sink(EventSink sink) override {
-    std::lock_guard l(m_);
+    std::lock_guard lock(sink_mutex_);
     sink_ = std::move(sink);
   }
 
  private:
-  Exp& find(const std::string& id) {
-    auto it = exps_.find(id);
-    if (it == exps_.end()) throw ApiError(404, "no experiment '" + id + "'", "experiment");
-    return it->second;
+  int64_t experiment_id(const std::string& text) {
+    const int64_t id = parse_int_id(text, "experiment");
+    if (!service_->get(id)) throw ApiError(404, "no experiment '" + text + "'", "experiment");
+    return id;
   }
-  void publish(const std::string& type, const json& data) {
-    if (sink_) sink_(type, data);
+
+  json experiment_view(int64_t id) {
+    const auto s = service_->summary(id);
+    const auto& e = s.experiment;
+    const json config = json::parse(e.config);
+    return {{"id", std::to_string(e.id)}, {"name", e.name}, {"preset", matching_preset(config)},
+            {"status", e.status}, {"progress", e.status == "done" ? 1.0 : s.progress},
+            {"created_at", time_or_null(e.created_at)}, {"started_at", time_or_null(e.started_at)},
+            {"finished_at", time_or_null(e.finished_at)},
+            {"error", e.error.empty() ? json(nullptr) : json(e.error)},
+            {"stages", {{"total", s.total}, {"done", s.done}, {"running", s.running},
+                        {"failed", s.failed}, {"cached", s.cached}}},
+            {"config", config}};
   }
-  void loop() {
+
+  json stage_metrics(int64_t stage_id) {
+    std::map<std::string, json> series;
+    for (const auto& m : service_->metrics(stage_id, 0, 200000))
+      series[m.name].push_back({m.step, m.value});
+    json out = json::object();
+    // Long series are thinned to about 2000 points (keeping the last) for the charts.
+    for (auto& [name, points] : series) {
+      const size_t n = points.size(), stride = n > 2000 ? (n + 1999) / 2000 : 1;
+      json kept = json::array();
+      for (size_t i = 0; i < n; ++i)
+        if (i % stride == 0 || i + 1 == n) kept.push_back(points[i]);
+      out[name] = kept;
+    }
+    return out;
+  }
+
+  json policy_json(const store::ExperimentRecord& e, const store::StageRecord& s) {
+    const json c = json::parse(s.config);
+    const std::string rep = c.value("representation", "?"), train = c.value("train_modality", "?");
+    const std::string label = e.name + " #" + std::to_string(e.id) + ": " + c.value("algorithm", "?") + " on " + rep +
+                              (rep == train ? "" : " (" + train + ")") + ", " + c.value("env", "?") +
+                              (c.value("regime", "all") == "all" ? "" : ", " + c.value("regime", "")) +
+                              ", seed " + std::to_string(c.value("seed", 0));
+    return {{"id", std::to_string(s.id)}, {"experiment", std::to_string(e.id)},
+            {"environment", c.value("env", "")}, {"representation", rep},
+            {"algorithm", c.value("algorithm", "")}, {"regime", c.value("regime", "")},
+            {"train_modality", train}, {"seed", c.value("seed", 0)}, {"label", label}};
+  }
+
+  // Publishes what changed since the last look whenever the store's version moves.
+  void watch() {
+    uint64_t version = 0;
+    std::map<int64_t, std::string> seen_experiments;            // id -> status|progress
+    std::map<int64_t, std::string> seen_stages;                 // stage id -> status|progress
     while (!stop_) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(200));
-      std::lock_guard l(m_);
-      for (auto& [id, e] : exps_) {
-        const std::string s = e.meta["status"];
-        if (s == "done" || s == "cancelled") continue;
-        if (s == "queued") {
-          e.meta["status"] = "running";
-          e.meta["started_at"] = now_s();
-        }
-        double p = e.meta["progress"].get<double>() + 0.02;
-        if (p >= 1) {
-          p = 1;
-          e.meta["status"] = "done";
-          e.meta["finished_at"] = now_s();
-        }
-        e.meta["progress"] = p;
-        for (size_t i = 0; i < e.stages.size(); ++i) {
-          const double sp = std::clamp(p * 6 - double(i), 0.0, 1.0);
-          auto& st = e.stages[i];
-          st["progress"] = sp;
-          st["status"] = sp >= 1 ? "done" : sp > 0 ? "running" : "pending";
-          auto& series = e.metrics[st["id"].get<std::string>()];
-          if (sp > 0 && sp < 1) {
-            const int step = int(sp * 1000);
-            series["loss/total"].push_back({step, 1.0 / (1 + step * 0.01)});
-            series["loss/kl"].push_back({step, 0.3 / (1 + step * 0.005)});
-            publish("metric", {{"experiment", id}, {"stage", st["id"]}});
-          }
-        }
-        publish("experiment", e.meta);
-        publish("stage", {{"experiment", id}});
+      const uint64_t now = service_->wait_for_change(version, 300);
+      if (now == version) continue;
+      version = now;
+      try {
+        publish_changes(seen_experiments, seen_stages);
+      } catch (const std::exception&) {
+        // A concurrent delete can make a record vanish mid-look; the next change retries.
       }
     }
   }
 
-  std::mutex m_;
-  std::map<std::string, Exp> exps_;
-  int next_ = 1;
+  void publish_changes(std::map<int64_t, std::string>& seen_experiments,
+                       std::map<int64_t, std::string>& seen_stages) {
+    std::map<int64_t, std::string> current;
+    for (const auto& e : service_->list()) {
+      const json view = experiment_view(e.id);
+      const std::string state = e.status + "|" + std::to_string(int(view["progress"].get<double>() * 1000));
+      current[e.id] = state;
+      const bool changed = seen_experiments[e.id] != state;
+      if (!changed && e.status != "running") continue;
+      if (changed) publish("experiment", view);
+      for (const auto& s : service_->stages(e.id)) {
+        const std::string st = s.status + "|" + std::to_string(int(s.progress * 1000));
+        const std::string sid = std::to_string(s.id), eid = std::to_string(e.id);
+        const std::string before = seen_stages[s.id];
+        if (before != st) {
+          seen_stages[s.id] = st;
+          publish("stage", {{"experiment", eid}, {"stage", sid}, {"status", s.status}, {"progress", s.progress}});
+          if (s.status == "done") publish("artifact", {{"experiment", eid}, {"stage", sid}});
+        }
+        if (s.status == "running") publish("metric", {{"experiment", eid}, {"stage", sid}});
+      }
+    }
+    for (const auto& [id, state] : seen_experiments)
+      if (!current.count(id)) publish("removed", {{"id", std::to_string(id)}});
+    seen_experiments = std::move(current);
+  }
+
+  void publish(const std::string& type, const json& data) {
+    std::lock_guard lock(sink_mutex_);
+    if (sink_) sink_(type, data);
+  }
+
+  std::unique_ptr<ExperimentService> service_;
+  fs::path data_dir_;
+  std::mutex sink_mutex_;
   EventSink sink_;
   std::atomic<bool> stop_{false};
-  std::thread worker_;
+  std::thread watcher_;
 };
 
 }  // namespace
 
-std::unique_ptr<ApiBackend> make_pipeline_backend(const BackendOptions&) {
-  return std::make_unique<DevBackend>();
+std::unique_ptr<ApiBackend> make_pipeline_backend(const BackendOptions& options) {
+  return std::make_unique<PipelineBackend>(options);
 }
 
 }  // namespace gwrl::server

@@ -1,0 +1,237 @@
+// Launch form <-> pipeline config (see launch_form.h).
+#include "server/launch_form.h"
+
+#include <algorithm>
+#include <map>
+#include <mutex>
+
+#include "experiment/config.h"
+#include "experiment/presets.h"
+#include "server/api_backend.h"
+
+namespace gwrl::server {
+namespace {
+
+const std::vector<std::string> families = {"dataset", "vae", "gw", "avae", "ppo", "a2c"};
+const std::vector<std::string> list_keys = {"environments", "regimes", "representations",
+                                            "train_modalities", "algorithms"};
+
+struct NumberField {
+  const char* key;
+  const char* label;
+  double min, max;
+  const char* hint;
+};
+
+const std::vector<NumberField>& number_fields() {
+  static const std::vector<NumberField> fields = {
+      {"seeds", "Policy seeds", 1, 100, "policies trained per setting"},
+      {"eval_episodes", "Evaluation episodes", 1, 100000, "per policy and test modality"},
+      {"dataset.size", "Dataset size", 16, 10000000, "samples per environment"},
+      {"vae.epochs", "VAE epochs", 1, 10000, ""},
+      {"gw.steps", "GW steps", 1, 100000000, "GW, GW w/o cycles and CLIP-like"},
+      {"avae.epochs", "AVAE epochs", 1, 10000, ""},
+      {"ppo.timesteps", "PPO timesteps", 1, 10000000000.0, ""},
+      {"a2c.timesteps", "A2C timesteps", 1, 10000000000.0, ""}};
+  return fields;
+}
+
+const std::map<std::string, std::string>& labels() {
+  static const std::map<std::string, std::string> l = {
+      {"simple-shapes", "Simple Shapes"}, {"factory", "Factory"},
+      {"attr", "attr (unimodal)"}, {"v", "v (unimodal)"}, {"gw", "GW"},
+      {"gw_nocycle", "GW w/o cycles"}, {"clip", "CLIP-like"}, {"avae", "AVAE"},
+      {"full", "full"}, {"low", "low"}, {"ppo", "PPO"}, {"a2c", "A2C"}};
+  return l;
+}
+
+json labelled(const std::vector<std::string>& ids) {
+  json out = json::array();
+  for (const auto& id : ids) {
+    const auto it = labels().find(id);
+    out.push_back({{"id", id}, {"label", it == labels().end() ? id : it->second}});
+  }
+  return out;
+}
+
+const std::map<std::string, std::string>& descriptions() {
+  static const std::map<std::string, std::string> d = {
+      {"quick", "Simple Shapes only, small models: minutes"},
+      {"standard", "both environments, moderate sizes: about two hours on 2 cores"},
+      {"paper", "the paper's data and model sizes: days on 2 cores"},
+      {"smoke", "a few seconds: checks the machinery, results mean nothing"}};
+  return d;
+}
+
+json canonical(const json& config) { return experiment::parse_config(config).to_json(); }
+
+// The pipeline's defaults of every family, for fields a preset leaves out.
+const json& default_env() {
+  static const json d = canonical(
+      {{"environments", {{"simple-shapes", {{"algorithms", {"ppo", "a2c"}}}}}}})["environments"]["simple-shapes"];
+  return d;
+}
+
+// A preset seen through the form: its lists, counts and budgets.
+json form_values(const json& preset) {
+  const json c = canonical(preset);
+  json v;
+  v["environments"] = json::array();
+  std::vector<std::string> algorithms;
+  for (const auto& [name, env] : c["environments"].items()) {
+    v["environments"].push_back(name);
+    for (const auto& a : env["algorithms"])
+      if (std::find(algorithms.begin(), algorithms.end(), a) == algorithms.end()) algorithms.push_back(a);
+  }
+  v["algorithms"] = algorithms;
+  for (const char* key : {"regimes", "representations", "train_modalities"}) v[key] = c[key];
+  v["seeds"] = c["seeds"].size();
+  v["eval_episodes"] = c["eval_episodes"];
+  for (const auto& f : number_fields()) {
+    const std::string key = f.key;
+    const auto dot = key.find('.');
+    if (dot == std::string::npos) continue;
+    const std::string family = key.substr(0, dot), param = key.substr(dot + 1);
+    json value = default_env()[family][param];
+    for (const auto& [name, env] : c["environments"].items())
+      if (env.contains(family)) {
+        value = env[family][param];
+        break;
+      }
+    v[family][param] = value;
+  }
+  return v;
+}
+
+bool is_string_list(const json& j) {
+  return j.is_array() && std::all_of(j.begin(), j.end(), [](const json& x) { return x.is_string(); });
+}
+
+}  // namespace
+
+json launch_form_options() {
+  json presets = json::array();
+  for (const auto& name : experiment::preset_names()) {
+    const auto d = descriptions().find(name);
+    presets.push_back({{"name", name}, {"description", d == descriptions().end() ? "" : d->second},
+                       {"config", form_values(experiment::preset_config(name))}});
+  }
+  json numbers = json::array();
+  for (const auto& f : number_fields())
+    numbers.push_back({{"key", f.key}, {"label", f.label}, {"min", f.min}, {"max", f.max}, {"hint", f.hint}});
+  json choices = {
+      {{"key", "environments"}, {"label", "Environments"}, {"values", labelled(experiment::known_environments())}},
+      {{"key", "regimes"}, {"label", "Data regimes"}, {"values", labelled(experiment::known_regimes())},
+       {"hint", "low: Simple Shapes 1/100 paired, Factory 1/4"}},
+      {{"key", "representations"}, {"label", "Representations"},
+       {"values", labelled(experiment::known_representations())}},
+      {{"key", "train_modalities"}, {"label", "Policies trained on"}, {"values", labelled({"attr", "v"})},
+       {"hint", "multimodal representations; each is tested on both modalities"}},
+      {{"key", "algorithms"}, {"label", "Algorithms"}, {"values", labelled(experiment::known_algorithms())}}};
+  return {{"environments", labelled(experiment::known_environments())},
+          {"representations", labelled(experiment::known_representations())},
+          {"unimodal_representations", {"attr", "v"}},
+          {"presets", presets},
+          {"choices", choices},
+          {"numbers", numbers}};
+}
+
+json build_config(const json& request) {
+  const std::string name = request.value("name", "");
+  if (!request.contains("preset")) {
+    if (!request.contains("config")) throw ApiError(400, "give a preset, a config, or both", "preset");
+    json config = request["config"];
+    if (!name.empty()) config["name"] = name;
+    return config;
+  }
+  const std::string preset = request["preset"];
+  json config;
+  try {
+    config = experiment::preset_config(preset);
+  } catch (const std::invalid_argument& e) {
+    throw ApiError(400, e.what(), "preset");
+  }
+  config["name"] = name.empty() ? preset : name;
+  const json overrides = request.value("config", json::object());
+  std::vector<std::string> allowed = list_keys;
+  for (const char* k : {"seeds", "eval_episodes", "seed"}) allowed.push_back(k);
+  allowed.insert(allowed.end(), families.begin(), families.end());
+  for (const auto& [key, value] : overrides.items()) {
+    if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      throw ApiError(400, "config." + key + ": unknown field (expected one of " + list + ")", "config." + key);
+    }
+    const bool is_list = std::find(list_keys.begin(), list_keys.end(), key) != list_keys.end();
+    if (is_list && !is_string_list(value))
+      throw ApiError(400, "config." + key + ": must be a list of names", "config." + key);
+    const bool is_family = std::find(families.begin(), families.end(), key) != families.end();
+    if (is_family && !value.is_object())
+      throw ApiError(400, "config." + key + ": must be an object of settings", "config." + key);
+  }
+  json envs = config["environments"];
+  if (overrides.contains("environments")) {
+    if (overrides["environments"].empty())
+      throw ApiError(400, "config.environments: choose at least one environment", "config.environments");
+    json chosen = json::object();
+    for (const auto& n : overrides["environments"]) {
+      const std::string env = n;
+      chosen[env] = envs.is_object() && envs.contains(env) ? envs[env] : json::object();
+    }
+    envs = chosen;
+  } else if (envs.is_array()) {
+    json as_object = json::object();
+    for (const auto& n : envs) as_object[n.get<std::string>()] = json::object();
+    envs = as_object;
+  }
+  for (auto& [env, settings] : envs.items()) {
+    if (overrides.contains("algorithms")) {
+      settings["algorithms"] = overrides["algorithms"];
+      for (const auto& a : experiment::known_algorithms())
+        if (!std::count(overrides["algorithms"].begin(), overrides["algorithms"].end(), a)) settings.erase(a);
+    }
+    const json algos = settings.value("algorithms", json::array({"ppo"}));
+    for (const auto& family : families) {
+      if (!overrides.contains(family)) continue;
+      const bool algorithm = family == "ppo" || family == "a2c";
+      if (algorithm && !std::count(algos.begin(), algos.end(), family)) continue;  // not run here
+      for (const auto& [param, value] : overrides[family].items()) settings[family][param] = value;
+    }
+  }
+  config["environments"] = envs;
+  for (const char* key : {"regimes", "representations", "train_modalities", "seeds", "eval_episodes", "seed"})
+    if (overrides.contains(key)) config[key] = overrides[key];
+  return config;
+}
+
+std::string form_field(const std::string& field, const json& request) {
+  const std::string prefix = "config.environments.";
+  if (!request.contains("preset") || field.rfind(prefix, 0) != 0) return field;
+  const std::string rest = field.substr(prefix.size());  // "<env>.<family>.<param>"
+  const auto dot = rest.find('.');
+  if (dot == std::string::npos) return "config.environments";
+  const std::string tail = rest.substr(dot + 1);
+  const std::string head = tail.substr(0, tail.find_first_of(".["));
+  if (head == "algorithms") return "config.algorithms";
+  if (std::find(families.begin(), families.end(), head) != families.end()) return "config." + tail;
+  return "config.environments";
+}
+
+std::string matching_preset(const json& config) {
+  static std::mutex mutex;
+  static std::map<std::string, json> presets;
+  std::lock_guard lock(mutex);
+  if (presets.empty())
+    for (const auto& name : experiment::preset_names()) {
+      json c = canonical(experiment::preset_config(name));
+      c.erase("name");
+      presets[name] = c;
+    }
+  json mine = config;
+  mine.erase("name");
+  for (const auto& [name, c] : presets)
+    if (c == mine) return name;
+  return "custom";
+}
+
+}  // namespace gwrl::server
