@@ -39,7 +39,8 @@ int64_t parse_int_id(const std::string& text, const std::string& what) {
 
 json stage_json(const store::StageRecord& s, const std::map<std::string, int64_t>& id_of_key) {
   json deps = json::array();
-  for (const auto& [role, key] : json::parse(s.deps).items()) {
+  const json roles = json::parse(s.deps);  // a named object: items() of a temporary would dangle
+  for (const auto& [role, key] : roles.items()) {
     const auto it = id_of_key.find(key.get<std::string>());
     if (it != id_of_key.end()) deps.push_back(std::to_string(it->second));
   }
@@ -250,7 +251,8 @@ class PipelineBackend : public ApiBackend {
     std::map<std::string, fs::path> inputs;
     std::map<std::string, int64_t> id_of_key;
     for (const auto& other : service_->stages(s->experiment_id)) id_of_key[other.key] = other.id;
-    for (const auto& [role, key] : json::parse(s->deps).items()) {
+    const json roles = json::parse(s->deps);
+    for (const auto& [role, key] : roles.items()) {
       const auto in = service_->stage(id_of_key.at(key.get<std::string>()));
       inputs[role] = data_dir_ / in->dir;
     }

@@ -49,17 +49,17 @@ json parse(const httplib::Result& r) {
 }
 
 json tiny_experiment_request(const std::string& name) {
+  // The `smoke` preset cut down further: one environment and regime, GW only, two seeds.
   return {{"name", name},
-          {"preset", "quick"},
+          {"preset", "smoke"},
           {"config",
            {{"environments", {"simple-shapes"}},
             {"regimes", {"full"}},
-            {"representations", {"unimodal", "gw"}},
+            {"representations", {"attr", "v", "gw"}},
+            {"train_modalities", {"attr", "v"}},
             {"algorithms", {"ppo"}},
             {"seeds", 2},
-            {"vae_steps", 50},
-            {"gw_steps", 50},
-            {"rl_steps", 2048}}}};
+            {"eval_episodes", 3}}}};
 }
 
 std::string run_tiny_experiment(httplib::Client& client, double timeout_s) {

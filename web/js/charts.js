@@ -71,36 +71,69 @@ export function lineChart(title, points, { width = 340, height = 190 } = {}) {
 }
 
 const STAGE_FILL = { pending: "#ffffff", queued: "#ffffff", running: "#e7eefc", done: "#e5f4ea",
-                     failed: "#fbe4e2", cancelled: "#fbf0dc" };
+                     failed: "#fbe4e2", cancelled: "#fbf0dc", blocked: "#f3e3e3", interrupted: "#fbf0dc" };
 const STAGE_STROKE = { pending: "#8a93a3", queued: "#8a93a3", running: "#2357c6", done: "#1b7f3b",
-                       failed: "#b3261e", cancelled: "#8a5a00" };
-const STAGE_SYMBOL = { pending: "\u25CB", queued: "\u25CB", running: "\u25B6", done: "\u2713", failed: "\u2717", cancelled: "\u25A0" };
+                       failed: "#b3261e", cancelled: "#8a5a00", blocked: "#b3261e", interrupted: "#8a5a00" };
+const STAGE_SYMBOL = { pending: "\u25CB", queued: "\u25CB", running: "\u25B6", done: "\u2713", failed: "\u2717",
+                       cancelled: "\u25A0", blocked: "\u2298", interrupted: "\u25A0" };
 
-// The stage DAG in columns by depth (longest path from a root); edges from each
-// dependency. stages: [{id, label, status, progress, deps}]. onSelect(id) on click.
-export function stageGraph(stages, selected, onSelect) {
+// "policy/simple-shapes/gw/full/attr/ppo/s0" -> ["policy", "gw full attr ppo s0"]; the
+// environment is left out when the experiment has only one.
+function stageLines(stage, singleEnv) {
+  const parts = String(stage.label || stage.id).split("/");
+  const rest = parts.slice(1).filter((p, i) => !(singleEnv && i === 0));
+  return [parts[0], rest.join(" ")];
+}
+
+function depthsOf(stages) {
   const byId = new Map(stages.map((s) => [s.id, s]));
   const depth = new Map();
-  const depthOf = (s, seen = new Set()) => {
+  const visit = (s, seen) => {
     if (depth.has(s.id)) return depth.get(s.id);
     if (seen.has(s.id)) return 0;
     seen.add(s.id);
     let d = 0;
-    for (const dep of s.deps || []) if (byId.has(dep)) d = Math.max(d, depthOf(byId.get(dep), seen) + 1);
+    for (const dep of s.deps || []) if (byId.has(dep)) d = Math.max(d, visit(byId.get(dep), seen) + 1);
     depth.set(s.id, d);
     return d;
   };
-  stages.forEach((s) => depthOf(s));
+  stages.forEach((s) => visit(s, new Set()));
+  return depth;
+}
+
+function pickable(node, id, onSelect) {
+  const pick = () => onSelect && onSelect(id);
+  node.addEventListener("click", pick);
+  node.addEventListener("keydown", (e) => { if (e.key === "Enter" || e.key === " ") { e.preventDefault(); pick(); } });
+  return node;
+}
+
+// The stage DAG in columns by depth (longest path from a root), edges from each
+// dependency. stages: [{id, label, status, progress, deps}]. onSelect(id) on click.
+// Big experiments (the paper preset has hundreds of stages) get compact cells.
+export function stageGraph(stages, selected, onSelect) {
+  const depth = depthsOf(stages);
   const columns = [];
   for (const s of stages) (columns[depth.get(s.id)] ||= []).push(s);
-  const nodeW = 170, nodeH = 46, gapX = 46, gapY = 12;
-  const rows = Math.max(...columns.map((c) => (c ? c.length : 0)), 1);
+  const envs = new Set(stages.map((s) => String(s.label || "").split("/")[1]).filter(Boolean));
+  const singleEnv = envs.size <= 1;
+  const maxRows = Math.max(...columns.map((c) => (c ? c.length : 0)), 1);
+  return maxRows > 14 ? compactGraph(columns, selected, onSelect, singleEnv) : fullGraph(stages, columns, selected, onSelect, singleEnv, maxRows);
+}
+
+function fullGraph(stages, columns, selected, onSelect, singleEnv, rows) {
+  const nodeW = 164, nodeH = 58, gapX = 30, gapY = 10;
   const width = columns.length * (nodeW + gapX) - gapX + 20, height = rows * (nodeH + gapY) + 10;
   const pos = new Map();
-  columns.forEach((col, i) => (col || []).forEach((s, j) => {
-    const offset = ((rows - col.length) * (nodeH + gapY)) / 2;
-    pos.set(s.id, { x: 10 + i * (nodeW + gapX), y: 5 + offset + j * (nodeH + gapY) });
-  }));
+  // Column by column, order nodes by the mean height of their inputs (barycentre
+  // heuristic) so that edges cross less.
+  columns.forEach((col, i) => {
+    const ys = (s) => (s.deps || []).map((d) => pos.get(d)).filter(Boolean).map((p) => p.y);
+    const key = (s) => { const y = ys(s); return y.length ? y.reduce((a, b) => a + b, 0) / y.length : Infinity; };
+    const ordered = i ? [...(col || [])].map((s, j) => [key(s), j, s]).sort((a, b) => a[0] - b[0] || a[1] - b[1]).map((x) => x[2]) : (col || []);
+    const offset = ((rows - ordered.length) * (nodeH + gapY)) / 2;
+    ordered.forEach((s, j) => pos.set(s.id, { x: 10 + i * (nodeW + gapX), y: 5 + offset + j * (nodeH + gapY) }));
+  });
   const root = svg("svg", { viewBox: `0 0 ${width} ${height}`, width, height, role: "img",
                             "aria-label": `stage graph, ${stages.length} stages` });
   root.append(svg("defs", {}, svg("marker", { id: "arrow", viewBox: "0 0 8 8", refX: 8, refY: 4, markerWidth: 7, markerHeight: 7, orient: "auto" },
@@ -110,28 +143,62 @@ export function stageGraph(stages, selected, onSelect) {
     if (!a || !b) continue;
     const x1 = a.x + nodeW, y1 = a.y + nodeH / 2, x2 = b.x, y2 = b.y + nodeH / 2, mx = (x1 + x2) / 2;
     root.append(svg("path", { d: `M${x1},${y1}C${mx},${y1} ${mx},${y2} ${x2 - 1},${y2}`, fill: "none",
-                              stroke: "#8a93a3", "stroke-width": 1.2, "marker-end": "url(#arrow)" }));
+                              stroke: "#8a93a3", "stroke-width": 1.1, "marker-end": "url(#arrow)" }));
   }
   for (const s of stages) {
     const p = pos.get(s.id), status = s.status || "pending";
-    const label = (s.label || s.id).length > 24 ? `${(s.label || s.id).slice(0, 23)}\u2026` : (s.label || s.id);
+    const [title, detail] = stageLines(s, singleEnv);
+    const short = detail.length > 25 ? `${detail.slice(0, 24)}\u2026` : detail;
     const pct = Math.round(Math.max(0, Math.min(1, s.progress || 0)) * 100);
     const g = svg("g", { class: `node${s.id === selected ? " selected" : ""}`, transform: `translate(${p.x},${p.y})`,
                          tabindex: 0, role: "button", "data-stage": s.id, "data-status": status,
                          "aria-label": `${s.label || s.id}: ${status} ${pct}%` },
-                  svg("title", {}, `${s.label || s.id} \u2014 ${status}, ${pct}%${s.error ? `\n${s.error}` : ""}`),
+                  svg("title", {}, `${s.label || s.id} \u2014 ${status}, ${pct}%${s.cached ? " (cached)" : ""}${s.error ? `\n${s.error}` : ""}`),
                   svg("rect", { class: "box", width: nodeW, height: nodeH, rx: 5, fill: STAGE_FILL[status] || "#fff",
                                 stroke: STAGE_STROKE[status] || "#8a93a3", "stroke-width": 1.4,
                                 "stroke-dasharray": status === "pending" || status === "queued" ? "4 3" : null }),
-                  svg("text", { x: 8, y: 17, "font-size": 12, "font-weight": 600 }, label),
-                  svg("text", { x: 8, y: 33, "font-size": 11, fill: "#39414f" }, `${STAGE_SYMBOL[status] || ""} ${status}`),
-                  svg("text", { x: nodeW - 8, y: 33, "font-size": 11, "text-anchor": "end", fill: "#39414f" }, `${pct}%`),
-                  svg("rect", { x: 8, y: 38, width: nodeW - 16, height: 4, fill: "#e3e6ec" }),
-                  svg("rect", { x: 8, y: 38, width: ((nodeW - 16) * pct) / 100, height: 4, fill: STAGE_STROKE[status] || "#2357c6" }));
-    const pick = () => onSelect && onSelect(s.id);
-    g.addEventListener("click", pick);
-    g.addEventListener("keydown", (e) => { if (e.key === "Enter" || e.key === " ") { e.preventDefault(); pick(); } });
-    root.append(g);
+                  svg("text", { x: 8, y: 15, "font-size": 12, "font-weight": 700 }, title),
+                  svg("text", { x: 8, y: 29, "font-size": 11, fill: "#39414f" }, short),
+                  svg("text", { x: 8, y: 44, "font-size": 11, fill: "#39414f" }, `${STAGE_SYMBOL[status] || ""} ${status}${s.cached ? " (cached)" : ""}`),
+                  svg("text", { x: nodeW - 8, y: 44, "font-size": 11, "text-anchor": "end", fill: "#39414f" }, `${pct}%`),
+                  svg("rect", { x: 8, y: 49, width: nodeW - 16, height: 4, fill: "#e3e6ec" }),
+                  svg("rect", { x: 8, y: 49, width: ((nodeW - 16) * pct) / 100, height: 4, fill: STAGE_STROKE[status] || "#2357c6" }));
+    root.append(pickable(g, s.id, onSelect));
   }
+  return root;
+}
+
+// One block per depth: a heading with counts by status, then a grid of small cells, each
+// with its status symbol; hover for the name, click to pick.
+function compactGraph(columns, selected, onSelect, singleEnv) {
+  const cell = 17, perColumn = 24, gapX = 34, head = 34;
+  const blocks = columns.map((col) => {
+    const cols = Math.ceil((col || []).length / perColumn);
+    return { col: col || [], cols, w: Math.max(cols * cell, 110) };
+  });
+  const width = blocks.reduce((a, b) => a + b.w + gapX, 10), height = head + perColumn * cell + 10;
+  const root = svg("svg", { viewBox: `0 0 ${width} ${height}`, width, height, role: "img",
+                            "aria-label": `stage graph, ${columns.flat().length} stages in ${columns.length} steps` });
+  let x = 10;
+  blocks.forEach((b, i) => {
+    const kinds = [...new Set(b.col.map((s) => stageLines(s, singleEnv)[0]))].join(", ");
+    const count = (st) => b.col.filter((s) => s.status === st).length;
+    root.append(svg("text", { x, y: 13, "font-size": 12, "font-weight": 700 }, kinds));
+    root.append(svg("text", { x, y: 27, "font-size": 10.5, fill: "#39414f" },
+                    `${b.col.length}: ${count("done")}\u2713 ${count("running")}\u25B6 ${count("failed") + count("blocked")}\u2717`));
+    if (i) root.append(svg("text", { x: x - gapX / 2, y: head + 60, "text-anchor": "middle", "font-size": 16, fill: "#8a93a3" }, "\u2192"));
+    b.col.forEach((s, j) => {
+      const cx = x + Math.floor(j / perColumn) * cell, cy = head + (j % perColumn) * cell, status = s.status || "pending";
+      const g = svg("g", { class: `node${s.id === selected ? " selected" : ""}`, tabindex: 0, role: "button",
+                           "data-stage": s.id, "data-status": status, "aria-label": `${s.label || s.id}: ${status}` },
+                    svg("title", {}, `${s.label || s.id} \u2014 ${status}, ${Math.round((s.progress || 0) * 100)}%${s.error ? `\n${s.error}` : ""}`),
+                    svg("rect", { class: "box", x: cx, y: cy, width: cell - 2, height: cell - 2, rx: 2, fill: STAGE_FILL[status] || "#fff",
+                                  stroke: STAGE_STROKE[status] || "#8a93a3", "stroke-width": s.id === selected ? 2.5 : 1 }),
+                    svg("text", { x: cx + (cell - 2) / 2, y: cy + 11.5, "text-anchor": "middle", "font-size": 10, fill: STAGE_STROKE[status] || "#333" },
+                        STAGE_SYMBOL[status] || "?"));
+      root.append(pickable(g, s.id, onSelect));
+    });
+    x += b.w + gapX;
+  });
   return root;
 }

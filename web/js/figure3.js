@@ -11,18 +11,23 @@ const PALETTE = [["#7a7a7a", "#3f3f3f"], ["#4caf50", "#c62828"], ["#64b5f6", "#1
 
 export const MODALITY_LABEL = { attr: "attr", v: "v" };
 
-// rep -> {attr: colour, v: colour}
-export function modelColours(representations) {
+// rep -> {attr: colour, v: colour}; unimodal baselines in greys, as in the paper.
+export function modelColours(representations, unimodalReps = []) {
   const out = {};
-  representations.forEach((rep, i) => {
-    const [a, v] = PALETTE[i % PALETTE.length];
+  const greys = ["#9e9e9e", "#4a4a4a"];
+  let i = 1;
+  representations.forEach((rep) => {
+    const u = unimodalReps.indexOf(rep);
+    if (u >= 0) { out[rep] = { attr: greys[u % 2], v: greys[u % 2] }; return; }
+    const [a, v] = PALETTE[i++ % PALETTE.length];
     out[rep] = { attr: a, v };
   });
   return out;
 }
 
-// Builds the bars: [{section, rep, train, test, row}] in plotting order.
-export function figureBars(rows, representations, unimodalRep) {
+// Builds the bars: [{section, rep, train, test, row}] in plotting order. Unimodal
+// baselines (attr, v) are trained and tested on their own modality.
+export function figureBars(rows, representations, unimodalReps) {
   const find = (rep, train, test) => rows.find((r) => r.representation === rep &&
                                                       r.train_modality === train && r.test_modality === test);
   const bars = [];
@@ -30,10 +35,10 @@ export function figureBars(rows, representations, unimodalRep) {
     const row = find(rep, train, test);
     if (row) bars.push({ section, rep, train, test, row });
   };
-  add("unimodal", unimodalRep, "attr", "attr");
-  add("unimodal", unimodalRep, "v", "v");
-  for (const rep of representations) if (rep !== unimodalRep) { add("multimodal", rep, "attr", "attr"); add("multimodal", rep, "v", "v"); }
-  for (const rep of representations) if (rep !== unimodalRep) { add("cross-modal", rep, "attr", "v"); add("cross-modal", rep, "v", "attr"); }
+  for (const rep of representations) if (unimodalReps.includes(rep)) { add("unimodal", rep, "attr", "attr"); add("unimodal", rep, "v", "v"); }
+  const multi = representations.filter((r) => !unimodalReps.includes(r));
+  for (const rep of multi) { add("multimodal", rep, "attr", "attr"); add("multimodal", rep, "v", "v"); }
+  for (const rep of multi) { add("cross-modal", rep, "attr", "v"); add("cross-modal", rep, "v", "attr"); }
   return bars;
 }
 
@@ -47,9 +52,9 @@ function wrapWords(text, width) {
   return lines;
 }
 
-export function figure3Chart(title, rows, { representations, labels = {}, unimodalRep = "unimodal" }) {
-  const bars = figureBars(rows, representations, unimodalRep);
-  const colours = modelColours(representations);
+export function figure3Chart(title, rows, { representations, labels = {}, unimodalReps = [] }) {
+  const bars = figureBars(rows, representations, unimodalReps);
+  const colours = modelColours(representations, unimodalReps);
   const barW = 18, pairGap = 3, repGap = 14, sectionGap = 30;
   const m = { left: 62, right: 12, top: 46, bottom: 84 };
   // x layout
@@ -130,18 +135,20 @@ export function figure3Chart(title, rows, { representations, labels = {}, unimod
 }
 
 // Legend: one entry per trained model (colour + pattern + words).
-export function figure3Legend(representations, labels = {}) {
-  const colours = modelColours(representations);
+export function figure3Legend(representations, labels = {}, unimodalReps = []) {
+  const colours = modelColours(representations, unimodalReps);
   const root = document.createElement("div");
   root.className = "legend";
   for (const rep of representations) for (const train of ["attr", "v"]) {
+    if (unimodalReps.includes(rep) && rep !== train) continue;
     const sw = svg("svg", { width: 22, height: 14, "aria-hidden": "true" },
                    svg("defs", {}, svg("pattern", { id: `lh-${rep}-${train}`, width: 5, height: 5, patternUnits: "userSpaceOnUse", patternTransform: "rotate(45)" },
                                        svg("rect", { width: 2, height: 5, fill: "#fff", "fill-opacity": 0.75 }))),
                    svg("rect", { width: 22, height: 14, fill: colours[rep][train], stroke: "#222", "stroke-width": 0.6 }),
                    train === "v" ? svg("rect", { width: 22, height: 14, fill: `url(#lh-${rep}-${train})` }) : null);
     const item = document.createElement("span");
-    item.append(sw, `${labels[rep] || rep}, trained on ${train === "v" ? "images (v, hatched)" : "attributes (attr, solid)"}`);
+    item.append(sw, unimodalReps.includes(rep) ? `${labels[rep] || rep}${train === "v" ? ", hatched" : ", solid"}`
+                                               : `${labels[rep] || rep}, trained on ${train === "v" ? "images (v, hatched)" : "attributes (attr, solid)"}`);
     root.append(item);
   }
   return root;

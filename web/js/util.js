@@ -39,8 +39,11 @@ export async function api(path, options = {}) {
   return body;
 }
 
-const STATUS_SYMBOL = { queued: "\u25CB", pending: "\u25CB", running: "\u25B6", done: "\u2713",
-                        failed: "\u2717", cancelled: "\u25A0" };
+export const STATUS_SYMBOL = { queued: "\u25CB", pending: "\u25CB", running: "\u25B6", done: "\u2713",
+                               failed: "\u2717", cancelled: "\u25A0", blocked: "\u2298", interrupted: "\u25A0" };
+
+// Whether an experiment or stage may still change.
+export const isActive = (status) => ["pending", "queued", "running"].includes(status);
 
 export function statusBadge(status) {
   return el("span", { class: `badge ${status}` }, `${STATUS_SYMBOL[status] || "?"} ${status}`);

@@ -1,7 +1,7 @@
 // One experiment: status and progress, the stage graph (live), the training curves of
 // the selected stage, and the pictures the stages saved: VAE latent traversals and
 // reconstructions, GW translations (image imagined from attributes beside the real one).
-import { api, clear, el, elapsed, errorBanner, formatDuration, formatTime, progressBar, statusBadge } from "../util.js";
+import { api, clear, el, elapsed, errorBanner, formatDuration, formatTime, isActive, progressBar, statusBadge } from "../util.js";
 import { lineChart, stageGraph } from "../charts.js";
 import { onServerEvent } from "../app.js";
 
@@ -25,7 +25,7 @@ export async function experimentView(id) {
 
   const renderHeader = () => {
     const e = experiment;
-    const cancel = el("button", { class: "secondary", id: "cancel", disabled: !["queued", "running"].includes(e.status) || null,
+    const cancel = el("button", { class: "secondary", id: "cancel", disabled: !isActive(e.status) || null,
       onclick: async () => { try { await api(`${base}/cancel`, { method: "POST" }); refresh(); } catch (err) { clear(message).append(errorBanner(err)); } } }, "Cancel");
     const remove = el("button", { class: "danger", id: "delete",
       onclick: async () => {
@@ -108,7 +108,7 @@ export async function experimentView(id) {
   });
   // Also poll slowly, in case the event stream was down for a while.
   const poll = setInterval(() => {
-    if (experiment && ["queued", "running"].includes(experiment.status)) {
+    if (experiment && isActive(experiment.status)) {
       refresh(); loadMetrics().catch(() => {}); loadArtifacts().catch(() => {});
     }
     const cell = header.querySelector("[data-duration]");

@@ -26,7 +26,7 @@ export async function resultsView(id) {
   const reps = options.representations.map(idOf);
   const labels = Object.fromEntries(options.representations.map((r) => [idOf(r), labelOf(r)]));
   const envLabels = Object.fromEntries((options.environments || []).map((r) => [idOf(r), labelOf(r)]));
-  const unimodalRep = options.unimodal_representation || "unimodal";
+  const unimodalReps = options.unimodal_representations || [];
   const base = `/api/experiments/${encodeURIComponent(id)}`;
   let results = null;
 
@@ -48,18 +48,20 @@ export async function resultsView(id) {
     const mine = rows.filter((r) => r.algorithm === algo);
     const usedReps = reps.filter((r) => mine.some((x) => x.representation === r));
     const envs = [...new Set(mine.map((r) => r.environment))];
-    const regimes = [...new Set(mine.map((r) => r.regime))];
+    // Unimodal policies do not depend on the regime ("all"): they appear in every panel.
+    const regimes = [...new Set(mine.map((r) => r.regime).filter((r) => r !== "all"))];
+    if (!regimes.length) regimes.push("all");
     content.append(el("p", { class: "muted" }, "Mean episode return minus that of a uniformly random policy (0 = chance), ",
                       "over policy seeds, with 95% bootstrap confidence intervals.",
                       results.complete === false ? " Partial: some stages have not finished." : ""));
-    content.append(figure3Legend(usedReps, labels));
+    content.append(figure3Legend(usedReps, labels, unimodalReps));
     const grid = el("div", { class: "figure3", id: "figure3" });
     for (const env of envs) for (const regime of regimes) {
-      const panel = mine.filter((r) => r.environment === env && r.regime === regime);
+      const panel = mine.filter((r) => r.environment === env && (r.regime === regime || r.regime === "all"));
       if (!panel.length) continue;
       grid.append(el("div", { class: "chart", "data-env": env, "data-regime": regime },
-        figure3Chart(`${envLabels[env] || env} \u2014 ${regime} data regime (${algo.toUpperCase()})`, panel,
-                     { representations: usedReps, labels, unimodalRep })));
+        figure3Chart(`${envLabels[env] || env} \u2014 ${regime === "all" ? "unimodal only" : `${regime} data regime`} (${algo.toUpperCase()})`, panel,
+                     { representations: usedReps, labels, unimodalReps })));
     }
     content.append(grid);
     content.append(el("div", { class: "row" }, el("h2", {}, "Table"), el("span", { class: "spacer" }), csv));
