@@ -107,6 +107,12 @@ bool is_string_list(const json& j) {
   return j.is_array() && std::all_of(j.begin(), j.end(), [](const json& x) { return x.is_string(); });
 }
 
+bool same_names(json a, json b) {
+  std::sort(a.begin(), a.end());
+  std::sort(b.begin(), b.end());
+  return a == b;
+}
+
 }  // namespace
 
 json launch_form_options() {
@@ -169,6 +175,9 @@ json build_config(const json& request) {
     if (is_family && !value.is_object())
       throw ApiError(400, "config." + key + ": must be an object of settings", "config." + key);
   }
+  // A form value left as the preset showed it keeps the preset's per-environment values
+  // (standard and paper size Factory and Simple Shapes differently).
+  const json shown = form_values(config);
   json envs = config["environments"];
   if (overrides.contains("environments")) {
     if (overrides["environments"].empty())
@@ -185,7 +194,7 @@ json build_config(const json& request) {
     envs = as_object;
   }
   for (auto& [env, settings] : envs.items()) {
-    if (overrides.contains("algorithms")) {
+    if (overrides.contains("algorithms") && !same_names(overrides["algorithms"], shown["algorithms"])) {
       settings["algorithms"] = overrides["algorithms"];
       for (const auto& a : experiment::known_algorithms())
         if (!std::count(overrides["algorithms"].begin(), overrides["algorithms"].end(), a)) settings.erase(a);
@@ -195,7 +204,10 @@ json build_config(const json& request) {
       if (!overrides.contains(family)) continue;
       const bool algorithm = family == "ppo" || family == "a2c";
       if (algorithm && !std::count(algos.begin(), algos.end(), family)) continue;  // not run here
-      for (const auto& [param, value] : overrides[family].items()) settings[family][param] = value;
+      for (const auto& [param, value] : overrides[family].items()) {
+        const bool unchanged = shown.contains(family) && shown[family].contains(param) && shown[family][param] == value;
+        if (!unchanged) settings[family][param] = value;
+      }
     }
   }
   config["environments"] = envs;

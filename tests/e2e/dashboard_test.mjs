@@ -84,7 +84,11 @@ async function main() {
     const status = await page.waitFor(`(() => { const b = document.querySelector("#experiment-header .badge");
         const t = b ? b.textContent : ""; return /done|failed|cancelled/.test(t) ? t : ""; })()`,
         { timeout: TINY_EXPERIMENT.timeoutMs, interval: 500, what: "the experiment to finish" });
-    check(/done/.test(status), `experiment ended '${status}'\n${serverLog}`);
+    await shot(page, "experiment-ended");
+    if (!/done/.test(status)) {
+      const errors = await page.eval(`[...document.querySelectorAll("#stage-graph g.node title")].map((t) => t.textContent).filter((t) => /failed|blocked/.test(t)).slice(0, 5)`);
+      check(false, `experiment ended '${status}':\n${errors.join("\n")}\n${serverLog}`);
+    }
     const pct = await page.eval(`document.querySelector("#experiment-progress [role=progressbar]").getAttribute("aria-valuenow")`);
     check(pct === "100", `progress bar at ${pct}%`);
     const stageStates = await page.eval(`[...document.querySelectorAll("#stage-graph g.node")].map((n) => n.dataset.status)`);

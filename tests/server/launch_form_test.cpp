@@ -1,0 +1,86 @@
+// The launch form's mapping onto pipeline configs: every preset's form values, overrides
+// applied to every environment, field paths of errors mapped back to form fields.
+#include <gtest/gtest.h>
+
+#include "experiment/config.h"
+#include "experiment/presets.h"
+#include "server/api_backend.h"
+#include "server/launch_form.h"
+
+namespace gwrl::server {
+namespace {
+
+TEST(LaunchForm, OptionsCoverEveryPresetAndField) {
+  const json options = launch_form_options();
+  ASSERT_EQ(options["presets"].size(), experiment::preset_names().size());
+  for (const auto& preset : options["presets"]) {
+    // Submitting a preset's own form values unchanged gives back exactly that preset.
+    json request = {{"preset", preset["name"]}, {"config", preset["config"]}};
+    const json config = build_config(request);
+    const auto canonical = experiment::parse_config(config).to_json();
+    EXPECT_EQ(matching_preset(canonical), preset["name"].get<std::string>()) << preset["name"];
+    for (const auto& number : options["numbers"]) {
+      const std::string key = number["key"];
+      const auto dot = key.find('.');
+      const json v = dot == std::string::npos ? preset["config"][key]
+                                              : preset["config"][key.substr(0, dot)][key.substr(dot + 1)];
+      EXPECT_TRUE(v.is_number()) << preset["name"] << " " << key;
+    }
+  }
+}
+
+TEST(LaunchForm, OverridesApplyToEveryEnvironment) {
+  const json config = build_config(
+      {{"preset", "standard"},
+       {"name", "mine"},
+       {"config",
+        {{"environments", {"factory", "simple-shapes"}},
+         {"algorithms", {"ppo"}},
+         {"regimes", {"low"}},
+         {"seeds", 3},
+         {"gw", {{"steps", 123}}},
+         {"a2c", {{"timesteps", 5}}}}}});
+  const auto c = experiment::parse_config(config);
+  EXPECT_EQ(c.name, "mine");
+  EXPECT_EQ(c.regimes, std::vector<std::string>{"low"});
+  EXPECT_EQ(c.seeds.size(), 3u);
+  ASSERT_EQ(c.environments.size(), 2u);
+  for (const auto& env : c.environments) {
+    EXPECT_EQ(env.gw.at("steps"), 123);
+    EXPECT_EQ(env.algorithms, std::vector<std::string>{"ppo"});
+    EXPECT_FALSE(env.algorithm_params.count("a2c"));  // a2c settings dropped with a2c
+  }
+  EXPECT_EQ(matching_preset(c.to_json()), "custom");
+}
+
+TEST(LaunchForm, BadOverridesNameTheFormField) {
+  auto field_of = [](const json& request) {
+    try {
+      experiment::parse_config(build_config(request));
+    } catch (const ApiError& e) {
+      return "api:" + e.field;
+    } catch (const experiment::ConfigError& e) {
+      return "config:" + form_field(e.field, request);
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(field_of({{"preset", "nope"}}), "api:preset");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"colour", 1}}}}), "api:config.colour");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"regimes", "full"}}}}), "api:config.regimes");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"gw", 5}}}}), "api:config.gw");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"environments", json::array()}}}}), "api:config.environments");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"gw", {{"steps", -1}}}}}}), "config:config.gw.steps");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"gw", {{"stepz", 1}}}}}}), "config:config.gw.stepz");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"algorithms", {"sac"}}}}}), "config:config.algorithms");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"environments", {"mars"}}}}}), "config:config.environments");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"seeds", 0}}}}), "config:config.seeds");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"regimes", {"full", "full"}}}}}), "config:config.regimes[1]");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"seeds", 1}}}}), "accepted");
+  // A complete config (no preset) keeps the pipeline's own paths.
+  EXPECT_EQ(field_of({{"config", {{"environments", {{"factory", {{"gw", {{"steps", 0}}}}}}}}}}),
+            "config:config.environments.factory.gw.steps");
+  EXPECT_EQ(field_of(json::object()), "api:preset");
+}
+
+}  // namespace
+}  // namespace gwrl::server
