@@ -1,6 +1,8 @@
 // `gwrl serve`: the dashboard and its JSON API on one port, with the pipeline's job
 // runner executing the experiments launched from it.
+#include <atomic>
 #include <csignal>
+#include <cstdlib>
 #include <cstdio>
 #include <pthread.h>
 #include <thread>
@@ -47,16 +49,22 @@ int serve(const std::vector<std::string>& args) {
               backend_options.data_dir.c_str());
   std::fflush(stdout);
 
-  std::thread waiter([&] {
+  // The first signal stops serving and waits for running stages to reach a checkpoint;
+  // a second one quits at once (they resume on the next start).
+  static std::atomic<server::HttpServer*> serving{nullptr};
+  serving = &http;
+  std::thread([signals] {
     int sig = 0;
     sigwait(&signals, &sig);
-    std::fprintf(stderr, "gwrl: stopping (signal %d)\n", sig);
-    http.stop();
-  });
+    std::fprintf(stderr, "gwrl: stopping (signal %d); waiting for running stages, again to quit now\n", sig);
+    if (auto* h = serving.load()) h->stop();
+    sigwait(&signals, &sig);
+    std::fprintf(stderr, "gwrl: quitting now\n");
+    std::_Exit(130);
+  }).detach();
   http.run();
-  // run() returned without a signal (listen failure): wake the waiter so it can exit.
-  pthread_kill(waiter.native_handle(), SIGTERM);
-  waiter.join();
+  http.stop();  // waits for a stop() the signal thread began
+  serving = nullptr;
   return 0;
 }
 

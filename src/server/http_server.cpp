@@ -151,6 +151,7 @@ int HttpServer::start_background(const std::string& host, int port) {
 }
 
 void HttpServer::stop() {
+  std::lock_guard lock(stop_mutex_);
   if (stopped_) return;
   stopped_ = true;
   events_->close();

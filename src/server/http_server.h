@@ -4,6 +4,7 @@
 #pragma once
 
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 
@@ -54,6 +55,7 @@ class HttpServer {
   std::unique_ptr<EventHub> events_;
   std::unique_ptr<EpisodeRegistry> episodes_;
   std::thread background_;
+  std::mutex stop_mutex_;  // a second stop() waits until the first is done
   bool stopped_ = false;
 };
 

@@ -118,7 +118,18 @@ export function stageGraph(stages, selected, onSelect) {
   const envs = new Set(stages.map((s) => String(s.label || "").split("/")[1]).filter(Boolean));
   const singleEnv = envs.size <= 1;
   const maxRows = Math.max(...columns.map((c) => (c ? c.length : 0)), 1);
-  return maxRows > 14 ? compactGraph(columns, selected, onSelect, singleEnv) : fullGraph(stages, columns, selected, onSelect, singleEnv, maxRows);
+  if (maxRows <= 14) return fullGraph(stages, columns, selected, onSelect, singleEnv, maxRows);
+  // Compact: one block per stage kind, in pipeline order (the kind's smallest depth).
+  const kinds = new Map();
+  for (const s of stages) {
+    const kind = stageLines(s, singleEnv)[0];
+    if (!kinds.has(kind)) kinds.set(kind, { depth: Infinity, stages: [] });
+    const k = kinds.get(kind);
+    k.depth = Math.min(k.depth, depth.get(s.id));
+    k.stages.push(s);
+  }
+  const blocks = [...kinds.entries()].sort((a, b) => a[1].depth - b[1].depth).map(([kind, k]) => ({ kind, col: k.stages }));
+  return compactGraph(blocks, selected, onSelect);
 }
 
 function fullGraph(stages, columns, selected, onSelect, singleEnv, rows) {
@@ -168,24 +179,24 @@ function fullGraph(stages, columns, selected, onSelect, singleEnv, rows) {
   return root;
 }
 
-// One block per depth: a heading with counts by status, then a grid of small cells, each
-// with its status symbol; hover for the name, click to pick.
-function compactGraph(columns, selected, onSelect, singleEnv) {
+// One block per stage kind: a heading with counts by status, then a grid of small
+// cells, each with its status symbol; hover for the name, click to pick.
+function compactGraph(groups, selected, onSelect) {
   const cell = 17, perColumn = 24, gapX = 34, head = 34;
-  const blocks = columns.map((col) => {
-    const cols = Math.ceil((col || []).length / perColumn);
-    return { col: col || [], cols, w: Math.max(cols * cell, 110) };
+  const blocks = groups.map((g) => {
+    const cols = Math.ceil(g.col.length / perColumn);
+    return { ...g, cols, w: Math.max(cols * cell, 92) };
   });
   const width = blocks.reduce((a, b) => a + b.w + gapX, 10), height = head + perColumn * cell + 10;
+  const total = groups.reduce((a, g) => a + g.col.length, 0);
   const root = svg("svg", { viewBox: `0 0 ${width} ${height}`, width, height, role: "img",
-                            "aria-label": `stage graph, ${columns.flat().length} stages in ${columns.length} steps` });
+                            "aria-label": `stage graph, ${total} stages of ${groups.length} kinds` });
   let x = 10;
   blocks.forEach((b, i) => {
-    const kinds = [...new Set(b.col.map((s) => stageLines(s, singleEnv)[0]))].join(", ");
-    const count = (st) => b.col.filter((s) => s.status === st).length;
-    root.append(svg("text", { x, y: 13, "font-size": 12, "font-weight": 700 }, kinds));
+    const count = (...st) => b.col.filter((s) => st.includes(s.status)).length;
+    root.append(svg("text", { x, y: 13, "font-size": 12, "font-weight": 700 }, `${b.kind} \u00D7${b.col.length}`));
     root.append(svg("text", { x, y: 27, "font-size": 10.5, fill: "#39414f" },
-                    `${b.col.length}: ${count("done")}\u2713 ${count("running")}\u25B6 ${count("failed") + count("blocked")}\u2717`));
+                    `${count("done")}\u2713 ${count("running")}\u25B6 ${count("failed", "blocked")}\u2717`));
     if (i) root.append(svg("text", { x: x - gapX / 2, y: head + 60, "text-anchor": "middle", "font-size": 16, fill: "#8a93a3" }, "\u2192"));
     b.col.forEach((s, j) => {
       const cx = x + Math.floor(j / perColumn) * cell, cy = head + (j % perColumn) * cell, status = s.status || "pending";
