@@ -131,7 +131,8 @@ json launch_form_options() {
        {"hint", "low: Simple Shapes 1/100 paired, Factory 1/4"}},
       {{"key", "representations"}, {"label", "Representations"},
        {"values", labelled(experiment::known_representations())}},
-      {{"key", "train_modalities"}, {"label", "Policies trained on"}, {"values", labelled({"attr", "v"})},
+      {{"key", "train_modalities"}, {"label", "Policies trained on"},
+       {"values", {{{"id", "attr"}, {"label", "attributes (attr)"}}, {{"id", "v"}, {"label", "images (v)"}}}},
        {"hint", "multimodal representations; each is tested on both modalities"}},
       {{"key", "algorithms"}, {"label", "Algorithms"}, {"values", labelled(experiment::known_algorithms())}}};
   return {{"environments", labelled(experiment::known_environments())},
