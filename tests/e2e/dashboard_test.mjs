@@ -142,7 +142,13 @@ async function main() {
     // 5. A live episode: start, see a frame, step, play to a few frames.
     await page.eval(`location.hash = "#/episode"; true`);
     await page.waitFor(`document.querySelector("#episode-policy option")`, { what: "a trained policy to pick" });
-    await page.eval(`(() => { const m = document.querySelector("#episode-modality"); m.value = ${JSON.stringify(TINY_EXPERIMENT.episodeModality)}; return true; })()`);
+    // A GW policy trained on one modality, acting from the other: zero-shot transfer.
+    await page.eval(`(() => { const s = document.querySelector("#episode-policy");
+      const o = [...s.options].find((x) => x.dataset.representation === ${JSON.stringify(TINY_EXPERIMENT.episodePolicy.representation)} &&
+                                           x.dataset.train === ${JSON.stringify(TINY_EXPERIMENT.episodePolicy.train)});
+      if (!o) throw new Error("no such policy to pick");
+      s.value = o.value; s.dispatchEvent(new Event("change"));
+      document.querySelector("#episode-modality").value = ${JSON.stringify(TINY_EXPERIMENT.episodeModality)}; return true; })()`);
     await page.click("#episode-start");
     await page.waitFor(`(() => { const i = document.querySelector("#episode-image"); return i && i.src.startsWith("data:image/png") && i.complete && i.naturalWidth > 0; })()`,
                        { what: "the first episode frame" });

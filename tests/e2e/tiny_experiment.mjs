@@ -6,6 +6,7 @@ export const TINY_EXPERIMENT = {
              train_modalities: ["attr", "v"], algorithms: ["ppo"] },
   numbers: { seeds: 2, eval_episodes: 3 },
   badField: "seeds",
+  episodePolicy: { representation: "gw", train: "attr" },
   episodeModality: "v",
   timeoutMs: 150000,
 };

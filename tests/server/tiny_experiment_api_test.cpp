@@ -186,14 +186,27 @@ TEST(TinyExperimentApi, ResultsPoliciesAndLiveEpisodes) {
     check_bad_queries(c, id);
   }
   const json policies = parse(c.Get("/api/policies?experiment=" + id))["policies"];
-  ASSERT_FALSE(policies.empty());
+  std::string gw_policy, attr_policy;
+  for (const auto& p : policies) {
+    if (p["representation"] == "gw" && gw_policy.empty()) gw_policy = p["id"];
+    if (p["representation"] == "attr" && attr_policy.empty()) attr_policy = p["id"];
+  }
+  ASSERT_FALSE(gw_policy.empty()) << policies.dump();
+  ASSERT_FALSE(attr_policy.empty()) << policies.dump();
   {
     SCOPED_TRACE("episodes");
-    check_episodes(c, policies[0]["id"]);
+    check_episodes(c, gw_policy);
   }
   {
     SCOPED_TRACE("bad episode requests");
-    check_bad_episode_requests(c, policies[0]["id"]);
+    check_bad_episode_requests(c, gw_policy);
+    // A unimodal attribute policy has no image pathway.
+    expect_json_error(c.Post("/api/episodes", json{{"policy", attr_policy}, {"modality", "v"}}.dump(),
+                             "application/json"), 400, "modality");
+    auto ok = c.Post("/api/episodes", json{{"policy", attr_policy}, {"modality", "attr"}}.dump(), "application/json");
+    ASSERT_TRUE(ok);
+    EXPECT_EQ(ok->status, 201) << ok->body;
+    EXPECT_TRUE(json::parse(ok->body)["frame"]["reconstruction"].is_null());
   }
   EXPECT_TRUE(parse(c.Get("/api/health"))["ok"].get<bool>());
 }

@@ -11,7 +11,7 @@ export async function episodeView(experimentId) {
   const policies = (await api(`/api/policies${experimentId ? `?experiment=${encodeURIComponent(experimentId)}` : ""}`)).policies;
   const message = el("div");
   const policySelect = el("select", { id: "episode-policy", name: "policy", style: "max-width: 26rem" },
-    policies.map((p) => el("option", { value: p.id }, p.label || p.id)));
+    policies.map((p) => el("option", { value: p.id, "data-representation": p.representation, "data-train": p.train_modality }, p.label || p.id)));
   const modalitySelect = el("select", { id: "episode-modality", name: "modality" },
     MODALITIES.map(([v, label]) => el("option", { value: v }, label)));
   const seedInput = el("input", { id: "episode-seed", type: "number", min: 0, step: 1, value: 0, style: "width: 6rem" });
@@ -30,8 +30,11 @@ export async function episodeView(experimentId) {
   const imageBox = el("figure", {}, el("img", { id: "episode-image", alt: "observation" }), el("figcaption", {}, "what the environment shows"));
   const reconBox = el("figure", {}, el("img", { id: "episode-reconstruction", alt: "GW reconstruction" }), el("figcaption", { id: "episode-recon-caption" }, ""));
   const facts = el("dl", { class: "kv", id: "episode-facts" });
-  const attrTable = el("table", { class: "data", id: "episode-attributes" });
-  const stage = el("div", { class: "episode", hidden: true }, imageBox, reconBox, el("div", {}, facts, el("h3", {}, "Attributes"), attrTable));
+  const attrTable = el("table", { class: "data compact", id: "episode-attributes" });
+  const stateList = el("dl", { class: "kv", id: "episode-state" });
+  const stage = el("div", { class: "episode", hidden: true }, imageBox, reconBox,
+                   el("div", {}, facts, el("h3", {}, "Attributes (normalised, what attr policies see)"), attrTable,
+                      el("h3", {}, "State"), stateList));
   const node = el("section", {}, el("h1", {}, "Live episode"), message,
     policies.length ? null : el("div", { class: "banner info" }, "No trained policies yet: run an experiment until its policy stages finish."),
     el("div", { class: "controls panel" },
@@ -59,8 +62,11 @@ export async function episodeView(experimentId) {
     const names = (frame.attributes && frame.attributes.names) || [];
     const values = (frame.attributes && frame.attributes.values) || [];
     const recValues = recon.attributes && recon.attributes.values;
+    const state = frame.state || { names: [], values: [] };
+    clear(stateList).append(...state.names.flatMap((n, i) => [el("dt", {}, n), el("dd", {}, formatNumber(state.values[i], 3))]));
+    if (!frame.reconstruction) document.getElementById("episode-recon-caption").textContent = "unimodal policy: no second modality to reconstruct from";
     clear(attrTable).append(el("thead", {}, el("tr", {}, el("th", {}, "attribute"), el("th", { class: "num" }, "value"),
-                                               recValues ? el("th", { class: "num" }, "GW from image") : null)),
+                                               recValues ? el("th", { class: "num" }, "read from the image") : null)),
       el("tbody", {}, names.map((n, i) => el("tr", {}, el("td", {}, n), el("td", { class: "num" }, formatNumber(values[i], 3)),
                                                recValues ? el("td", { class: "num" }, formatNumber(recValues[i], 3)) : null))));
     stepButton.disabled = playButton.disabled = !!frame.done;
