@@ -17,22 +17,39 @@ const std::vector<std::string> list_keys = {"environments", "regimes", "represen
                                             "train_modalities", "algorithms"};
 
 struct NumberField {
-  const char* key;
-  const char* label;
+  std::string key, label;
   double min, max;
-  const char* hint;
+  std::string hint;
 };
 
+json canonical(const json& config) { return experiment::parse_config(config).to_json(); }
+
+// The pipeline's defaults of every family, for fields a preset leaves out.
+const json& default_env() {
+  static const json d = canonical(
+      {{"environments", {{"simple-shapes", {{"algorithms", {"ppo", "a2c"}}}}}}})["environments"]["simple-shapes"];
+  return d;
+}
+
+// Seeds, evaluation episodes, dataset size and each family's training budget, under the
+// name the pipeline uses for it (steps, epochs or timesteps); the pipeline checks ranges.
 const std::vector<NumberField>& number_fields() {
-  static const std::vector<NumberField> fields = {
-      {"seeds", "Policy seeds", 1, 100, "policies trained per setting"},
-      {"eval_episodes", "Evaluation episodes", 1, 100000, "per policy and test modality"},
-      {"dataset.size", "Dataset size", 16, 10000000, "samples per environment"},
-      {"vae.epochs", "VAE epochs", 1, 10000, ""},
-      {"gw.steps", "GW steps", 1, 100000000, "GW, GW w/o cycles and CLIP-like"},
-      {"avae.epochs", "AVAE epochs", 1, 10000, ""},
-      {"ppo.timesteps", "PPO timesteps", 1, 10000000000.0, ""},
-      {"a2c.timesteps", "A2C timesteps", 1, 10000000000.0, ""}};
+  static const std::vector<NumberField> fields = [] {
+    std::vector<NumberField> f = {
+        {"seeds", "Policy seeds", 1, 1000, "policies trained per setting"},
+        {"eval_episodes", "Evaluation episodes", 1, 10000000, "per policy and test modality"},
+        {"dataset.size", "Dataset size", 16, 10000000, "samples per environment"}};
+    const std::vector<std::pair<std::string, std::string>> budgets = {
+        {"vae", "VAE"}, {"gw", "GW"}, {"avae", "AVAE"}, {"ppo", "PPO"}, {"a2c", "A2C"}};
+    for (const auto& [family, label] : budgets)
+      for (const char* param : {"timesteps", "steps", "epochs"})
+        if (default_env()[family].contains(param)) {
+          f.push_back({family + "." + param, label + " " + param, 1, 1e10,
+                       family == "gw" ? "GW, GW w/o cycles and CLIP-like" : ""});
+          break;
+        }
+    return f;
+  }();
   return fields;
 }
 
@@ -63,15 +80,6 @@ const std::map<std::string, std::string>& descriptions() {
   return d;
 }
 
-json canonical(const json& config) { return experiment::parse_config(config).to_json(); }
-
-// The pipeline's defaults of every family, for fields a preset leaves out.
-const json& default_env() {
-  static const json d = canonical(
-      {{"environments", {{"simple-shapes", {{"algorithms", {"ppo", "a2c"}}}}}}})["environments"]["simple-shapes"];
-  return d;
-}
-
 // A preset seen through the form: its lists, counts and budgets.
 json form_values(const json& preset) {
   const json c = canonical(preset);
@@ -88,7 +96,7 @@ json form_values(const json& preset) {
   v["seeds"] = c["seeds"].size();
   v["eval_episodes"] = c["eval_episodes"];
   for (const auto& f : number_fields()) {
-    const std::string key = f.key;
+    const std::string& key = f.key;
     const auto dot = key.find('.');
     if (dot == std::string::npos) continue;
     const std::string family = key.substr(0, dot), param = key.substr(dot + 1);
