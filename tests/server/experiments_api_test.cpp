@@ -75,17 +75,22 @@ TEST(ExperimentsApi, CreateListGetStagesCancelDelete) {
     for (const auto& d : s["deps"]) EXPECT_TRUE(ids.count(d.get<std::string>())) << "dangling dep " << d;
   }
 
+  // Cancel: 200 and the experiment ends "cancelled", or 409 if it had already ended
+  // (the stages of a tiny experiment can all finish or fail within milliseconds).
   auto cancelled = c.Post("/api/experiments/" + id + "/cancel");
   ASSERT_TRUE(cancelled);
-  EXPECT_EQ(cancelled->status, 200) << cancelled->body;
-  // Cancellation may take a moment to reach a running stage.
+  ASSERT_TRUE(cancelled->status == 200 || cancelled->status == 409) << cancelled->body;
   std::string status;
   for (int i = 0; i < 300; ++i) {
     status = parse(c.Get("/api/experiments/" + id))["status"];
-    if (status == "cancelled") break;
+    if (status != "pending" && status != "running") break;
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
-  EXPECT_EQ(status, "cancelled");
+  if (cancelled->status == 200) {
+    EXPECT_EQ(status, "cancelled");
+  } else {
+    EXPECT_TRUE(status == "done" || status == "failed") << status;
+  }
 
   auto removed = c.Delete("/api/experiments/" + id);
   ASSERT_TRUE(removed);
