@@ -27,22 +27,23 @@ const std::map<std::string, std::vector<ParamSpec>>& param_specs() {
        {{"width", 64, 64, 4, 4096, true},
         {"latent", 12, 10, 1, 512, true},
         {"beta", 0.1, 0.1, 0, 100, false},
-        {"epochs", 10, 10, 1, 10000, true},
+        {"steps", 4000, 4000, 1, 1e8, true},
         {"batch_size", 64, 64, 1, 65536, true},
         {"lr", 1e-3, 1e-3, 1e-7, 1, false}}},
       {"gw",
        {{"hidden", 128, 512, 1, 65536, true},
         {"layers", 3, 5, 1, 64, true},
         {"size", 12, 12, 1, 4096, true},
-        {"steps", 5000, 5000, 1, 1e8, true},
+        {"steps", 3000, 3000, 1, 1e8, true},
         {"batch_size", 256, 256, 1, 65536, true},
         {"lr", 1e-3, 1e-3, 1e-7, 1, false}}},
       {"avae",
        {{"width", 64, 64, 4, 4096, true},
         {"latent", 12, 40, 1, 512, true},
         {"hidden", 128, 512, 1, 65536, true},
+        {"beta", 0.1, 0.1, 0, 100, false},
         {"lambda", 1, 1, 0, 1e6, false},
-        {"epochs", 10, 10, 1, 10000, true},
+        {"steps", 4000, 4000, 1, 1e8, true},
         {"batch_size", 64, 64, 1, 65536, true},
         {"lr", 1e-3, 1e-3, 1e-7, 1, false}}},
       {"ppo",
@@ -155,18 +156,12 @@ EnvConfig parse_env(const std::string& name, const nlohmann::json* j, const std:
   EnvConfig e;
   e.name = name;
   const bool factory = name == "factory";
-  e.low_paired_fraction = factory ? 0.25 : 0.01;
   e.algorithms = {"ppo"};
   if (j) {
     require_object(*j, path);
-    check_keys(*j, path, {"algorithms", "low_paired_fraction", "dataset", "vae", "gw", "avae", "ppo", "a2c"});
+    check_keys(*j, path, {"algorithms", "dataset", "vae", "gw", "avae", "ppo", "a2c"});
     if (j->contains("algorithms"))
       e.algorithms = name_list((*j)["algorithms"], path + ".algorithms", "algorithm", known_algorithms());
-    if (j->contains("low_paired_fraction")) {
-      e.low_paired_fraction = number((*j)["low_paired_fraction"], path + ".low_paired_fraction", 0, 1, false);
-      if (e.low_paired_fraction <= 0)
-        throw ConfigError(path + ".low_paired_fraction", "must be above 0 (the low regime needs some pairs)");
-    }
   }
   auto sub = [&](const char* key) -> const nlohmann::json* {
     return j && j->contains(key) ? &(*j)[key] : nullptr;
@@ -298,7 +293,6 @@ nlohmann::json ExperimentConfig::to_json() const {
   for (const auto& e : environments) {
     nlohmann::json ej;
     ej["algorithms"] = e.algorithms;
-    ej["low_paired_fraction"] = e.low_paired_fraction;
     ej["dataset"] = params_json(e.dataset);
     ej["vae"] = params_json(e.vae);
     ej["gw"] = params_json(e.gw);

@@ -29,7 +29,8 @@ using Params = std::map<std::string, double>;
 struct EnvConfig {
   std::string name;                     // "simple-shapes" | "factory"
   std::vector<std::string> algorithms;  // subset of {ppo, a2c}
-  double low_paired_fraction = 0.01;    // |M| / |U| in the low regime
+  // The low regime pairs 1/100 (Simple Shapes) or 1/4 (Factory) of the items (DESIGN.md 1).
+  double low_paired_fraction() const { return name == "factory" ? 0.25 : 0.01; }
   Params dataset, vae, gw, avae;
   std::map<std::string, Params> algorithm_params;  // "ppo" -> {...}
   int64_t param_int(const Params& p, const std::string& key) const;

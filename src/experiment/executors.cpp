@@ -36,7 +36,7 @@ void run_dataset(StageContext& ctx) {
   envs::DatasetSpec spec;
   spec.size = iparam(c, "size");
   spec.held_out_size = iparam(c, "held_out");
-  spec.paired_fraction = c.at("paired_fraction");
+  spec.paired_fraction = 1.0;  // the low regime's pairs are chosen when training
   spec.seed = c.at("seed");
   spec.threads = ctx.threads;
   ctx.progress(0.0);

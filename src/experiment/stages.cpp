@@ -88,18 +88,13 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
   const bool needs_vae = std::any_of(reps.begin(), reps.end(), [](auto& r) { return r != "attr" && r != "avae"; });
   for (const auto& env : c.environments) {
     const std::string e = env.name;
-    // One dataset per regime: the same items, with a different paired subset M.
-    auto dataset_of = [&](const std::string& regime) { return "dataset/" + e + "/" + regime; };
-    for (const std::string regime : {"full", "low"}) {
-      if (regime == "low" && !contains(c.regimes, "low")) continue;
-      json ds = params_json(env.dataset);
-      ds["env"] = e;
-      ds["seed"] = c.seed;
-      ds["regime"] = regime;
-      ds["paired_fraction"] = regime == "full" ? 1.0 : env.low_paired_fraction;
-      b.add(dataset_of(regime), "dataset", ds, {});
-    }
-    const std::string dataset = dataset_of("full");
+    // One dataset per environment: the low regime pairs a seeded subset of its items
+    // (models::training_sets), so both regimes share the items and the VAE.
+    json ds = params_json(env.dataset);
+    ds["env"] = e;
+    ds["seed"] = c.seed;
+    const std::string dataset = "dataset/" + e;
+    b.add(dataset, "dataset", ds, {});
     const std::string vae = "vae/" + e;
     if (needs_vae) {
       json v = params_json(env.vae);
@@ -112,7 +107,7 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
 
     // Representation models, per regime.
     for (const auto& regime : c.regimes) {
-      const double fraction = regime == "full" ? 1.0 : env.low_paired_fraction;
+      const double fraction = regime == "full" ? 1.0 : env.low_paired_fraction();
       for (const auto& m : reps) {
         if (is_unimodal(m)) continue;
         json mc = params_json(m == "avae" ? env.avae : env.gw);
@@ -121,11 +116,11 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
         mc["paired_fraction"] = fraction;
         mc["seed"] = c.seed;
         if (m == "avae") {
-          b.add("avae/" + e + "/" + regime, "avae", mc, {{"dataset", dataset_of(regime)}});
+          b.add("avae/" + e + "/" + regime, "avae", mc, {{"dataset", dataset}});
         } else {
           mc["variant"] = m;
           mc["coefficients"] = gw_coefficients(e, m, regime);
-          b.add("gw/" + e + "/" + m + "/" + regime, "gw", mc, {{"dataset", dataset_of(regime)}, {"vae", vae}});
+          b.add("gw/" + e + "/" + m + "/" + regime, "gw", mc, {{"dataset", dataset}, {"vae", vae}});
         }
       }
     }

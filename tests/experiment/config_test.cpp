@@ -31,11 +31,11 @@ TEST(Config, MinimalConfigGetsDefaults) {
   EXPECT_EQ(c.regimes, (std::vector<std::string>{"full", "low"}));
   EXPECT_EQ(c.representations.size(), 6u);
   EXPECT_EQ(c.seeds.size(), 5u);
-  EXPECT_DOUBLE_EQ(c.environments[0].low_paired_fraction, 0.01);
+  EXPECT_DOUBLE_EQ(c.environments[0].low_paired_fraction(), 0.01);
   EXPECT_DOUBLE_EQ(c.environments[0].vae.at("beta"), 0.1);
   EXPECT_DOUBLE_EQ(c.environments[0].algorithm_params.at("ppo").at("n_steps"), 2048);
   auto f = parse_config(json{{"environments", {"factory"}}});
-  EXPECT_DOUBLE_EQ(f.environments[0].low_paired_fraction, 0.25);
+  EXPECT_DOUBLE_EQ(f.environments[0].low_paired_fraction(), 0.25);
   EXPECT_DOUBLE_EQ(f.environments[0].gw.at("layers"), 5);
 }
 

@@ -36,7 +36,7 @@ TEST(Stages, ExpandsTheExpectedDag) {
   const auto stages = expand_stages(parse_config(small()));
   std::map<std::string, int> kinds;
   for (const auto& s : stages) kinds[s.kind]++;
-  EXPECT_EQ(kinds["dataset"], 2);  // full and low pairings
+  EXPECT_EQ(kinds["dataset"], 1);  // both regimes share the items
   EXPECT_EQ(kinds["vae"], 1);
   EXPECT_EQ(kinds["random"], 1);
   EXPECT_EQ(kinds["gw"], 2);    // gw x {full, low}
@@ -50,10 +50,10 @@ TEST(Stages, ExpandsTheExpectedDag) {
   const auto& p = m.at("policy/simple-shapes/gw/low/v/ppo/s1");
   EXPECT_EQ(p.deps.at("model"), "gw/simple-shapes/gw/low");
   EXPECT_EQ(p.deps.at("vae"), "vae/simple-shapes");
-  EXPECT_EQ(m.at("gw/simple-shapes/gw/low").deps.at("dataset"), "dataset/simple-shapes/low");
-  EXPECT_EQ(m.at("vae/simple-shapes").deps.at("dataset"), "dataset/simple-shapes/full");
+  EXPECT_EQ(m.at("gw/simple-shapes/gw/low").deps.at("dataset"), "dataset/simple-shapes");
+  EXPECT_EQ(m.at("vae/simple-shapes").deps.at("dataset"), "dataset/simple-shapes");
   EXPECT_EQ(m.at("gw/simple-shapes/gw/low").config.at("coefficients"), json({1.0, 0.1, 10.0, 10.0}));
-  EXPECT_DOUBLE_EQ(m.at("dataset/simple-shapes/low").config.at("paired_fraction").get<double>(), 0.01);
+  EXPECT_DOUBLE_EQ(m.at("gw/simple-shapes/gw/low").config.at("paired_fraction").get<double>(), 0.01);
   const auto& e = m.at("eval/simple-shapes/avae/full/attr/ppo/s0");
   EXPECT_EQ(e.config.at("test_modalities"), json({"attr", "v"}));
   EXPECT_EQ(e.deps.at("policy"), "policy/simple-shapes/avae/full/attr/ppo/s0");
