@@ -21,7 +21,8 @@ int results(const std::vector<std::string>& argv) {
   ArgParser args("gwrl results", "Print the result table of an experiment.");
   args.option("experiment", "", "experiment id", true)
       .option("format", "md", "csv (one row per seed and test), json (rows and aggregates) or md (aggregates)")
-      .option("data", "gwrl-data", "data directory");
+      .option("data", "gwrl-data", "data directory")
+      .flag("paper", "md: add a column with what the paper reports for each bar");
   if (!args.parse(argv)) return 0;
   const std::string format = args.get("format");
   if (format != "csv" && format != "json" && format != "md")
@@ -33,6 +34,8 @@ int results(const std::vector<std::string>& argv) {
   if (format == "csv") std::printf("%s", experiment::results_csv(rows).c_str());
   else if (format == "json")
     std::printf("%s\n", experiment::results_json(rows, experiment::aggregate_results(rows)).dump(2).c_str());
+  else if (args.get_flag("paper"))
+    std::printf("%s", experiment::results_markdown_with_paper(experiment::aggregate_results(rows)).c_str());
   else std::printf("%s", experiment::results_markdown(experiment::aggregate_results(rows)).c_str());
   return 0;
 }

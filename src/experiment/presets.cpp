@@ -17,17 +17,17 @@ json quick() {
       "simple-shapes": {
         "algorithms": ["ppo"],
         "dataset": {"size": 20000, "held_out": 1000},
-        "vae": {"width": 32, "steps": 3000, "batch_size": 128},
-        "gw": {"hidden": 128, "layers": 3, "steps": 4000, "batch_size": 256},
-        "avae": {"width": 32, "steps": 3000, "batch_size": 128},
-        "ppo": {"timesteps": 100000, "n_steps": 2048, "batch_size": 64, "epochs": 10}
+        "vae": {"width": 16, "steps": 3000, "batch_size": 64},
+        "gw": {"hidden": 128, "layers": 3, "steps": 3000, "batch_size": 256},
+        "avae": {"width": 16, "hidden": 128, "steps": 3000, "batch_size": 64},
+        "ppo": {"timesteps": 150000, "n_steps": 4096, "batch_size": 128, "epochs": 10, "gamma": 0.9}
       }
     },
     "regimes": ["full", "low"],
     "representations": ["attr", "v", "gw", "gw_nocycle", "clip", "avae"],
     "train_modalities": ["attr", "v"],
     "seeds": 2,
-    "eval_episodes": 50
+    "eval_episodes": 100
   })");
 }
 
@@ -39,19 +39,19 @@ json standard() {
       "simple-shapes": {
         "algorithms": ["ppo", "a2c"],
         "dataset": {"size": 50000, "held_out": 2000},
-        "vae": {"width": 32, "steps": 4000, "batch_size": 128},
-        "gw": {"hidden": 128, "layers": 3, "steps": 8000, "batch_size": 256},
-        "avae": {"width": 32, "steps": 4000, "batch_size": 128},
-        "ppo": {"timesteps": 200000},
+        "vae": {"width": 32, "steps": 5000, "batch_size": 64},
+        "gw": {"hidden": 128, "layers": 3, "steps": 5000, "batch_size": 256},
+        "avae": {"width": 32, "hidden": 128, "steps": 5000, "batch_size": 64},
+        "ppo": {"timesteps": 200000, "n_steps": 4096, "batch_size": 128, "epochs": 10, "gamma": 0.9},
         "a2c": {"timesteps": 200000}
       },
       "factory": {
         "algorithms": ["ppo"],
         "dataset": {"size": 20000, "held_out": 1000},
-        "vae": {"width": 32, "steps": 3000, "batch_size": 64},
-        "gw": {"hidden": 256, "layers": 3, "steps": 8000, "batch_size": 256},
-        "avae": {"width": 32, "steps": 3000, "batch_size": 64},
-        "ppo": {"timesteps": 200000}
+        "vae": {"width": 16, "steps": 3000, "batch_size": 32},
+        "gw": {"hidden": 256, "layers": 3, "steps": 5000, "batch_size": 256},
+        "avae": {"width": 16, "hidden": 256, "steps": 3000, "batch_size": 32},
+        "ppo": {"timesteps": 200000, "n_steps": 4096, "batch_size": 128, "epochs": 10, "gamma": 0.9}
       }
     },
     "regimes": ["full", "low"],
@@ -71,16 +71,16 @@ json paper() {
         "algorithms": ["ppo", "a2c"],
         "dataset": {"size": 500000, "held_out": 10000},
         "vae": {"width": 1024, "latent": 12, "steps": 100000, "batch_size": 64},
-        "gw": {"hidden": 128, "layers": 3, "steps": 100000, "batch_size": 256},
+        "gw": {"hidden": 128, "layers": 3, "steps": 100000, "batch_size": 2056},
         "avae": {"width": 1024, "latent": 12, "hidden": 128, "steps": 100000, "batch_size": 64},
         "ppo": {"timesteps": 2500000, "n_steps": 4096, "batch_size": 128, "gamma": 0.9},
-        "a2c": {"timesteps": 2500000, "gamma": 0.9}
+        "a2c": {"timesteps": 2500000}
       },
       "factory": {
         "algorithms": ["ppo"],
         "dataset": {"size": 200000, "held_out": 5000},
         "vae": {"width": 1024, "latent": 10, "steps": 100000, "batch_size": 64},
-        "gw": {"hidden": 512, "layers": 5, "steps": 100000, "batch_size": 256},
+        "gw": {"hidden": 512, "layers": 5, "steps": 100000, "batch_size": 2056},
         "avae": {"width": 1024, "latent": 40, "hidden": 512, "steps": 100000, "batch_size": 64},
         "ppo": {"timesteps": 10000000, "n_steps": 4096, "batch_size": 128, "gamma": 0.9}
       }
@@ -104,7 +104,7 @@ json smoke() {
         "vae": {"width": 8, "steps": 20, "batch_size": 64},
         "gw": {"hidden": 16, "layers": 1, "steps": 100, "batch_size": 64},
         "avae": {"width": 8, "hidden": 16, "steps": 20, "batch_size": 64},
-        "ppo": {"timesteps": 1024, "n_steps": 256, "batch_size": 64, "epochs": 2}
+        "ppo": {"timesteps": 512, "n_steps": 256, "batch_size": 64, "epochs": 2}
       }
     },
     "regimes": ["full", "low"],

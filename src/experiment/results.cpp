@@ -147,4 +147,34 @@ std::string results_markdown(const std::vector<Aggregate>& aggs) {
   return os.str();
 }
 
+std::string paper_expectation(const Aggregate& a) {
+  const bool shapes = a.env == "simple-shapes", full = a.regime == "full";
+  if (a.setting == "unimodal") {
+    if (shapes) return "upper baseline (attr and v alike: fully observable)";
+    return a.model == "attr" ? "upper baseline" : "below attr (partial observability)";
+  }
+  if (a.setting == "multimodal") {
+    if (a.model == "gw") return full ? "similar to the attr baseline" : "near the baseline in both modalities (only model without a drop)";
+    if (a.model == "gw_nocycle") return full ? "similar to the attr baseline" : "drops in at least one modality";
+    if (a.model == "avae")
+      return full ? (shapes ? "similar to the baseline" : "degraded") : "drops in at least one modality";
+    if (a.model == "clip") return full ? "poor" : "poor / drops in at least one modality";
+  }
+  if (a.model == "gw") return "nearly optimal zero-shot transfer (close to in-modality)";
+  if (a.model == "avae") return full && shapes ? "transfers (the only other model that does)" : "does not transfer well";
+  return "does not transfer well";
+}
+
+std::string results_markdown_with_paper(const std::vector<Aggregate>& aggs) {
+  std::ostringstream os;
+  os << "| env | algo | regime | setting | model | train | test | seeds | normalised return | 95% CI | "
+        "paper (qualitative, Fig. 3/5 and text) |\n";
+  os << "|---|---|---|---|---|---|---|---|---:|---|---|\n";
+  for (const auto& a : aggs)
+    os << "| " << a.env << " | " << a.algorithm << " | " << a.regime << " | " << a.setting << " | " << a.model
+       << " | " << a.train_modality << " | " << a.test_modality << " | " << a.n << " | " << fmt(a.mean) << " | ["
+       << fmt(a.ci_low) << ", " << fmt(a.ci_high) << "] | " << paper_expectation(a) << " |\n";
+  return os.str();
+}
+
 }  // namespace gwrl::experiment

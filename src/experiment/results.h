@@ -39,4 +39,11 @@ std::string results_markdown(const std::vector<Aggregate>& aggs);
 
 nlohmann::json result_row_json(const store::ResultRow& r);
 
+// What the paper reports for a bar. The paper gives Figure 3 (PPO) and Figure 5 (A2C,
+// Simple Shapes) but no table, so this is the text's qualitative statement for that bar,
+// e.g. "near the unimodal baseline" or "poor transfer" (section "Results").
+std::string paper_expectation(const Aggregate& a);
+// The Markdown table with a column of paper_expectation.
+std::string results_markdown_with_paper(const std::vector<Aggregate>& aggs);
+
 }  // namespace gwrl::experiment

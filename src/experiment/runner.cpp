@@ -350,7 +350,8 @@ void Runner::execute(const Pick& p) {
   {
     std::lock_guard lk(mu_);
     s = p.exp->stages[p.stage];
-    threads = std::max(1, options_.cores / std::max(1, running_total_));
+    // Fixed per runner, not per moment: results must not depend on what else was running.
+    threads = std::max(1, options_.cores / options_.concurrency);
   }
   auto set_status = [&](const store::RunStore::Completion& c) {
     std::lock_guard lk(mu_);

@@ -26,7 +26,7 @@ namespace gwrl::experiment {
 struct RunnerOptions {
   std::string data_dir = "gwrl-data";
   int concurrency = 0;  // stages at once; 0 = the number of cores
-  int cores = 0;        // threads shared among running stages; 0 = the number of cores
+  int cores = 0;        // each stage gets cores / concurrency threads; 0 = the number of cores
   ExecutorMap executors;
 };
 
