@@ -55,10 +55,6 @@ class Builder {
   std::map<std::string, size_t> index_;
 };
 
-bool contains(const std::vector<std::string>& v, const std::string& x) {
-  return std::find(v.begin(), v.end(), x) != v.end();
-}
-
 }  // namespace
 
 int stage_code_version(const std::string& kind) {
