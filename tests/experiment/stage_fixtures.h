@@ -44,8 +44,13 @@ inline std::string read_file(const fs::path& p) {
 // A training stand-in: `steps` steps of `step_ms` each, checkpointed every step.
 inline experiment::Executor stepping_executor(int steps, int step_ms) {
   return [steps, step_ms](experiment::StageContext& ctx) {
-    std::string digest = ctx.key + "|" + ctx.config.dump();
-    for (const auto& [role, dir] : ctx.inputs) digest += "|" + read_file(fs::path(dir) / "output.txt");
+    std::string digest = ctx.key;
+    digest += '|';
+    digest += ctx.config.dump();
+    for (const auto& [role, dir] : ctx.inputs) {
+      digest += '|';
+      digest += read_file(fs::path(dir) / "output.txt");
+    }
     const fs::path ckpt = fs::path(ctx.out_dir) / "checkpoint.txt";
     int start = 0;
     if (fs::exists(ckpt)) start = std::stoi(read_file(ckpt));
