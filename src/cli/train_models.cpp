@@ -1,0 +1,280 @@
+// `gwrl train vae|gw|avae`: trains a representation model on a dataset directory, writes
+// the model, its config, the training metrics (JSON lines), the held-out evaluation and
+// the pictures into --out. `gwrl eval vae|gw|avae` re-evaluates a trained model.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "cli/command.h"
+#include "envs/dataset.h"
+#include "models/avae.h"
+#include "models/evaluation.h"
+#include "models/gw.h"
+#include "models/latents.h"
+#include "models/model_config.h"
+#include "models/pictures.h"
+#include "models/vae.h"
+#include "nn/threads.h"
+#include "util/args.h"
+#include "util/image.h"
+
+namespace gwrl::cli {
+namespace {
+
+using namespace gwrl::models;
+namespace fs = std::filesystem;
+
+constexpr const char* kVaeFile = "vae.gwck";
+constexpr const char* kGwFile = "gw.gwck";
+constexpr const char* kAvaeFile = "avae.gwck";
+constexpr const char* kLatentsFile = "latents.bin";
+
+void common_options(ArgParser& p) {
+  p.option("env", "", "environment: simple-shapes | factory", true)
+      .option("data", "", "dataset directory (from `gwrl dataset`)", true)
+      .option("out", "", "output directory", true)
+      .option("preset", "cpu", "size preset: cpu | paper")
+      .option("config", "", "JSON file overriding preset fields")
+      .option("steps", "", "override the number of optimisation steps")
+      .option("seed", "0", "seed of initialisation, batches and noise")
+      .option("threads", "0", "compute threads (0: every core)")
+      .option("checkpoint-every", "1000", "steps between checkpoints in --out")
+      .option("eval-items", "2000", "held-out items used for the evaluation")
+      .flag("resume", "continue from --out/checkpoint.gwck if present")
+      .flag("no-progress", "no progress bar");
+}
+
+// A metrics sink appending JSON lines to a file.
+class JsonlSink {
+ public:
+  explicit JsonlSink(const std::string& path) : out_(path, std::ios::app) {
+    if (!out_) throw std::runtime_error("cannot write " + path);
+  }
+  MetricsSink sink() {
+    return [this](int64_t step, std::string_view name, double value) {
+      out_ << nlohmann::json{{"step", step}, {"name", std::string(name)}, {"value", value}}.dump()
+           << "\n";
+      out_.flush();
+    };
+  }
+
+ private:
+  std::ofstream out_;
+};
+
+struct Common {
+  std::string env, data_dir, out, preset;
+  TrainOptions options;
+  int64_t eval_items = 2000;
+};
+
+Common read_common(const ArgParser& p, const std::string& command) {
+  Common c;
+  c.env = p.get("env");
+  c.data_dir = p.get("data");
+  c.out = p.get("out");
+  c.preset = p.get("preset");
+  try {
+    env_kind(c.env);
+    if (c.preset != "cpu" && c.preset != "paper") throw std::invalid_argument("unknown preset '" + c.preset + "' (known: cpu, paper)");
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(command + ": " + e.what());
+  }
+  c.options.seed = uint64_t(p.get_int("seed"));
+  c.options.progress = !p.get_flag("no-progress");
+  c.options.checkpoint_dir = c.out;
+  c.options.checkpoint_every = p.get_int("checkpoint-every");
+  c.options.resume = p.get_flag("resume");
+  c.eval_items = p.get_int("eval-items");
+  if (c.eval_items <= 0) throw UsageError(command + ": --eval-items must be positive");
+  nn::set_num_threads(int(p.get_int("threads")));
+  fs::create_directories(c.out);
+  return c;
+}
+
+int64_t steps_override(const ArgParser& p, const std::string& command, int64_t current) {
+  if (!p.given("steps")) return current;
+  const int64_t s = p.get_int("steps");
+  if (s < 0) throw UsageError(command + ": --steps must be >= 0");
+  return s;
+}
+
+void check_dataset_env(const envs::Dataset& data, const std::string& env) {
+  if (data.env_name() != env)
+    throw std::runtime_error("dataset is for '" + data.env_name() + "', --env is '" + env + "'");
+}
+
+void write_metrics(const std::string& path, const Metrics& m) {
+  write_json_file(path, metrics_json(m));
+  for (const auto& [k, v] : m) std::printf("  %-40s %.6g\n", k.c_str(), v);
+}
+
+std::vector<int64_t> first(const std::vector<int64_t>& items, size_t n) {
+  return {items.begin(), items.begin() + std::min(n, items.size())};
+}
+
+void vae_outputs(const VaeModel& vae, const envs::Dataset& data, const std::string& out,
+                 int64_t eval_items) {
+  const std::vector<int64_t> items = evaluation_items(data, eval_items);
+  std::printf("vae held-out evaluation (%zu items):\n", items.size());
+  write_metrics(out + "/eval.json", evaluate_vae(vae, data, items));
+  const int scale = picture_scale(data.image_size());
+  const std::vector<float> offsets = default_traversal_offsets();
+  write_png(out + "/traversal.png", vae_traversal(vae, data.image(items[0]), offsets, scale));
+  write_png(out + "/reconstructions.png",
+            reconstruction_grid(vae, data, first(items, 32), 8, scale));
+}
+
+int run_train_vae(const std::vector<std::string>& args) {
+  const std::string cmd = "gwrl train vae";
+  ArgParser p(cmd, "train the image beta-VAE of an environment");
+  common_options(p);
+  if (!p.parse(args)) return 0;
+  Common c = read_common(p, cmd);
+  VaeConfig config = vae_preset(c.env, c.preset);
+  if (p.given("config")) config = vae_config_from_json(read_json_file(p.get("config")), config);
+  config.steps = steps_override(p, cmd, config.steps);
+  validate(config);
+  const envs::Dataset data(c.data_dir);
+  check_dataset_env(data, c.env);
+  write_json_file(c.out + "/config.json", to_json(config));
+  JsonlSink sink(c.out + "/metrics.jsonl");
+  c.options.metrics = sink.sink();
+  const VaeModel vae = train_vae(data, config, c.options);
+  vae.save(c.out + "/" + kVaeFile);
+  std::printf("vae: %lld parameters, saved %s/%s\n", (long long)vae.parameter_count(),
+              c.out.c_str(), kVaeFile);
+  vae_outputs(vae, data, c.out, c.eval_items);
+  return 0;
+}
+
+void gw_outputs(const GwModel& gw, const VaeModel& vae, const nn::Tensor& latents,
+                const envs::Dataset& data, const std::string& out, int64_t eval_items) {
+  const std::vector<int64_t> items = evaluation_items(data, eval_items);
+  std::printf("gw held-out evaluation (%zu items):\n", items.size());
+  write_metrics(out + "/eval.json", evaluate_gw(gw, vae, latents, data, items));
+  write_png(out + "/translations.png",
+            gw_translation_picture(gw, vae, latents, data, first(items, 8),
+                                   picture_scale(data.image_size())));
+}
+
+int run_train_gw(const std::vector<std::string>& args) {
+  const std::string cmd = "gwrl train gw";
+  ArgParser p(cmd, "train a Global Workspace on the VAE latents of a dataset");
+  common_options(p);
+  p.option("vae", "", "directory of the trained VAE (from `gwrl train vae`)", true)
+      .option("variant", "gw", "gw | gw_nocycle | clip")
+      .option("regime", "full", "full | low");
+  if (!p.parse(args)) return 0;
+  Common c = read_common(p, cmd);
+  GwVariant variant;
+  Regime reg;
+  try {
+    variant = gw_variant(p.get("variant"));
+    reg = regime(p.get("regime"));
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(cmd + ": " + e.what());
+  }
+  GwConfig config = gw_preset(c.env, c.preset, variant, reg);
+  if (p.given("config")) config = gw_config_from_json(read_json_file(p.get("config")), config);
+  config.steps = steps_override(p, cmd, config.steps);
+  validate(config);
+  const envs::Dataset data(c.data_dir);
+  check_dataset_env(data, c.env);
+  const std::string vae_dir = p.get("vae");
+  const VaeModel vae = VaeModel::load(vae_dir + "/" + kVaeFile);
+  const nn::Tensor latents =
+      cached_latents(vae, data, vae_dir + "/" + kLatentsFile, c.options.progress);
+  write_json_file(c.out + "/config.json", to_json(config));
+  JsonlSink sink(c.out + "/metrics.jsonl");
+  c.options.metrics = sink.sink();
+  const GwModel gw = train_gw(latents, data, config, c.options);
+  gw.save(c.out + "/" + kGwFile);
+  std::printf("gw (%s, %s): %lld parameters, saved %s/%s\n", gw_variant_name(variant).c_str(),
+              regime_name(reg).c_str(), (long long)gw.parameter_count(), c.out.c_str(), kGwFile);
+  gw_outputs(gw, vae, latents, data, c.out, c.eval_items);
+  return 0;
+}
+
+void avae_outputs(const AvaeModel& avae, const envs::Dataset& data, const std::string& out,
+                  int64_t eval_items) {
+  const std::vector<int64_t> items = evaluation_items(data, eval_items);
+  std::printf("avae held-out evaluation (%zu items):\n", items.size());
+  write_metrics(out + "/eval.json", evaluate_avae(avae, data, items));
+  write_png(out + "/translations.png",
+            avae_translation_picture(avae, data, first(items, 8), picture_scale(data.image_size())));
+}
+
+int run_train_avae(const std::vector<std::string>& args) {
+  const std::string cmd = "gwrl train avae";
+  ArgParser p(cmd, "train the AVAE baseline (vision VAE + attribute VAE) on paired data");
+  common_options(p);
+  p.option("regime", "full", "full | low");
+  if (!p.parse(args)) return 0;
+  Common c = read_common(p, cmd);
+  Regime reg;
+  try {
+    reg = regime(p.get("regime"));
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(cmd + ": " + e.what());
+  }
+  AvaeConfig config = avae_preset(c.env, c.preset);
+  if (p.given("config")) config = avae_config_from_json(read_json_file(p.get("config")), config);
+  config.steps = steps_override(p, cmd, config.steps);
+  validate(config);
+  const envs::Dataset data(c.data_dir);
+  check_dataset_env(data, c.env);
+  write_json_file(c.out + "/config.json", to_json(config));
+  JsonlSink sink(c.out + "/metrics.jsonl");
+  c.options.metrics = sink.sink();
+  const AvaeModel avae = train_avae(data, reg, config, c.options);
+  avae.save(c.out + "/" + kAvaeFile);
+  std::printf("avae (%s): %lld parameters, saved %s/%s\n", regime_name(reg).c_str(),
+              (long long)avae.parameter_count(), c.out.c_str(), kAvaeFile);
+  avae_outputs(avae, data, c.out, c.eval_items);
+  return 0;
+}
+
+// `gwrl eval vae|gw|avae --data DIR --model DIR [--vae DIR]`: evaluation and pictures again.
+int run_eval(const std::string& kind, const std::vector<std::string>& args) {
+  const std::string cmd = "gwrl eval " + kind;
+  ArgParser p(cmd, "evaluate a trained " + kind + " on the dataset's held-out split");
+  p.option("data", "", "dataset directory", true)
+      .option("model", "", "directory of the trained model (its --out)", true)
+      .option("eval-items", "2000", "held-out items used for the evaluation")
+      .option("threads", "0", "compute threads (0: every core)");
+  if (kind == "gw") p.option("vae", "", "directory of the VAE the GW was trained on", true);
+  if (!p.parse(args)) return 0;
+  nn::set_num_threads(int(p.get_int("threads")));
+  const envs::Dataset data(p.get("data"));
+  const std::string dir = p.get("model");
+  const int64_t n = p.get_int("eval-items");
+  if (n <= 0) throw UsageError(cmd + ": --eval-items must be positive");
+  if (kind == "vae") {
+    vae_outputs(VaeModel::load(dir + "/" + kVaeFile), data, dir, n);
+  } else if (kind == "gw") {
+    const std::string vae_dir = p.get("vae");
+    const VaeModel vae = VaeModel::load(vae_dir + "/" + kVaeFile);
+    const nn::Tensor latents = cached_latents(vae, data, vae_dir + "/" + kLatentsFile, true);
+    gw_outputs(GwModel::load(dir + "/" + kGwFile), vae, latents, data, dir, n);
+  } else {
+    avae_outputs(AvaeModel::load(dir + "/" + kAvaeFile), data, dir, n);
+  }
+  return 0;
+}
+
+const CommandRegistrar kTrainVae{{"train vae", "train the image beta-VAE", run_train_vae}};
+const CommandRegistrar kTrainGw{{"train gw", "train a Global Workspace (gw, gw_nocycle, clip)",
+                                 run_train_gw}};
+const CommandRegistrar kTrainAvae{{"train avae", "train the AVAE baseline", run_train_avae}};
+const CommandRegistrar kEvalVae{{"eval vae", "evaluate a trained VAE, redraw its pictures",
+                                 [](const auto& a) { return run_eval("vae", a); }}};
+const CommandRegistrar kEvalGw{{"eval gw", "evaluate a trained GW, redraw its pictures",
+                                [](const auto& a) { return run_eval("gw", a); }}};
+const CommandRegistrar kEvalAvae{{"eval avae", "evaluate a trained AVAE, redraw its pictures",
+                                  [](const auto& a) { return run_eval("avae", a); }}};
+
+}  // namespace
+}  // namespace gwrl::cli

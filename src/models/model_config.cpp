@@ -1,0 +1,390 @@
+// Model configurations: presets, the paper's coefficient table and JSON parsing with
+// per-field validation (DESIGN.md 4-6).
+#include "models/model_config.h"
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+namespace gwrl::models {
+
+using nlohmann::json;
+
+EnvKind env_kind(const std::string& env_name) {
+  if (env_name == "simple-shapes") return EnvKind::kSimpleShapes;
+  if (env_name == "factory") return EnvKind::kFactory;
+  throw std::invalid_argument("unknown environment '" + env_name +
+                              "' (known: simple-shapes, factory)");
+}
+
+std::string env_name(EnvKind kind) {
+  return kind == EnvKind::kSimpleShapes ? "simple-shapes" : "factory";
+}
+
+AttrLayout attr_layout(EnvKind kind) {
+  return kind == EnvKind::kSimpleShapes ? AttrLayout{3, 8} : AttrLayout{0, 10};
+}
+
+int image_size(EnvKind kind) { return kind == EnvKind::kSimpleShapes ? 32 : 128; }
+
+GwVariant gw_variant(const std::string& name) {
+  if (name == "gw") return GwVariant::kGw;
+  if (name == "gw_nocycle") return GwVariant::kGwNoCycle;
+  if (name == "clip") return GwVariant::kClip;
+  throw std::invalid_argument("unknown GW variant '" + name + "' (known: gw, gw_nocycle, clip)");
+}
+
+std::string gw_variant_name(GwVariant variant) {
+  switch (variant) {
+    case GwVariant::kGw: return "gw";
+    case GwVariant::kGwNoCycle: return "gw_nocycle";
+    case GwVariant::kClip: return "clip";
+  }
+  return "?";
+}
+
+Regime regime(const std::string& name) {
+  if (name == "full") return Regime::kFull;
+  if (name == "low") return Regime::kLow;
+  throw std::invalid_argument("unknown data regime '" + name + "' (known: full, low)");
+}
+
+std::string regime_name(Regime r) { return r == Regime::kFull ? "full" : "low"; }
+
+double low_paired_fraction(EnvKind kind) { return kind == EnvKind::kSimpleShapes ? 0.01 : 0.25; }
+
+GwCoefficients paper_coefficients(EnvKind kind, GwVariant variant, Regime r) {
+  switch (variant) {
+    case GwVariant::kGwNoCycle: return {1.0f, 0.1f, 0.0f, 0.0f};
+    case GwVariant::kClip: return {0.0f, 1.0f, 0.0f, 0.0f};
+    case GwVariant::kGw: break;
+  }
+  float cycles = 0.0f;
+  if (kind == EnvKind::kSimpleShapes)
+    cycles = r == Regime::kFull ? 5.0f : 10.0f;
+  else
+    cycles = r == Regime::kFull ? 1.0f : 5.0f;
+  return {1.0f, 0.1f, cycles, cycles};
+}
+
+std::vector<std::string> preset_names() { return {"cpu", "paper"}; }
+
+namespace {
+
+void check_preset(const std::string& preset) {
+  if (preset != "cpu" && preset != "paper")
+    throw std::invalid_argument("unknown preset '" + preset + "' (known: cpu, paper)");
+}
+
+}  // namespace
+
+VaeConfig vae_preset(const std::string& env, const std::string& preset) {
+  check_preset(preset);
+  const EnvKind kind = env_kind(env);
+  VaeConfig c;
+  c.env = env;
+  c.latent_dim = kind == EnvKind::kSimpleShapes ? 12 : 10;
+  if (preset == "paper") {
+    c.width = 1024;
+    c.batch_size = 64;
+    c.steps = 100000;
+    c.lr = 1e-3f;
+  } else if (kind == EnvKind::kSimpleShapes) {
+    c.width = 64;
+    c.batch_size = 64;
+    c.steps = 4000;
+    c.lr = 1e-3f;
+  } else {
+    c.width = 32;
+    c.batch_size = 32;
+    c.steps = 2000;
+    c.lr = 1e-3f;
+  }
+  return c;
+}
+
+GwConfig gw_preset(const std::string& env, const std::string& preset, GwVariant variant,
+                   Regime r) {
+  check_preset(preset);
+  const EnvKind kind = env_kind(env);
+  GwConfig c;
+  c.env = env;
+  c.variant = variant;
+  c.regime = r;
+  c.coefficients = paper_coefficients(kind, variant, r);
+  c.gw_dim = 12;
+  if (preset == "paper") {
+    c.hidden = kind == EnvKind::kSimpleShapes ? 128 : 512;
+    c.layers = kind == EnvKind::kSimpleShapes ? 3 : 5;
+    c.batch_size = 2056;
+    c.steps = 100000;
+  } else {
+    c.hidden = kind == EnvKind::kSimpleShapes ? 128 : 256;
+    c.layers = kind == EnvKind::kSimpleShapes ? 3 : 3;
+    c.batch_size = 256;
+    c.steps = 3000;
+  }
+  c.lr = 1e-3f;
+  return c;
+}
+
+AvaeConfig avae_preset(const std::string& env, const std::string& preset) {
+  check_preset(preset);
+  const EnvKind kind = env_kind(env);
+  AvaeConfig c;
+  c.env = env;
+  c.latent_dim = kind == EnvKind::kSimpleShapes ? 12 : 40;
+  c.attr_hidden = kind == EnvKind::kSimpleShapes ? 128 : 512;
+  if (preset == "paper") {
+    c.width = 1024;
+    c.steps = 100000;
+  } else {
+    c.width = kind == EnvKind::kSimpleShapes ? 64 : 32;
+    c.attr_hidden = kind == EnvKind::kSimpleShapes ? 128 : 256;
+    c.steps = kind == EnvKind::kSimpleShapes ? 4000 : 2000;
+    c.batch_size = kind == EnvKind::kSimpleShapes ? 64 : 32;
+  }
+  return c;
+}
+
+// ---- JSON ----
+
+namespace {
+
+// Reads the fields of one config object, remembering which were consumed so unknown
+// (misspelt) fields can be refused by name.
+class FieldReader {
+ public:
+  FieldReader(const json& j, std::string what) : j_(j), what_(std::move(what)) {
+    if (!j.is_object()) throw std::invalid_argument(what_ + ": expected a JSON object");
+  }
+
+  template <typename T>
+  void read(const char* name, T& out) {
+    seen_.insert(name);
+    auto it = j_.find(name);
+    if (it == j_.end()) return;
+    try {
+      if constexpr (std::is_same_v<T, std::string>) {
+        if (!it->is_string()) throw std::invalid_argument("a string");
+      } else if constexpr (std::is_integral_v<T>) {
+        if (!it->is_number_integer()) throw std::invalid_argument("an integer");
+      } else {
+        if (!it->is_number()) throw std::invalid_argument("a number");
+      }
+      out = it->get<T>();
+    } catch (const std::exception& e) {
+      throw std::invalid_argument(what_ + ": '" + name + "' must be " + e.what() + ", got " +
+                                  it->dump());
+    }
+  }
+
+  const json* object(const char* name) {
+    seen_.insert(name);
+    auto it = j_.find(name);
+    if (it == j_.end()) return nullptr;
+    if (!it->is_object())
+      throw std::invalid_argument(what_ + ": '" + name + "' must be an object, got " + it->dump());
+    return &*it;
+  }
+
+  void refuse_unknown() const {
+    for (auto it = j_.begin(); it != j_.end(); ++it)
+      if (!seen_.count(it.key()))
+        throw std::invalid_argument(what_ + ": unknown field '" + it.key() + "'");
+  }
+
+ private:
+  const json& j_;
+  std::string what_;
+  std::set<std::string> seen_;
+};
+
+template <typename T>
+void require(bool ok, const std::string& what, const char* field, const std::string& rule,
+             T value) {
+  if (ok) return;
+  std::ostringstream s;
+  s << what << ": '" << field << "' must be " << rule << ", got " << value;
+  throw std::invalid_argument(s.str());
+}
+
+void check_env(const std::string& what, const std::string& env) {
+  try {
+    env_kind(env);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(what + ": 'env': " + e.what());
+  }
+}
+
+json coefficients_json(const GwCoefficients& c) {
+  return {{"translation", c.translation},
+          {"contrastive", c.contrastive},
+          {"demi_cycle", c.demi_cycle},
+          {"cycle", c.cycle}};
+}
+
+}  // namespace
+
+void validate(const VaeConfig& c) {
+  const std::string w = "vae config";
+  check_env(w, c.env);
+  require(c.latent_dim > 0, w, "latent_dim", "> 0", c.latent_dim);
+  require(c.width >= 8 && c.width % 8 == 0, w, "width", "a positive multiple of 8", c.width);
+  require(c.beta >= 0 && std::isfinite(c.beta), w, "beta", ">= 0", c.beta);
+  require(c.lr > 0 && std::isfinite(c.lr), w, "lr", "> 0", c.lr);
+  require(c.batch_size >= 2, w, "batch_size", ">= 2 (batch norm)", c.batch_size);
+  require(c.steps >= 0, w, "steps", ">= 0", c.steps);
+}
+
+void validate(const GwConfig& c) {
+  const std::string w = "gw config";
+  check_env(w, c.env);
+  const auto& k = c.coefficients;
+  for (auto [name, v] : {std::pair{"coefficients.translation", k.translation},
+                         std::pair{"coefficients.contrastive", k.contrastive},
+                         std::pair{"coefficients.demi_cycle", k.demi_cycle},
+                         std::pair{"coefficients.cycle", k.cycle}})
+    require(v >= 0 && std::isfinite(v), w, name, ">= 0", v);
+  require(c.gw_dim > 0, w, "gw_dim", "> 0", c.gw_dim);
+  require(c.hidden > 0, w, "hidden", "> 0", c.hidden);
+  require(c.layers >= 0, w, "layers", ">= 0", c.layers);
+  require(c.contrastive_scale > 0 && std::isfinite(c.contrastive_scale), w, "contrastive_scale",
+          "> 0", c.contrastive_scale);
+  require(c.lr > 0 && std::isfinite(c.lr), w, "lr", "> 0", c.lr);
+  require(c.batch_size >= 2, w, "batch_size", ">= 2", c.batch_size);
+  require(c.steps >= 0, w, "steps", ">= 0", c.steps);
+}
+
+void validate(const AvaeConfig& c) {
+  const std::string w = "avae config";
+  check_env(w, c.env);
+  require(c.latent_dim > 0, w, "latent_dim", "> 0", c.latent_dim);
+  require(c.width >= 8 && c.width % 8 == 0, w, "width", "a positive multiple of 8", c.width);
+  require(c.attr_hidden > 0, w, "attr_hidden", "> 0", c.attr_hidden);
+  require(c.beta >= 0 && std::isfinite(c.beta), w, "beta", ">= 0", c.beta);
+  require(c.cross_kl >= 0 && std::isfinite(c.cross_kl), w, "cross_kl", ">= 0", c.cross_kl);
+  require(c.attr_recon_weight >= 0 && std::isfinite(c.attr_recon_weight), w,
+          "attr_recon_weight", ">= 0", c.attr_recon_weight);
+  require(c.lr > 0 && std::isfinite(c.lr), w, "lr", "> 0", c.lr);
+  require(c.batch_size >= 2, w, "batch_size", ">= 2 (batch norm)", c.batch_size);
+  require(c.steps >= 0, w, "steps", ">= 0", c.steps);
+}
+
+json to_json(const VaeConfig& c) {
+  return {{"env", c.env},   {"latent_dim", c.latent_dim}, {"width", c.width},
+          {"beta", c.beta}, {"lr", c.lr},                 {"batch_size", c.batch_size},
+          {"steps", c.steps}};
+}
+
+json to_json(const GwConfig& c) {
+  return {{"env", c.env},
+          {"variant", gw_variant_name(c.variant)},
+          {"regime", regime_name(c.regime)},
+          {"coefficients", coefficients_json(c.coefficients)},
+          {"gw_dim", c.gw_dim},
+          {"hidden", c.hidden},
+          {"layers", c.layers},
+          {"contrastive_scale", c.contrastive_scale},
+          {"lr", c.lr},
+          {"batch_size", c.batch_size},
+          {"steps", c.steps}};
+}
+
+json to_json(const AvaeConfig& c) {
+  return {{"env", c.env},
+          {"latent_dim", c.latent_dim},
+          {"width", c.width},
+          {"attr_hidden", c.attr_hidden},
+          {"beta", c.beta},
+          {"cross_kl", c.cross_kl},
+          {"attr_recon_weight", c.attr_recon_weight},
+          {"lr", c.lr},
+          {"batch_size", c.batch_size},
+          {"steps", c.steps}};
+}
+
+VaeConfig vae_config_from_json(const json& j, VaeConfig c) {
+  FieldReader r(j, "vae config");
+  r.read("env", c.env);
+  r.read("latent_dim", c.latent_dim);
+  r.read("width", c.width);
+  r.read("beta", c.beta);
+  r.read("lr", c.lr);
+  r.read("batch_size", c.batch_size);
+  r.read("steps", c.steps);
+  r.refuse_unknown();
+  validate(c);
+  return c;
+}
+
+GwConfig gw_config_from_json(const json& j, GwConfig c) {
+  FieldReader r(j, "gw config");
+  r.read("env", c.env);
+  std::string variant = gw_variant_name(c.variant), reg = regime_name(c.regime);
+  r.read("variant", variant);
+  r.read("regime", reg);
+  try {
+    c.variant = gw_variant(variant);
+    c.regime = regime(reg);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("gw config: ") + e.what());
+  }
+  if (const json* k = r.object("coefficients")) {
+    FieldReader kr(*k, "gw config coefficients");
+    kr.read("translation", c.coefficients.translation);
+    kr.read("contrastive", c.coefficients.contrastive);
+    kr.read("demi_cycle", c.coefficients.demi_cycle);
+    kr.read("cycle", c.coefficients.cycle);
+    kr.refuse_unknown();
+  }
+  r.read("gw_dim", c.gw_dim);
+  r.read("hidden", c.hidden);
+  r.read("layers", c.layers);
+  r.read("contrastive_scale", c.contrastive_scale);
+  r.read("lr", c.lr);
+  r.read("batch_size", c.batch_size);
+  r.read("steps", c.steps);
+  r.refuse_unknown();
+  validate(c);
+  return c;
+}
+
+AvaeConfig avae_config_from_json(const json& j, AvaeConfig c) {
+  FieldReader r(j, "avae config");
+  r.read("env", c.env);
+  r.read("latent_dim", c.latent_dim);
+  r.read("width", c.width);
+  r.read("attr_hidden", c.attr_hidden);
+  r.read("beta", c.beta);
+  r.read("cross_kl", c.cross_kl);
+  r.read("attr_recon_weight", c.attr_recon_weight);
+  r.read("lr", c.lr);
+  r.read("batch_size", c.batch_size);
+  r.read("steps", c.steps);
+  r.refuse_unknown();
+  validate(c);
+  return c;
+}
+
+json read_json_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot open " + path);
+  try {
+    return json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw std::runtime_error("cannot parse JSON in " + path + ": " + e.what());
+  }
+}
+
+void write_json_file(const std::string& path, const json& j) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error("cannot write " + path);
+  out << j.dump(2) << "\n";
+  if (!out) throw std::runtime_error("error writing " + path);
+}
+
+}  // namespace gwrl::models

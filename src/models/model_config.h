@@ -1,0 +1,110 @@
+// Configuration of the three trained representation models (beta-VAE, Global Workspace,
+// AVAE): sizes, loss coefficients, optimiser settings, the `cpu` and `paper` presets, and
+// JSON round-tripping that names the offending field. Numbers follow DESIGN.md 4-6 and the
+// paper's appendix ("Model Parameters", "GW losses details").
+#pragma once
+
+#include <nlohmann/json_fwd.hpp>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace gwrl::models {
+
+enum class EnvKind { kSimpleShapes, kFactory };
+EnvKind env_kind(const std::string& env_name);  // "simple-shapes" | "factory", else throws
+std::string env_name(EnvKind kind);
+
+// How an environment's normalised attribute vector is laid out: a one-hot class block
+// (Simple Shapes: 3 classes) followed by continuous values in [-1, 1].
+struct AttrLayout {
+  int classes = 0;     // 3 for Simple Shapes, 0 for Factory
+  int continuous = 0;  // 8 for Simple Shapes, 10 for Factory
+  int dim() const { return classes + continuous; }
+};
+AttrLayout attr_layout(EnvKind kind);
+int image_size(EnvKind kind);  // 32 or 128
+
+enum class GwVariant { kGw, kGwNoCycle, kClip };  // full GW, GW w/o cycles, CLIP-like
+GwVariant gw_variant(const std::string& name);  // "gw" | "gw_nocycle" | "clip"
+std::string gw_variant_name(GwVariant variant);
+
+enum class Regime { kFull, kLow };
+Regime regime(const std::string& name);  // "full" | "low"
+std::string regime_name(Regime regime);
+// Fraction of the training set that is paired in the low regime (1/100 or 1/4).
+double low_paired_fraction(EnvKind kind);
+
+// L_GW = translation * L_tr + contrastive * L_cont + demi_cycle * L_dcy + cycle * L_cy
+struct GwCoefficients {
+  float translation = 1.0f;   // alpha
+  float contrastive = 0.1f;   // beta
+  float demi_cycle = 0.0f;    // gamma
+  float cycle = 0.0f;         // theta
+};
+// The paper's table (DESIGN.md 5) for an environment, variant and regime.
+GwCoefficients paper_coefficients(EnvKind kind, GwVariant variant, Regime regime);
+
+struct VaeConfig {
+  std::string env = "simple-shapes";
+  int latent_dim = 12;  // 12 Simple Shapes, 10 Factory
+  int width = 64;       // channels of the last encoder conv (paper: 1024); ratios w/8..w
+  float beta = 0.1f;    // KL weight
+  float lr = 1e-3f;
+  int64_t batch_size = 64;
+  int64_t steps = 4000;
+};
+
+struct GwConfig {
+  std::string env = "simple-shapes";
+  GwVariant variant = GwVariant::kGw;
+  Regime regime = Regime::kFull;
+  GwCoefficients coefficients;  // the paper's table for (env, variant, regime) by default
+  int gw_dim = 12;
+  int hidden = 128;  // width of every hidden layer of each encoder and decoder
+  int layers = 3;    // hidden layers (Linear-ReLU) before the output Linear
+  float contrastive_scale = 1.0f / 0.07f;  // CLIP logit scale, fixed
+  float lr = 1e-3f;
+  int64_t batch_size = 256;  // each of the paired, U_v and U_attr batches
+  int64_t steps = 3000;
+};
+
+struct AvaeConfig {
+  std::string env = "simple-shapes";
+  int latent_dim = 12;     // 12 Simple Shapes, 40 Factory
+  int width = 64;          // vision VAE width, as VaeConfig::width
+  int attr_hidden = 128;   // 128 Simple Shapes, 512 Factory
+  float beta = 0.1f;       // KL(q || N(0, I)) weight of both VAEs (ours: as the beta-VAE)
+  float cross_kl = 1.0f;   // lambda on the symmetric KL between the two posteriors (ours)
+  float attr_recon_weight = 1.0f;  // ours: scales the attribute reconstruction term
+  float lr = 1e-3f;
+  int64_t batch_size = 64;
+  int64_t steps = 4000;
+};
+
+// Presets: "cpu" (the default, sized to train in minutes on two cores) and "paper".
+std::vector<std::string> preset_names();
+VaeConfig vae_preset(const std::string& env, const std::string& preset);
+GwConfig gw_preset(const std::string& env, const std::string& preset, GwVariant variant,
+                   Regime regime);
+AvaeConfig avae_preset(const std::string& env, const std::string& preset);
+
+// JSON: to_json writes every field; the *_from_json functions start from `base` and
+// override the fields present. Unknown fields, wrong types and out-of-range values throw
+// std::invalid_argument naming the field ("gw config: 'hidden' must be > 0, got -3").
+nlohmann::json to_json(const VaeConfig& c);
+nlohmann::json to_json(const GwConfig& c);
+nlohmann::json to_json(const AvaeConfig& c);
+VaeConfig vae_config_from_json(const nlohmann::json& j, VaeConfig base);
+GwConfig gw_config_from_json(const nlohmann::json& j, GwConfig base);
+AvaeConfig avae_config_from_json(const nlohmann::json& j, AvaeConfig base);
+// Throws std::invalid_argument naming the bad field.
+void validate(const VaeConfig& c);
+void validate(const GwConfig& c);
+void validate(const AvaeConfig& c);
+
+// Reads a JSON file (throws std::runtime_error with the path on I/O or parse errors).
+nlohmann::json read_json_file(const std::string& path);
+void write_json_file(const std::string& path, const nlohmann::json& j);
+
+}  // namespace gwrl::models

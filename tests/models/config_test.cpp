@@ -1,0 +1,99 @@
+// Model configs: the paper's coefficient table per variant, presets, JSON round trips and
+// errors that name the offending field.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "models/model_config.h"
+
+namespace gwrl::models {
+namespace {
+
+void expect_coefficients(const GwCoefficients& k, float a, float b, float g, float t) {
+  EXPECT_EQ(k.translation, a);
+  EXPECT_EQ(k.contrastive, b);
+  EXPECT_EQ(k.demi_cycle, g);
+  EXPECT_EQ(k.cycle, t);
+}
+
+TEST(ModelConfig, PaperCoefficientTable) {
+  const auto ss = EnvKind::kSimpleShapes, fac = EnvKind::kFactory;
+  expect_coefficients(paper_coefficients(ss, GwVariant::kGw, Regime::kFull), 1, 0.1f, 5, 5);
+  expect_coefficients(paper_coefficients(ss, GwVariant::kGw, Regime::kLow), 1, 0.1f, 10, 10);
+  expect_coefficients(paper_coefficients(fac, GwVariant::kGw, Regime::kFull), 1, 0.1f, 1, 1);
+  expect_coefficients(paper_coefficients(fac, GwVariant::kGw, Regime::kLow), 1, 0.1f, 5, 5);
+  for (auto kind : {ss, fac})
+    for (auto r : {Regime::kFull, Regime::kLow}) {
+      expect_coefficients(paper_coefficients(kind, GwVariant::kGwNoCycle, r), 1, 0.1f, 0, 0);
+      expect_coefficients(paper_coefficients(kind, GwVariant::kClip, r), 0, 1, 0, 0);
+    }
+}
+
+TEST(ModelConfig, PresetsApplyTheTable) {
+  for (const std::string preset : {"cpu", "paper"}) {
+    const GwConfig c = gw_preset("simple-shapes", preset, GwVariant::kGw, Regime::kLow);
+    expect_coefficients(c.coefficients, 1, 0.1f, 10, 10);
+    EXPECT_EQ(c.gw_dim, 12);
+    const GwConfig clip = gw_preset("factory", preset, GwVariant::kClip, Regime::kFull);
+    expect_coefficients(clip.coefficients, 0, 1, 0, 0);
+  }
+  const GwConfig paper_ss = gw_preset("simple-shapes", "paper", GwVariant::kGw, Regime::kFull);
+  EXPECT_EQ(paper_ss.hidden, 128);
+  EXPECT_EQ(paper_ss.layers, 3);
+  const GwConfig paper_fac = gw_preset("factory", "paper", GwVariant::kGw, Regime::kFull);
+  EXPECT_EQ(paper_fac.hidden, 512);
+  EXPECT_EQ(paper_fac.layers, 5);
+  EXPECT_EQ(vae_preset("simple-shapes", "paper").width, 1024);
+  EXPECT_EQ(vae_preset("factory", "paper").latent_dim, 10);
+  EXPECT_EQ(avae_preset("factory", "paper").latent_dim, 40);
+  EXPECT_FLOAT_EQ(vae_preset("simple-shapes", "cpu").beta, 0.1f);
+  EXPECT_THROW(vae_preset("simple-shapes", "huge"), std::invalid_argument);
+  EXPECT_THROW(vae_preset("atari", "cpu"), std::invalid_argument);
+}
+
+TEST(ModelConfig, JsonRoundTrip) {
+  GwConfig c = gw_preset("factory", "cpu", GwVariant::kGwNoCycle, Regime::kLow);
+  c.hidden = 77;
+  c.coefficients.cycle = 0.5f;
+  const GwConfig back = gw_config_from_json(to_json(c), GwConfig{});
+  EXPECT_EQ(to_json(back), to_json(c));
+  VaeConfig v = vae_preset("simple-shapes", "cpu");
+  v.width = 40;
+  EXPECT_EQ(to_json(vae_config_from_json(to_json(v), VaeConfig{})), to_json(v));
+  AvaeConfig a = avae_preset("simple-shapes", "cpu");
+  a.cross_kl = 3;
+  EXPECT_EQ(to_json(avae_config_from_json(to_json(a), AvaeConfig{})), to_json(a));
+}
+
+TEST(ModelConfig, PartialJsonOverridesOnlyGivenFields) {
+  const GwConfig base = gw_preset("simple-shapes", "cpu", GwVariant::kGw, Regime::kFull);
+  const GwConfig c = gw_config_from_json(nlohmann::json{{"steps", 12}}, base);
+  EXPECT_EQ(c.steps, 12);
+  EXPECT_EQ(c.hidden, base.hidden);
+  EXPECT_EQ(c.coefficients.demi_cycle, base.coefficients.demi_cycle);
+}
+
+std::string error_of(const nlohmann::json& j) {
+  try {
+    gw_config_from_json(j, GwConfig{});
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ModelConfig, BadFieldsAreNamed) {
+  EXPECT_NE(error_of({{"hiden", 3}}).find("'hiden'"), std::string::npos);
+  EXPECT_NE(error_of({{"hidden", -3}}).find("'hidden'"), std::string::npos);
+  EXPECT_NE(error_of({{"hidden", "wide"}}).find("'hidden'"), std::string::npos);
+  EXPECT_NE(error_of({{"lr", 0}}).find("'lr'"), std::string::npos);
+  EXPECT_NE(error_of({{"variant", "gw2"}}).find("gw2"), std::string::npos);
+  EXPECT_NE(error_of({{"coefficients", {{"cycel", 1}}}}).find("'cycel'"), std::string::npos);
+  EXPECT_NE(error_of({{"coefficients", {{"cycle", -1}}}}).find("coefficients.cycle"),
+            std::string::npos);
+  EXPECT_NE(error_of({{"env", "atari"}}).find("atari"), std::string::npos);
+  EXPECT_EQ(error_of({{"hidden", 3}}), "");
+}
+
+}  // namespace
+}  // namespace gwrl::models

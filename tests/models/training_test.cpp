@@ -1,0 +1,237 @@
+// Trainer smoke runs (finite, decreasing loss), determinism, resume == uninterrupted, and
+// a loud failure on NaN.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+#include "models/avae.h"
+#include "models/gw.h"
+#include "models/latents.h"
+#include "models/model_io.h"
+#include "models/vae.h"
+#include "test_data.h"
+
+namespace gwrl::models {
+namespace {
+
+using nn::Tensor;
+
+// Records "<model>/loss" per step.
+struct LossLog {
+  std::vector<double> loss;
+  MetricsSink sink(const std::string& name) {
+    return [this, name](int64_t, std::string_view n, double v) {
+      if (n == name) loss.push_back(v);
+    };
+  }
+  double mean(size_t begin, size_t end) const {
+    double s = 0;
+    for (size_t i = begin; i < end; ++i) s += loss[i];
+    return s / double(end - begin);
+  }
+};
+
+TrainOptions quiet_options(uint64_t seed) {
+  TrainOptions o;
+  o.seed = seed;
+  o.progress = false;
+  o.log_every = 1;
+  return o;
+}
+
+VaeConfig tiny_vae(int64_t steps) {
+  VaeConfig c;
+  c.width = 16;
+  c.batch_size = 16;
+  c.steps = steps;
+  c.lr = 3e-3f;
+  return c;
+}
+
+GwConfig tiny_gw(GwVariant variant, Regime r, int64_t steps) {
+  GwConfig c = gw_preset("simple-shapes", "cpu", variant, r);
+  c.hidden = 32;
+  c.layers = 2;
+  c.batch_size = 32;
+  c.steps = steps;
+  c.lr = 3e-3f;
+  return c;
+}
+
+void expect_finite_and_decreasing(const LossLog& log, size_t steps) {
+  ASSERT_EQ(log.loss.size(), steps);
+  for (double v : log.loss) ASSERT_TRUE(std::isfinite(v));
+  EXPECT_LT(log.mean(steps - 5, steps), 0.8 * log.mean(0, 5));
+}
+
+TEST(Training, VaeSmokeLossFallsAndIsFinite) {
+  const auto& data = testing::tiny_shapes_dataset();
+  LossLog log;
+  TrainOptions o = quiet_options(1);
+  o.metrics = log.sink("vae/loss");
+  const VaeModel vae = train_vae(data, tiny_vae(40), o);
+  expect_finite_and_decreasing(log, 40);
+  const Tensor z = vae.encode_mean(Tensor({2, 3, 32, 32}, 0.5f));
+  EXPECT_EQ(z.shape(), (nn::Shape{2, 12}));
+}
+
+// Stand-in visual latents that carry the attributes (a fixed random linear map of them),
+// so translation and alignment are learnable in a few steps; the VAE path is tested apart.
+const Tensor& tiny_latents() {
+  static const Tensor latents = [] {
+    const auto& data = testing::tiny_shapes_dataset();
+    Rng rng(2);
+    const Tensor map = Tensor::randn({11, 12}, rng);
+    Tensor z({data.size(), 12}, 0.0f);
+    for (int64_t i = 0; i < data.size(); ++i)
+      for (int k = 0; k < 11; ++k)
+        for (int j = 0; j < 12; ++j) z[i * 12 + j] += data.attr(i)[k] * map[k * 12 + j] * 0.5f;
+    return z;
+  }();
+  return latents;
+}
+
+TEST(Training, GwSmokeEveryVariantAndRegime) {
+  const auto& data = testing::tiny_shapes_dataset();
+  for (auto variant : {GwVariant::kGw, GwVariant::kGwNoCycle, GwVariant::kClip})
+    for (auto r : {Regime::kFull, Regime::kLow}) {
+      LossLog log;
+      TrainOptions o = quiet_options(3);
+      o.metrics = log.sink("gw/loss");
+      const GwModel gw = train_gw(tiny_latents(), data, tiny_gw(variant, r, 60), o);
+      SCOPED_TRACE(gw_variant_name(variant) + " " + regime_name(r));
+      expect_finite_and_decreasing(log, 60);
+      const Tensor z = gw.encode(Modality::kAttr, Tensor({1, 11}, 0.0f));
+      ASSERT_EQ(z.shape(), (nn::Shape{1, 12}));
+      for (int64_t i = 0; i < z.numel(); ++i) EXPECT_LE(std::abs(z[i]), 1.0f);
+    }
+}
+
+TEST(Training, AvaeSmoke) {
+  const auto& data = testing::tiny_shapes_dataset();
+  AvaeConfig c;
+  c.width = 16;
+  c.attr_hidden = 32;
+  c.batch_size = 16;
+  c.steps = 40;
+  c.lr = 3e-3f;
+  LossLog log;
+  TrainOptions o = quiet_options(4);
+  o.metrics = log.sink("avae/loss");
+  const AvaeModel m = train_avae(data, Regime::kFull, c, o);
+  expect_finite_and_decreasing(log, 40);
+  EXPECT_EQ(m.encode_mean(Modality::kAttr, Tensor({3, 11}, 0.0f)).shape(), (nn::Shape{3, 12}));
+}
+
+TEST(Training, LowRegimePairsOnePercent) {
+  const auto& data = testing::tiny_shapes_dataset();
+  const TrainingSets full = training_sets(data, Regime::kFull);
+  const TrainingSets low = training_sets(data, Regime::kLow);
+  EXPECT_EQ(full.paired.size(), 256u);
+  EXPECT_EQ(low.paired.size(), 3u);  // round(0.01 * 256)
+  EXPECT_EQ(low.u_v.size(), 256u);
+  EXPECT_EQ(low.u_attr.size(), 256u);
+}
+
+TEST(Training, SameSeedSameModel) {
+  const auto& data = testing::tiny_shapes_dataset();
+  const GwConfig c = tiny_gw(GwVariant::kGw, Regime::kFull, 20);
+  const GwModel a = train_gw(tiny_latents(), data, c, quiet_options(5));
+  const GwModel b = train_gw(tiny_latents(), data, c, quiet_options(5));
+  const GwModel other = train_gw(tiny_latents(), data, c, quiet_options(6));
+  EXPECT_EQ(module_fingerprint(a.module()), module_fingerprint(b.module()));
+  EXPECT_NE(module_fingerprint(a.module()), module_fingerprint(other.module()));
+}
+
+TEST(Training, ResumeEqualsUninterrupted) {
+  const auto& data = testing::tiny_shapes_dataset();
+  {
+    const GwConfig c = tiny_gw(GwVariant::kGw, Regime::kLow, 30);
+    const GwModel straight = train_gw(tiny_latents(), data, c, quiet_options(7));
+    testing::TempDir dir("resume_gw");
+    TrainOptions o = quiet_options(7);
+    o.checkpoint_dir = dir.path();
+    o.checkpoint_every = 10;
+    o.stop_after = 17;  // stops after a periodic checkpoint (10) and writes a final one (17)
+    train_gw(tiny_latents(), data, c, o);
+    o.stop_after = -1;
+    o.resume = true;
+    const GwModel resumed = train_gw(tiny_latents(), data, c, o);
+    EXPECT_EQ(module_fingerprint(straight.module()), module_fingerprint(resumed.module()));
+  }
+  {
+    const VaeConfig c = tiny_vae(12);
+    const VaeModel straight = train_vae(data, c, quiet_options(8));
+    testing::TempDir dir("resume_vae");
+    TrainOptions o = quiet_options(8);
+    o.checkpoint_dir = dir.path();
+    o.stop_after = 5;
+    train_vae(data, c, o);
+    o.stop_after = -1;
+    o.resume = true;
+    const VaeModel resumed = train_vae(data, c, o);
+    // Batch-norm running statistics are part of the fingerprint too.
+    EXPECT_EQ(module_fingerprint(straight.module()), module_fingerprint(resumed.module()));
+  }
+}
+
+TEST(Training, ResumeRefusesAnotherConfig) {
+  const auto& data = testing::tiny_shapes_dataset();
+  testing::TempDir dir("resume_cfg");
+  TrainOptions o = quiet_options(9);
+  o.checkpoint_dir = dir.path();
+  train_gw(tiny_latents(), data, tiny_gw(GwVariant::kGw, Regime::kFull, 5), o);
+  o.resume = true;
+  EXPECT_THROW(train_gw(tiny_latents(), data, tiny_gw(GwVariant::kClip, Regime::kFull, 5), o),
+               std::runtime_error);
+}
+
+TEST(Training, NanLossStopsTheRun) {
+  const auto& data = testing::tiny_shapes_dataset();
+  Tensor bad = tiny_latents();
+  for (int64_t i = 0; i < bad.numel(); ++i) bad[i] = std::nanf("");
+  try {
+    train_gw(bad, data, tiny_gw(GwVariant::kGw, Regime::kFull, 5), quiet_options(1));
+    FAIL() << "expected TrainingDiverged";
+  } catch (const TrainingDiverged& e) {
+    EXPECT_NE(std::string(e.what()).find("NaN"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("step 0"), std::string::npos);
+  }
+  EXPECT_THROW(check_finite("vae", "loss", 3, INFINITY), TrainingDiverged);
+  EXPECT_NO_THROW(check_finite("vae", "loss", 3, 1.0));
+}
+
+TEST(Training, ModelFilesRoundTrip) {
+  const auto& data = testing::tiny_shapes_dataset();
+  testing::TempDir dir("files");
+  const GwModel gw = train_gw(tiny_latents(), data, tiny_gw(GwVariant::kGw, Regime::kFull, 3),
+                              quiet_options(1));
+  gw.save(dir.path() + "/gw.gwck");
+  const GwModel back = GwModel::load(dir.path() + "/gw.gwck");
+  EXPECT_EQ(module_fingerprint(gw.module()), module_fingerprint(back.module()));
+  EXPECT_EQ(to_json(back.config()), to_json(gw.config()));
+  EXPECT_THROW(VaeModel::load(dir.path() + "/gw.gwck"), std::runtime_error);  // wrong kind
+  const VaeModel vae(tiny_vae(1), 4);
+  vae.save(dir.path() + "/vae.gwck");
+  const VaeModel vae_back = VaeModel::load(dir.path() + "/vae.gwck");
+  EXPECT_EQ(module_fingerprint(vae.module()), module_fingerprint(vae_back.module()));
+}
+
+TEST(Latents, CacheIsReusedAndKeyed) {
+  const auto& data = testing::tiny_shapes_dataset();
+  testing::TempDir dir("latents");
+  const VaeModel vae(tiny_vae(1), 5);
+  const std::string path = dir.path() + "/latents.bin";
+  const Tensor a = cached_latents(vae, data, path, false);
+  EXPECT_EQ(a.shape(), (nn::Shape{data.size(), 12}));
+  const Tensor b = load_latents(path, latents_key(vae, data));
+  EXPECT_EQ(nn::max_abs_diff(a, b), 0.0f);
+  const VaeModel other(tiny_vae(1), 6);
+  EXPECT_THROW(load_latents(path, latents_key(other, data)), std::runtime_error);
+  const Tensor c = cached_latents(other, data, path, false);  // recomputed, not the stale file
+  EXPECT_GT(nn::max_abs_diff(a, c), 0.0f);
+}
+
+}  // namespace
+}  // namespace gwrl::models
