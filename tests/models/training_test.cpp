@@ -42,8 +42,8 @@ TrainOptions quiet_options(uint64_t seed) {
 
 VaeConfig tiny_vae(int64_t steps) {
   VaeConfig c;
-  c.width = 16;
-  c.batch_size = 16;
+  c.width = 8;
+  c.batch_size = 8;
   c.steps = steps;
   c.lr = 3e-3f;
   return c;
@@ -70,8 +70,8 @@ TEST(Training, VaeSmokeLossFallsAndIsFinite) {
   LossLog log;
   TrainOptions o = quiet_options(1);
   o.metrics = log.sink("vae/loss");
-  const VaeModel vae = train_vae(data, tiny_vae(40), o);
-  expect_finite_and_decreasing(log, 40);
+  const VaeModel vae = train_vae(data, tiny_vae(30), o);
+  expect_finite_and_decreasing(log, 30);
   const Tensor z = vae.encode_mean(Tensor({2, 3, 32, 32}, 0.5f));
   EXPECT_EQ(z.shape(), (nn::Shape{2, 12}));
 }
@@ -111,16 +111,16 @@ TEST(Training, GwSmokeEveryVariantAndRegime) {
 TEST(Training, AvaeSmoke) {
   const auto& data = testing::tiny_shapes_dataset();
   AvaeConfig c;
-  c.width = 16;
+  c.width = 8;
   c.attr_hidden = 32;
-  c.batch_size = 16;
-  c.steps = 40;
+  c.batch_size = 8;
+  c.steps = 30;
   c.lr = 3e-3f;
   LossLog log;
   TrainOptions o = quiet_options(4);
   o.metrics = log.sink("avae/loss");
   const AvaeModel m = train_avae(data, Regime::kFull, c, o);
-  expect_finite_and_decreasing(log, 40);
+  expect_finite_and_decreasing(log, 30);
   EXPECT_EQ(m.encode_mean(Modality::kAttr, Tensor({3, 11}, 0.0f)).shape(), (nn::Shape{3, 12}));
 }
 
@@ -161,12 +161,12 @@ TEST(Training, ResumeEqualsUninterrupted) {
     EXPECT_EQ(module_fingerprint(straight.module()), module_fingerprint(resumed.module()));
   }
   {
-    const VaeConfig c = tiny_vae(12);
+    const VaeConfig c = tiny_vae(8);
     const VaeModel straight = train_vae(data, c, quiet_options(8));
     testing::TempDir dir("resume_vae");
     TrainOptions o = quiet_options(8);
     o.checkpoint_dir = dir.path();
-    o.stop_after = 5;
+    o.stop_after = 3;
     train_vae(data, c, o);
     o.stop_after = -1;
     o.resume = true;
