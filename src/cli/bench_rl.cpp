@@ -77,7 +77,8 @@ int run_bench_rl(const std::vector<std::string>& args) {
   std::string repr;
   while (std::getline(ss, repr, ',')) {
     if (repr.empty()) continue;
-    auto enc = rl::make_observation_encoder(repr, *env, {p.get("vae"), p.get("model")});
+    // Without model files, fresh models of the default size: speed does not depend on weights.
+    auto enc = rl::make_observation_encoder(repr, *env, {p.get("vae"), p.get("model"), true});
     const int64_t steps = enc->needs_image() ? p.get_int("image-steps") : p.get_int("steps");
     const Figures f = measure(*env, *enc, cfg, steps, grad_threads);
     out[repr + "_steps_per_s"] = f.end_to_end;

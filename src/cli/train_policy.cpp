@@ -58,7 +58,8 @@ int run_train_policy(const std::vector<std::string>& args) {
       .option("n-envs", "", "parallel environment copies (n_steps is per copy)")
       .option("steps", "200000", "environment steps (rounded up to whole rollouts)")
       .option("seed", "0", "seed of the policy init, actions and episodes")
-      .option("threads", "2", "threads for the observation encoders (nn kernels)")
+      .option("threads", "1", "threads for the observation encoders (nn kernels; on a busy "
+                              "machine 1 is fastest)")
       .option("grad-threads", "1", "threads for PPO/A2C minibatch gradients (results do not "
                                    "depend on it; 1 is fastest on a busy machine)")
       .option("out", "policy.ckpt", "policy checkpoint to write")

@@ -1,8 +1,19 @@
-// Representation names and the encoders behind them.
+// Representation names and the encoders behind them: identity for attr, the VAE posterior
+// mean for v, the GW encoders (on the VAE mean for v) for gw / gw_nocycle / clip, and the
+// AVAE posterior means for avae. Encoding runs in batches through the models' inference
+// calls (no graph, batch-norm running statistics).
 #include "rl/observation.h"
 
 #include <cstring>
+#include <filesystem>
+#include <optional>
 #include <stdexcept>
+
+#include "models/avae.h"
+#include "models/gw.h"
+#include "models/image_batch.h"
+#include "models/model_config.h"
+#include "models/vae.h"
 
 namespace gwrl::rl {
 namespace {
@@ -10,6 +21,50 @@ namespace {
 const std::vector<std::string>& multimodal_models() {
   static const std::vector<std::string> m{"gw", "gw_nocycle", "clip", "avae"};
   return m;
+}
+
+// A model file, or the default file inside a model directory.
+std::string model_file(const std::string& path, const char* default_name, const std::string& what) {
+  if (path.empty()) throw std::runtime_error(what + " needed: pass its file or directory");
+  const std::filesystem::path p(path);
+  const std::string file = std::filesystem::is_directory(p) ? (p / default_name).string() : path;
+  if (!std::filesystem::exists(file)) throw std::runtime_error(what + " not found: " + file);
+  return file;
+}
+
+void check_env(models::EnvKind kind, const envs::Env& env, const std::string& what) {
+  if (models::env_name(kind) != env.name())
+    throw std::runtime_error(what + " was trained for '" + models::env_name(kind) +
+                             "', the environment is '" + env.name() + "'");
+}
+
+nn::Tensor attr_tensor(const envs::Observation* const* obs, int n, int dim) {
+  nn::Tensor t({n, dim});
+  for (int i = 0; i < n; ++i) {
+    if (static_cast<int>(obs[i]->attr.size()) != dim)
+      throw std::runtime_error("observation has " + std::to_string(obs[i]->attr.size()) +
+                               " attributes, expected " + std::to_string(dim));
+    std::memcpy(t.data() + static_cast<size_t>(i) * dim, obs[i]->attr.data(), sizeof(float) * dim);
+  }
+  return t;
+}
+
+nn::Tensor image_tensor(const envs::Observation* const* obs, int n, int size) {
+  std::vector<const uint8_t*> ptrs(n);
+  const size_t bytes = static_cast<size_t>(size) * size * 3;
+  for (int i = 0; i < n; ++i) {
+    if (obs[i]->image.size() != bytes)
+      throw std::runtime_error("observation image is missing or not " + std::to_string(size) +
+                               "x" + std::to_string(size) + " RGB (is rendering on?)");
+    ptrs[i] = obs[i]->image.data();
+  }
+  return models::images_to_tensor(ptrs, size);
+}
+
+void copy_out(const nn::Tensor& t, int n, int dim, float* out) {
+  if (t.numel() != static_cast<int64_t>(n) * dim)
+    throw std::logic_error("encoder produced " + t.shape_string());
+  std::memcpy(out, t.data(), sizeof(float) * n * dim);
 }
 
 class AttrEncoder final : public ObservationEncoder {
@@ -30,6 +85,104 @@ class AttrEncoder final : public ObservationEncoder {
  private:
   ReprSpec spec_;
   int dim_;
+};
+
+// v, gw*_attr, gw*_v, clip_*: a VAE and optionally a GW on top.
+class VaeGwEncoder final : public ObservationEncoder {
+ public:
+  VaeGwEncoder(ReprSpec spec, const envs::Env& env, const ModelPaths& paths)
+      : spec_(std::move(spec)), paths_(paths) {
+    const bool need_vae = spec_.modality == "v" || spec_.model != "vae";
+    if (need_vae) {
+      if (paths.vae.empty() && paths.allow_untrained) {
+        vae_.emplace(models::vae_preset(env.name(), "cpu"));
+      } else {
+        paths_.vae = model_file(paths.vae, "vae.gwck", "the image VAE (--vae)");
+        vae_.emplace(models::VaeModel::load(paths_.vae));
+        check_env(vae_->env(), env, "the VAE " + paths_.vae);
+      }
+      image_size_ = vae_->image_size();
+    }
+    if (spec_.model != "vae") {
+      const models::GwVariant variant = models::gw_variant(spec_.model);
+      if (paths.model.empty() && paths.allow_untrained) {
+        gw_.emplace(models::gw_preset(env.name(), "cpu", variant, models::Regime::kFull),
+                    vae_->latent_dim());
+      } else {
+        paths_.model = model_file(paths.model, "gw.gwck", "the " + spec_.model + " model (--model)");
+        gw_.emplace(models::GwModel::load(paths_.model));
+        if (gw_->config().variant != variant)
+          throw std::runtime_error("the model " + paths_.model + " is a '" +
+                                   models::gw_variant_name(gw_->config().variant) +
+                                   "' model, the observation '" + spec_.name + "' needs '" +
+                                   spec_.model + "'");
+        if (gw_->config().env != env.name())
+          throw std::runtime_error("the model " + paths_.model + " was trained for '" +
+                                   gw_->config().env + "', the environment is '" + env.name() + "'");
+        if (gw_->v_dim() != vae_->latent_dim())
+          throw std::runtime_error("the model " + paths_.model + " expects " +
+                                   std::to_string(gw_->v_dim()) + "-d VAE latents, the VAE gives " +
+                                   std::to_string(vae_->latent_dim()));
+      }
+      dim_ = gw_->gw_dim();
+    } else {
+      dim_ = vae_->latent_dim();
+    }
+  }
+  const ReprSpec& spec() const override { return spec_; }
+  int dim() const override { return dim_; }
+  ModelPaths model_paths() const override { return {paths_.vae, paths_.model, false}; }
+  void encode(const envs::Observation* const* obs, int n, float* out) override {
+    if (n == 0) return;
+    nn::Tensor z;
+    if (spec_.modality == "v") {
+      z = vae_->encode_mean(image_tensor(obs, n, image_size_));
+      if (gw_) z = gw_->encode(models::Modality::kV, z);
+    } else {
+      z = gw_->encode(models::Modality::kAttr, attr_tensor(obs, n, gw_->attr_dim()));
+    }
+    copy_out(z, n, dim_, out);
+  }
+
+ private:
+  ReprSpec spec_;
+  ModelPaths paths_;
+  std::optional<models::VaeModel> vae_;
+  std::optional<models::GwModel> gw_;
+  int image_size_ = 0, dim_ = 0;
+};
+
+class AvaeEncoder final : public ObservationEncoder {
+ public:
+  AvaeEncoder(ReprSpec spec, const envs::Env& env, const ModelPaths& paths)
+      : spec_(std::move(spec)), paths_(paths) {
+    if (paths.model.empty() && paths.allow_untrained) {
+      avae_.emplace(models::avae_preset(env.name(), "cpu"));
+    } else {
+      paths_.model = model_file(paths.model, "avae.gwck", "the AVAE model (--model)");
+      avae_.emplace(models::AvaeModel::load(paths_.model));
+      if (avae_->config().env != env.name())
+        throw std::runtime_error("the AVAE " + paths_.model + " was trained for '" +
+                                 avae_->config().env + "', the environment is '" + env.name() + "'");
+    }
+  }
+  const ReprSpec& spec() const override { return spec_; }
+  int dim() const override { return avae_->latent_dim(); }
+  ModelPaths model_paths() const override { return {"", paths_.model, false}; }
+  void encode(const envs::Observation* const* obs, int n, float* out) override {
+    if (n == 0) return;
+    const nn::Tensor z =
+        spec_.modality == "v"
+            ? avae_->encode_mean(models::Modality::kV, image_tensor(obs, n, avae_->image_size()))
+            : avae_->encode_mean(models::Modality::kAttr,
+                                 attr_tensor(obs, n, avae_->attr_layout().dim()));
+    copy_out(z, n, dim(), out);
+  }
+
+ private:
+  ReprSpec spec_;
+  ModelPaths paths_;
+  std::optional<models::AvaeModel> avae_;
 };
 
 }  // namespace
@@ -65,9 +218,9 @@ std::unique_ptr<ObservationEncoder> make_observation_encoder(const std::string& 
                                                              const envs::Env& env,
                                                              const ModelPaths& models) {
   const ReprSpec spec = parse_repr(repr);
-  (void)models;
   if (spec.name == "attr") return std::make_unique<AttrEncoder>(env.attr_dim());
-  throw std::runtime_error("observation '" + repr + "' needs the models library, not built yet");
+  if (spec.model == "avae") return std::make_unique<AvaeEncoder>(spec, env, models);
+  return std::make_unique<VaeGwEncoder>(spec, env, models);
 }
 
 }  // namespace gwrl::rl

@@ -27,10 +27,15 @@ std::vector<std::string> repr_names();
 // or the two modalities of one multimodal model.
 bool same_representation_space(const ReprSpec& trained, const ReprSpec& evaluated);
 
-// Model checkpoints an encoder loads; the ones a representation does not use are ignored.
+// Model files an encoder loads (a file, or the directory `gwrl train vae|gw|avae --out`
+// wrote, holding vae.gwck / gw.gwck / avae.gwck); the ones a representation does not use
+// are ignored.
 struct ModelPaths {
-  std::string vae;   // the image beta-VAE (v, and M_v for gw, gw_nocycle, clip)
-  std::string model; // the multimodal model (gw*, clip, avae)
+  std::string vae;    // the image beta-VAE (v, and gw*/clip: the GW's inputs are its latents)
+  std::string model;  // the multimodal model (gw, gw_nocycle, clip, avae)
+  // Benchmarks only: with no file given, use freshly initialised models of the `cpu`
+  // preset size (encoding cost does not depend on the weights). Never for real runs.
+  bool allow_untrained = false;
 };
 
 class ObservationEncoder {
