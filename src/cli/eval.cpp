@@ -9,6 +9,7 @@
 
 #include "cli/command.h"
 #include "envs/env.h"
+#include "nn/threads.h"
 #include "rl/bootstrap.h"
 #include "rl/evaluation.h"
 #include "rl/observation.h"
@@ -38,9 +39,11 @@ int run_eval(const std::vector<std::string>& args) {
       .option("resamples", "10000", "bootstrap resamples")
       .option("confidence", "0.95", "bootstrap confidence level")
       .option("parallel", "64", "episodes stepped together (speed only)")
+      .option("threads", "1", "threads of the observation encoders (nn kernels)")
       .flag("deterministic", "argmax / mean actions instead of sampling")
       .flag("json", "print JSON instead of a table");
   if (!p.parse(args)) return 0;
+  nn::set_num_threads(static_cast<int>(p.get_int("threads")));
   const std::vector<std::string> paths = split_list(p.get("policy"));
   if (paths.empty()) throw UsageError("gwrl eval: --policy needs at least one checkpoint");
   rl::EvalOptions eo;
