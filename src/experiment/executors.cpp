@@ -6,9 +6,9 @@
 
 #include "envs/dataset.h"
 #include "envs/env.h"
+#include "experiment/executors_impl.h"
 #include "experiment/figures.h"
 #include "experiment/results.h"
-#include "util/rng.h"
 
 namespace gwrl::experiment {
 namespace fs = std::filesystem;
@@ -44,15 +44,6 @@ void run_dataset(StageContext& ctx) {
   ctx.progress(1.0);
 }
 
-void run_random(StageContext& ctx) {
-  const auto& c = ctx.config;
-  const auto returns = random_policy_returns(c.at("env"), c.at("episodes"), c.at("seed"));
-  double mean = 0;
-  for (double r : returns) mean += r / double(returns.size());
-  write_text(fs::path(ctx.out_dir) / "random.json",
-             json{{"env", c.at("env")}, {"mean_return", mean}, {"returns", returns}}.dump(2));
-}
-
 void run_report(StageContext& ctx) {
   std::vector<store::ResultRow> rows;
   for (const auto& [role, dir] : ctx.inputs) {
@@ -80,52 +71,18 @@ void run_report(StageContext& ctx) {
   write_figures(aggs, ctx.out_dir);
 }
 
-Executor unavailable(const std::string& what) {
-  return [what](StageContext& ctx) {
-    throw std::runtime_error("stage " + ctx.key + ": " + what + " is not built into this gwrl yet");
-  };
-}
-
 }  // namespace
-
-uint64_t episode_seed(uint64_t eval_seed, int64_t episode) {
-  return mix_seed(mix_seed(eval_seed, 0x5eed), uint64_t(episode));
-}
-
-std::vector<double> random_policy_returns(const std::string& env_name, int64_t episodes, uint64_t seed) {
-  auto env = envs::make_env(env_name);
-  env->set_render(false);
-  const auto space = env->action_space();
-  std::vector<double> returns;
-  std::vector<float> action(space.discrete ? 1 : size_t(space.n));
-  for (int64_t e = 0; e < episodes; ++e) {
-    env->reset(episode_seed(seed, e));
-    Rng rng(mix_seed(episode_seed(seed, e), 0xac7));
-    double total = 0;
-    for (int t = 0; t < env->max_steps() + 1; ++t) {
-      if (space.discrete)
-        action[0] = float(rng.randint(0, space.n - 1));
-      else
-        for (auto& a : action) a = rng.uniform(space.low, space.high);
-      const auto r = env->step(action);
-      total += r.reward;
-      if (r.terminated || r.truncated) break;
-    }
-    returns.push_back(total);
-  }
-  return returns;
-}
 
 ExecutorMap default_executors() {
   ExecutorMap m;
   m["dataset"] = run_dataset;
   m["random"] = run_random;
   m["report"] = run_report;
-  m["vae"] = unavailable("VAE training (src/models)");
-  m["gw"] = unavailable("GW training (src/models)");
-  m["avae"] = unavailable("AVAE training (src/models)");
-  m["policy"] = unavailable("policy training (src/rl)");
-  m["eval"] = unavailable("policy evaluation (src/rl)");
+  m["vae"] = run_vae;
+  m["gw"] = run_gw;
+  m["avae"] = run_avae;
+  m["policy"] = run_policy;
+  m["eval"] = run_eval;
   return m;
 }
 

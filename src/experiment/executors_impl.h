@@ -1,0 +1,22 @@
+// Internal to src/experiment: the stage executors behind default_executors(), one per
+// stage kind, and the file names they agree on.
+#pragma once
+
+#include "experiment/stage_context.h"
+
+namespace gwrl::experiment {
+
+inline constexpr const char* kVaeFile = "vae.gwck";
+inline constexpr const char* kLatentsFile = "latents.bin";
+inline constexpr const char* kGwFile = "gw.gwck";
+inline constexpr const char* kAvaeFile = "avae.gwck";
+inline constexpr const char* kPolicyFile = "policy.ckpt";
+
+void run_vae(StageContext& ctx);     // executors_models.cpp
+void run_gw(StageContext& ctx);
+void run_avae(StageContext& ctx);
+void run_random(StageContext& ctx);  // executors_rl.cpp
+void run_policy(StageContext& ctx);
+void run_eval(StageContext& ctx);
+
+}  // namespace gwrl::experiment

@@ -1,0 +1,159 @@
+// Executors of the policy stages (random baseline, policy training, evaluation): adapters
+// to src/rl. A policy stage checkpoints its trainer in its directory and resumes from it;
+// an eval stage tests a policy on its training modality and, for multimodal models, on
+// the other one (zero-shot cross-modal transfer), on the episodes of the random baseline.
+#include "experiment/executors_impl.h"
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "envs/env.h"
+#include "nn/threads.h"
+#include "rl/evaluation.h"
+#include "rl/observation.h"
+#include "rl/policy_checkpoint.h"
+#include "rl/rl_config.h"
+#include "rl/train.h"
+
+namespace gwrl::experiment {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+void write_json(const fs::path& p, const json& j) {
+  std::ofstream out(p);
+  out << j.dump(2) << "\n";
+  if (!out) throw std::runtime_error("cannot write " + p.string());
+}
+
+json read_json(const fs::path& p) {
+  std::ifstream in(p);
+  if (!in) throw std::runtime_error("cannot read " + p.string());
+  return json::parse(in);
+}
+
+// The rl name of a representation seen through a modality: attr, v, gw_attr, clip_v...
+std::string repr_name(const std::string& representation, const std::string& modality) {
+  if (representation == "attr" || representation == "v") return representation;
+  return representation + "_" + modality;
+}
+
+rl::ModelPaths model_paths(const StageContext& ctx) {
+  rl::ModelPaths p;
+  if (ctx.inputs.count("vae")) p.vae = ctx.input("vae") + "/" + kVaeFile;
+  if (ctx.inputs.count("model"))
+    p.model = ctx.input("model") + "/" + (ctx.config.at("representation") == "avae" ? kAvaeFile : kGwFile);
+  return p;
+}
+
+rl::AlgoConfig algo_config(const json& c) {
+  const std::string algo = c.at("algorithm");
+  rl::AlgoConfig a = algo == "a2c" ? rl::a2c_defaults() : rl::ppo_defaults();
+  a.n_envs = int(c.at("n_envs").get<double>());
+  a.n_steps = int(c.at("n_steps").get<double>());
+  a.learning_rate = c.at("lr");
+  a.gamma = c.at("gamma");
+  a.gae_lambda = c.at("gae_lambda");
+  a.ent_coef = c.at("ent_coef");
+  a.vf_coef = c.at("vf_coef");
+  a.max_grad_norm = c.at("max_grad_norm");
+  if (algo == "ppo") {
+    a.batch_size = int(c.at("batch_size").get<double>());
+    a.n_epochs = int(c.at("epochs").get<double>());
+    a.clip_range = c.at("clip");
+  }
+  a.validate();
+  return a;
+}
+
+}  // namespace
+
+void run_random(StageContext& ctx) {
+  const auto& c = ctx.config;
+  auto env = envs::make_env(c.at("env"));
+  rl::EvalOptions o;
+  o.episodes = int(c.at("episodes").get<int64_t>());
+  o.seed = c.at("seed");
+  const rl::EvalResult r = rl::random_policy_return(*env, o);
+  write_json(fs::path(ctx.out_dir) / "random.json",
+             {{"env", c.at("env")}, {"episodes", o.episodes}, {"seed", o.seed}, {"mean_return", r.mean_return},
+              {"std_return", r.std_return}, {"returns", r.returns}});
+}
+
+void run_policy(StageContext& ctx) {
+  const auto& c = ctx.config;
+  nn::set_num_threads(ctx.threads);
+  auto env = envs::make_env(c.at("env"));
+  const std::string repr = repr_name(c.at("representation"), c.at("train_modality"));
+  auto encoder = rl::make_observation_encoder(repr, *env, model_paths(ctx));
+  const rl::AlgoConfig algo = algo_config(c);
+
+  std::atomic<bool> stop{false};
+  const int64_t total = int64_t(c.at("timesteps").get<double>());
+  rl::TrainOptions o;
+  o.seed = c.at("seed");
+  o.total_steps = total;
+  o.threads = 1;
+  o.checkpoint_path = ctx.out_dir + "/" + kPolicyFile;
+  o.checkpoint_every = std::max<int64_t>(int64_t(algo.n_steps) * algo.n_envs, total / 10);
+  o.resume = true;
+  o.cancel = &stop;
+  o.metrics = [&](int64_t step, std::string_view name, double value) {
+    ctx.metrics(step, name, value);
+    ctx.progress(double(step) / double(std::max<int64_t>(1, total)));
+    if (ctx.cancelled()) stop = true;
+  };
+  const rl::TrainResult r = rl::train_policy(*env, *encoder, algo, o);
+  if (!r.completed) throw StageCancelled();
+  write_json(fs::path(ctx.out_dir) / "train.json",
+             {{"representation", repr}, {"timesteps", r.checkpoint.num_timesteps}, {"resumed", r.resumed},
+              {"seconds", r.seconds}, {"steps_per_second", r.steps_per_second},
+              {"ep_rew_mean", std::isfinite(r.ep_rew_mean) ? json(r.ep_rew_mean) : json(nullptr)},
+              {"algo", rl::algo_config_to_json(algo)}});
+}
+
+void run_eval(StageContext& ctx) {
+  const auto& c = ctx.config;
+  nn::set_num_threads(ctx.threads);
+  auto env = envs::make_env(c.at("env"));
+  const rl::PolicyCheckpoint policy = rl::load_policy_checkpoint(ctx.input("policy") + "/" + kPolicyFile);
+  const json random = read_json(fs::path(ctx.input("random")) / "random.json");
+  const double random_return = random.at("mean_return");
+  rl::EvalOptions o;
+  o.episodes = int(c.at("episodes").get<int64_t>());
+  o.seed = c.at("eval_seed");
+  if (random.at("episodes") != o.episodes || random.at("seed") != o.seed)
+    throw std::runtime_error("the random baseline was run on other episodes");
+  json out = json::object();
+  const auto& tests = c.at("test_modalities");
+  for (size_t i = 0; i < tests.size(); ++i) {
+    ctx.check_cancelled();
+    const std::string test = tests[i];
+    const std::string repr = repr_name(c.at("representation"), test);
+    auto encoder = rl::make_observation_encoder(repr, *env, model_paths(ctx));
+    const rl::EvalResult r = rl::evaluate_policy(*policy.policy, *env, *encoder, o);
+    store::ResultRow row;
+    row.env = c.at("env");
+    row.regime = c.at("regime");
+    row.model = c.at("representation");
+    row.algorithm = c.at("algorithm");
+    row.seed = c.at("seed");
+    row.train_modality = c.at("train_modality");
+    row.test_modality = test;
+    row.episodes = o.episodes;
+    row.mean_return = r.mean_return;
+    row.random_return = random_return;
+    row.normalised_return = r.mean_return - random_return;
+    ctx.results.push_back(row);
+    out[test] = {{"representation", repr}, {"mean_return", r.mean_return}, {"std_return", r.std_return},
+                 {"mean_length", r.mean_length}, {"terminated_fraction", r.terminated_fraction},
+                 {"normalised_return", row.normalised_return}, {"returns", r.returns}};
+    ctx.progress(double(i + 1) / double(tests.size()));
+  }
+  write_json(fs::path(ctx.out_dir) / "eval.json", out);
+}
+
+}  // namespace gwrl::experiment
