@@ -11,4 +11,4 @@ gwrl_test_suite(store gwrl_store)
 gwrl_test_suite(experiment gwrl_experiment)
 gwrl_test_suite(server gwrl_server)
 gwrl_test_suite(cli gwrl_util)
-# add_subdirectory(e2e)  # the browser test times out waiting for the artifact images; see docs/wip/README.md
+add_subdirectory(e2e)

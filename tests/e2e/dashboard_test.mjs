@@ -94,7 +94,11 @@ async function main() {
     const stageStates = await page.eval(`[...document.querySelectorAll("#stage-graph g.node")].map((n) => n.dataset.status)`);
     check(stageStates.length > 0 && stageStates.every((s) => s === "done"), `stages: ${stageStates}`);
     await page.waitFor(`document.querySelector("#curves svg path")`, { what: "a training curve" });
-    await page.waitFor(`document.querySelector("#artifacts img") && [...document.querySelectorAll("#artifacts img")].every((i) => i.complete && i.naturalWidth > 0)`,
+    // The gallery's images are loading="lazy", and the headless viewport never scrolls to
+    // most of them; make them eager so every one has to load (and decode) for the check.
+    await page.waitFor(`(() => { const imgs = [...document.querySelectorAll("#artifacts img")];
+        imgs.forEach((i) => { i.loading = "eager"; });
+        return imgs.length > 0 && imgs.every((i) => i.complete && i.naturalWidth > 0); })()`,
                        { what: "the artifact images" });
     log("experiment done:", stageStates.length, "stages");
     await shot(page, "experiment-done");

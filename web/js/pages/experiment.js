@@ -5,6 +5,7 @@ import { api, clear, el, elapsed, errorBanner, formatDuration, formatTime, isAct
 import { lineChart, stageGraph } from "../charts.js";
 import { onServerEvent } from "../app.js";
 
+const TRAINING_KINDS = new Set(["vae", "gw", "avae", "policy"]);
 const KIND_TITLE = { traversal: "VAE latent traversals", reconstruction: "VAE reconstructions",
                      translation: "GW translations", episode: "Episodes", other: "Other pictures" };
 
@@ -21,7 +22,7 @@ export async function experimentView(id) {
                   el("div", { class: "row" }, curvesTitle, el("span", { class: "spacer" }),
                      el("label", {}, "stage ", stagePicker)), curves,
                   el("h2", {}, "Pictures"), gallery);
-  let experiment = null, stages = [], selected = null, artifactNames = "";
+  let experiment = null, stages = [], selected = null, userPicked = false, artifactNames = "";
 
   const renderHeader = () => {
     const e = experiment;
@@ -43,16 +44,23 @@ export async function experimentView(id) {
       ...(e.error ? [el("div", { class: "banner error" }, e.error)] : []));
   };
   const renderGraph = () => {
-    clear(graph).append(stages.length ? stageGraph(stages, selected, (s) => { selected = s; renderGraph(); loadMetrics(); })
+    clear(graph).append(stages.length ? stageGraph(stages, selected, (s) => { selected = s; userPicked = true; renderGraph(); loadMetrics(); })
                                       : el("p", { class: "muted" }, "No stages."));
     const options = stages.map((s) => el("option", { value: s.id, selected: s.id === selected || null }, `${s.label || s.id} (${s.status})`));
     clear(stagePicker).append(...options);
   };
+  // Until the user picks a stage, follow the work: the running training stage (the one
+  // with curves), else the latest finished one, else whatever runs (dataset, eval).
   const pickDefaultStage = () => {
-    if (selected && stages.some((s) => s.id === selected)) return;
-    const running = stages.find((s) => s.status === "running");
-    const done = [...stages].reverse().find((s) => s.status === "done");
-    selected = (running || done || stages[0] || {}).id || null;
+    if (userPicked && stages.some((s) => s.id === selected)) return;
+    const trains = stages.filter((s) => TRAINING_KINDS.has(s.kind));
+    const byFinish = (a, b) => (a.finished_at || 0) - (b.finished_at || 0);
+    const pick = trains.find((s) => s.status === "running") ||
+                 trains.filter((s) => s.status === "done").sort(byFinish).pop() ||
+                 stages.find((s) => s.status === "running") || stages[0] || {};
+    const changed = pick.id !== selected;
+    selected = pick.id || null;
+    if (changed && selected) loadMetrics().catch(() => {});
   };
   const loadMetrics = async () => {
     if (!selected) return;
@@ -91,7 +99,7 @@ export async function experimentView(id) {
       clear(message).append(errorBanner(error));
     }
   };
-  stagePicker.addEventListener("change", () => { selected = stagePicker.value; renderGraph(); loadMetrics(); });
+  stagePicker.addEventListener("change", () => { selected = stagePicker.value; userPicked = true; renderGraph(); loadMetrics(); });
 
   experiment = await api(base);  // a 404 here shows as the page's error
   await refresh();
