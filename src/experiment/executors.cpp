@@ -47,22 +47,8 @@ void run_dataset(StageContext& ctx) {
 void run_report(StageContext& ctx) {
   std::vector<store::ResultRow> rows;
   for (const auto& [role, dir] : ctx.inputs) {
-    const json a = read_json_file(fs::path(dir) / "results.json");
-    for (const auto& j : a) {
-      store::ResultRow r;
-      r.env = j.at("env");
-      r.regime = j.at("regime");
-      r.model = j.at("model");
-      r.algorithm = j.at("algorithm");
-      r.seed = j.at("seed");
-      r.train_modality = j.at("train_modality");
-      r.test_modality = j.at("test_modality");
-      r.episodes = j.at("episodes");
-      r.mean_return = j.at("mean_return");
-      r.random_return = j.at("random_return");
-      r.normalised_return = j.at("normalised_return");
-      rows.push_back(r);
-    }
+    const auto stage_rows = result_rows_from_json(read_json_file(fs::path(dir) / "results.json"));
+    rows.insert(rows.end(), stage_rows.begin(), stage_rows.end());
   }
   const auto aggs = aggregate_results(rows);
   write_text(fs::path(ctx.out_dir) / "results.csv", results_csv(rows));

@@ -107,6 +107,36 @@ nlohmann::json result_row_json(const store::ResultRow& r) {
           {"normalised_return", r.normalised_return}};
 }
 
+nlohmann::json result_rows_to_json(const std::vector<store::ResultRow>& rows) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& r : rows)
+    a.push_back({{"env", r.env}, {"regime", r.regime}, {"model", r.model}, {"algorithm", r.algorithm},
+                 {"seed", r.seed}, {"train_modality", r.train_modality}, {"test_modality", r.test_modality},
+                 {"episodes", r.episodes}, {"mean_return", r.mean_return},
+                 {"random_return", r.random_return}, {"normalised_return", r.normalised_return}});
+  return a;
+}
+
+std::vector<store::ResultRow> result_rows_from_json(const nlohmann::json& rows) {
+  std::vector<store::ResultRow> out;
+  for (const auto& j : rows) {
+    store::ResultRow r;
+    r.env = j.at("env");
+    r.regime = j.at("regime");
+    r.model = j.at("model");
+    r.algorithm = j.at("algorithm");
+    r.seed = j.at("seed");
+    r.train_modality = j.at("train_modality");
+    r.test_modality = j.at("test_modality");
+    r.episodes = j.at("episodes");
+    r.mean_return = j.at("mean_return");
+    r.random_return = j.at("random_return");
+    r.normalised_return = j.at("normalised_return");
+    out.push_back(r);
+  }
+  return out;
+}
+
 std::string results_csv(const std::vector<store::ResultRow>& rows) {
   std::ostringstream os;
   os << "env,regime,model,algorithm,seed,train_modality,test_modality,setting,episodes,mean_return,"

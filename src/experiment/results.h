@@ -39,6 +39,12 @@ std::string results_markdown(const std::vector<Aggregate>& aggs);
 
 nlohmann::json result_row_json(const store::ResultRow& r);
 
+// A stage's results.json: the rows as stored, without the derived "setting", so the
+// runner's writer and every reader (runner recovery, the report stage) agree on one format.
+nlohmann::json result_rows_to_json(const std::vector<store::ResultRow>& rows);
+// Throws nlohmann::json::exception naming the missing or mistyped field.
+std::vector<store::ResultRow> result_rows_from_json(const nlohmann::json& rows);
+
 // What the paper reports for a bar. The paper gives Figure 3 (PPO) and Figure 5 (A2C,
 // Simple Shapes) but no table, so this is the text's qualitative statement for that bar,
 // e.g. "near the unimodal baseline" or "poor transfer" (section "Results").

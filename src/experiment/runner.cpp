@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "experiment/results.h"
 #include "experiment/stages.h"
 #include "store/sha256.h"
 
@@ -39,36 +40,6 @@ void write_json_atomic(const fs::path& p, const json& j) {
     if (!out) throw std::runtime_error("cannot write " + tmp.string());
   }
   fs::rename(tmp, p);
-}
-
-json rows_to_json(const std::vector<store::ResultRow>& rows) {
-  json a = json::array();
-  for (const auto& r : rows)
-    a.push_back({{"env", r.env}, {"regime", r.regime}, {"model", r.model}, {"algorithm", r.algorithm},
-                 {"seed", r.seed}, {"train_modality", r.train_modality}, {"test_modality", r.test_modality},
-                 {"episodes", r.episodes}, {"mean_return", r.mean_return},
-                 {"random_return", r.random_return}, {"normalised_return", r.normalised_return}});
-  return a;
-}
-
-std::vector<store::ResultRow> rows_from_json(const json& a) {
-  std::vector<store::ResultRow> rows;
-  for (const auto& j : a) {
-    store::ResultRow r;
-    r.env = j.at("env");
-    r.regime = j.at("regime");
-    r.model = j.at("model");
-    r.algorithm = j.at("algorithm");
-    r.seed = j.at("seed");
-    r.train_modality = j.at("train_modality");
-    r.test_modality = j.at("test_modality");
-    r.episodes = j.at("episodes");
-    r.mean_return = j.at("mean_return");
-    r.random_return = j.at("random_return");
-    r.normalised_return = j.at("normalised_return");
-    rows.push_back(r);
-  }
-  return rows;
 }
 
 // Every file of a finished stage directory (except the manifest) with size and checksum.
@@ -339,7 +310,7 @@ bool Runner::try_reuse(const store::StageRecord& s, store::RunStore::Completion&
   c.cached = from_cache;
   c.dir = rel;
   c.artifacts = artifacts_from_manifest(m, rel);
-  if (fs::exists(dir / "results.json")) c.results = rows_from_json(read_json(dir / "results.json"));
+  if (fs::exists(dir / "results.json")) c.results = result_rows_from_json(read_json(dir / "results.json"));
   c.cache_entry = store::CacheEntry{s.hash, s.kind, rel, 0};
   return true;
 }
@@ -404,7 +375,7 @@ void Runner::execute(const Pick& p) {
     ex->second(ctx);
     ctx.check_cancelled();
 
-    write_json_atomic(partial / "results.json", rows_to_json(ctx.results));
+    write_json_atomic(partial / "results.json", result_rows_to_json(ctx.results));
     json manifest = {{"hash", s.hash}, {"kind", s.kind}, {"key", s.key}, {"files", scan_files(partial)}};
     write_json_atomic(partial / "manifest.json", manifest);
     if (fs::exists(final_dir)) fs::remove_all(final_dir);

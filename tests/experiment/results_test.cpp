@@ -128,3 +128,31 @@ TEST(Figures, SvgHasABarPerAggregateInEachRegimePanel) {
   EXPECT_NE(svg.find("low data regime"), std::string::npos);
   EXPECT_NE(svg.find("gw attr\u2192v: 1710.0"), std::string::npos);
 }
+
+// The stage results.json format is written by the runner and read back by recovery and
+// the report stage; a field lost on either side would silently zero it.
+TEST(Results, StageRowsJsonRoundTrip) {
+  const auto rows = sample_rows();
+  const auto back = result_rows_from_json(result_rows_to_json(rows));
+  ASSERT_EQ(back.size(), rows.size());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(back[i].env, rows[i].env);
+    EXPECT_EQ(back[i].regime, rows[i].regime);
+    EXPECT_EQ(back[i].model, rows[i].model);
+    EXPECT_EQ(back[i].algorithm, rows[i].algorithm);
+    EXPECT_EQ(back[i].seed, rows[i].seed);
+    EXPECT_EQ(back[i].train_modality, rows[i].train_modality);
+    EXPECT_EQ(back[i].test_modality, rows[i].test_modality);
+    EXPECT_EQ(back[i].episodes, rows[i].episodes);
+    EXPECT_EQ(back[i].mean_return, rows[i].mean_return);
+    EXPECT_EQ(back[i].random_return, rows[i].random_return);
+    EXPECT_EQ(back[i].normalised_return, rows[i].normalised_return);
+  }
+  EXPECT_FALSE(result_rows_to_json(rows)[0].contains("setting"));
+}
+
+TEST(Results, StageRowsJsonMissingFieldThrows) {
+  auto j = result_rows_to_json(sample_rows());
+  j[1].erase("mean_return");
+  EXPECT_THROW(result_rows_from_json(j), nlohmann::json::exception);
+}
