@@ -63,6 +63,59 @@ ArtifactRecord read_artifact(Statement& s) {
   return a;
 }
 
+ResultRow read_result(Statement& s) {
+  ResultRow r;
+  r.id = s.column_int(0);
+  r.experiment_id = s.column_int(1);
+  r.stage_id = s.column_int(2);
+  r.env = s.column_text(3);
+  r.regime = s.column_text(4);
+  r.model = s.column_text(5);
+  r.algorithm = s.column_text(6);
+  r.seed = s.column_int(7);
+  r.train_modality = s.column_text(8);
+  r.test_modality = s.column_text(9);
+  r.episodes = s.column_int(10);
+  r.mean_return = s.column_double(11);
+  r.random_return = s.column_double(12);
+  r.normalised_return = s.column_double(13);
+  return r;
+}
+
+StageRun read_stage_run(Statement& s) {
+  return {s.column_int(0),    s.column_int(1),    s.column_int(2),
+          s.column_double(3), s.column_double(4), s.column_text(5)};
+}
+
+MetricPoint read_metric(Statement& s) {
+  return {s.column_int(0),  s.column_int(1),    s.column_int(2),
+          s.column_text(3), s.column_double(4), s.column_double(5)};
+}
+
+CacheEntry read_cache_entry(Statement& s) {
+  return CacheEntry{s.column_text(0), s.column_text(1), s.column_text(2), s.column_double(3)};
+}
+
+std::string read_name(Statement& s) { return s.column_text(0); }
+
+// The statements are cached and reused, so each query leaves its statement reset (its
+// bindings cleared, no read lock held) however many rows it read.
+template <class Read>
+auto first_row(Statement& s, Read read) -> std::optional<decltype(read(s))> {
+  std::optional<decltype(read(s))> r;
+  if (s.step()) r = read(s);
+  s.reset();
+  return r;
+}
+
+template <class Read>
+auto all_rows(Statement& s, Read read) -> std::vector<decltype(read(s))> {
+  std::vector<decltype(read(s))> out;
+  while (s.step()) out.push_back(read(s));
+  s.reset();
+  return out;
+}
+
 }  // namespace
 
 double now_seconds() {
@@ -126,16 +179,15 @@ int64_t RunStore::create_experiment(const ExperimentRecord& e, const std::vector
     std::lock_guard lk(mu_);
     Transaction tx(*db_);
     stmt("INSERT INTO experiments(name, config, config_hash, status, created_at) VALUES(?,?,?,?,?)")
-        .bind(1, e.name).bind(2, e.config).bind(3, e.config_hash).bind(4, "pending")
-        .bind(5, now_seconds()).run();
+        .bind_all(e.name, e.config, e.config_hash, "pending", now_seconds())
+        .run();
     id = db_->last_insert_id();
     auto& ins = stmt(
         "INSERT INTO stages(experiment_id, key, kind, hash, config, deps, status, dir) "
         "VALUES(?,?,?,?,?,?,'pending',?)");
     for (const auto& s : stages) {
       ins.reset();
-      ins.bind(1, id).bind(2, s.key).bind(3, s.kind).bind(4, s.hash).bind(5, s.config)
-          .bind(6, s.deps).bind(7, s.dir).run();
+      ins.bind_all(id, s.key, s.kind, s.hash, s.config, s.deps, s.dir).run();
     }
     tx.commit();
   }
@@ -145,32 +197,23 @@ int64_t RunStore::create_experiment(const ExperimentRecord& e, const std::vector
 
 std::optional<ExperimentRecord> RunStore::experiment(int64_t id) {
   std::lock_guard lk(mu_);
-  auto& s = stmt(std::string("SELECT ") + kExperimentCols + " FROM experiments WHERE id=?");
-  s.bind(1, id);
-  std::optional<ExperimentRecord> r;
-  if (s.step()) r = read_experiment(s);
-  s.reset();
-  return r;
+  return first_row(
+      stmt(std::string("SELECT ") + kExperimentCols + " FROM experiments WHERE id=?").bind(1, id),
+      read_experiment);
 }
 
 std::vector<ExperimentRecord> RunStore::experiments() {
   std::lock_guard lk(mu_);
-  auto& s = stmt(std::string("SELECT ") + kExperimentCols + " FROM experiments ORDER BY id DESC");
-  std::vector<ExperimentRecord> out;
-  while (s.step()) out.push_back(read_experiment(s));
-  s.reset();
-  return out;
+  return all_rows(
+      stmt(std::string("SELECT ") + kExperimentCols + " FROM experiments ORDER BY id DESC"),
+      read_experiment);
 }
 
 std::optional<ExperimentRecord> RunStore::find_unfinished(const std::string& config_hash) {
   std::lock_guard lk(mu_);
   auto& s = stmt(std::string("SELECT ") + kExperimentCols +
                  " FROM experiments WHERE config_hash=? AND status!='done' ORDER BY id DESC LIMIT 1");
-  s.bind(1, config_hash);
-  std::optional<ExperimentRecord> r;
-  if (s.step()) r = read_experiment(s);
-  s.reset();
-  return r;
+  return first_row(s.bind(1, config_hash), read_experiment);
 }
 
 void RunStore::set_experiment_status(int64_t id, const std::string& status, const std::string& error) {
@@ -178,11 +221,12 @@ void RunStore::set_experiment_status(int64_t id, const std::string& status, cons
     std::lock_guard lk(mu_);
     const double t = now_seconds();
     const bool ended = status == "done" || status == "failed" || status == "cancelled";
-    stmt("UPDATE experiments SET status=?, error=?, "
-         "started_at=CASE WHEN ?='running' AND started_at=0 THEN ? ELSE started_at END, "
-         "finished_at=CASE WHEN ? THEN ? ELSE 0 END WHERE id=?")
-        .bind(1, status).bind(2, error).bind(3, status).bind(4, t).bind(5, int64_t(ended))
-        .bind(6, t).bind(7, id).run();
+    stmt(
+        "UPDATE experiments SET status=?, error=?, "
+        "started_at=CASE WHEN ?='running' AND started_at=0 THEN ? ELSE started_at END, "
+        "finished_at=CASE WHEN ? THEN ? ELSE 0 END WHERE id=?")
+        .bind_all(status, error, status, t, int64_t(ended), t, id)
+        .run();
   }
   bump();
 }
@@ -191,14 +235,15 @@ void RunStore::set_experiment_owner(int64_t id, int64_t pid) {
   {
     std::lock_guard lk(mu_);
     stmt("UPDATE experiments SET owner_pid=?, heartbeat_at=? WHERE id=?")
-        .bind(1, pid).bind(2, now_seconds()).bind(3, id).run();
+        .bind_all(pid, now_seconds(), id)
+        .run();
   }
   bump();
 }
 
 void RunStore::heartbeat(int64_t id) {
   std::lock_guard lk(mu_);
-  stmt("UPDATE experiments SET heartbeat_at=? WHERE id=?").bind(1, now_seconds()).bind(2, id).run();
+  stmt("UPDATE experiments SET heartbeat_at=? WHERE id=?").bind_all(now_seconds(), id).run();
 }
 
 void RunStore::delete_experiment(int64_t id) {
@@ -217,21 +262,14 @@ void RunStore::delete_experiment(int64_t id) {
 std::vector<StageRecord> RunStore::stages(int64_t experiment_id) {
   std::lock_guard lk(mu_);
   auto& s = stmt(std::string("SELECT ") + kStageCols + " FROM stages WHERE experiment_id=? ORDER BY id");
-  s.bind(1, experiment_id);
-  std::vector<StageRecord> out;
-  while (s.step()) out.push_back(read_stage(s));
-  s.reset();
-  return out;
+  return all_rows(s.bind(1, experiment_id), read_stage);
 }
 
 std::optional<StageRecord> RunStore::stage(int64_t stage_id) {
   std::lock_guard lk(mu_);
-  auto& s = stmt(std::string("SELECT ") + kStageCols + " FROM stages WHERE id=?");
-  s.bind(1, stage_id);
-  std::optional<StageRecord> r;
-  if (s.step()) r = read_stage(s);
-  s.reset();
-  return r;
+  return first_row(
+      stmt(std::string("SELECT ") + kStageCols + " FROM stages WHERE id=?").bind(1, stage_id),
+      read_stage);
 }
 
 int64_t RunStore::start_stage(int64_t stage_id, int64_t pid) {
@@ -240,11 +278,14 @@ int64_t RunStore::start_stage(int64_t stage_id, int64_t pid) {
     std::lock_guard lk(mu_);
     Transaction tx(*db_);
     const double t = now_seconds();
-    stmt("UPDATE stages SET status='running', attempts=attempts+1, error='', "
-         "started_at=CASE WHEN started_at=0 THEN ? ELSE started_at END WHERE id=?")
-        .bind(1, t).bind(2, stage_id).run();
+    stmt(
+        "UPDATE stages SET status='running', attempts=attempts+1, error='', "
+        "started_at=CASE WHEN started_at=0 THEN ? ELSE started_at END WHERE id=?")
+        .bind_all(t, stage_id)
+        .run();
     stmt("INSERT INTO stage_runs(stage_id, pid, started_at) VALUES(?,?,?)")
-        .bind(1, stage_id).bind(2, pid).bind(3, t).run();
+        .bind_all(stage_id, pid, t)
+        .run();
     run_id = db_->last_insert_id();
     tx.commit();
   }
@@ -259,19 +300,22 @@ void RunStore::finish_stage(int64_t stage_id, int64_t run_id, const Completion& 
     Transaction tx(*db_);
     const double t = now_seconds();
     const bool done = c.status == "done";
-    stmt("UPDATE stages SET status=?, error=?, cached=?, progress=CASE WHEN ? THEN 1 ELSE progress END, "
-         "finished_at=?, dir=CASE WHEN ?='' THEN dir ELSE ? END WHERE id=?")
-        .bind(1, c.status).bind(2, c.error).bind(3, int64_t(c.cached)).bind(4, int64_t(done))
-        .bind(5, t).bind(6, c.dir).bind(7, c.dir).bind(8, stage_id).run();
+    stmt(
+        "UPDATE stages SET status=?, error=?, cached=?, "
+        "progress=CASE WHEN ? THEN 1 ELSE progress END, "
+        "finished_at=?, dir=CASE WHEN ?='' THEN dir ELSE ? END WHERE id=?")
+        .bind_all(c.status, c.error, int64_t(c.cached), int64_t(done), t, c.dir, c.dir, stage_id)
+        .run();
     if (run_id > 0)
       stmt("UPDATE stage_runs SET finished_at=?, outcome=? WHERE id=?")
-          .bind(1, t).bind(2, c.status == "pending" ? "interrupted" : c.status).bind(3, run_id).run();
+          .bind_all(t, c.status == "pending" ? "interrupted" : c.status, run_id)
+          .run();
     if (done) {
       stmt("DELETE FROM artifacts WHERE stage_id=?").bind(1, stage_id).run();
       auto& ins = stmt("INSERT INTO artifacts(stage_id, name, path, size, sha256) VALUES(?,?,?,?,?)");
       for (const auto& a : c.artifacts) {
         ins.reset();
-        ins.bind(1, stage_id).bind(2, a.name).bind(3, a.path).bind(4, a.size).bind(5, a.sha256).run();
+        ins.bind_all(stage_id, a.name, a.path, a.size, a.sha256).run();
       }
       stmt("DELETE FROM results WHERE stage_id=?").bind(1, stage_id).run();
       auto& res = stmt(
@@ -280,15 +324,15 @@ void RunStore::finish_stage(int64_t stage_id, int64_t run_id, const Completion& 
           "SELECT experiment_id, id, ?,?,?,?,?,?,?,?,?,?,? FROM stages WHERE id=?");
       for (const auto& r : c.results) {
         res.reset();
-        res.bind(1, r.env).bind(2, r.regime).bind(3, r.model).bind(4, r.algorithm).bind(5, r.seed)
-            .bind(6, r.train_modality).bind(7, r.test_modality).bind(8, r.episodes)
-            .bind(9, r.mean_return).bind(10, r.random_return).bind(11, r.normalised_return)
-            .bind(12, stage_id).run();
+        res.bind_all(r.env, r.regime, r.model, r.algorithm, r.seed, r.train_modality,
+                     r.test_modality, r.episodes, r.mean_return, r.random_return,
+                     r.normalised_return, stage_id)
+            .run();
       }
       if (c.cache_entry)
         stmt("INSERT OR REPLACE INTO cache(hash, kind, dir, created_at) VALUES(?,?,?,?)")
-            .bind(1, c.cache_entry->hash).bind(2, c.cache_entry->kind).bind(3, c.cache_entry->dir)
-            .bind(4, t).run();
+            .bind_all(c.cache_entry->hash, c.cache_entry->kind, c.cache_entry->dir, t)
+            .run();
     }
     tx.commit();
   }
@@ -298,14 +342,14 @@ void RunStore::finish_stage(int64_t stage_id, int64_t run_id, const Completion& 
 void RunStore::set_stage_progress(int64_t stage_id, double progress) {
   {
     std::lock_guard lk(mu_);
-    stmt("UPDATE stages SET progress=? WHERE id=?").bind(1, progress).bind(2, stage_id).run();
+    stmt("UPDATE stages SET progress=? WHERE id=?").bind_all(progress, stage_id).run();
   }
   bump();
 }
 
 void RunStore::set_stage_dir(int64_t stage_id, const std::string& dir) {
   std::lock_guard lk(mu_);
-  stmt("UPDATE stages SET dir=? WHERE id=?").bind(1, dir).bind(2, stage_id).run();
+  stmt("UPDATE stages SET dir=? WHERE id=?").bind_all(dir, stage_id).run();
 }
 
 int RunStore::reset_unfinished_stages(int64_t experiment_id, bool include_failed) {
@@ -313,12 +357,16 @@ int RunStore::reset_unfinished_stages(int64_t experiment_id, bool include_failed
   {
     std::lock_guard lk(mu_);
     Transaction tx(*db_);
-    stmt("UPDATE stage_runs SET outcome='interrupted', finished_at=? WHERE outcome='' AND stage_id "
-         "IN (SELECT id FROM stages WHERE experiment_id=?)")
-        .bind(1, now_seconds()).bind(2, experiment_id).run();
-    stmt("UPDATE stages SET status='pending', error='' WHERE experiment_id=? AND (status IN "
-         "('running','cancelled','blocked') OR (? AND status='failed'))")
-        .bind(1, experiment_id).bind(2, int64_t(include_failed)).run();
+    stmt(
+        "UPDATE stage_runs SET outcome='interrupted', finished_at=? WHERE outcome='' AND stage_id "
+        "IN (SELECT id FROM stages WHERE experiment_id=?)")
+        .bind_all(now_seconds(), experiment_id)
+        .run();
+    stmt(
+        "UPDATE stages SET status='pending', error='' WHERE experiment_id=? AND (status IN "
+        "('running','cancelled','blocked') OR (? AND status='failed'))")
+        .bind_all(experiment_id, int64_t(include_failed))
+        .run();
     n = db_->changes();
     tx.commit();
   }
@@ -330,13 +378,7 @@ std::vector<StageRun> RunStore::stage_runs(int64_t stage_id) {
   std::lock_guard lk(mu_);
   auto& s = stmt("SELECT id, stage_id, pid, started_at, finished_at, outcome FROM stage_runs "
                  "WHERE stage_id=? ORDER BY id");
-  s.bind(1, stage_id);
-  std::vector<StageRun> out;
-  while (s.step())
-    out.push_back({s.column_int(0), s.column_int(1), s.column_int(2), s.column_double(3),
-                   s.column_double(4), s.column_text(5)});
-  s.reset();
-  return out;
+  return all_rows(s.bind(1, stage_id), read_stage_run);
 }
 
 // ---------------------------------------------------------------- cache
@@ -344,11 +386,7 @@ std::vector<StageRun> RunStore::stage_runs(int64_t stage_id) {
 std::optional<CacheEntry> RunStore::cache_lookup(const std::string& hash) {
   std::lock_guard lk(mu_);
   auto& s = stmt("SELECT hash, kind, dir, created_at FROM cache WHERE hash=?");
-  s.bind(1, hash);
-  std::optional<CacheEntry> r;
-  if (s.step()) r = CacheEntry{s.column_text(0), s.column_text(1), s.column_text(2), s.column_double(3)};
-  s.reset();
-  return r;
+  return first_row(s.bind(1, hash), read_cache_entry);
 }
 
 void RunStore::cache_remove(const std::string& hash) {
@@ -376,7 +414,7 @@ void RunStore::flush_locked() {
   auto& ins = stmt("INSERT INTO metrics(stage_id, step, name, value, time) VALUES(?,?,?,?,?)");
   for (const auto& m : pending_metrics_) {
     ins.reset();
-    ins.bind(1, m.stage_id).bind(2, m.step).bind(3, m.name).bind(4, m.value).bind(5, m.time).run();
+    ins.bind_all(m.stage_id, m.step, m.name, m.value, m.time).run();
   }
   tx.commit();
   pending_metrics_.clear();
@@ -407,23 +445,13 @@ std::vector<MetricPoint> RunStore::metrics(int64_t stage_id, int64_t since, int6
   std::lock_guard lk(mu_);
   auto& s = stmt("SELECT id, stage_id, step, name, value, time FROM metrics WHERE stage_id=? AND id>? "
                  "ORDER BY id LIMIT ?");
-  s.bind(1, stage_id).bind(2, since).bind(3, limit);
-  std::vector<MetricPoint> out;
-  while (s.step())
-    out.push_back({s.column_int(0), s.column_int(1), s.column_int(2), s.column_text(3),
-                   s.column_double(4), s.column_double(5)});
-  s.reset();
-  return out;
+  return all_rows(s.bind_all(stage_id, since, limit), read_metric);
 }
 
 std::vector<std::string> RunStore::metric_names(int64_t stage_id) {
   std::lock_guard lk(mu_);
   auto& s = stmt("SELECT DISTINCT name FROM metrics WHERE stage_id=? ORDER BY name");
-  s.bind(1, stage_id);
-  std::vector<std::string> out;
-  while (s.step()) out.push_back(s.column_text(0));
-  s.reset();
-  return out;
+  return all_rows(s.bind(1, stage_id), read_name);
 }
 
 // ---------------------------------------------------------------- artifacts, results
@@ -431,32 +459,20 @@ std::vector<std::string> RunStore::metric_names(int64_t stage_id) {
 std::vector<ArtifactRecord> RunStore::artifacts(int64_t stage_id) {
   std::lock_guard lk(mu_);
   auto& s = stmt("SELECT id, stage_id, name, path, size, sha256 FROM artifacts WHERE stage_id=? ORDER BY name");
-  s.bind(1, stage_id);
-  std::vector<ArtifactRecord> out;
-  while (s.step()) out.push_back(read_artifact(s));
-  s.reset();
-  return out;
+  return all_rows(s.bind(1, stage_id), read_artifact);
 }
 
 std::vector<ArtifactRecord> RunStore::experiment_artifacts(int64_t experiment_id) {
   std::lock_guard lk(mu_);
   auto& s = stmt("SELECT a.id, a.stage_id, a.name, a.path, a.size, a.sha256 FROM artifacts a "
                  "JOIN stages s ON s.id=a.stage_id WHERE s.experiment_id=? ORDER BY a.stage_id, a.name");
-  s.bind(1, experiment_id);
-  std::vector<ArtifactRecord> out;
-  while (s.step()) out.push_back(read_artifact(s));
-  s.reset();
-  return out;
+  return all_rows(s.bind(1, experiment_id), read_artifact);
 }
 
 std::optional<ArtifactRecord> RunStore::artifact(int64_t artifact_id) {
   std::lock_guard lk(mu_);
   auto& s = stmt("SELECT id, stage_id, name, path, size, sha256 FROM artifacts WHERE id=?");
-  s.bind(1, artifact_id);
-  std::optional<ArtifactRecord> r;
-  if (s.step()) r = read_artifact(s);
-  s.reset();
-  return r;
+  return first_row(s.bind(1, artifact_id), read_artifact);
 }
 
 std::vector<ResultRow> RunStore::results(int64_t experiment_id) {
@@ -465,28 +481,7 @@ std::vector<ResultRow> RunStore::results(int64_t experiment_id) {
       "SELECT id, experiment_id, stage_id, env, regime, model, algorithm, seed, train_modality, "
       "test_modality, episodes, mean_return, random_return, normalised_return FROM results "
       "WHERE experiment_id=? ORDER BY env, regime, model, algorithm, train_modality, test_modality, seed");
-  s.bind(1, experiment_id);
-  std::vector<ResultRow> out;
-  while (s.step()) {
-    ResultRow r;
-    r.id = s.column_int(0);
-    r.experiment_id = s.column_int(1);
-    r.stage_id = s.column_int(2);
-    r.env = s.column_text(3);
-    r.regime = s.column_text(4);
-    r.model = s.column_text(5);
-    r.algorithm = s.column_text(6);
-    r.seed = s.column_int(7);
-    r.train_modality = s.column_text(8);
-    r.test_modality = s.column_text(9);
-    r.episodes = s.column_int(10);
-    r.mean_return = s.column_double(11);
-    r.random_return = s.column_double(12);
-    r.normalised_return = s.column_double(13);
-    out.push_back(r);
-  }
-  s.reset();
-  return out;
+  return all_rows(s.bind(1, experiment_id), read_result);
 }
 
 }  // namespace gwrl::store

@@ -59,6 +59,21 @@ TEST(Sha256, KnownVectors) {
             "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
 }
 
+// bind_all numbers positions from 1 in argument order, whatever the argument types.
+TEST(Sqlite, BindAllBindsInOrder) {
+  TempDir t;
+  Database db(t.db());
+  db.exec("CREATE TABLE t(i INTEGER, d REAL, s TEXT, c TEXT)");
+  db.prepare("INSERT INTO t VALUES(?,?,?,?)").bind_all(int64_t(7), 2.5, std::string("str"), "lit").run();
+  auto s = db.prepare("SELECT i, d, s, c FROM t");
+  ASSERT_TRUE(s.step());
+  EXPECT_EQ(s.column_int(0), 7);
+  EXPECT_EQ(s.column_double(1), 2.5);
+  EXPECT_EQ(s.column_text(2), "str");
+  EXPECT_EQ(s.column_text(3), "lit");
+  EXPECT_FALSE(s.step());
+}
+
 TEST(RunStore, CreatesLatestSchema) {
   TempDir t;
   RunStore store(t.db());
