@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <thread>
+#include <utility>
 
 #include "util/image.h"
 #include "util/progress.h"
@@ -251,19 +252,14 @@ Dataset::Dataset(const std::string& dir) {
     ::close(fd);
     throw std::runtime_error(path + " is too short to be a gwrl dataset");
   }
-  map_bytes_ = size_t(st.st_size);
-  map_ = ::mmap(nullptr, map_bytes_, PROT_READ, MAP_SHARED, fd, 0);
+  void* map = ::mmap(nullptr, size_t(st.st_size), PROT_READ, MAP_SHARED, fd, 0);
   ::close(fd);
-  if (map_ == MAP_FAILED) {
-    map_ = nullptr;
-    fail_errno("cannot map", path);
-  }
+  if (map == MAP_FAILED) fail_errno("cannot map", path);
+  map_ = Mapping(map, size_t(st.st_size));
   Header h;
-  std::memcpy(&h, map_, sizeof(h));
-  auto bad = [&](const std::string& why) {
-    release();
-    throw std::runtime_error(path + ": " + why);
-  };
+  std::memcpy(&h, map_.data(), sizeof(h));
+  // Throwing from the constructor destroys map_, which unmaps the file.
+  auto bad = [&](const std::string& why) { throw std::runtime_error(path + ": " + why); };
   if (std::memcmp(h.magic, kMagic, sizeof(kMagic)) != 0) bad("not a gwrl dataset (bad magic)");
   if (h.version != kDatasetVersion)
     bad("format version " + std::to_string(h.version) + ", this gwrl reads version " +
@@ -273,11 +269,11 @@ Dataset::Dataset(const std::string& dir) {
   if (h.header_bytes != sizeof(Header) || h.count < 0 || h.image_size <= 0 || h.attr_dim <= 0 ||
       h.state_dim < 0 || std::memcmp(&expected, &h, sizeof(h)) != 0)
     bad("inconsistent header");
-  if (h.file_bytes != map_bytes_)
-    bad("truncated: " + std::to_string(map_bytes_) + " bytes, header says " +
+  if (h.file_bytes != map_.bytes())
+    bad("truncated: " + std::to_string(map_.bytes()) + " bytes, header says " +
         std::to_string(h.file_bytes));
 
-  const auto* base = static_cast<const uint8_t*>(map_);
+  const auto* base = static_cast<const uint8_t*>(map_.data());
   env_name_.assign(h.env, strnlen(h.env, sizeof(h.env)));
   version_ = h.version;
   count_ = h.count;
@@ -309,39 +305,19 @@ Dataset::Dataset(const std::string& dir) {
   if (int(state_names_.size()) != state_dim_) bad("state names do not match the state size");
 }
 
-Dataset::~Dataset() { release(); }
-
-Dataset::Dataset(Dataset&& other) noexcept { *this = std::move(other); }
-
-Dataset& Dataset::operator=(Dataset&& other) noexcept {
-  if (this == &other) return *this;
-  release();
-  map_ = std::exchange(other.map_, nullptr);
-  map_bytes_ = std::exchange(other.map_bytes_, 0);
-  env_name_ = std::move(other.env_name_);
-  version_ = other.version_;
-  count_ = other.count_;
-  train_size_ = other.train_size_;
-  image_size_ = other.image_size_;
-  attr_dim_ = other.attr_dim_;
-  state_dim_ = other.state_dim_;
-  seed_ = other.seed_;
-  paired_fraction_ = other.paired_fraction_;
-  state_names_ = std::move(other.state_names_);
-  images_ = other.images_;
-  attrs_ = other.attrs_;
-  states_ = other.states_;
-  u_v_ = other.u_v_;
-  u_attr_ = other.u_attr_;
-  paired_ = other.paired_;
-  held_out_ = other.held_out_;
-  return *this;
+Dataset::Mapping::~Mapping() {
+  if (data_) ::munmap(data_, bytes_);
 }
 
-void Dataset::release() {
-  if (map_) ::munmap(map_, map_bytes_);
-  map_ = nullptr;
-  map_bytes_ = 0;
+Dataset::Mapping::Mapping(Mapping&& other) noexcept
+    : data_(std::exchange(other.data_, nullptr)), bytes_(std::exchange(other.bytes_, 0)) {}
+
+Dataset::Mapping& Dataset::Mapping::operator=(Mapping&& other) noexcept {
+  if (this == &other) return *this;
+  if (data_) ::munmap(data_, bytes_);
+  data_ = std::exchange(other.data_, nullptr);
+  bytes_ = std::exchange(other.bytes_, 0);
+  return *this;
 }
 
 void Dataset::check_index(int64_t i) const {

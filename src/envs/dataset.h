@@ -43,11 +43,6 @@ DatasetSplits make_dataset_splits(const DatasetSpec& spec);
 class Dataset {
  public:
   explicit Dataset(const std::string& dir);  // throws std::runtime_error naming the problem
-  ~Dataset();
-  Dataset(const Dataset&) = delete;
-  Dataset& operator=(const Dataset&) = delete;
-  Dataset(Dataset&& other) noexcept;
-  Dataset& operator=(Dataset&& other) noexcept;
 
   const std::string& env_name() const { return env_name_; }
   uint32_t version() const { return version_; }
@@ -76,11 +71,26 @@ class Dataset {
   std::span<const int64_t> held_out() const { return held_out_; }
 
  private:
-  void check_index(int64_t i) const;
-  void release();
+  // Owns the read-only mapping of the file, so Dataset's moves can be memberwise: the
+  // pointers and spans below stay valid because a move hands the mapping over intact.
+  class Mapping {
+   public:
+    Mapping() = default;
+    Mapping(void* data, size_t bytes) : data_(data), bytes_(bytes) {}
+    ~Mapping();
+    Mapping(Mapping&& other) noexcept;
+    Mapping& operator=(Mapping&& other) noexcept;
+    const void* data() const { return data_; }
+    size_t bytes() const { return bytes_; }
 
-  void* map_ = nullptr;
-  size_t map_bytes_ = 0;
+   private:
+    void* data_ = nullptr;
+    size_t bytes_ = 0;
+  };
+
+  void check_index(int64_t i) const;
+
+  Mapping map_;
   std::string env_name_;
   uint32_t version_ = 0;
   int64_t count_ = 0, train_size_ = 0;

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iterator>
 #include <set>
+#include <utility>
 
 #include "envs/dataset.h"
 #include "envs/simple_shapes.h"
@@ -114,6 +115,16 @@ TEST(Dataset, WriteAndReadBack) {
   EXPECT_THROW(ds.attr(-1), std::out_of_range);
   Dataset moved = Dataset(dir.str());
   EXPECT_EQ(moved.size(), 220);
+  // Moves hand the mapping over whole: the moved-to dataset reads the same bytes, and
+  // assigning over a dataset releases its own mapping without touching the new one.
+  Dataset second(std::move(moved));
+  EXPECT_EQ(std::memcmp(second.image(219), ds.image(219), 32 * 32 * 3), 0);
+  Dataset third(dir.str());
+  third = std::move(second);
+  EXPECT_EQ(third.size(), 220);
+  EXPECT_EQ(third.state_names(), env.state_names());
+  EXPECT_EQ(std::memcmp(third.attr(57), ds.attr(57), 11 * sizeof(float)), 0);
+  EXPECT_EQ(third.u_v().size(), 200u);
 }
 
 TEST(Dataset, DeterministicForASeedWhateverTheThreads) {
