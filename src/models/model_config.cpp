@@ -204,7 +204,7 @@ class FieldReader {
 };
 
 template <typename T>
-void require(bool ok, const std::string& what, const char* field, const std::string& rule,
+void require(bool ok, const std::string& what, const std::string& field, const std::string& rule,
              T value) {
   if (ok) return;
   std::ostringstream s;
@@ -220,11 +220,60 @@ void check_env(const std::string& what, const std::string& env) {
   }
 }
 
-json coefficients_json(const GwCoefficients& c) {
-  return {{"translation", c.translation},
-          {"contrastive", c.contrastive},
-          {"demi_cycle", c.demi_cycle},
-          {"cycle", c.cycle}};
+// Each config's plain fields, named once for to_json and the *_from_json readers. `C` is
+// the config or a const one; the order is the reading order, so with several bad fields
+// the first listed is the one reported.
+template <class C, class Visit>
+void coefficient_fields(C& k, Visit&& visit) {
+  visit("translation", k.translation);
+  visit("contrastive", k.contrastive);
+  visit("demi_cycle", k.demi_cycle);
+  visit("cycle", k.cycle);
+}
+
+template <class C, class Visit>
+void vae_fields(C& c, Visit&& visit) {
+  visit("env", c.env);
+  visit("latent_dim", c.latent_dim);
+  visit("width", c.width);
+  visit("beta", c.beta);
+  visit("lr", c.lr);
+  visit("batch_size", c.batch_size);
+  visit("steps", c.steps);
+}
+
+// After env, variant, regime and coefficients, which need more than a plain read.
+template <class C, class Visit>
+void gw_plain_fields(C& c, Visit&& visit) {
+  visit("gw_dim", c.gw_dim);
+  visit("hidden", c.hidden);
+  visit("layers", c.layers);
+  visit("contrastive_scale", c.contrastive_scale);
+  visit("lr", c.lr);
+  visit("batch_size", c.batch_size);
+  visit("steps", c.steps);
+}
+
+template <class C, class Visit>
+void avae_fields(C& c, Visit&& visit) {
+  visit("env", c.env);
+  visit("latent_dim", c.latent_dim);
+  visit("width", c.width);
+  visit("attr_hidden", c.attr_hidden);
+  visit("beta", c.beta);
+  visit("cross_kl", c.cross_kl);
+  visit("attr_recon_weight", c.attr_recon_weight);
+  visit("lr", c.lr);
+  visit("batch_size", c.batch_size);
+  visit("steps", c.steps);
+}
+
+auto json_writer(json& j) {
+  return [&j](const char* name, const auto& value) { j[name] = value; };
+}
+
+auto json_reader(FieldReader& r) {
+  return [&r](const char* name, auto& value) { r.read(name, value); };
 }
 
 }  // namespace
@@ -243,12 +292,9 @@ void validate(const VaeConfig& c) {
 void validate(const GwConfig& c) {
   const std::string w = "gw config";
   check_env(w, c.env);
-  const auto& k = c.coefficients;
-  for (auto [name, v] : {std::pair{"coefficients.translation", k.translation},
-                         std::pair{"coefficients.contrastive", k.contrastive},
-                         std::pair{"coefficients.demi_cycle", k.demi_cycle},
-                         std::pair{"coefficients.cycle", k.cycle}})
-    require(v >= 0 && std::isfinite(v), w, name, ">= 0", v);
+  coefficient_fields(c.coefficients, [&](const char* name, float v) {
+    require(v >= 0 && std::isfinite(v), w, std::string("coefficients.") + name, ">= 0", v);
+  });
   require(c.gw_dim > 0, w, "gw_dim", "> 0", c.gw_dim);
   require(c.hidden > 0, w, "hidden", "> 0", c.hidden);
   require(c.layers >= 0, w, "layers", ">= 0", c.layers);
@@ -275,47 +321,31 @@ void validate(const AvaeConfig& c) {
 }
 
 json to_json(const VaeConfig& c) {
-  return {{"env", c.env},   {"latent_dim", c.latent_dim}, {"width", c.width},
-          {"beta", c.beta}, {"lr", c.lr},                 {"batch_size", c.batch_size},
-          {"steps", c.steps}};
+  json j = json::object();
+  vae_fields(c, json_writer(j));
+  return j;
 }
 
 json to_json(const GwConfig& c) {
-  return {{"env", c.env},
-          {"variant", gw_variant_name(c.variant)},
-          {"regime", regime_name(c.regime)},
-          {"coefficients", coefficients_json(c.coefficients)},
-          {"gw_dim", c.gw_dim},
-          {"hidden", c.hidden},
-          {"layers", c.layers},
-          {"contrastive_scale", c.contrastive_scale},
-          {"lr", c.lr},
-          {"batch_size", c.batch_size},
-          {"steps", c.steps}};
+  json coefficients = json::object();
+  coefficient_fields(c.coefficients, json_writer(coefficients));
+  json j = {{"env", c.env},
+            {"variant", gw_variant_name(c.variant)},
+            {"regime", regime_name(c.regime)},
+            {"coefficients", coefficients}};
+  gw_plain_fields(c, json_writer(j));
+  return j;
 }
 
 json to_json(const AvaeConfig& c) {
-  return {{"env", c.env},
-          {"latent_dim", c.latent_dim},
-          {"width", c.width},
-          {"attr_hidden", c.attr_hidden},
-          {"beta", c.beta},
-          {"cross_kl", c.cross_kl},
-          {"attr_recon_weight", c.attr_recon_weight},
-          {"lr", c.lr},
-          {"batch_size", c.batch_size},
-          {"steps", c.steps}};
+  json j = json::object();
+  avae_fields(c, json_writer(j));
+  return j;
 }
 
 VaeConfig vae_config_from_json(const json& j, VaeConfig c) {
   FieldReader r(j, "vae config");
-  r.read("env", c.env);
-  r.read("latent_dim", c.latent_dim);
-  r.read("width", c.width);
-  r.read("beta", c.beta);
-  r.read("lr", c.lr);
-  r.read("batch_size", c.batch_size);
-  r.read("steps", c.steps);
+  vae_fields(c, json_reader(r));
   r.refuse_unknown();
   validate(c);
   return c;
@@ -335,19 +365,10 @@ GwConfig gw_config_from_json(const json& j, GwConfig c) {
   }
   if (const json* k = r.object("coefficients")) {
     FieldReader kr(*k, "gw config coefficients");
-    kr.read("translation", c.coefficients.translation);
-    kr.read("contrastive", c.coefficients.contrastive);
-    kr.read("demi_cycle", c.coefficients.demi_cycle);
-    kr.read("cycle", c.coefficients.cycle);
+    coefficient_fields(c.coefficients, json_reader(kr));
     kr.refuse_unknown();
   }
-  r.read("gw_dim", c.gw_dim);
-  r.read("hidden", c.hidden);
-  r.read("layers", c.layers);
-  r.read("contrastive_scale", c.contrastive_scale);
-  r.read("lr", c.lr);
-  r.read("batch_size", c.batch_size);
-  r.read("steps", c.steps);
+  gw_plain_fields(c, json_reader(r));
   r.refuse_unknown();
   validate(c);
   return c;
@@ -355,16 +376,7 @@ GwConfig gw_config_from_json(const json& j, GwConfig c) {
 
 AvaeConfig avae_config_from_json(const json& j, AvaeConfig c) {
   FieldReader r(j, "avae config");
-  r.read("env", c.env);
-  r.read("latent_dim", c.latent_dim);
-  r.read("width", c.width);
-  r.read("attr_hidden", c.attr_hidden);
-  r.read("beta", c.beta);
-  r.read("cross_kl", c.cross_kl);
-  r.read("attr_recon_weight", c.attr_recon_weight);
-  r.read("lr", c.lr);
-  r.read("batch_size", c.batch_size);
-  r.read("steps", c.steps);
+  avae_fields(c, json_reader(r));
   r.refuse_unknown();
   validate(c);
   return c;

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "models/model_config.h"
 
@@ -63,6 +65,29 @@ TEST(ModelConfig, JsonRoundTrip) {
   AvaeConfig a = avae_preset("simple-shapes", "cpu");
   a.cross_kl = 3;
   EXPECT_EQ(to_json(avae_config_from_json(to_json(a), AvaeConfig{})), to_json(a));
+}
+
+std::vector<std::string> keys(const nlohmann::json& j) {
+  std::vector<std::string> out;
+  for (auto it = j.begin(); it != j.end(); ++it) out.push_back(it.key());
+  return out;
+}
+
+// to_json writes every field (a field left out would silently take its default when the
+// config is read back by a later stage).
+TEST(ModelConfig, JsonHasEveryField) {
+  using V = std::vector<std::string>;
+  EXPECT_EQ(keys(to_json(VaeConfig{})),
+            (V{"batch_size", "beta", "env", "latent_dim", "lr", "steps", "width"}));
+  EXPECT_EQ(keys(to_json(AvaeConfig{})),
+            (V{"attr_hidden", "attr_recon_weight", "batch_size", "beta", "cross_kl", "env",
+               "latent_dim", "lr", "steps", "width"}));
+  const auto gw = to_json(GwConfig{});
+  EXPECT_EQ(keys(gw), (V{"batch_size", "coefficients", "contrastive_scale", "env", "gw_dim", "hidden",
+                         "layers", "lr", "regime", "steps", "variant"}));
+  EXPECT_EQ(keys(gw["coefficients"]), (V{"contrastive", "cycle", "demi_cycle", "translation"}));
+  EXPECT_EQ(gw["variant"], "gw");
+  EXPECT_EQ(gw["regime"], "full");
 }
 
 TEST(ModelConfig, PartialJsonOverridesOnlyGivenFields) {
