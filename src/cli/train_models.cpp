@@ -4,8 +4,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 
 #include "cli/command.h"
 #include "envs/dataset.h"
@@ -70,6 +72,22 @@ struct Common {
   int64_t eval_items = 2000;
 };
 
+int64_t eval_item_count(const ArgParser& p, const std::string& command) {
+  const int64_t n = p.get_int("eval-items");
+  if (n <= 0) throw UsageError(command + ": --eval-items must be positive");
+  return n;
+}
+
+// A GW/AVAE choice flag (--variant, --regime) parsed by `parse`; a bad value is a usage error.
+template <class Parse>
+auto parse_choice(const std::string& command, Parse parse, const std::string& value) {
+  try {
+    return parse(value);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(command + ": " + e.what());
+  }
+}
+
 Common read_common(const ArgParser& p, const std::string& command) {
   Common c;
   c.env = p.get("env");
@@ -87,8 +105,7 @@ Common read_common(const ArgParser& p, const std::string& command) {
   c.options.checkpoint_dir = c.out;
   c.options.checkpoint_every = p.get_int("checkpoint-every");
   c.options.resume = p.get_flag("resume");
-  c.eval_items = p.get_int("eval-items");
-  if (c.eval_items <= 0) throw UsageError(command + ": --eval-items must be positive");
+  c.eval_items = eval_item_count(p, command);
   nn::set_num_threads(int(p.get_int("threads")));
   fs::create_directories(c.out);
   return c;
@@ -101,9 +118,43 @@ int64_t steps_override(const ArgParser& p, const std::string& command, int64_t c
   return s;
 }
 
-void check_dataset_env(const envs::Dataset& data, const std::string& env) {
-  if (data.env_name() != env)
-    throw std::runtime_error("dataset is for '" + data.env_name() + "', --env is '" + env + "'");
+// The preset with --config's fields and --steps over it, validated.
+template <class Config, class FromJson>
+Config final_config(const ArgParser& p, const std::string& command, Config config,
+                    FromJson from_json) {
+  if (p.given("config")) config = from_json(read_json_file(p.get("config")), config);
+  config.steps = steps_override(p, command, config.steps);
+  validate(config);
+  return config;
+}
+
+envs::Dataset open_dataset(const Common& c) {
+  envs::Dataset data(c.data_dir);
+  if (data.env_name() != c.env)
+    throw std::runtime_error("dataset is for '" + data.env_name() + "', --env is '" + c.env + "'");
+  return data;
+}
+
+// Writes --out/config.json and sends the training metrics to --out/metrics.jsonl; the
+// returned sink must outlive the training.
+std::unique_ptr<JsonlSink> start_outputs(Common& c, const nlohmann::json& config) {
+  write_json_file(c.out + "/config.json", config);
+  auto sink = std::make_unique<JsonlSink>(c.out + "/metrics.jsonl");
+  c.options.metrics = sink->sink();
+  return sink;
+}
+
+// A GW's VAE and the VAE latents of the dataset (computed once, then read from the VAE's
+// directory).
+struct VaeLatents {
+  VaeModel vae;
+  nn::Tensor latents;
+};
+
+VaeLatents load_vae_latents(const std::string& vae_dir, const envs::Dataset& data, bool progress) {
+  VaeModel vae = VaeModel::load(vae_dir + "/" + kVaeFile);
+  nn::Tensor latents = cached_latents(vae, data, vae_dir + "/" + kLatentsFile, progress);
+  return {std::move(vae), std::move(latents)};
 }
 
 void write_metrics(const std::string& path, const Metrics& m) {
@@ -133,15 +184,9 @@ int run_train_vae(const std::vector<std::string>& args) {
   common_options(p);
   if (!p.parse(args)) return 0;
   Common c = read_common(p, cmd);
-  VaeConfig config = vae_preset(c.env, c.preset);
-  if (p.given("config")) config = vae_config_from_json(read_json_file(p.get("config")), config);
-  config.steps = steps_override(p, cmd, config.steps);
-  validate(config);
-  const envs::Dataset data(c.data_dir);
-  check_dataset_env(data, c.env);
-  write_json_file(c.out + "/config.json", to_json(config));
-  JsonlSink sink(c.out + "/metrics.jsonl");
-  c.options.metrics = sink.sink();
+  const VaeConfig config = final_config(p, cmd, vae_preset(c.env, c.preset), vae_config_from_json);
+  const envs::Dataset data = open_dataset(c);
+  const auto sink = start_outputs(c, to_json(config));
   const VaeModel vae = train_vae(data, config, c.options);
   vae.save(c.out + "/" + kVaeFile);
   std::printf("vae: %lld parameters, saved %s/%s\n", (long long)vae.parameter_count(),
@@ -169,27 +214,13 @@ int run_train_gw(const std::vector<std::string>& args) {
       .option("regime", "full", "full | low");
   if (!p.parse(args)) return 0;
   Common c = read_common(p, cmd);
-  GwVariant variant;
-  Regime reg;
-  try {
-    variant = gw_variant(p.get("variant"));
-    reg = regime(p.get("regime"));
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(cmd + ": " + e.what());
-  }
-  GwConfig config = gw_preset(c.env, c.preset, variant, reg);
-  if (p.given("config")) config = gw_config_from_json(read_json_file(p.get("config")), config);
-  config.steps = steps_override(p, cmd, config.steps);
-  validate(config);
-  const envs::Dataset data(c.data_dir);
-  check_dataset_env(data, c.env);
-  const std::string vae_dir = p.get("vae");
-  const VaeModel vae = VaeModel::load(vae_dir + "/" + kVaeFile);
-  const nn::Tensor latents =
-      cached_latents(vae, data, vae_dir + "/" + kLatentsFile, c.options.progress);
-  write_json_file(c.out + "/config.json", to_json(config));
-  JsonlSink sink(c.out + "/metrics.jsonl");
-  c.options.metrics = sink.sink();
+  const GwVariant variant = parse_choice(cmd, gw_variant, p.get("variant"));
+  const Regime reg = parse_choice(cmd, regime, p.get("regime"));
+  const GwConfig config =
+      final_config(p, cmd, gw_preset(c.env, c.preset, variant, reg), gw_config_from_json);
+  const envs::Dataset data = open_dataset(c);
+  const auto [vae, latents] = load_vae_latents(p.get("vae"), data, c.options.progress);
+  const auto sink = start_outputs(c, to_json(config));
   const GwModel gw = train_gw(latents, data, config, c.options);
   gw.save(c.out + "/" + kGwFile);
   std::printf("gw (%s, %s): %lld parameters, saved %s/%s\n", gw_variant_name(variant).c_str(),
@@ -214,21 +245,11 @@ int run_train_avae(const std::vector<std::string>& args) {
   p.option("regime", "full", "full | low");
   if (!p.parse(args)) return 0;
   Common c = read_common(p, cmd);
-  Regime reg;
-  try {
-    reg = regime(p.get("regime"));
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(cmd + ": " + e.what());
-  }
-  AvaeConfig config = avae_preset(c.env, c.preset);
-  if (p.given("config")) config = avae_config_from_json(read_json_file(p.get("config")), config);
-  config.steps = steps_override(p, cmd, config.steps);
-  validate(config);
-  const envs::Dataset data(c.data_dir);
-  check_dataset_env(data, c.env);
-  write_json_file(c.out + "/config.json", to_json(config));
-  JsonlSink sink(c.out + "/metrics.jsonl");
-  c.options.metrics = sink.sink();
+  const Regime reg = parse_choice(cmd, regime, p.get("regime"));
+  const AvaeConfig config =
+      final_config(p, cmd, avae_preset(c.env, c.preset), avae_config_from_json);
+  const envs::Dataset data = open_dataset(c);
+  const auto sink = start_outputs(c, to_json(config));
   const AvaeModel avae = train_avae(data, reg, config, c.options);
   avae.save(c.out + "/" + kAvaeFile);
   std::printf("avae (%s): %lld parameters, saved %s/%s\n", regime_name(reg).c_str(),
@@ -250,14 +271,11 @@ int run_eval(const std::string& kind, const std::vector<std::string>& args) {
   nn::set_num_threads(int(p.get_int("threads")));
   const envs::Dataset data(p.get("data"));
   const std::string dir = p.get("model");
-  const int64_t n = p.get_int("eval-items");
-  if (n <= 0) throw UsageError(cmd + ": --eval-items must be positive");
+  const int64_t n = eval_item_count(p, cmd);
   if (kind == "vae") {
     vae_outputs(VaeModel::load(dir + "/" + kVaeFile), data, dir, n);
   } else if (kind == "gw") {
-    const std::string vae_dir = p.get("vae");
-    const VaeModel vae = VaeModel::load(vae_dir + "/" + kVaeFile);
-    const nn::Tensor latents = cached_latents(vae, data, vae_dir + "/" + kLatentsFile, true);
+    const auto [vae, latents] = load_vae_latents(p.get("vae"), data, true);
     gw_outputs(GwModel::load(dir + "/" + kGwFile), vae, latents, data, dir, n);
   } else {
     avae_outputs(AvaeModel::load(dir + "/" + kAvaeFile), data, dir, n);
