@@ -56,27 +56,48 @@ void write_eval(const std::string& path, const models::Metrics& m) {
   models::write_json_file(path, models::metrics_json(m));
 }
 
+// The stage settings the two VAE stages (vae, avae) share, over the cpu preset.
+template <class Config>
+void read_vae_settings(const json& c, Config& config) {
+  config.latent_dim = int(as_int(c, "latent"));
+  config.width = int(as_int(c, "width"));
+  config.beta = as_float(c, "beta");
+}
+
+// The optimiser settings of every model stage.
+template <class Config>
+void read_optimiser_settings(const json& c, Config& config) {
+  config.lr = as_float(c, "lr");
+  config.batch_size = as_int(c, "batch_size");
+  config.steps = as_int(c, "steps");
+}
+
+// The final model file replaces the resumable checkpoint; config.json records what the
+// stage's settings became.
+template <class Model, class Config>
+void save_trained(const StageContext& ctx, const Model& model, const char* file, const Config& config) {
+  model.save(ctx.out_dir + "/" + file);
+  remove_training_checkpoint(ctx);
+  models::write_json_file(ctx.out_dir + "/config.json", models::to_json(config));
+}
+
+constexpr int64_t kEvalItems = 1000;  // held-out items of each stage's eval.json
+
 }  // namespace
 
 void run_vae(StageContext& ctx) {
   const auto& c = ctx.config;
   nn::set_num_threads(ctx.threads);
   models::VaeConfig config = models::vae_preset(c.at("env"), "cpu");
-  config.latent_dim = int(as_int(c, "latent"));
-  config.width = int(as_int(c, "width"));
-  config.beta = as_float(c, "beta");
-  config.lr = as_float(c, "lr");
-  config.batch_size = as_int(c, "batch_size");
-  config.steps = as_int(c, "steps");
+  read_vae_settings(c, config);
+  read_optimiser_settings(c, config);
   models::validate(config);
   const envs::Dataset data(ctx.input("dataset"));
   const models::VaeModel vae = models::train_vae(data, config, train_options(ctx, config.steps));
-  vae.save(ctx.out_dir + "/" + kVaeFile);
-  remove_training_checkpoint(ctx);
-  models::write_json_file(ctx.out_dir + "/config.json", models::to_json(config));
+  save_trained(ctx, vae, kVaeFile, config);
   // Every item's latent, once, for the GW stages of both regimes.
   models::cached_latents(vae, data, ctx.out_dir + "/" + kLatentsFile, false);
-  const auto items = models::evaluation_items(data, 1000);
+  const auto items = models::evaluation_items(data, kEvalItems);
   write_eval(ctx.out_dir + "/eval.json", models::evaluate_vae(vae, data, items));
   const int scale = models::picture_scale(data.image_size());
   const auto offsets = models::default_traversal_offsets();
@@ -96,19 +117,15 @@ void run_gw(StageContext& ctx) {
   config.gw_dim = int(as_int(c, "size"));
   config.hidden = int(as_int(c, "hidden"));
   config.layers = int(as_int(c, "layers"));
-  config.lr = as_float(c, "lr");
-  config.batch_size = as_int(c, "batch_size");
-  config.steps = as_int(c, "steps");
+  read_optimiser_settings(c, config);
   models::validate(config);
   const envs::Dataset data(ctx.input("dataset"));
   const models::VaeModel vae = models::VaeModel::load(ctx.input("vae") + "/" + kVaeFile);
   const nn::Tensor latents =
       models::load_latents(ctx.input("vae") + "/" + kLatentsFile, models::latents_key(vae, data));
   const models::GwModel gw = models::train_gw(latents, data, config, train_options(ctx, config.steps));
-  gw.save(ctx.out_dir + "/" + kGwFile);
-  remove_training_checkpoint(ctx);
-  models::write_json_file(ctx.out_dir + "/config.json", models::to_json(config));
-  const auto items = models::evaluation_items(data, 1000);
+  save_trained(ctx, gw, kGwFile, config);
+  const auto items = models::evaluation_items(data, kEvalItems);
   write_eval(ctx.out_dir + "/eval.json", models::evaluate_gw(gw, vae, latents, data, items));
   write_png(ctx.out_dir + "/translations.png",
             models::gw_translation_picture(gw, vae, latents, data, first(items, 8),
@@ -119,22 +136,16 @@ void run_avae(StageContext& ctx) {
   const auto& c = ctx.config;
   nn::set_num_threads(ctx.threads);
   models::AvaeConfig config = models::avae_preset(c.at("env"), "cpu");
-  config.latent_dim = int(as_int(c, "latent"));
-  config.width = int(as_int(c, "width"));
+  read_vae_settings(c, config);
   config.attr_hidden = int(as_int(c, "hidden"));
-  config.beta = as_float(c, "beta");
   config.cross_kl = as_float(c, "lambda");
-  config.lr = as_float(c, "lr");
-  config.batch_size = as_int(c, "batch_size");
-  config.steps = as_int(c, "steps");
+  read_optimiser_settings(c, config);
   models::validate(config);
   const envs::Dataset data(ctx.input("dataset"));
   const auto regime = models::regime(c.at("regime"));
   const models::AvaeModel avae = models::train_avae(data, regime, config, train_options(ctx, config.steps));
-  avae.save(ctx.out_dir + "/" + kAvaeFile);
-  remove_training_checkpoint(ctx);
-  models::write_json_file(ctx.out_dir + "/config.json", models::to_json(config));
-  const auto items = models::evaluation_items(data, 1000);
+  save_trained(ctx, avae, kAvaeFile, config);
+  const auto items = models::evaluation_items(data, kEvalItems);
   write_eval(ctx.out_dir + "/eval.json", models::evaluate_avae(avae, data, items));
   write_png(ctx.out_dir + "/translations.png",
             models::avae_translation_picture(avae, data, first(items, 8), models::picture_scale(data.image_size())));
