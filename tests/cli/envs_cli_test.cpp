@@ -2,7 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "common/run_binary.h"
-#include <unistd.h>
+#include "common/temp_dir.h"
 
 #include <filesystem>
 #include <fstream>
@@ -15,14 +15,9 @@ namespace fs = std::filesystem;
 
 using gwrl::test::run_gwrl;
 
-fs::path temp_dir(const std::string& name) {
-  fs::path p = fs::temp_directory_path() / ("gwrl_cli_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  return p;
-}
-
 TEST(EnvsCli, DatasetWritesFilesAndIsDeterministic) {
-  const fs::path a = temp_dir("ds_a"), b = temp_dir("ds_b");
+  const gwrl::test::TempDir dir_a("cli_ds_a"), dir_b("cli_ds_b");
+  const fs::path &a = dir_a.path, &b = dir_b.path;
   const std::string flags = " --env simple-shapes --size 300 --held-out 10 --paired-fraction 0.01 "
                             "--seed 4 --no-progress --out ";
   gwrl::test::RunResult r = run_gwrl("dataset" + flags + a.string());
@@ -38,12 +33,11 @@ TEST(EnvsCli, DatasetWritesFilesAndIsDeterministic) {
   EXPECT_EQ(meta.at("u_v_size"), 300);
   EXPECT_EQ(run_gwrl("dataset --size 10 --paired-fraction 2 --out " + a.string()).code, 2);
   EXPECT_EQ(run_gwrl("dataset --env nowhere --size 10 --out " + a.string()).code, 1);
-  fs::remove_all(a);
-  fs::remove_all(b);
 }
 
 TEST(EnvsCli, RenderWritesPngsAndStates) {
-  const fs::path d = temp_dir("render");
+  const gwrl::test::TempDir dir("cli_render");
+  const fs::path& d = dir.path;
   gwrl::test::RunResult r = run_gwrl("render --env simple-shapes --seed 2 --count 5 --out " + d.string());
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(std::ifstream(d / "states.json"));
@@ -53,7 +47,6 @@ TEST(EnvsCli, RenderWritesPngsAndStates) {
     EXPECT_EQ(s.at("attr").size(), 11u);
     EXPECT_TRUE(s.at("state").contains("theta"));
   }
-  fs::remove_all(d);
 }
 
 TEST(EnvsCli, BenchEnvReportsEveryEnvironment) {

@@ -1,7 +1,6 @@
 // The dataset file: generation, index sets for the full and low regimes, reading back
 // through mmap, determinism, and refusal of damaged files.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cstring>
@@ -11,6 +10,7 @@
 #include <set>
 #include <utility>
 
+#include "common/temp_dir.h"
 #include "envs/dataset.h"
 #include "envs/simple_shapes.h"
 
@@ -18,21 +18,6 @@ namespace gwrl::envs {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    path = fs::temp_directory_path() / ("gwrl_dataset_test_" + std::to_string(::getpid()) + "_" +
-                                        std::to_string(counter()++));
-    fs::remove_all(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
-  std::string str() const { return path.string(); }
-  static int& counter() {
-    static int c = 0;
-    return c;
-  }
-};
 
 std::string read_all(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
@@ -58,7 +43,7 @@ TEST(Dataset, LowRegimeSplits) {
 }
 
 TEST(Dataset, WriteAndReadBack) {
-  TempDir dir;
+  test::TempDir dir("dataset_test");
   SimpleShapesEnv env;
   generate_dataset(env, {200, 20, 0.1, 5}, dir.str(), false);
   EXPECT_TRUE(fs::exists(dir.path / kDatasetMetaFile));
@@ -128,7 +113,7 @@ TEST(Dataset, WriteAndReadBack) {
 }
 
 TEST(Dataset, DeterministicForASeedWhateverTheThreads) {
-  TempDir a, b, c;
+  test::TempDir a("dataset_test"), b("dataset_test"), c("dataset_test");
   SimpleShapesEnv env;
   generate_dataset(env, {300, 10, 0.5, 9, 1}, a.str(), false);
   generate_dataset(env, {300, 10, 0.5, 9, 2}, b.str(), false);
@@ -139,7 +124,7 @@ TEST(Dataset, DeterministicForASeedWhateverTheThreads) {
 }
 
 TEST(Dataset, RefusesDamagedFiles) {
-  TempDir dir;
+  test::TempDir dir("dataset_test");
   SimpleShapesEnv env;
   EXPECT_THROW(Dataset(dir.str()), std::runtime_error);  // nothing there
   generate_dataset(env, {50, 0, 1.0, 1}, dir.str(), false);

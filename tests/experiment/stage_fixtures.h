@@ -5,7 +5,6 @@
 // stage_runs table, so it also works across processes.
 #pragma once
 
-#include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
@@ -14,6 +13,7 @@
 #include <string>
 #include <thread>
 
+#include "common/temp_dir.h"
 #include "experiment/executors.h"
 #include "experiment/stage_context.h"
 #include "store/sha256.h"
@@ -21,18 +21,6 @@
 namespace gwrl::test {
 
 namespace fs = std::filesystem;
-
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& tag) {
-    static int n = 0;
-    path = fs::temp_directory_path() / ("gwrl_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(n++));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
-  std::string str() const { return path.string(); }
-};
 
 inline std::string read_file(const fs::path& p) {
   std::ifstream in(p);

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <thread>
 
+#include "common/temp_dir.h"
 #include "store/migrations.h"
 #include "store/run_store.h"
 #include "store/sha256.h"
@@ -16,19 +17,9 @@ using namespace gwrl::store;
 
 namespace {
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    path = fs::temp_directory_path() / ("gwrl_store_test_" + std::to_string(::getpid()) + "_" +
-                                        std::to_string(counter()++));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
-  static int& counter() {
-    static int c = 0;
-    return c;
-  }
+// A fresh directory with the path of the store's database file in it.
+struct StoreDir : gwrl::test::TempDir {
+  StoreDir() : TempDir("store_test") {}
   std::string db() const { return (path / "gwrl.db").string(); }
 };
 
@@ -61,7 +52,7 @@ TEST(Sha256, KnownVectors) {
 
 // bind_all numbers positions from 1 in argument order, whatever the argument types.
 TEST(Sqlite, BindAllBindsInOrder) {
-  TempDir t;
+  StoreDir t;
   Database db(t.db());
   db.exec("CREATE TABLE t(i INTEGER, d REAL, s TEXT, c TEXT)");
   db.prepare("INSERT INTO t VALUES(?,?,?,?)").bind_all(int64_t(7), 2.5, std::string("str"), "lit").run();
@@ -75,14 +66,14 @@ TEST(Sqlite, BindAllBindsInOrder) {
 }
 
 TEST(RunStore, CreatesLatestSchema) {
-  TempDir t;
+  StoreDir t;
   RunStore store(t.db());
   EXPECT_EQ(store.schema_version(), latest_schema_version());
   EXPECT_GE(latest_schema_version(), 2);
 }
 
 TEST(RunStore, MigratesAnOlderSchemaKeepingRows) {
-  TempDir t;
+  StoreDir t;
   {
     Database db(t.db());
     migrate(db, 1);
@@ -105,7 +96,7 @@ TEST(RunStore, MigratesAnOlderSchemaKeepingRows) {
 }
 
 TEST(RunStore, RefusesANewerSchema) {
-  TempDir t;
+  StoreDir t;
   {
     Database db(t.db());
     migrate(db);
@@ -120,7 +111,7 @@ TEST(RunStore, RefusesANewerSchema) {
 }
 
 TEST(RunStore, CorruptFileIsAClearError) {
-  TempDir t;
+  StoreDir t;
   {
     std::ofstream out(t.db());
     out << std::string(8192, 'x');
@@ -134,7 +125,7 @@ TEST(RunStore, CorruptFileIsAClearError) {
 }
 
 TEST(RunStore, StageLifecycleAndAtomicCompletion) {
-  TempDir t;
+  StoreDir t;
   RunStore store(t.db());
   const int64_t id = make_experiment(store);
   auto stages = store.stages(id);
@@ -185,7 +176,7 @@ TEST(RunStore, StageLifecycleAndAtomicCompletion) {
 }
 
 TEST(RunStore, ResetPutsInterruptedStagesBackToPending) {
-  TempDir t;
+  StoreDir t;
   RunStore store(t.db());
   const int64_t id = make_experiment(store);
   auto stages = store.stages(id);
@@ -197,7 +188,7 @@ TEST(RunStore, ResetPutsInterruptedStagesBackToPending) {
 }
 
 TEST(RunStore, MetricsAreBufferedThenReadable) {
-  TempDir t;
+  StoreDir t;
   RunStore store(t.db());
   const int64_t id = make_experiment(store);
   const int64_t sid = store.stages(id)[0].id;
@@ -214,7 +205,7 @@ TEST(RunStore, MetricsAreBufferedThenReadable) {
 }
 
 TEST(RunStore, MetricsFlushOnTheirOwnWithinSeconds) {
-  TempDir t;
+  StoreDir t;
   RunStore store(t.db());
   const int64_t id = make_experiment(store);
   const int64_t sid = store.stages(id)[0].id;
@@ -230,7 +221,7 @@ TEST(RunStore, MetricsFlushOnTheirOwnWithinSeconds) {
 }
 
 TEST(RunStore, ConcurrentWritersStayConsistent) {
-  TempDir t;
+  StoreDir t;
   RunStore store(t.db());
   const int64_t id = make_experiment(store);
   const int64_t sid = store.stages(id)[0].id;
@@ -250,7 +241,7 @@ TEST(RunStore, ConcurrentWritersStayConsistent) {
 }
 
 TEST(RunStore, DeleteExperimentRemovesEverything) {
-  TempDir t;
+  StoreDir t;
   RunStore store(t.db());
   const int64_t id = make_experiment(store);
   const int64_t sid = store.stages(id)[0].id;
