@@ -149,9 +149,9 @@ TEST(Training, ResumeEqualsUninterrupted) {
   {
     const GwConfig c = tiny_gw(GwVariant::kGw, Regime::kLow, 30);
     const GwModel straight = train_gw(tiny_latents(), data, c, quiet_options(7));
-    testing::TempDir dir("resume_gw");
+    gwrl::test::TempDir dir("models_resume_gw");
     TrainOptions o = quiet_options(7);
-    o.checkpoint_dir = dir.path();
+    o.checkpoint_dir = dir.str();
     o.checkpoint_every = 10;
     o.stop_after = 17;  // stops after a periodic checkpoint (10) and writes a final one (17)
     train_gw(tiny_latents(), data, c, o);
@@ -163,9 +163,9 @@ TEST(Training, ResumeEqualsUninterrupted) {
   {
     const VaeConfig c = tiny_vae(8);
     const VaeModel straight = train_vae(data, c, quiet_options(8));
-    testing::TempDir dir("resume_vae");
+    gwrl::test::TempDir dir("models_resume_vae");
     TrainOptions o = quiet_options(8);
-    o.checkpoint_dir = dir.path();
+    o.checkpoint_dir = dir.str();
     o.stop_after = 3;
     train_vae(data, c, o);
     o.stop_after = -1;
@@ -178,9 +178,9 @@ TEST(Training, ResumeEqualsUninterrupted) {
 
 TEST(Training, ResumeRefusesAnotherConfig) {
   const auto& data = testing::tiny_shapes_dataset();
-  testing::TempDir dir("resume_cfg");
+  gwrl::test::TempDir dir("models_resume_cfg");
   TrainOptions o = quiet_options(9);
-  o.checkpoint_dir = dir.path();
+  o.checkpoint_dir = dir.str();
   train_gw(tiny_latents(), data, tiny_gw(GwVariant::kGw, Regime::kFull, 5), o);
   o.resume = true;
   EXPECT_THROW(train_gw(tiny_latents(), data, tiny_gw(GwVariant::kClip, Regime::kFull, 5), o),
@@ -204,25 +204,25 @@ TEST(Training, NanLossStopsTheRun) {
 
 TEST(Training, ModelFilesRoundTrip) {
   const auto& data = testing::tiny_shapes_dataset();
-  testing::TempDir dir("files");
+  gwrl::test::TempDir dir("models_files");
   const GwModel gw = train_gw(tiny_latents(), data, tiny_gw(GwVariant::kGw, Regime::kFull, 3),
                               quiet_options(1));
-  gw.save(dir.path() + "/gw.gwck");
-  const GwModel back = GwModel::load(dir.path() + "/gw.gwck");
+  gw.save(dir.str() + "/gw.gwck");
+  const GwModel back = GwModel::load(dir.str() + "/gw.gwck");
   EXPECT_EQ(module_fingerprint(gw.module()), module_fingerprint(back.module()));
   EXPECT_EQ(to_json(back.config()), to_json(gw.config()));
-  EXPECT_THROW(VaeModel::load(dir.path() + "/gw.gwck"), std::runtime_error);  // wrong kind
+  EXPECT_THROW(VaeModel::load(dir.str() + "/gw.gwck"), std::runtime_error);  // wrong kind
   const VaeModel vae(tiny_vae(1), 4);
-  vae.save(dir.path() + "/vae.gwck");
-  const VaeModel vae_back = VaeModel::load(dir.path() + "/vae.gwck");
+  vae.save(dir.str() + "/vae.gwck");
+  const VaeModel vae_back = VaeModel::load(dir.str() + "/vae.gwck");
   EXPECT_EQ(module_fingerprint(vae.module()), module_fingerprint(vae_back.module()));
 }
 
 TEST(Latents, CacheIsReusedAndKeyed) {
   const auto& data = testing::tiny_shapes_dataset();
-  testing::TempDir dir("latents");
+  gwrl::test::TempDir dir("models_latents");
   const VaeModel vae(tiny_vae(1), 5);
-  const std::string path = dir.path() + "/latents.bin";
+  const std::string path = dir.str() + "/latents.bin";
   const Tensor a = cached_latents(vae, data, path, false);
   EXPECT_EQ(a.shape(), (nn::Shape{data.size(), 12}));
   const Tensor b = load_latents(path, latents_key(vae, data));
