@@ -276,17 +276,29 @@ auto json_reader(FieldReader& r) {
   return [&r](const char* name, auto& value) { r.read(name, value); };
 }
 
+// The image VAE's sizes, as the VAE and the AVAE's vision half both have them.
+template <class Config>
+void check_image_vae(const Config& c, const std::string& w) {
+  require(c.latent_dim > 0, w, "latent_dim", "> 0", c.latent_dim);
+  require(c.width >= 8 && c.width % 8 == 0, w, "width", "a positive multiple of 8", c.width);
+}
+
+// `batch_rule` is the rule as the error states it (the VAEs name their batch norm).
+template <class Config>
+void check_optimiser(const Config& c, const std::string& w, const char* batch_rule) {
+  require(c.lr > 0 && std::isfinite(c.lr), w, "lr", "> 0", c.lr);
+  require(c.batch_size >= 2, w, "batch_size", batch_rule, c.batch_size);
+  require(c.steps >= 0, w, "steps", ">= 0", c.steps);
+}
+
 }  // namespace
 
 void validate(const VaeConfig& c) {
   const std::string w = "vae config";
   check_env(w, c.env);
-  require(c.latent_dim > 0, w, "latent_dim", "> 0", c.latent_dim);
-  require(c.width >= 8 && c.width % 8 == 0, w, "width", "a positive multiple of 8", c.width);
+  check_image_vae(c, w);
   require(c.beta >= 0 && std::isfinite(c.beta), w, "beta", ">= 0", c.beta);
-  require(c.lr > 0 && std::isfinite(c.lr), w, "lr", "> 0", c.lr);
-  require(c.batch_size >= 2, w, "batch_size", ">= 2 (batch norm)", c.batch_size);
-  require(c.steps >= 0, w, "steps", ">= 0", c.steps);
+  check_optimiser(c, w, ">= 2 (batch norm)");
 }
 
 void validate(const GwConfig& c) {
@@ -300,24 +312,19 @@ void validate(const GwConfig& c) {
   require(c.layers >= 0, w, "layers", ">= 0", c.layers);
   require(c.contrastive_scale > 0 && std::isfinite(c.contrastive_scale), w, "contrastive_scale",
           "> 0", c.contrastive_scale);
-  require(c.lr > 0 && std::isfinite(c.lr), w, "lr", "> 0", c.lr);
-  require(c.batch_size >= 2, w, "batch_size", ">= 2", c.batch_size);
-  require(c.steps >= 0, w, "steps", ">= 0", c.steps);
+  check_optimiser(c, w, ">= 2");
 }
 
 void validate(const AvaeConfig& c) {
   const std::string w = "avae config";
   check_env(w, c.env);
-  require(c.latent_dim > 0, w, "latent_dim", "> 0", c.latent_dim);
-  require(c.width >= 8 && c.width % 8 == 0, w, "width", "a positive multiple of 8", c.width);
+  check_image_vae(c, w);
   require(c.attr_hidden > 0, w, "attr_hidden", "> 0", c.attr_hidden);
   require(c.beta >= 0 && std::isfinite(c.beta), w, "beta", ">= 0", c.beta);
   require(c.cross_kl >= 0 && std::isfinite(c.cross_kl), w, "cross_kl", ">= 0", c.cross_kl);
   require(c.attr_recon_weight >= 0 && std::isfinite(c.attr_recon_weight), w,
           "attr_recon_weight", ">= 0", c.attr_recon_weight);
-  require(c.lr > 0 && std::isfinite(c.lr), w, "lr", "> 0", c.lr);
-  require(c.batch_size >= 2, w, "batch_size", ">= 2 (batch norm)", c.batch_size);
-  require(c.steps >= 0, w, "steps", ">= 0", c.steps);
+  check_optimiser(c, w, ">= 2 (batch norm)");
 }
 
 json to_json(const VaeConfig& c) {
