@@ -16,11 +16,10 @@
 #include "models/gw.h"
 #include "models/latents.h"
 #include "models/model_config.h"
-#include "models/pictures.h"
+#include "models/model_report.h"
 #include "models/vae.h"
 #include "nn/threads.h"
 #include "util/args.h"
-#include "util/image.h"
 
 namespace gwrl::cli {
 namespace {
@@ -157,25 +156,15 @@ VaeLatents load_vae_latents(const std::string& vae_dir, const envs::Dataset& dat
   return {std::move(vae), std::move(latents)};
 }
 
-void write_metrics(const std::string& path, const Metrics& m) {
-  write_json_file(path, metrics_json(m));
+void print_metrics(const Metrics& m) {
   for (const auto& [k, v] : m) std::printf("  %-40s %.6g\n", k.c_str(), v);
-}
-
-std::vector<int64_t> first(const std::vector<int64_t>& items, size_t n) {
-  return {items.begin(), items.begin() + std::min(n, items.size())};
 }
 
 void vae_outputs(const VaeModel& vae, const envs::Dataset& data, const std::string& out,
                  int64_t eval_items) {
   const std::vector<int64_t> items = evaluation_items(data, eval_items);
   std::printf("vae held-out evaluation (%zu items):\n", items.size());
-  write_metrics(out + "/eval.json", evaluate_vae(vae, data, items));
-  const int scale = picture_scale(data.image_size());
-  const std::vector<float> offsets = default_traversal_offsets();
-  write_png(out + "/traversal.png", vae_traversal(vae, data.image(items[0]), offsets, scale));
-  write_png(out + "/reconstructions.png",
-            reconstruction_grid(vae, data, first(items, 32), 8, scale));
+  print_metrics(write_vae_report(vae, data, items, out));
 }
 
 int run_train_vae(const std::vector<std::string>& args) {
@@ -199,10 +188,7 @@ void gw_outputs(const GwModel& gw, const VaeModel& vae, const nn::Tensor& latent
                 const envs::Dataset& data, const std::string& out, int64_t eval_items) {
   const std::vector<int64_t> items = evaluation_items(data, eval_items);
   std::printf("gw held-out evaluation (%zu items):\n", items.size());
-  write_metrics(out + "/eval.json", evaluate_gw(gw, vae, latents, data, items));
-  write_png(out + "/translations.png",
-            gw_translation_picture(gw, vae, latents, data, first(items, 8),
-                                   picture_scale(data.image_size())));
+  print_metrics(write_gw_report(gw, vae, latents, data, items, out));
 }
 
 int run_train_gw(const std::vector<std::string>& args) {
@@ -233,9 +219,7 @@ void avae_outputs(const AvaeModel& avae, const envs::Dataset& data, const std::s
                   int64_t eval_items) {
   const std::vector<int64_t> items = evaluation_items(data, eval_items);
   std::printf("avae held-out evaluation (%zu items):\n", items.size());
-  write_metrics(out + "/eval.json", evaluate_avae(avae, data, items));
-  write_png(out + "/translations.png",
-            avae_translation_picture(avae, data, first(items, 8), picture_scale(data.image_size())));
+  print_metrics(write_avae_report(avae, data, items, out));
 }
 
 int run_train_avae(const std::vector<std::string>& args) {

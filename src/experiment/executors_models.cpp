@@ -12,10 +12,9 @@
 #include "models/gw.h"
 #include "models/latents.h"
 #include "models/model_config.h"
-#include "models/pictures.h"
+#include "models/model_report.h"
 #include "models/vae.h"
 #include "nn/threads.h"
-#include "util/image.h"
 
 namespace gwrl::experiment {
 namespace fs = std::filesystem;
@@ -46,14 +45,6 @@ models::TrainOptions train_options(StageContext& ctx, int64_t total_steps) {
 
 void remove_training_checkpoint(const StageContext& ctx) {
   fs::remove(models::checkpoint_file(ctx.out_dir));  // the final model file replaces it
-}
-
-std::vector<int64_t> first(const std::vector<int64_t>& items, size_t n) {
-  return {items.begin(), items.begin() + std::min(n, items.size())};
-}
-
-void write_eval(const std::string& path, const models::Metrics& m) {
-  models::write_json_file(path, models::metrics_json(m));
 }
 
 // The stage settings the two VAE stages (vae, avae) share, over the cpu preset.
@@ -97,12 +88,7 @@ void run_vae(StageContext& ctx) {
   save_trained(ctx, vae, kVaeFile, config);
   // Every item's latent, once, for the GW stages of both regimes.
   models::cached_latents(vae, data, ctx.out_dir + "/" + kLatentsFile, false);
-  const auto items = models::evaluation_items(data, kEvalItems);
-  write_eval(ctx.out_dir + "/eval.json", models::evaluate_vae(vae, data, items));
-  const int scale = models::picture_scale(data.image_size());
-  const auto offsets = models::default_traversal_offsets();
-  write_png(ctx.out_dir + "/traversal.png", models::vae_traversal(vae, data.image(items[0]), offsets, scale));
-  write_png(ctx.out_dir + "/reconstructions.png", models::reconstruction_grid(vae, data, first(items, 32), 8, scale));
+  models::write_vae_report(vae, data, models::evaluation_items(data, kEvalItems), ctx.out_dir);
 }
 
 void run_gw(StageContext& ctx) {
@@ -125,11 +111,8 @@ void run_gw(StageContext& ctx) {
       models::load_latents(ctx.input("vae") + "/" + kLatentsFile, models::latents_key(vae, data));
   const models::GwModel gw = models::train_gw(latents, data, config, train_options(ctx, config.steps));
   save_trained(ctx, gw, kGwFile, config);
-  const auto items = models::evaluation_items(data, kEvalItems);
-  write_eval(ctx.out_dir + "/eval.json", models::evaluate_gw(gw, vae, latents, data, items));
-  write_png(ctx.out_dir + "/translations.png",
-            models::gw_translation_picture(gw, vae, latents, data, first(items, 8),
-                                           models::picture_scale(data.image_size())));
+  models::write_gw_report(gw, vae, latents, data, models::evaluation_items(data, kEvalItems),
+                          ctx.out_dir);
 }
 
 void run_avae(StageContext& ctx) {
@@ -145,10 +128,7 @@ void run_avae(StageContext& ctx) {
   const auto regime = models::regime(c.at("regime"));
   const models::AvaeModel avae = models::train_avae(data, regime, config, train_options(ctx, config.steps));
   save_trained(ctx, avae, kAvaeFile, config);
-  const auto items = models::evaluation_items(data, kEvalItems);
-  write_eval(ctx.out_dir + "/eval.json", models::evaluate_avae(avae, data, items));
-  write_png(ctx.out_dir + "/translations.png",
-            models::avae_translation_picture(avae, data, first(items, 8), models::picture_scale(data.image_size())));
+  models::write_avae_report(avae, data, models::evaluation_items(data, kEvalItems), ctx.out_dir);
 }
 
 }  // namespace gwrl::experiment

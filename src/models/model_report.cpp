@@ -1,0 +1,54 @@
+// The evaluation file and pictures of a trained model (see model_report.h).
+#include "models/model_report.h"
+
+#include <algorithm>
+#include <nlohmann/json.hpp>
+
+#include "models/model_config.h"
+#include "models/pictures.h"
+#include "util/image.h"
+
+namespace gwrl::models {
+namespace {
+
+std::vector<int64_t> first(const std::vector<int64_t>& items, size_t n) {
+  return {items.begin(), items.begin() + std::min(n, items.size())};
+}
+
+Metrics write_eval(const Metrics& m, const std::string& dir) {
+  write_json_file(dir + "/eval.json", metrics_json(m));
+  return m;
+}
+
+}  // namespace
+
+Metrics write_vae_report(const VaeModel& vae, const envs::Dataset& data,
+                         const std::vector<int64_t>& items, const std::string& dir) {
+  const Metrics m = write_eval(evaluate_vae(vae, data, items), dir);
+  const int scale = picture_scale(data.image_size());
+  const std::vector<float> offsets = default_traversal_offsets();
+  write_png(dir + "/traversal.png", vae_traversal(vae, data.image(items[0]), offsets, scale));
+  write_png(dir + "/reconstructions.png",
+            reconstruction_grid(vae, data, first(items, 32), 8, scale));
+  return m;
+}
+
+Metrics write_gw_report(const GwModel& gw, const VaeModel& vae, const nn::Tensor& latents,
+                        const envs::Dataset& data, const std::vector<int64_t>& items,
+                        const std::string& dir) {
+  const Metrics m = write_eval(evaluate_gw(gw, vae, latents, data, items), dir);
+  write_png(dir + "/translations.png",
+            gw_translation_picture(gw, vae, latents, data, first(items, 8),
+                                   picture_scale(data.image_size())));
+  return m;
+}
+
+Metrics write_avae_report(const AvaeModel& avae, const envs::Dataset& data,
+                          const std::vector<int64_t>& items, const std::string& dir) {
+  const Metrics m = write_eval(evaluate_avae(avae, data, items), dir);
+  write_png(dir + "/translations.png",
+            avae_translation_picture(avae, data, first(items, 8), picture_scale(data.image_size())));
+  return m;
+}
+
+}  // namespace gwrl::models
