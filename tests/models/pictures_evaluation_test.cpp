@@ -3,9 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "models/evaluation.h"
+#include "common/temp_dir.h"
 #include "models/image_batch.h"
+#include "models/model_config.h"
+#include "models/model_report.h"
 #include "models/pictures.h"
 #include "test_data.h"
 
@@ -152,6 +157,29 @@ TEST(Evaluation, GwAndVaeMetricsOnHeldOut) {
                            "align/top1_retrieval"}) {
     EXPECT_TRUE(std::isfinite(metric(mg, name))) << name;
   }
+}
+
+// A model's directory gets eval.json holding exactly the metrics returned, plus its
+// pictures, whether `gwrl train` or a pipeline stage asks.
+TEST(ModelReport, WritesEvalAndPictures) {
+  const auto& data = testing::tiny_shapes_dataset();
+  const VaeModel vae(tiny_vae(), 1);
+  const std::vector<int64_t> items = evaluation_items(data, 20);
+  const gwrl::test::TempDir dir("models_report");
+  const Metrics mv = write_vae_report(vae, data, items, dir.str());
+  EXPECT_GT(metric(mv, "vae/recon_mse"), 0.0);
+  EXPECT_EQ(read_json_file(dir.str() + "/eval.json"), metrics_json(mv));
+  EXPECT_TRUE(std::filesystem::exists(dir.path / "traversal.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir.path / "reconstructions.png"));
+  GwConfig c;
+  c.hidden = 8;
+  c.layers = 1;
+  const GwModel gw(c, 12, 1);
+  Tensor latents({data.size(), 12}, 0.1f);
+  const Metrics mg = write_gw_report(gw, vae, latents, data, items, dir.str());
+  EXPECT_TRUE(std::isfinite(metric(mg, "align/cosine")));
+  EXPECT_EQ(read_json_file(dir.str() + "/eval.json"), metrics_json(mg));
+  EXPECT_TRUE(std::filesystem::exists(dir.path / "translations.png"));
 }
 
 }  // namespace
