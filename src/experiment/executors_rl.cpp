@@ -10,6 +10,7 @@
 #include <fstream>
 
 #include "envs/env.h"
+#include "experiment/results.h"
 #include "nn/threads.h"
 #include "rl/evaluation.h"
 #include "rl/observation.h"
@@ -135,18 +136,7 @@ void run_eval(StageContext& ctx) {
     const std::string repr = repr_name(c.at("representation"), test);
     auto encoder = rl::make_observation_encoder(repr, *env, model_paths(ctx));
     const rl::EvalResult r = rl::evaluate_policy(*policy.policy, *env, *encoder, o);
-    store::ResultRow row;
-    row.env = c.at("env");
-    row.regime = c.at("regime");
-    row.model = c.at("representation");
-    row.algorithm = c.at("algorithm");
-    row.seed = c.at("seed");
-    row.train_modality = c.at("train_modality");
-    row.test_modality = test;
-    row.episodes = o.episodes;
-    row.mean_return = r.mean_return;
-    row.random_return = random_return;
-    row.normalised_return = r.mean_return - random_return;
+    const store::ResultRow row = eval_result_row(c, test, r.mean_return, random_return);
     ctx.results.push_back(row);
     out[test] = {{"representation", repr}, {"mean_return", r.mean_return}, {"std_return", r.std_return},
                  {"mean_length", r.mean_length}, {"terminated_fraction", r.terminated_fraction},

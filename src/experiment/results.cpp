@@ -107,6 +107,23 @@ nlohmann::json result_row_json(const store::ResultRow& r) {
           {"normalised_return", r.normalised_return}};
 }
 
+store::ResultRow eval_result_row(const nlohmann::json& c, const std::string& test_modality,
+                                 double mean_return, double random_return) {
+  store::ResultRow r;
+  r.env = c.at("env");
+  r.regime = c.at("regime");
+  r.model = c.at("representation");
+  r.algorithm = c.at("algorithm");
+  r.seed = c.at("seed");
+  r.train_modality = c.at("train_modality");
+  r.test_modality = test_modality;
+  r.episodes = c.at("episodes");
+  r.mean_return = mean_return;
+  r.random_return = random_return;
+  r.normalised_return = mean_return - random_return;
+  return r;
+}
+
 nlohmann::json result_rows_to_json(const std::vector<store::ResultRow>& rows) {
   nlohmann::json a = nlohmann::json::array();
   for (const auto& r : rows)

@@ -39,6 +39,12 @@ std::string results_markdown(const std::vector<Aggregate>& aggs);
 
 nlohmann::json result_row_json(const store::ResultRow& r);
 
+// The row of an eval stage for one test modality: who was evaluated comes from the stage's
+// config (env, regime, representation, algorithm, seed, train_modality, episodes); the
+// normalised return is mean_return - random_return.
+store::ResultRow eval_result_row(const nlohmann::json& eval_config, const std::string& test_modality,
+                                 double mean_return, double random_return);
+
 // A stage's results.json: the rows as stored, without the derived "setting", so the
 // runner's writer and every reader (runner recovery, the report stage) agree on one format.
 nlohmann::json result_rows_to_json(const std::vector<store::ResultRow>& rows);

@@ -156,3 +156,22 @@ TEST(Results, StageRowsJsonMissingFieldThrows) {
   j[1].erase("mean_return");
   EXPECT_THROW(result_rows_from_json(j), nlohmann::json::exception);
 }
+
+TEST(Results, EvalResultRowFromStageConfig) {
+  const nlohmann::json c = {{"env", "factory"},       {"regime", "low"},       {"representation", "gw"},
+                            {"algorithm", "a2c"},     {"seed", 3},             {"train_modality", "attr"},
+                            {"episodes", 20},         {"test_modalities", {"v"}}};
+  const store::ResultRow r = eval_result_row(c, "v", -150.5, -2000);
+  EXPECT_EQ(r.env, "factory");
+  EXPECT_EQ(r.regime, "low");
+  EXPECT_EQ(r.model, "gw");
+  EXPECT_EQ(r.algorithm, "a2c");
+  EXPECT_EQ(r.seed, 3);
+  EXPECT_EQ(r.train_modality, "attr");
+  EXPECT_EQ(r.test_modality, "v");
+  EXPECT_EQ(r.episodes, 20);
+  EXPECT_EQ(r.mean_return, -150.5);
+  EXPECT_EQ(r.random_return, -2000);
+  EXPECT_EQ(r.normalised_return, 1849.5);
+  EXPECT_THROW(eval_result_row(nlohmann::json::object(), "v", 0, 0), nlohmann::json::exception);
+}

@@ -15,6 +15,7 @@
 
 #include "common/temp_dir.h"
 #include "experiment/executors.h"
+#include "experiment/results.h"
 #include "experiment/stage_context.h"
 #include "store/sha256.h"
 
@@ -60,19 +61,9 @@ inline void eval_executor(experiment::StageContext& ctx) {
   const std::string policy = read_file(fs::path(ctx.input("policy")) / "output.txt");
   const auto& c = ctx.config;
   for (const auto& test : c.at("test_modalities")) {
-    store::ResultRow r;
-    r.env = c.at("env");
-    r.regime = c.at("regime");
-    r.model = c.at("representation");
-    r.algorithm = c.at("algorithm");
-    r.seed = c.at("seed");
-    r.train_modality = c.at("train_modality");
-    r.test_modality = test;
-    r.episodes = c.at("episodes");
-    r.mean_return = -double(std::stoul(store::sha256_hex(policy + test.get<std::string>()).substr(0, 6), nullptr, 16) % 1000);
-    r.random_return = -2000;
-    r.normalised_return = r.mean_return - r.random_return;
-    ctx.results.push_back(r);
+    const std::string modality = test;
+    const double mean = -double(std::stoul(store::sha256_hex(policy + modality).substr(0, 6), nullptr, 16) % 1000);
+    ctx.results.push_back(experiment::eval_result_row(c, modality, mean, -2000));
   }
   std::ofstream(fs::path(ctx.out_dir) / "output.txt") << policy;
 }
