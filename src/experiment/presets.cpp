@@ -16,11 +16,11 @@ json quick() {
     "environments": {
       "simple-shapes": {
         "algorithms": ["ppo"],
-        "dataset": {"size": 20000, "held_out": 1000},
-        "vae": {"width": 16, "steps": 3000, "batch_size": 64},
-        "gw": {"hidden": 128, "layers": 3, "steps": 3000, "batch_size": 256},
-        "avae": {"width": 16, "hidden": 128, "steps": 3000, "batch_size": 64},
-        "ppo": {"timesteps": 150000, "n_steps": 4096, "batch_size": 128, "epochs": 10, "gamma": 0.9}
+        "dataset": {"size": 50000, "held_out": 1000},
+        "vae": {"width": 64, "steps": 6000, "batch_size": 64},
+        "gw": {"hidden": 128, "layers": 3, "steps": 10000, "batch_size": 256},
+        "avae": {"width": 64, "hidden": 128, "steps": 4000, "batch_size": 64},
+        "ppo": {"timesteps": 200000, "n_steps": 4096, "batch_size": 128, "epochs": 10, "gamma": 0.9}
       }
     },
     "regimes": ["full", "low"],
@@ -39,9 +39,9 @@ json standard() {
       "simple-shapes": {
         "algorithms": ["ppo", "a2c"],
         "dataset": {"size": 50000, "held_out": 2000},
-        "vae": {"width": 32, "steps": 5000, "batch_size": 64},
-        "gw": {"hidden": 128, "layers": 3, "steps": 5000, "batch_size": 256},
-        "avae": {"width": 32, "hidden": 128, "steps": 5000, "batch_size": 64},
+        "vae": {"width": 64, "steps": 8000, "batch_size": 64},
+        "gw": {"hidden": 128, "layers": 3, "steps": 15000, "batch_size": 256},
+        "avae": {"width": 64, "hidden": 128, "steps": 8000, "batch_size": 64},
         "ppo": {"timesteps": 200000, "n_steps": 4096, "batch_size": 128, "epochs": 10, "gamma": 0.9},
         "a2c": {"timesteps": 200000}
       },

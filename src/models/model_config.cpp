@@ -93,9 +93,11 @@ VaeConfig vae_preset(const std::string& env, const std::string& preset) {
     c.steps = 100000;
     c.lr = 1e-3f;
   } else if (kind == EnvKind::kSimpleShapes) {
+    // Width 64 is the narrowest that encodes shape and orientation; the reconstruction error
+    // plateaus after about 6000 steps (docs/results.md).
     c.width = 64;
     c.batch_size = 64;
-    c.steps = 4000;
+    c.steps = 6000;
     c.lr = 1e-3f;
   } else {
     c.width = 32;
@@ -125,7 +127,9 @@ GwConfig gw_preset(const std::string& env, const std::string& preset, GwVariant 
     c.hidden = kind == EnvKind::kSimpleShapes ? 128 : 256;
     c.layers = kind == EnvKind::kSimpleShapes ? 3 : 3;
     c.batch_size = 256;
-    c.steps = 3000;
+    // The full GW's v -> attr translation converges slowly under the cycle terms: on the
+    // cpu VAE its class accuracy is 0.79 at 10 000 steps and 0.995 at 30 000 (docs/results.md).
+    c.steps = kind == EnvKind::kSimpleShapes ? 30000 : 10000;
   }
   c.lr = 1e-3f;
   return c;
