@@ -129,7 +129,7 @@ GwConfig gw_preset(const std::string& env, const std::string& preset, GwVariant 
     c.batch_size = 256;
     // The full GW's v -> attr translation converges slowly under the cycle terms: on the
     // cpu VAE its class accuracy is 0.79 at 10 000 steps and 0.995 at 30 000 (docs/results.md).
-    c.steps = kind == EnvKind::kSimpleShapes ? 30000 : 10000;
+    c.steps = kind == EnvKind::kSimpleShapes ? 30000 : 3000;
   }
   c.lr = 1e-3f;
   return c;
