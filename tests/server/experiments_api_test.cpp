@@ -16,18 +16,6 @@ namespace {
 
 json experiment_list(httplib::Client& c) { return parse(c.Get("/api/experiments"))["experiments"]; }
 
-void expect_json_error(const httplib::Result& r, int status, const std::string& field = "") {
-  ASSERT_TRUE(r) << httplib::to_string(r.error());
-  EXPECT_EQ(r->status, status) << r->body;
-  EXPECT_EQ(r->get_header_value("Content-Type"), "application/json");
-  const json body = json::parse(r->body);
-  ASSERT_TRUE(body.contains("error")) << r->body;
-  EXPECT_FALSE(body["error"].get<std::string>().empty());
-  if (!field.empty()) {
-    EXPECT_EQ(body.value("field", ""), field) << r->body;
-  }
-}
-
 TEST(ExperimentsApi, HealthAndOptions) {
   auto c = shared_server().client();
   const json health = parse(c.Get("/api/health"));

@@ -48,6 +48,18 @@ json parse(const httplib::Result& r) {
   return json::parse(r->body);
 }
 
+void expect_json_error(const httplib::Result& r, int status, const std::string& field) {
+  ASSERT_TRUE(r) << httplib::to_string(r.error());
+  EXPECT_EQ(r->status, status) << r->body;
+  EXPECT_EQ(r->get_header_value("Content-Type"), "application/json");
+  const json body = json::parse(r->body);
+  ASSERT_TRUE(body.contains("error")) << r->body;
+  EXPECT_FALSE(body["error"].get<std::string>().empty());
+  if (!field.empty()) {
+    EXPECT_EQ(body.value("field", ""), field) << r->body;
+  }
+}
+
 json tiny_experiment_request(const std::string& name) {
   // The `smoke` preset cut down further: one environment and regime, GW only, two seeds.
   return {{"name", name},

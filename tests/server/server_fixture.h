@@ -36,4 +36,8 @@ std::string run_tiny_experiment(httplib::Client& client, double timeout_s = 120)
 
 json parse(const httplib::Result& r);
 
+// Expects a JSON error response: the status, a non-empty "error" message and, when given,
+// the "field" it names.
+void expect_json_error(const httplib::Result& r, int status, const std::string& field = "");
+
 }  // namespace gwrl::server::testing

@@ -12,18 +12,6 @@
 namespace gwrl::server::testing {
 namespace {
 
-void expect_json_error(const httplib::Result& r, int status, const std::string& field = "") {
-  ASSERT_TRUE(r) << httplib::to_string(r.error());
-  EXPECT_EQ(r->status, status) << r->body;
-  EXPECT_EQ(r->get_header_value("Content-Type"), "application/json");
-  const json body = json::parse(r->body);
-  ASSERT_TRUE(body.contains("error")) << r->body;
-  EXPECT_FALSE(body["error"].get<std::string>().empty());
-  if (!field.empty()) {
-    EXPECT_EQ(body.value("field", ""), field) << r->body;
-  }
-}
-
 void expect_frame(const json& f) {
   for (const char* key : {"step", "done", "reward", "action", "attributes", "image", "reconstruction"})
     EXPECT_TRUE(f.contains(key)) << key << " missing in frame";
