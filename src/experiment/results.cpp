@@ -181,16 +181,26 @@ nlohmann::json results_json(const std::vector<store::ResultRow>& rows, const std
   return j;
 }
 
+namespace {
+
+// The columns both markdown tables share, up to and including the interval: "| env | ... | [lo, hi] | ".
+void write_markdown_row_start(std::ostream& os, const Aggregate& a) {
+  os << "| " << a.env << " | " << a.algorithm << " | " << a.regime << " | " << a.setting << " | " << a.model
+     << " | " << a.train_modality << " | " << a.test_modality << " | " << a.n << " | " << fmt(a.mean) << " | ["
+     << fmt(a.ci_low) << ", " << fmt(a.ci_high) << "] | ";
+}
+
+}  // namespace
+
 std::string results_markdown(const std::vector<Aggregate>& aggs) {
   std::ostringstream os;
   os << "| env | algo | regime | setting | model | train | test | seeds | normalised return | 95% CI | "
         "raw return | random |\n";
   os << "|---|---|---|---|---|---|---|---|---:|---|---:|---:|\n";
-  for (const auto& a : aggs)
-    os << "| " << a.env << " | " << a.algorithm << " | " << a.regime << " | " << a.setting << " | " << a.model
-       << " | " << a.train_modality << " | " << a.test_modality << " | " << a.n << " | " << fmt(a.mean) << " | ["
-       << fmt(a.ci_low) << ", " << fmt(a.ci_high) << "] | " << fmt(a.mean_return) << " | " << fmt(a.random_return)
-       << " |\n";
+  for (const auto& a : aggs) {
+    write_markdown_row_start(os, a);
+    os << fmt(a.mean_return) << " | " << fmt(a.random_return) << " |\n";
+  }
   return os.str();
 }
 
@@ -217,10 +227,10 @@ std::string results_markdown_with_paper(const std::vector<Aggregate>& aggs) {
   os << "| env | algo | regime | setting | model | train | test | seeds | normalised return | 95% CI | "
         "paper (qualitative, Fig. 3/5 and text) |\n";
   os << "|---|---|---|---|---|---|---|---|---:|---|---|\n";
-  for (const auto& a : aggs)
-    os << "| " << a.env << " | " << a.algorithm << " | " << a.regime << " | " << a.setting << " | " << a.model
-       << " | " << a.train_modality << " | " << a.test_modality << " | " << a.n << " | " << fmt(a.mean) << " | ["
-       << fmt(a.ci_low) << ", " << fmt(a.ci_high) << "] | " << paper_expectation(a) << " |\n";
+  for (const auto& a : aggs) {
+    write_markdown_row_start(os, a);
+    os << paper_expectation(a) << " |\n";
+  }
   return os.str();
 }
 
