@@ -58,9 +58,10 @@ export async function experimentView(id) {
     const pick = trains.find((s) => s.status === "running") ||
                  trains.filter((s) => s.status === "done").sort(byFinish).pop() ||
                  stages.find((s) => s.status === "running") || stages[0] || {};
-    const changed = pick.id !== selected;
+    const previous = selected;
     selected = pick.id || null;
-    if (changed && selected) loadMetrics().catch(() => {});
+    // The first pick's curves come with the page's initial load; later moves fetch their own.
+    if (previous && selected && selected !== previous) loadMetrics().catch(() => {});
   };
   const loadMetrics = async () => {
     if (!selected) return;
