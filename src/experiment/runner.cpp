@@ -335,7 +335,10 @@ void Runner::execute(const Pick& p) {
   store::RunStore::Completion c;
   try {
     if (try_reuse(s, c)) {
-      store_.finish_stage(s.id, 0, c);
+      // Output adopted from a run that died after renaming it: this recovery is a run of
+      // its own, so the stage's history reads interrupted, then done.
+      const int64_t run_id = c.cached ? 0 : store_.start_stage(s.id, getpid());
+      store_.finish_stage(s.id, run_id, c);
       set_status(c);
       return;
     }

@@ -9,6 +9,7 @@
 
 #include "experiment/results.h"
 #include "experiment/service.h"
+#include "store/sqlite.h"
 #include "stage_fixtures.h"
 
 using namespace gwrl;
@@ -178,6 +179,40 @@ TEST(Runner, CancelStopsAndStartResumesFromCheckpoints) {
   // The resumed stage continued from its checkpoint: 10 steps in total, not 10 more.
   EXPECT_EQ(s.metrics(partial_stage).size(), 10u);
   EXPECT_EQ(s.store().stage_runs(partial_stage).size(), 2u);
+}
+
+// The crash window between a stage renaming its finished output into place and recording
+// it: on resume the output is adopted (no re-execution) and recorded as a second run.
+TEST(Runner, ResumeAdoptsAnOutputLeftInPlaceByADeadRun) {
+  test::TempDir dir("runner");
+  int64_t id, policy = 0;
+  {
+    ExperimentService s(options(dir));
+    id = s.create(tiny());
+    s.wait(id);
+    ASSERT_EQ(s.get(id)->status, "done");
+    for (const auto& st : s.stages(id))
+      if (st.kind == "policy" && !policy) policy = st.id;
+  }
+  {
+    store::Database db((std::filesystem::path(dir.str()) / "gwrl.db").string());
+    const std::string sid = std::to_string(policy);
+    db.exec("UPDATE stages SET status='running' WHERE id=" + sid);
+    db.exec("UPDATE stage_runs SET outcome='', finished_at=0 WHERE stage_id=" + sid);
+    db.exec("DELETE FROM cache WHERE hash=(SELECT hash FROM stages WHERE id=" + sid + ")");
+    db.exec("UPDATE experiments SET status='running' WHERE id=" + std::to_string(id));
+  }
+  ExperimentService s(options(dir));
+  s.start(id);
+  s.wait(id);
+  ASSERT_EQ(s.get(id)->status, "done") << s.get(id)->error;
+  const auto runs = s.store().stage_runs(policy);
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs[0].outcome, "interrupted");
+  EXPECT_EQ(runs[1].outcome, "done");
+  EXPECT_EQ(s.stage(policy)->status, "done");
+  EXPECT_EQ(s.metrics(policy).size(), 10u);  // not trained again
+  EXPECT_FALSE(s.artifacts(policy).empty());
 }
 
 TEST(Runner, FailureBlocksDependentsAndKeepsOthersRunning) {
