@@ -36,7 +36,9 @@ const std::map<std::string, std::vector<ParamSpec>>& param_specs() {
         {"size", 12, 12, 1, 4096, true},
         {"steps", 3000, 3000, 1, 1e8, true},
         {"batch_size", 256, 256, 1, 65536, true},
-        {"lr", 1e-3, 1e-3, 1e-7, 1, false}}},
+        {"lr", 3e-3, 3e-3, 1e-7, 1, false},
+        {"cosine_lr", 1, 1, 0, 1, true},          // 1: lr annealed to 0 (models::GwConfig)
+        {"cycle_warmup", 0.5, 0.5, 0, 1, false}}},
       {"avae",
        {{"width", 64, 64, 4, 4096, true},
         {"latent", 12, 40, 1, 512, true},

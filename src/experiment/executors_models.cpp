@@ -104,6 +104,8 @@ void run_gw(StageContext& ctx) {
   config.hidden = int(as_int(c, "hidden"));
   config.layers = int(as_int(c, "layers"));
   read_optimiser_settings(c, config);
+  config.lr_schedule = as_int(c, "cosine_lr") ? "cosine" : "constant";
+  config.cycle_warmup = as_float(c, "cycle_warmup");
   models::validate(config);
   const envs::Dataset data(ctx.input("dataset"));
   const models::VaeModel vae = models::VaeModel::load(ctx.input("vae") + "/" + kVaeFile);

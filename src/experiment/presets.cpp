@@ -71,7 +71,7 @@ json paper() {
         "algorithms": ["ppo", "a2c"],
         "dataset": {"size": 500000, "held_out": 10000},
         "vae": {"width": 1024, "latent": 12, "steps": 100000, "batch_size": 64},
-        "gw": {"hidden": 128, "layers": 3, "steps": 100000, "batch_size": 2056},
+        "gw": {"hidden": 128, "layers": 3, "steps": 100000, "batch_size": 2056, "lr": 1e-3, "cosine_lr": 0, "cycle_warmup": 0},
         "avae": {"width": 1024, "latent": 12, "hidden": 128, "steps": 100000, "batch_size": 64},
         "ppo": {"timesteps": 2500000, "n_steps": 4096, "batch_size": 128, "gamma": 0.9},
         "a2c": {"timesteps": 2500000}
@@ -80,7 +80,7 @@ json paper() {
         "algorithms": ["ppo"],
         "dataset": {"size": 200000, "held_out": 5000},
         "vae": {"width": 1024, "latent": 10, "steps": 100000, "batch_size": 64},
-        "gw": {"hidden": 512, "layers": 5, "steps": 100000, "batch_size": 2056},
+        "gw": {"hidden": 512, "layers": 5, "steps": 100000, "batch_size": 2056, "lr": 1e-3, "cosine_lr": 0, "cycle_warmup": 0},
         "avae": {"width": 1024, "latent": 40, "hidden": 512, "steps": 100000, "batch_size": 64},
         "ppo": {"timesteps": 10000000, "n_steps": 4096, "batch_size": 128, "gamma": 0.9}
       }

@@ -1,6 +1,7 @@
 // Global Workspace model, regimes and trainer (DESIGN.md 5).
 #include "models/gw.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "models/gw_losses.h"
@@ -112,6 +113,13 @@ GwModel GwModel::load(const std::string& path) {
   return m;
 }
 
+GwCoefficients coefficients_at(const GwConfig& config, int64_t step) {
+  GwCoefficients k = config.coefficients;
+  const double ramp_steps = double(config.cycle_warmup) * double(config.steps);
+  if (ramp_steps > 0) k.cycle *= float(std::min(1.0, double(step) / ramp_steps));
+  return k;
+}
+
 TrainingSets training_sets(const envs::Dataset& data, Regime r) {
   TrainingSets s;
   s.u_v.assign(data.u_v().begin(), data.u_v().end());
@@ -151,6 +159,9 @@ GwModel train_gw(const nn::Tensor& v_latents, const envs::Dataset& data, const G
   nn::AdamOptions adam;
   adam.lr = config.lr;
   nn::Adam optimiser(gw.module().parameters(), adam);
+  const nn::LrSchedule schedule = config.lr_schedule == "cosine"
+                                      ? nn::LrSchedule::cosine(config.lr, std::max<int64_t>(1, config.steps))
+                                      : nn::LrSchedule::constant(config.lr);
   BatchSampler paired(sets.paired, config.batch_size, mix_seed(options.seed, kPairedStream));
   BatchSampler u_v(sets.u_v, config.batch_size, mix_seed(options.seed, kVStream));
   BatchSampler u_attr(sets.u_attr, config.batch_size, mix_seed(options.seed, kAttrStream));
@@ -166,8 +177,9 @@ GwModel train_gw(const nn::Tensor& v_latents, const envs::Dataset& data, const G
     b.paired_attr = gather_attrs(data, p);
     b.v = gather_rows(v_latents, u_v.batch(step));
     b.attr = gather_attrs(data, u_attr.batch(step));
+    optimiser.set_lr(schedule.at(step));
     optimiser.zero_grad();
-    const GwLosses l = gw_losses(gw, b, config.coefficients);
+    const GwLosses l = gw_losses(gw, b, coefficients_at(config, step));
     l.total.backward();
     optimiser.step();
     StepLosses out = {{"loss", l.total.item()}};

@@ -79,6 +79,10 @@ struct TrainingSets {
 };
 TrainingSets training_sets(const envs::Dataset& data, Regime regime);
 
+// The loss coefficients used at training step `step`: the config's, with the cycle term
+// scaled by the warm-up ramp (config.cycle_warmup).
+GwCoefficients coefficients_at(const GwConfig& config, int64_t step);
+
 // Trains a GW on unimodal latents: `v_latents` [data.size(), v_dim] holds the frozen VAE
 // posterior mean of every dataset item (see latents.h), attributes come from the dataset.
 // Each step draws one batch from M, one from U_v and one from U_attr.

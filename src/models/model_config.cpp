@@ -127,9 +127,15 @@ GwConfig gw_preset(const std::string& env, const std::string& preset, GwVariant 
     c.hidden = kind == EnvKind::kSimpleShapes ? 128 : 256;
     c.layers = kind == EnvKind::kSimpleShapes ? 3 : 3;
     c.batch_size = 256;
-    // The full GW's v -> attr translation converges slowly under the cycle terms: on the
-    // cpu VAE its class accuracy is 0.79 at 10 000 steps and 0.995 at 30 000 (docs/results.md).
-    c.steps = kind == EnvKind::kSimpleShapes ? 30000 : 3000;
+    c.steps = kind == EnvKind::kSimpleShapes ? 10000 : 3000;
+    // The full GW's translation converges slowly under the cycle terms: with a constant
+    // 1e-3 its v -> attr class accuracy is 0.79 at 10 000 steps (0.995 at 30 000); a
+    // cosine-annealed 3e-3 with the cycle term ramped in over the first half reaches 0.994
+    // at 10 000 (docs/results.md, "GW optimisation").
+    c.lr = 3e-3f;
+    c.lr_schedule = "cosine";
+    c.cycle_warmup = 0.5f;
+    return c;
   }
   c.lr = 1e-3f;
   return c;
@@ -254,6 +260,8 @@ void gw_plain_fields(C& c, Visit&& visit) {
   visit("layers", c.layers);
   visit("contrastive_scale", c.contrastive_scale);
   visit("lr", c.lr);
+  visit("lr_schedule", c.lr_schedule);
+  visit("cycle_warmup", c.cycle_warmup);
   visit("batch_size", c.batch_size);
   visit("steps", c.steps);
 }
@@ -316,6 +324,10 @@ void validate(const GwConfig& c) {
   require(c.layers >= 0, w, "layers", ">= 0", c.layers);
   require(c.contrastive_scale > 0 && std::isfinite(c.contrastive_scale), w, "contrastive_scale",
           "> 0", c.contrastive_scale);
+  if (c.lr_schedule != "constant" && c.lr_schedule != "cosine")
+    throw std::invalid_argument(w + ": lr_schedule must be \"constant\" or \"cosine\" (got \"" +
+                                c.lr_schedule + "\")");
+  require(c.cycle_warmup >= 0 && c.cycle_warmup <= 1, w, "cycle_warmup", "in [0, 1]", c.cycle_warmup);
   check_optimiser(c, w, ">= 2");
 }
 

@@ -65,6 +65,10 @@ struct GwConfig {
   int layers = 3;    // hidden layers (Linear-ReLU) before the output Linear
   float contrastive_scale = 1.0f / 0.07f;  // CLIP logit scale, fixed
   float lr = 1e-3f;
+  std::string lr_schedule = "constant";  // or "cosine": annealed to 0 over `steps` (ours)
+  // Fraction of `steps` over which the cycle coefficient ramps linearly from 0 to its value
+  // (ours; 0 = the plain objective from the first step).
+  float cycle_warmup = 0.0f;
   int64_t batch_size = 256;  // each of the paired, U_v and U_attr batches
   int64_t steps = 3000;
 };

@@ -144,6 +144,13 @@ LrSchedule LrSchedule::linear(float start, float end, int64_t total_steps) {
   return s;
 }
 
+LrSchedule LrSchedule::cosine(float lr, int64_t total_steps, float min_lr) {
+  if (total_steps <= 0) throw std::invalid_argument("LrSchedule::cosine: total_steps must be positive");
+  LrSchedule s = linear(lr, min_lr, total_steps);
+  s.kind_ = Kind::kCosine;
+  return s;
+}
+
 LrSchedule LrSchedule::one_cycle(float max_lr, int64_t total_steps, float pct_start, float div_factor,
                                  float final_div_factor) {
   if (total_steps <= 1) throw std::invalid_argument("LrSchedule::one_cycle: total_steps must be > 1");
@@ -170,6 +177,8 @@ float LrSchedule::at(int64_t step) const {
       const double f = std::min<double>(1.0, static_cast<double>(step) / static_cast<double>(total_));
       return static_cast<float>(a_ + (b_ - a_) * f);
     }
+    case Kind::kCosine:
+      return cos_anneal(a_, b_, std::min<double>(1.0, static_cast<double>(step) / static_cast<double>(total_)));
     case Kind::kOneCycle: {
       // Same phase boundaries as torch: warm-up ends at pct_start*total - 1, annealing at total - 1.
       const double up_end = static_cast<double>(pct_start_) * static_cast<double>(total_) - 1.0;

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "models/gw.h"
 #include "models/model_config.h"
 
 namespace gwrl::models {
@@ -83,8 +84,8 @@ TEST(ModelConfig, JsonHasEveryField) {
             (V{"attr_hidden", "attr_recon_weight", "batch_size", "beta", "cross_kl", "env",
                "latent_dim", "lr", "steps", "width"}));
   const auto gw = to_json(GwConfig{});
-  EXPECT_EQ(keys(gw), (V{"batch_size", "coefficients", "contrastive_scale", "env", "gw_dim", "hidden",
-                         "layers", "lr", "regime", "steps", "variant"}));
+  EXPECT_EQ(keys(gw), (V{"batch_size", "coefficients", "contrastive_scale", "cycle_warmup", "env", "gw_dim",
+                         "hidden", "layers", "lr", "lr_schedule", "regime", "steps", "variant"}));
   EXPECT_EQ(keys(gw["coefficients"]), (V{"contrastive", "cycle", "demi_cycle", "translation"}));
   EXPECT_EQ(gw["variant"], "gw");
   EXPECT_EQ(gw["regime"], "full");
@@ -117,7 +118,26 @@ TEST(ModelConfig, BadFieldsAreNamed) {
   EXPECT_NE(error_of({{"coefficients", {{"cycle", -1}}}}).find("coefficients.cycle"),
             std::string::npos);
   EXPECT_NE(error_of({{"env", "atari"}}).find("atari"), std::string::npos);
+  EXPECT_NE(error_of({{"lr_schedule", "step"}}).find("lr_schedule"), std::string::npos);
+  EXPECT_NE(error_of({{"cycle_warmup", 1.5}}).find("'cycle_warmup'"), std::string::npos);
   EXPECT_EQ(error_of({{"hidden", 3}}), "");
+}
+
+// The cycle warm-up ramps only the cycle coefficient, linearly, and only over its fraction.
+TEST(ModelConfig, CycleWarmupRampsTheCycleTerm) {
+  GwConfig c = gw_preset("simple-shapes", "cpu", GwVariant::kGw, Regime::kFull);
+  c.steps = 1000;
+  c.cycle_warmup = 0.5f;
+  expect_coefficients(coefficients_at(c, 0), 1, 0.1f, 5, 0);
+  expect_coefficients(coefficients_at(c, 250), 1, 0.1f, 5, 2.5f);
+  expect_coefficients(coefficients_at(c, 500), 1, 0.1f, 5, 5);
+  expect_coefficients(coefficients_at(c, 999), 1, 0.1f, 5, 5);
+  c.cycle_warmup = 0;
+  expect_coefficients(coefficients_at(c, 0), 1, 0.1f, 5, 5);
+  // The paper preset keeps the plain objective and a constant rate.
+  const GwConfig paper = gw_preset("simple-shapes", "paper", GwVariant::kGw, Regime::kFull);
+  EXPECT_EQ(paper.cycle_warmup, 0.0f);
+  EXPECT_EQ(paper.lr_schedule, "constant");
 }
 
 }  // namespace

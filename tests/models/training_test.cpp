@@ -56,6 +56,10 @@ GwConfig tiny_gw(GwVariant variant, Regime r, int64_t steps) {
   c.batch_size = 32;
   c.steps = steps;
   c.lr = 3e-3f;
+  // The plain objective at a constant rate: a ramped objective's total is not comparable
+  // across steps, and 60 cosine-annealed steps are too few to recover from the early rise.
+  c.lr_schedule = "constant";
+  c.cycle_warmup = 0;
   return c;
 }
 
@@ -147,7 +151,9 @@ TEST(Training, SameSeedSameModel) {
 TEST(Training, ResumeEqualsUninterrupted) {
   const auto& data = testing::tiny_shapes_dataset();
   {
-    const GwConfig c = tiny_gw(GwVariant::kGw, Regime::kLow, 30);
+    GwConfig c = tiny_gw(GwVariant::kGw, Regime::kLow, 30);
+    c.lr_schedule = "cosine";  // the schedule and the warm-up are functions of the step
+    c.cycle_warmup = 0.5f;
     const GwModel straight = train_gw(tiny_latents(), data, c, quiet_options(7));
     gwrl::test::TempDir dir("models_resume_gw");
     TrainOptions o = quiet_options(7);

@@ -97,12 +97,19 @@ TEST(ClipGradNorm, ScalesToMaxNorm) {
   EXPECT_NEAR(b.grad()[0], 4.0f / (5.0f + 1e-6f), 1e-6);
 }
 
-TEST(LrSchedule, ConstantLinearOneCycle) {
+TEST(LrSchedule, ConstantLinearCosineOneCycle) {
   EXPECT_EQ(LrSchedule::constant(0.3f).at(1000), 0.3f);
   const LrSchedule lin = LrSchedule::linear(1.0f, 0.0f, 100);
   EXPECT_FLOAT_EQ(lin.at(0), 1.0f);
   EXPECT_FLOAT_EQ(lin.at(25), 0.75f);
   EXPECT_FLOAT_EQ(lin.at(200), 0.0f);
+  // torch CosineAnnealingLR(lr=1, T_max=100, eta_min=0.1): 0.55 at step 50, 0.1 from 100 on.
+  const LrSchedule cos = LrSchedule::cosine(1.0f, 100, 0.1f);
+  EXPECT_FLOAT_EQ(cos.at(0), 1.0f);
+  EXPECT_NEAR(cos.at(25), 0.1f + 0.9f * 0.5f * (1.0f + std::sqrt(0.5f)), 1e-6);
+  EXPECT_NEAR(cos.at(50), 0.55f, 1e-6);
+  EXPECT_NEAR(cos.at(100), 0.1f, 1e-6);
+  EXPECT_NEAR(cos.at(150), 0.1f, 1e-6);
   // torch OneCycleLR(max_lr=1, total_steps=100): 0.04 at 0, 1 at step 29, 4e-6 at step 99.
   const LrSchedule oc = LrSchedule::one_cycle(1.0f, 100);
   EXPECT_NEAR(oc.at(0), 0.04f, 1e-7);
