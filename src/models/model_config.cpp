@@ -127,11 +127,11 @@ GwConfig gw_preset(const std::string& env, const std::string& preset, GwVariant 
     c.hidden = kind == EnvKind::kSimpleShapes ? 128 : 256;
     c.layers = kind == EnvKind::kSimpleShapes ? 3 : 3;
     c.batch_size = 256;
-    c.steps = kind == EnvKind::kSimpleShapes ? 10000 : 3000;
-    // The full GW's translation converges slowly under the cycle terms: with a constant
-    // 1e-3 its v -> attr class accuracy is 0.79 at 10 000 steps (0.995 at 30 000); a
-    // cosine-annealed 3e-3 with the cycle term ramped in over the first half reaches 0.994
-    // at 10 000 (docs/results.md, "GW optimisation").
+    c.steps = kind == EnvKind::kSimpleShapes ? 20000 : 3000;
+    // The cycle term, on from the first step, holds the translation back (a constant 1e-3:
+    // class accuracy 0.79 and rotation error 81 deg at 10 000 steps, 50 deg at 30 000).
+    // Ramped in over the first half with a cosine-annealed 3e-3, 20 000 steps reach 0.996
+    // and 10 deg (docs/results.md, "Why the full GW lagged").
     c.lr = 3e-3f;
     c.lr_schedule = "cosine";
     c.cycle_warmup = 0.5f;
