@@ -79,10 +79,11 @@ std::string join_names(const std::vector<std::string>& names) {
 
 // Fills items [begin, end) of the mapped file, each from its own seeded stream.
 void fill_items(const Env& env, uint64_t seed, uint8_t* base, const Header& h, int64_t begin,
-                int64_t end, int64_t stride, std::atomic<int64_t>& done) {
+                int64_t end, int64_t stride, std::atomic<int64_t>& done,
+                const std::atomic<bool>& stop) {
   const size_t image_bytes = size_t(h.image_size) * h.image_size * 3;
   std::vector<float> state;
-  for (int64_t i = begin; i < end; i += stride) {
+  for (int64_t i = begin; i < end && !stop.load(std::memory_order_relaxed); i += stride) {
     Rng rng(mix_seed(seed, uint64_t(i)));
     auto* attr = reinterpret_cast<float*>(base + h.off_attrs) + i * h.attr_dim;
     env.sample_dataset_item(rng, attr, base + h.off_images + i * image_bytes, &state);
@@ -152,7 +153,7 @@ DatasetSplits make_dataset_splits(const DatasetSpec& spec) {
 }
 
 void generate_dataset(const Env& env, const DatasetSpec& spec, const std::string& dir,
-                      bool progress) {
+                      bool progress, const std::function<void(double)>& on_progress) {
   const DatasetSplits splits = make_dataset_splits(spec);
   const std::vector<std::string> names = env.state_names();
   const std::string name_blob = join_names(names);
@@ -212,21 +213,32 @@ void generate_dataset(const Env& env, const DatasetSpec& spec, const std::string
   for (int t = 0; t < threads; ++t)
     workers.emplace_back([&, t] {
       try {
-        fill_items(*clones[size_t(t)], spec.seed, base, h, t, h.count, threads, done);
+        fill_items(*clones[size_t(t)], spec.seed, base, h, t, h.count, threads, done, failed);
       } catch (...) {
         errors[size_t(t)] = std::current_exception();
         failed = true;
       }
     });
+  std::exception_ptr stopped_by_caller;
   {
     ProgressBar bar("dataset " + env.name(), h.count, progress);
     while (done.load() < h.count && !failed.load()) {
       bar.update(done.load());
+      if (on_progress) {
+        try {
+          on_progress(double(done.load()) / double(std::max<int64_t>(1, h.count)));
+        } catch (...) {
+          stopped_by_caller = std::current_exception();
+          failed = true;
+          break;
+        }
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     for (auto& w : workers) w.join();
     bar.finish();
   }
+  if (stopped_by_caller) errors.insert(errors.begin(), stopped_by_caller);
   for (auto& e : errors)
     if (e) {
       ::munmap(map, h.file_bytes);

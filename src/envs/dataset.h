@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -28,8 +29,11 @@ struct DatasetSpec {
 // Draws spec.size + spec.held_out_size items with env.sample_dataset_item (item i from
 // Rng(mix_seed(seed, i)), so any item is reproducible alone) and writes DIR/data.gwds,
 // DIR/meta.json and DIR/contact_sheet.png (the first 64 images). Creates DIR if needed.
+// `on_progress` (optional) gets the fraction done a few times a second; an exception it
+// throws stops the workers and leaves generate_dataset with that exception (how a caller
+// cancels; the partial file is left for the caller to remove).
 void generate_dataset(const Env& env, const DatasetSpec& spec, const std::string& dir,
-                      bool progress);
+                      bool progress, const std::function<void(double)>& on_progress = {});
 
 // The index sets of a dataset, as generate_dataset builds them: U_v = U_attr = 0..size-1,
 // M = the first round(F*size) entries of a seeded permutation of 0..size-1 (sorted),

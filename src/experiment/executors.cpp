@@ -40,7 +40,10 @@ void run_dataset(StageContext& ctx) {
   spec.seed = c.at("seed");
   spec.threads = ctx.threads;
   ctx.progress(0.0);
-  envs::generate_dataset(*env, spec, ctx.out_dir, false);
+  envs::generate_dataset(*env, spec, ctx.out_dir, false, [&](double f) {
+    ctx.check_cancelled();
+    ctx.progress(f);
+  });
   ctx.progress(1.0);
 }
 

@@ -123,6 +123,30 @@ TEST(Dataset, DeterministicForASeedWhateverTheThreads) {
   EXPECT_NE(fa, read_all(c.str() + "/" + kDatasetFile));
 }
 
+// How the pipeline cancels a dataset stage: the progress callback throws, the workers stop
+// before the end, and the exception reaches the caller.
+TEST(Dataset, ProgressCallbackCanStopGeneration) {
+  test::TempDir dir("dataset_test");
+  SimpleShapesEnv env;
+  struct Stop {};
+  std::vector<double> seen;
+  EXPECT_THROW(generate_dataset(env, {20000, 0, 1.0, 1, 2}, dir.str(), false,
+                                [&](double f) {
+                                  seen.push_back(f);
+                                  throw Stop{};
+                                }),
+               Stop);
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_LT(seen[0], 1.0);
+  EXPECT_FALSE(fs::exists(dir.path / kDatasetMetaFile));  // never finished
+  // Without a stop it reports fractions in [0, 1] and finishes.
+  seen.clear();
+  generate_dataset(env, {2000, 0, 1.0, 1}, dir.str(), false, [&](double f) { seen.push_back(f); });
+  for (double f : seen) EXPECT_TRUE(f >= 0 && f <= 1) << f;
+  EXPECT_TRUE(std::is_sorted(seen.begin(), seen.end()));
+  EXPECT_EQ(Dataset(dir.str()).size(), 2000);
+}
+
 TEST(Dataset, RefusesDamagedFiles) {
   test::TempDir dir("dataset_test");
   SimpleShapesEnv env;
