@@ -86,12 +86,15 @@ bool ExperimentService::is_running(int64_t id) { return runner_->is_active(id); 
 void ExperimentService::wait(int64_t id) { runner_->wait(id); }
 bool ExperimentService::wait_for(int64_t id, int timeout_ms) { return runner_->wait_for(id, timeout_ms); }
 
+bool ExperimentService::is_running_anywhere(const store::ExperimentRecord& e) {
+  return runner_->is_active(e.id) || (e.owner_pid && e.owner_pid != getpid() && process_alive(e.owner_pid) &&
+                                      store::now_seconds() - e.heartbeat_at < 10);
+}
+
 void ExperimentService::remove(int64_t id) {
   auto e = store_->experiment(id);
   if (!e) throw std::out_of_range("no experiment " + std::to_string(id));
-  if (runner_->is_active(id) ||
-      (e->owner_pid && e->owner_pid != getpid() && process_alive(e->owner_pid) &&
-       store::now_seconds() - e->heartbeat_at < 10))
+  if (is_running_anywhere(*e))
     throw std::runtime_error("experiment " + std::to_string(id) + " is running: cancel it first");
   store_->delete_experiment(id);
 }

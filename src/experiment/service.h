@@ -63,9 +63,12 @@ class ExperimentService {
   void start(int64_t id);   // (re)start an unfinished experiment; its finished stages stay
   void cancel(int64_t id);  // interrupts it; start() resumes later
   // Deletes the experiment and its rows; refuses a running one (std::runtime_error).
-  // Shared cache directories stay (other experiments may use them).
+  // Shared cache directories stay (other experiments may use them; collect_garbage in
+  // cache_gc.h removes those no experiment refers to).
   void remove(int64_t id);
   bool is_running(int64_t id);
+  // Running here, or in another live process that owns it (its heartbeat is fresh).
+  bool is_running_anywhere(const store::ExperimentRecord& e);
   void wait(int64_t id);
   bool wait_for(int64_t id, int timeout_ms);
 

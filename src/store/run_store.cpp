@@ -394,6 +394,11 @@ void RunStore::cache_remove(const std::string& hash) {
   stmt("DELETE FROM cache WHERE hash=?").bind(1, hash).run();
 }
 
+std::vector<CacheEntry> RunStore::cache_entries() {
+  std::lock_guard lk(mu_);
+  return all_rows(stmt("SELECT hash, kind, dir, created_at FROM cache ORDER BY dir"), read_cache_entry);
+}
+
 // ---------------------------------------------------------------- metrics
 
 void RunStore::record_metric(int64_t stage_id, int64_t step, std::string_view name, double value) {

@@ -74,6 +74,7 @@ class RunStore {
   // --- cache of finished stage outputs, by config hash
   std::optional<CacheEntry> cache_lookup(const std::string& hash);
   void cache_remove(const std::string& hash);
+  std::vector<CacheEntry> cache_entries();
 
   // --- metrics
   void record_metric(int64_t stage_id, int64_t step, std::string_view name, double value);
