@@ -31,14 +31,6 @@ json tiny(int timesteps) {
   return j;
 }
 
-ServiceOptions options(const test::TempDir& dir, int step_ms = 2) {
-  ServiceOptions o;
-  o.data_dir = dir.str();
-  o.concurrency = 2;
-  o.executors = test::fixture_executors(step_ms);
-  return o;
-}
-
 std::set<std::string> dirs_of(ExperimentService& s, int64_t id) {
   std::set<std::string> out;
   for (const auto& st : s.stages(id)) out.insert(st.dir);
@@ -49,7 +41,7 @@ std::set<std::string> dirs_of(ExperimentService& s, int64_t id) {
 
 TEST(CacheGc, RemovesOnlyWhatNoExperimentRefersTo) {
   test::TempDir dir("cache_gc");
-  ExperimentService s(options(dir));
+  ExperimentService s(test::fixture_options(dir.str()));
   const int64_t a = s.create(tiny(1000));
   s.wait(a);
   const int64_t b = s.create(tiny(2000));  // shares the dataset, VAE, GW and random stages
@@ -91,7 +83,7 @@ TEST(CacheGc, RemovesOnlyWhatNoExperimentRefersTo) {
 
 TEST(CacheGc, RefusesWhileAnExperimentRuns) {
   test::TempDir dir("cache_gc");
-  ExperimentService s(options(dir, 30));
+  ExperimentService s(test::fixture_options(dir.str(), 30));
   const int64_t id = s.create(tiny(1000));
   EXPECT_THROW(collect_garbage(s, dir.str(), true), std::runtime_error);
   s.cancel(id);

@@ -30,14 +30,6 @@ json tiny() {
   })");
 }
 
-ServiceOptions options(const std::string& dir, int step_ms) {
-  ServiceOptions o;
-  o.data_dir = dir;
-  o.concurrency = 2;
-  o.executors = test::fixture_executors(step_ms);
-  return o;
-}
-
 std::map<std::string, double> result_map(ExperimentService& s, int64_t id) {
   std::map<std::string, double> m;
   for (const auto& r : s.results(id))
@@ -52,13 +44,13 @@ TEST(CrashRecovery, KillNineThenResume) {
   test::TempDir dir("crash");
   int64_t id;
   {
-    ExperimentService s(options(dir.str(), 30));
+    ExperimentService s(test::fixture_options(dir.str(), 30));
     id = s.create(tiny(), /*start=*/false);
   }
   const pid_t child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
-    ExperimentService s(options(dir.str(), 30));
+    ExperimentService s(test::fixture_options(dir.str(), 30));
     s.start(id);
     s.wait(id);
     _exit(0);
@@ -92,7 +84,7 @@ TEST(CrashRecovery, KillNineThenResume) {
     EXPECT_EQ(watch.experiment(id)->status, "running");  // as the dead process left it
   }
 
-  ExperimentService s(options(dir.str(), 1));
+  ExperimentService s(test::fixture_options(dir.str(), 1));
   s.start(id);
   s.wait(id);
   ASSERT_EQ(s.get(id)->status, "done") << s.get(id)->error;
@@ -123,7 +115,7 @@ TEST(CrashRecovery, KillNineThenResume) {
 
   // The results equal those of an uninterrupted run in a fresh data directory.
   test::TempDir clean("crash_clean");
-  ExperimentService c(options(clean.str(), 1));
+  ExperimentService c(test::fixture_options(clean.str(), 1));
   const int64_t cid = c.create(tiny());
   c.wait(cid);
   ASSERT_EQ(c.get(cid)->status, "done");

@@ -31,14 +31,6 @@ json tiny() {
   })");
 }
 
-ServiceOptions options(const test::TempDir& dir, int step_ms = 2) {
-  ServiceOptions o;
-  o.data_dir = dir.str();
-  o.concurrency = 2;
-  o.executors = test::fixture_executors(step_ms);
-  return o;
-}
-
 int total_runs(ExperimentService& s, int64_t id) {
   int n = 0;
   for (const auto& st : s.stages(id)) n += int(s.store().stage_runs(st.id).size());
@@ -55,7 +47,7 @@ std::map<std::string, int> runs_by_kind(ExperimentService& s, int64_t id) {
 
 TEST(Runner, RunsATinyExperimentToTheEnd) {
   test::TempDir dir("runner");
-  ExperimentService s(options(dir));
+  ExperimentService s(test::fixture_options(dir.str()));
   const int64_t id = s.create(tiny());
   s.wait(id);
   auto sum = s.summary(id);
@@ -92,7 +84,7 @@ TEST(Runner, RunsATinyExperimentToTheEnd) {
 
 TEST(Runner, ReusesCachedStagesAcrossExperiments) {
   test::TempDir dir("runner");
-  ExperimentService s(options(dir));
+  ExperimentService s(test::fixture_options(dir.str()));
   const int64_t a = s.create(tiny());
   s.wait(a);
   ASSERT_EQ(s.get(a)->status, "done");
@@ -132,12 +124,12 @@ TEST(Runner, CreateOrResumeFindsTheUnfinishedExperiment) {
   test::TempDir dir("runner");
   int64_t id;
   {
-    ExperimentService s(options(dir, 20));
+    ExperimentService s(test::fixture_options(dir.str(), 20));
     id = s.create(tiny());
     // Let some stages finish, then shut down mid-run (stages go back to pending).
     while (s.summary(id).done < 5) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  ExperimentService s(options(dir));
+  ExperimentService s(test::fixture_options(dir.str()));
   EXPECT_EQ(s.get(id)->status, "interrupted");
   bool resumed = false;
   EXPECT_EQ(s.create_or_resume(tiny(), &resumed), id);
@@ -156,7 +148,7 @@ TEST(Runner, CreateOrResumeFindsTheUnfinishedExperiment) {
 
 TEST(Runner, CancelStopsAndStartResumesFromCheckpoints) {
   test::TempDir dir("runner");
-  ExperimentService s(options(dir, 40));
+  ExperimentService s(test::fixture_options(dir.str(), 40));
   const int64_t id = s.create(tiny());
   // Cancel while a training stage is part-way.
   int64_t partial_stage = 0;
@@ -187,7 +179,7 @@ TEST(Runner, ResumeAdoptsAnOutputLeftInPlaceByADeadRun) {
   test::TempDir dir("runner");
   int64_t id, policy = 0;
   {
-    ExperimentService s(options(dir));
+    ExperimentService s(test::fixture_options(dir.str()));
     id = s.create(tiny());
     s.wait(id);
     ASSERT_EQ(s.get(id)->status, "done");
@@ -202,7 +194,7 @@ TEST(Runner, ResumeAdoptsAnOutputLeftInPlaceByADeadRun) {
     db.exec("DELETE FROM cache WHERE hash=(SELECT hash FROM stages WHERE id=" + sid + ")");
     db.exec("UPDATE experiments SET status='running' WHERE id=" + std::to_string(id));
   }
-  ExperimentService s(options(dir));
+  ExperimentService s(test::fixture_options(dir.str()));
   s.start(id);
   s.wait(id);
   ASSERT_EQ(s.get(id)->status, "done") << s.get(id)->error;
@@ -217,7 +209,7 @@ TEST(Runner, ResumeAdoptsAnOutputLeftInPlaceByADeadRun) {
 
 TEST(Runner, FailureBlocksDependentsAndKeepsOthersRunning) {
   test::TempDir dir("runner");
-  auto o = options(dir);
+  auto o = test::fixture_options(dir.str());
   o.executors->at("avae") = [](StageContext& ctx) {
     if (ctx.config.at("regime") == "low") throw std::runtime_error("diverged");
     test::stepping_executor(2, 1)(ctx);
@@ -239,7 +231,7 @@ TEST(Runner, FailureBlocksDependentsAndKeepsOthersRunning) {
 
 TEST(Runner, InvalidConfigIsRefusedBeforeAnythingIsStored) {
   test::TempDir dir("runner");
-  ExperimentService s(options(dir));
+  ExperimentService s(test::fixture_options(dir.str()));
   auto bad = tiny();
   bad["regimes"] = {"full", "mid"};
   try {
@@ -253,7 +245,7 @@ TEST(Runner, InvalidConfigIsRefusedBeforeAnythingIsStored) {
 
 TEST(Runner, RemoveRefusesARunningExperiment) {
   test::TempDir dir("runner");
-  ExperimentService s(options(dir, 20));
+  ExperimentService s(test::fixture_options(dir.str(), 20));
   const int64_t id = s.create(tiny());
   EXPECT_THROW(s.remove(id), std::runtime_error);
   s.cancel(id);

@@ -16,6 +16,7 @@
 #include "common/temp_dir.h"
 #include "experiment/executors.h"
 #include "experiment/results.h"
+#include "experiment/service.h"
 #include "experiment/stage_context.h"
 #include "store/sha256.h"
 
@@ -87,6 +88,15 @@ inline experiment::ExecutorMap fixture_executors(int step_ms = 2) {
     std::ofstream(fs::path(ctx.out_dir) / "output.txt") << read_file(fs::path(ctx.out_dir) / "random.json");
   };
   return m;
+}
+
+// A service on `data_dir` with the fixture executors, two stages at once.
+inline experiment::ServiceOptions fixture_options(const std::string& data_dir, int step_ms = 2) {
+  experiment::ServiceOptions o;
+  o.data_dir = data_dir;
+  o.concurrency = 2;
+  o.executors = fixture_executors(step_ms);
+  return o;
 }
 
 }  // namespace gwrl::test
