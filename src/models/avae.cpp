@@ -194,7 +194,8 @@ AvaeModel train_avae(const envs::Dataset& data, Regime regime, const AvaeConfig&
     save_training_checkpoint(path, "avae", cfg, m.module(), optimiser, next);
   };
   loop.load = [&](const std::string& path) {
-    return load_training_checkpoint(path, "avae", cfg, m.module(), optimiser);
+    return load_training_checkpoint(path, "avae", cfg, m.module(), optimiser,
+                                    /*steps_may_grow=*/true);
   };
   m.set_training(true);
   run_train_loop(loop, options);

@@ -193,7 +193,8 @@ GwModel train_gw(const nn::Tensor& v_latents, const envs::Dataset& data, const G
     save_training_checkpoint(path, "gw", cfg, gw.module(), optimiser, next);
   };
   loop.load = [&](const std::string& path) {
-    return load_training_checkpoint(path, "gw", cfg, gw.module(), optimiser);
+    return load_training_checkpoint(path, "gw", cfg, gw.module(), optimiser,
+                                    /*steps_may_grow=*/config.lr_schedule == "constant" && config.cycle_warmup == 0);
   };
   run_train_loop(loop, options);
   return gw;

@@ -51,18 +51,39 @@ void save_training_checkpoint(const std::string& path, const std::string& kind,
   nn::save_module(path, module, &optimiser, meta.dump());
 }
 
+namespace {
+
+// The config with its step budget removed, wherever the trainer keeps it.
+nlohmann::json without_steps(nlohmann::json c) {
+  if (c.is_object()) {
+    c.erase("steps");
+    if (c.contains("config") && c["config"].is_object()) c["config"].erase("steps");
+  }
+  return c;
+}
+
+}  // namespace
+
 int64_t load_training_checkpoint(const std::string& path, const std::string& kind,
                                  const nlohmann::json& config, nn::Module& module,
-                                 nn::Optimizer& optimiser) {
+                                 nn::Optimizer& optimiser, bool steps_may_grow) {
   const nn::Checkpoint ckpt = nn::load_checkpoint(path);
   const nlohmann::json meta = parse_metadata(path, ckpt.metadata, kind);
-  if (meta["config"] != config)
+  const bool only_steps_differ = without_steps(meta["config"]) == without_steps(config);
+  if (meta["config"] != config && !(steps_may_grow && only_steps_differ))
     throw std::runtime_error(path + " was written with another config; refusing to resume (" +
-                             meta["config"].dump() + " vs " + config.dump() + ")");
+                             meta["config"].dump() + " vs " + config.dump() + ")" +
+                             (only_steps_differ ? "; this run cannot be extended (its schedule depends on the step budget)"
+                                                : ""));
   if (!meta.contains("next_step") || !meta["next_step"].is_number_integer())
     throw std::runtime_error(path + " is a model file, not a training checkpoint");
+  const int64_t next = meta["next_step"].get<int64_t>();
+  const nlohmann::json& c = config.contains("config") ? config["config"] : config;
+  if (c.contains("steps") && c["steps"].is_number_integer() && c["steps"].get<int64_t>() < next)
+    throw std::runtime_error(path + " is already at step " + std::to_string(next) + ", past the " +
+                             c["steps"].dump() + " steps asked for");
   nn::restore_checkpoint(ckpt, path, module, &optimiser);
-  return meta["next_step"].get<int64_t>();
+  return next;
 }
 
 uint64_t module_fingerprint(nn::Module& module) {

@@ -252,7 +252,8 @@ VaeModel train_vae(const envs::Dataset& data, const VaeConfig& config,
     save_training_checkpoint(path, "vae", cfg, vae.module(), optimiser, next);
   };
   loop.load = [&](const std::string& path) {
-    return load_training_checkpoint(path, "vae", cfg, vae.module(), optimiser);
+    return load_training_checkpoint(path, "vae", cfg, vae.module(), optimiser,
+                                    /*steps_may_grow=*/true);
   };
   vae.set_training(true);
   run_train_loop(loop, options);

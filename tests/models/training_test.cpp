@@ -193,6 +193,61 @@ TEST(Training, ResumeRefusesAnotherConfig) {
                std::runtime_error);
 }
 
+// A finished run extended with a larger step budget ends as a straight run that long,
+// where nothing depends on the budget (constant rate); a cosine schedule refuses.
+TEST(Training, ResumeExtendsAConstantRateRun) {
+  const auto& data = testing::tiny_shapes_dataset();
+  {
+    const VaeModel straight = train_vae(data, tiny_vae(8), quiet_options(4));
+    gwrl::test::TempDir dir("models_extend_vae");
+    TrainOptions o = quiet_options(4);
+    o.checkpoint_dir = dir.str();
+    train_vae(data, tiny_vae(5), o);
+    o.resume = true;
+    LossLog log;
+    o.metrics = log.sink("vae/loss");
+    const VaeModel extended = train_vae(data, tiny_vae(8), o);
+    EXPECT_EQ(log.loss.size(), 3u);  // steps 5..7 only: it continued, not restarted
+    EXPECT_EQ(module_fingerprint(straight.module()), module_fingerprint(extended.module()));
+    o.metrics = nullptr;
+    try {
+      train_vae(data, tiny_vae(6), o);  // the checkpoint is at step 8 now
+      ADD_FAILURE() << "resuming past the budget did not throw";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("already at step 8"), std::string::npos) << e.what();
+    }
+  }
+  {
+    const GwModel straight = train_gw(tiny_latents(), data, tiny_gw(GwVariant::kGw, Regime::kFull, 12), quiet_options(5));
+    gwrl::test::TempDir dir("models_extend_gw");
+    TrainOptions o = quiet_options(5);
+    o.checkpoint_dir = dir.str();
+    train_gw(tiny_latents(), data, tiny_gw(GwVariant::kGw, Regime::kFull, 7), o);
+    o.resume = true;
+    LossLog log;
+    o.metrics = log.sink("gw/loss");
+    const GwModel extended = train_gw(tiny_latents(), data, tiny_gw(GwVariant::kGw, Regime::kFull, 12), o);
+    EXPECT_EQ(log.loss.size(), 5u);
+    EXPECT_EQ(module_fingerprint(straight.module()), module_fingerprint(extended.module()));
+    o.metrics = nullptr;
+    GwConfig cosine = tiny_gw(GwVariant::kGw, Regime::kFull, 12);
+    cosine.lr_schedule = "cosine";
+    gwrl::test::TempDir dir2("models_extend_gw_cos");
+    o.checkpoint_dir = dir2.str();
+    o.resume = false;
+    cosine.steps = 7;
+    train_gw(tiny_latents(), data, cosine, o);
+    o.resume = true;
+    cosine.steps = 12;
+    try {
+      train_gw(tiny_latents(), data, cosine, o);
+      ADD_FAILURE() << "extending a cosine-schedule run did not throw";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("cannot be extended"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(Training, NanLossStopsTheRun) {
   const auto& data = testing::tiny_shapes_dataset();
   Tensor bad = tiny_latents();
