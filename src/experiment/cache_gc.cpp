@@ -28,7 +28,9 @@ std::set<std::string> referenced_dirs(ExperimentService& service) {
       throw std::runtime_error("experiment " + std::to_string(e.id) +
                                " is running: collect garbage when no experiment runs");
     for (const auto& st : service.stages(e.id)) {
-      refs.insert(stage_dir(st.kind, st.hash));
+      const std::string dir = stage_dir(st.kind, st.hash);
+      refs.insert(dir);
+      refs.insert(dir + kPartialSuffix);
       if (!st.dir.empty()) refs.insert(st.dir);
     }
   }
@@ -43,15 +45,12 @@ GcReport collect_garbage(ExperimentService& service, const std::string& data_dir
   const fs::path cache = fs::path(data_dir) / "cache";
   if (fs::exists(cache))
     for (const auto& entry : fs::directory_iterator(cache)) {
-      std::string name = entry.path().filename().string();
-      const std::string suffix = ".partial";
-      const bool partial = name.size() > suffix.size() && name.ends_with(suffix);
-      const std::string rel = "cache/" + (partial ? name.substr(0, name.size() - suffix.size()) : name);
+      const std::string rel = "cache/" + entry.path().filename().string();
       if (refs.count(rel)) {
-        report.kept += !partial;
+        report.kept += !rel.ends_with(kPartialSuffix);
         continue;
       }
-      report.removed.push_back("cache/" + name);
+      report.removed.push_back(rel);
       report.bytes += entry.is_directory() ? tree_bytes(entry.path()) : int64_t(entry.file_size());
     }
   std::sort(report.removed.begin(), report.removed.end());

@@ -348,7 +348,7 @@ void Runner::execute(const Pick& p) {
 
   const std::string rel = stage_dir(s.kind, s.hash);
   const fs::path final_dir = fs::path(options_.data_dir) / rel;
-  const fs::path partial = final_dir.string() + ".partial";
+  const fs::path partial = final_dir.string() + kPartialSuffix;
   const int64_t run_id = store_.start_stage(s.id, getpid());
   c = {};
   try {

@@ -34,6 +34,8 @@ int stage_code_version(const std::string& kind);
 
 // Stage output directory name relative to the data dir: "cache/<kind>-<hash>".
 std::string stage_dir(const std::string& kind, const std::string& hash);
+// Appended to stage_dir while the stage runs (its checkpoints); renamed away when done.
+inline constexpr char kPartialSuffix[] = ".partial";
 
 // Ordering preference when several stages are ready: later pipeline stages first, so
 // results appear early and checkpoints do not pile up.
