@@ -1,9 +1,13 @@
-// Aligned allocation with a bounded recycling cache for large blocks.
+// Aligned allocation with a bounded recycling cache for large blocks. The cache evicts the
+// least recently parked block: a long-lived process (the experiment runner) would otherwise
+// keep the block sizes of finished stages and thrash the current stage's largest buffers.
 #include "nn/memory.h"
 
 #include <malloc.h>
 
+#include <atomic>
 #include <cstdlib>
+#include <list>
 #include <map>
 #include <mutex>
 
@@ -12,12 +16,35 @@ namespace {
 
 constexpr size_t kAlign = 64;
 constexpr size_t kMinCached = size_t{256} << 10;  // smaller blocks: plain malloc is fast
-constexpr size_t kMaxCache = size_t{1} << 30;     // at most 1 GiB parked
+
+struct Parked {
+  size_t size;
+  void* block;
+};
 
 struct Cache {
   std::mutex mutex;
-  std::multimap<size_t, void*> blocks;  // rounded size -> block
+  std::list<Parked> order;                                     // oldest parked first
+  std::multimap<size_t, std::list<Parked>::iterator> by_size;  // rounded size -> entry
   size_t bytes = 0;
+  size_t limit = size_t{1} << 30;  // at most 1 GiB parked by default
+  std::atomic<uint64_t> fresh{0};  // cacheable blocks that had to come from malloc
+
+  void erase(std::multimap<size_t, std::list<Parked>::iterator>::iterator it) {
+    bytes -= it->first;
+    order.erase(it->second);
+    by_size.erase(it);
+  }
+  void evict_oldest() {
+    const Parked oldest = order.front();
+    auto [lo, hi] = by_size.equal_range(oldest.size);
+    for (auto it = lo; it != hi; ++it)
+      if (it->second == order.begin()) {
+        erase(it);
+        break;
+      }
+    std::free(oldest.block);
+  }
 };
 
 Cache& cache() {
@@ -50,14 +77,14 @@ void* storage_allocate(size_t bytes) {
   Cache& c = cache();
   {
     std::lock_guard<std::mutex> lock(c.mutex);
-    auto it = c.blocks.find(size);
-    if (it != c.blocks.end()) {
-      void* p = it->second;
-      c.blocks.erase(it);
-      c.bytes -= size;
+    auto it = c.by_size.find(size);
+    if (it != c.by_size.end()) {
+      void* p = it->second->block;
+      c.erase(it);
       return p;
     }
   }
+  c.fresh.fetch_add(1, std::memory_order_relaxed);
   return raw_allocate(size);
 }
 
@@ -70,18 +97,13 @@ void storage_deallocate(void* p, size_t bytes) {
   const size_t size = rounded(bytes);
   Cache& c = cache();
   std::lock_guard<std::mutex> lock(c.mutex);
-  // Make room by dropping the largest parked blocks first.
-  while (c.bytes + size > kMaxCache && !c.blocks.empty()) {
-    auto last = std::prev(c.blocks.end());
-    std::free(last->second);
-    c.bytes -= last->first;
-    c.blocks.erase(last);
-  }
-  if (size > kMaxCache) {
+  if (size > c.limit) {
     std::free(p);
     return;
   }
-  c.blocks.emplace(size, p);
+  while (c.bytes + size > c.limit) c.evict_oldest();
+  c.order.push_back({size, p});
+  c.by_size.emplace(size, std::prev(c.order.end()));
   c.bytes += size;
 }
 
@@ -94,9 +116,25 @@ size_t storage_cached_bytes() {
 void storage_release_cache() {
   Cache& c = cache();
   std::lock_guard<std::mutex> lock(c.mutex);
-  for (auto& [size, p] : c.blocks) std::free(p);
-  c.blocks.clear();
+  for (const Parked& b : c.order) std::free(b.block);
+  c.order.clear();
+  c.by_size.clear();
   c.bytes = 0;
 }
+
+void set_storage_cache_limit(size_t bytes) {
+  Cache& c = cache();
+  std::lock_guard<std::mutex> lock(c.mutex);
+  c.limit = bytes;
+  while (c.bytes > c.limit) c.evict_oldest();
+}
+
+size_t storage_cache_limit() {
+  Cache& c = cache();
+  std::lock_guard<std::mutex> lock(c.mutex);
+  return c.limit;
+}
+
+uint64_t storage_fresh_allocations() { return cache().fresh.load(std::memory_order_relaxed); }
 
 }  // namespace gwrl::nn

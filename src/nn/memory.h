@@ -17,6 +17,11 @@ void storage_deallocate(void* p, size_t bytes);
 size_t storage_cached_bytes();
 // Frees every cached block.
 void storage_release_cache();
+// Most bytes the cache parks (default 1 GiB); lowering it evicts the oldest blocks.
+void set_storage_cache_limit(size_t bytes);
+size_t storage_cache_limit();
+// Blocks of a cacheable size (>= 256 KiB) that the cache could not serve, since start.
+uint64_t storage_fresh_allocations();
 
 // std::allocator-compatible: default construction leaves floats uninitialised, so
 // Storage(n) is cheap and Storage(n, v) fills.

@@ -1,0 +1,73 @@
+// The storage recycling cache (nn/memory.h): blocks are reused by size, the cache stays
+// under its limit, and it evicts the least recently parked block, so a stage's working set
+// survives beside stale blocks left by earlier stages of the same process.
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "nn/memory.h"
+
+namespace gwrl::nn {
+namespace {
+
+constexpr size_t kMiB = size_t{1} << 20;
+
+class StorageCache : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    saved_limit_ = storage_cache_limit();
+    storage_release_cache();
+  }
+  void TearDown() override {
+    storage_release_cache();
+    set_storage_cache_limit(saved_limit_);
+  }
+  size_t saved_limit_ = 0;
+};
+
+// Allocates and frees one block of each size, as a training step does with its buffers.
+void run_step(const std::vector<size_t>& sizes) {
+  std::vector<void*> blocks;
+  for (size_t s : sizes) blocks.push_back(storage_allocate(s));
+  for (size_t i = 0; i < sizes.size(); ++i) storage_deallocate(blocks[i], sizes[i]);
+}
+
+TEST_F(StorageCache, ReusesAFreedBlockOfTheSameSize) {
+  void* a = storage_allocate(2 * kMiB);
+  storage_deallocate(a, 2 * kMiB);
+  EXPECT_EQ(storage_cached_bytes(), 2 * kMiB);
+  const uint64_t fresh = storage_fresh_allocations();
+  void* b = storage_allocate(2 * kMiB);
+  EXPECT_EQ(b, a);
+  EXPECT_EQ(storage_fresh_allocations(), fresh);
+  EXPECT_EQ(storage_cached_bytes(), 0u);
+  storage_deallocate(b, 2 * kMiB);
+}
+
+TEST_F(StorageCache, StaysUnderItsLimit) {
+  set_storage_cache_limit(5 * kMiB);
+  run_step({kMiB, 2 * kMiB, 3 * kMiB, 4 * kMiB});
+  EXPECT_LE(storage_cached_bytes(), 5 * kMiB);
+  set_storage_cache_limit(2 * kMiB);
+  EXPECT_LE(storage_cached_bytes(), 2 * kMiB);
+  void* big = storage_allocate(3 * kMiB);  // larger than the whole cache: not parked
+  storage_deallocate(big, 3 * kMiB);
+  EXPECT_LE(storage_cached_bytes(), 2 * kMiB);
+}
+
+TEST_F(StorageCache, StaleBlocksGoBeforeTheWorkingSet) {
+  set_storage_cache_limit(8 * kMiB);
+  // An earlier stage leaves three 1 MiB blocks of sizes the current one never asks for.
+  run_step({kMiB, kMiB + 4096, kMiB + 8192});
+  ASSERT_EQ(storage_cached_bytes(), 3 * kMiB + 12288);
+  // The current stage's two 3 MiB buffers fit only once the stale blocks are gone; evicting
+  // the largest parked block first (the old policy) dropped one of them every step instead.
+  const std::vector<size_t> working_set = {3 * kMiB, 3 * kMiB + 4096};
+  run_step(working_set);
+  const uint64_t fresh = storage_fresh_allocations();
+  for (int step = 0; step < 10; ++step) run_step(working_set);
+  EXPECT_EQ(storage_fresh_allocations(), fresh);
+}
+
+}  // namespace
+}  // namespace gwrl::nn
