@@ -84,6 +84,11 @@ const std::string& StageContext::input(const std::string& role) const {
 
 bool process_alive(int64_t pid) { return pid > 0 && (::kill(pid_t(pid), 0) == 0 || errno == EPERM); }
 
+bool owned_by_another_live_process(const store::ExperimentRecord& e) {
+  return e.owner_pid != 0 && e.owner_pid != getpid() && process_alive(e.owner_pid) &&
+         store::now_seconds() - e.heartbeat_at < kStaleHeartbeat;
+}
+
 Runner::Runner(store::RunStore& store, RunnerOptions options) : store_(store), options_(std::move(options)) {
   if (options_.concurrency <= 0) options_.concurrency = hardware_cores();
   if (options_.cores <= 0) options_.cores = hardware_cores();
@@ -120,12 +125,10 @@ void Runner::start(int64_t id) {
   std::lock_guard lk(mu_);
   if (stopping_) throw std::runtime_error("the runner is shutting down");
   if (active_.count(id)) return;
-  const int64_t me = getpid();
-  if (rec->owner_pid != 0 && rec->owner_pid != me && process_alive(rec->owner_pid) &&
-      store::now_seconds() - rec->heartbeat_at < kStaleHeartbeat)
+  if (owned_by_another_live_process(*rec))
     throw std::runtime_error("experiment " + std::to_string(id) + " is being run by process " +
                              std::to_string(rec->owner_pid));
-  store_.set_experiment_owner(id, me);
+  store_.set_experiment_owner(id, getpid());
   store_.reset_unfinished_stages(id, /*include_failed=*/true);
   store_.set_experiment_status(id, "running");
   auto exp = std::make_shared<Active>();

@@ -92,5 +92,7 @@ class Runner {
 };
 
 bool process_alive(int64_t pid);
+// The experiment's owner is another process that is alive and whose heartbeat is fresh.
+bool owned_by_another_live_process(const store::ExperimentRecord& e);
 
 }  // namespace gwrl::experiment

@@ -87,8 +87,7 @@ void ExperimentService::wait(int64_t id) { runner_->wait(id); }
 bool ExperimentService::wait_for(int64_t id, int timeout_ms) { return runner_->wait_for(id, timeout_ms); }
 
 bool ExperimentService::is_running_anywhere(const store::ExperimentRecord& e) {
-  return runner_->is_active(e.id) || (e.owner_pid && e.owner_pid != getpid() && process_alive(e.owner_pid) &&
-                                      store::now_seconds() - e.heartbeat_at < 10);
+  return runner_->is_active(e.id) || owned_by_another_live_process(e);
 }
 
 void ExperimentService::remove(int64_t id) {
