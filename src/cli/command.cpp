@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <stdexcept>
 
 #include "util/args.h"
 
@@ -91,6 +93,12 @@ int run_cli(int argc, char** argv) {
     std::fprintf(stderr, "gwrl %s: error: %s\n", command->name.c_str(), e.what());
     return 1;
   }
+}
+
+std::string existing_run_store(const std::string& data_dir) {
+  const auto db = std::filesystem::path(data_dir) / "gwrl.db";
+  if (!std::filesystem::exists(db)) throw std::runtime_error("no run store at " + db.string());
+  return db.string();
 }
 
 }  // namespace gwrl::cli

@@ -26,4 +26,8 @@ struct CommandRegistrar {
 // Dispatches argv to a command; handles --help, --version and errors.
 int run_cli(int argc, char** argv);
 
+// <data_dir>/gwrl.db, for commands that read an existing data directory: throws
+// std::runtime_error if there is no run store there (rather than creating an empty one).
+std::string existing_run_store(const std::string& data_dir);
+
 }  // namespace gwrl::cli

@@ -1,7 +1,6 @@
 // `gwrl remove` deletes an experiment's rows from a data directory; `gwrl gc` then
 // deletes the stage outputs no remaining experiment refers to (experiment/cache_gc.h).
 #include <cstdio>
-#include <filesystem>
 
 #include "cli/command.h"
 #include "experiment/cache_gc.h"
@@ -12,8 +11,7 @@ namespace gwrl::cli {
 namespace {
 
 experiment::ServiceOptions existing_data_dir(const std::string& data) {
-  const auto db = std::filesystem::path(data) / "gwrl.db";
-  if (!std::filesystem::exists(db)) throw std::runtime_error("no run store at " + db.string());
+  existing_run_store(data);
   experiment::ServiceOptions o;
   o.data_dir = data;
   return o;

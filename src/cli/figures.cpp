@@ -1,6 +1,5 @@
 // `gwrl figures` writes an experiment's Figure 3 style SVG bar charts.
 #include <cstdio>
-#include <filesystem>
 
 #include "cli/command.h"
 #include "experiment/figures.h"
@@ -17,9 +16,7 @@ int figures(const std::vector<std::string>& argv) {
       .option("out", "", "output directory", true)
       .option("data", "gwrl-data", "data directory");
   if (!args.parse(argv)) return 0;
-  const auto db = std::filesystem::path(args.get("data")) / "gwrl.db";
-  if (!std::filesystem::exists(db)) throw std::runtime_error("no run store at " + db.string());
-  store::RunStore store(db.string());
+  store::RunStore store(existing_run_store(args.get("data")));
   const int64_t id = args.get_int("experiment");
   if (!store.experiment(id)) throw std::runtime_error("no experiment " + std::to_string(id));
   const auto rows = store.results(id);

@@ -1,7 +1,6 @@
 // `gwrl results` prints an experiment's result table (CSV, JSON or Markdown);
 // `gwrl experiments` lists the experiments of a data directory.
 #include <cstdio>
-#include <filesystem>
 
 #include "cli/command.h"
 #include "experiment/results.h"
@@ -12,9 +11,7 @@ namespace gwrl::cli {
 namespace {
 
 std::unique_ptr<store::RunStore> open_store(const std::string& data) {
-  const auto db = std::filesystem::path(data) / "gwrl.db";
-  if (!std::filesystem::exists(db)) throw std::runtime_error("no run store at " + db.string());
-  return std::make_unique<store::RunStore>(db.string());
+  return std::make_unique<store::RunStore>(existing_run_store(data));
 }
 
 int results(const std::vector<std::string>& argv) {
