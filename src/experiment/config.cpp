@@ -38,7 +38,11 @@ const std::map<std::string, std::vector<ParamSpec>>& param_specs() {
         {"batch_size", 256, 256, 1, 65536, true},
         {"lr", 3e-3, 3e-3, 1e-7, 1, false},
         {"cosine_lr", 1, 1, 0, 1, true},          // 1: lr annealed to 0 (models::GwConfig)
-        {"cycle_warmup", 0.5, 0.5, 0, 1, false}}},
+        {"cycle_warmup", 0.5, 0.5, 0, 1, false},
+        // gamma = theta of the full GW per regime: the paper's, but 5 instead of 10 in Simple
+        // Shapes' low regime (models::gw_preset says why; the `paper` preset sets 10).
+        {"cycles_full", 5, 1, 0, 1e6, false},
+        {"cycles_low", 5, 5, 0, 1e6, false}}},
       {"avae",
        {{"width", 64, 64, 4, 4096, true},
         {"latent", 12, 40, 1, 512, true},

@@ -16,7 +16,7 @@ json quick() {
     "environments": {
       "simple-shapes": {
         "algorithms": ["ppo"],
-        "dataset": {"size": 50000, "held_out": 1000},
+        "dataset": {"size": 500000, "held_out": 1000},
         "vae": {"width": 64, "steps": 6000, "batch_size": 64},
         "gw": {"hidden": 128, "layers": 3, "steps": 20000, "batch_size": 256},
         "avae": {"width": 64, "hidden": 128, "steps": 4000, "batch_size": 64},
@@ -38,7 +38,7 @@ json standard() {
     "environments": {
       "simple-shapes": {
         "algorithms": ["ppo", "a2c"],
-        "dataset": {"size": 50000, "held_out": 2000},
+        "dataset": {"size": 500000, "held_out": 2000},
         "vae": {"width": 64, "steps": 8000, "batch_size": 64},
         "gw": {"hidden": 128, "layers": 3, "steps": 20000, "batch_size": 256},
         "avae": {"width": 64, "hidden": 128, "steps": 8000, "batch_size": 64},
@@ -71,7 +71,7 @@ json paper() {
         "algorithms": ["ppo", "a2c"],
         "dataset": {"size": 500000, "held_out": 10000},
         "vae": {"width": 1024, "latent": 12, "steps": 100000, "batch_size": 64},
-        "gw": {"hidden": 128, "layers": 3, "steps": 100000, "batch_size": 2056, "lr": 1e-3, "cosine_lr": 0, "cycle_warmup": 0},
+        "gw": {"hidden": 128, "layers": 3, "steps": 100000, "batch_size": 2056, "lr": 1e-3, "cosine_lr": 0, "cycle_warmup": 0, "cycles_low": 10},
         "avae": {"width": 1024, "latent": 12, "hidden": 128, "steps": 100000, "batch_size": 64},
         "ppo": {"timesteps": 2500000, "n_steps": 4096, "batch_size": 128, "gamma": 0.9},
         "a2c": {"timesteps": 2500000}

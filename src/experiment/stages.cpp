@@ -11,12 +11,13 @@ namespace {
 
 using nlohmann::json;
 
-// GW loss coefficients (alpha tr, beta cont, gamma dcy, theta cy), DESIGN.md section 5.
-json gw_coefficients(const std::string& env, const std::string& variant, const std::string& regime) {
+// GW loss coefficients (alpha tr, beta cont, gamma dcy, theta cy), DESIGN.md section 5; the
+// full GW's cycle weights are the env's gw settings cycles_full / cycles_low.
+json gw_coefficients(const Params& gw, const std::string& variant, const std::string& regime) {
   if (variant == "gw_nocycle") return {1.0, 0.1, 0.0, 0.0};
   if (variant == "clip") return {0.0, 1.0, 0.0, 0.0};
-  if (env == "factory") return regime == "full" ? json{1.0, 0.1, 1.0, 1.0} : json{1.0, 0.1, 5.0, 5.0};
-  return regime == "full" ? json{1.0, 0.1, 5.0, 5.0} : json{1.0, 0.1, 10.0, 10.0};
+  const double cycles = gw.at(regime == "full" ? "cycles_full" : "cycles_low");
+  return {1.0, 0.1, cycles, cycles};
 }
 
 json params_json(const Params& p) {
@@ -115,7 +116,10 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
           b.add("avae/" + e + "/" + regime, "avae", mc, {{"dataset", dataset}});
         } else {
           mc["variant"] = m;
-          mc["coefficients"] = gw_coefficients(e, m, regime);
+          mc["coefficients"] = gw_coefficients(env.gw, m, regime);
+          // Carried by the coefficients; kept out so that they do not change other stages' hashes.
+          mc.erase("cycles_full");
+          mc.erase("cycles_low");
           b.add("gw/" + e + "/" + m + "/" + regime, "gw", mc, {{"dataset", dataset}, {"vae", vae}});
         }
       }

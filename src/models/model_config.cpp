@@ -135,6 +135,12 @@ GwConfig gw_preset(const std::string& env, const std::string& preset, GwVariant 
     c.lr = 3e-3f;
     c.lr_schedule = "cosine";
     c.cycle_warmup = 0.5f;
+    // Simple Shapes' low regime: with this schedule the paper's weight 10 on both cycle terms
+    // lets the cycles settle on a code of their own, and the image side never reads the
+    // rotation (5 000 pairs: 70.9 deg, GW w/o cycles 31.0); the full regime's 5 reads it at
+    // 13-15 deg over two seeds (docs/results.md, "The low regime").
+    if (kind == EnvKind::kSimpleShapes && variant == GwVariant::kGw && r == Regime::kLow)
+      c.coefficients.demi_cycle = c.coefficients.cycle = 5.0f;
     return c;
   }
   c.lr = 1e-3f;

@@ -125,4 +125,11 @@ TEST(Config, EveryPresetIsValid) {
   auto p = parse_config(preset_config("paper"));
   EXPECT_DOUBLE_EQ(p.env("simple-shapes").dataset.at("size"), 500000);
   EXPECT_DOUBLE_EQ(p.env("factory").vae.at("width"), 1024);
+  // The paper's pair count in the low regime (5 000 = 1%) in quick and standard too; the
+  // paper preset keeps the paper's cycle weights, the others Simple Shapes' full-regime 5.
+  EXPECT_DOUBLE_EQ(q.env("simple-shapes").dataset.at("size"), 500000);
+  EXPECT_DOUBLE_EQ(s.env("simple-shapes").dataset.at("size"), 500000);
+  EXPECT_DOUBLE_EQ(p.env("simple-shapes").gw.at("cycles_low"), 10);
+  EXPECT_DOUBLE_EQ(p.env("factory").gw.at("cycles_low"), 5);
+  EXPECT_DOUBLE_EQ(q.env("simple-shapes").gw.at("cycles_low"), 5);
 }

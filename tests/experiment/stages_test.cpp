@@ -52,7 +52,8 @@ TEST(Stages, ExpandsTheExpectedDag) {
   EXPECT_EQ(p.deps.at("vae"), "vae/simple-shapes");
   EXPECT_EQ(m.at("gw/simple-shapes/gw/low").deps.at("dataset"), "dataset/simple-shapes");
   EXPECT_EQ(m.at("vae/simple-shapes").deps.at("dataset"), "dataset/simple-shapes");
-  EXPECT_EQ(m.at("gw/simple-shapes/gw/low").config.at("coefficients"), json({1.0, 0.1, 10.0, 10.0}));
+  EXPECT_EQ(m.at("gw/simple-shapes/gw/full").config.at("coefficients"), json({1.0, 0.1, 5.0, 5.0}));
+  EXPECT_EQ(m.at("gw/simple-shapes/gw/low").config.at("coefficients"), json({1.0, 0.1, 5.0, 5.0}));
   EXPECT_DOUBLE_EQ(m.at("gw/simple-shapes/gw/low").config.at("paired_fraction").get<double>(), 0.01);
   const auto& e = m.at("eval/simple-shapes/avae/full/attr/ppo/s0");
   EXPECT_EQ(e.config.at("test_modalities"), json({"attr", "v"}));
@@ -94,6 +95,28 @@ TEST(Stages, HashesAreStableAndPropagate) {
   renamed["name"] = "other";
   const auto r = by_key(expand_stages(parse_config(renamed)));
   for (const auto& [k, s] : a) EXPECT_EQ(s.hash, r.at(k).hash) << k;
+}
+
+TEST(Stages, CycleWeightsReachOnlyTheFullGwOfTheirRegime) {
+  auto base = small();
+  base["representations"] = {"attr", "v", "gw", "gw_nocycle", "clip", "avae"};
+  auto changed = base;
+  changed["environments"]["simple-shapes"]["gw"] = {{"cycles_low", 10}};
+  const auto a = by_key(expand_stages(parse_config(base)));
+  const auto c = by_key(expand_stages(parse_config(changed)));
+  EXPECT_EQ(c.at("gw/simple-shapes/gw/low").config.at("coefficients"), json({1.0, 0.1, 10.0, 10.0}));
+  EXPECT_EQ(c.at("gw/simple-shapes/gw/low").config.count("cycles_low"), 0u);
+  EXPECT_NE(a.at("gw/simple-shapes/gw/low").hash, c.at("gw/simple-shapes/gw/low").hash);
+  for (const char* key : {"gw/simple-shapes/gw/full", "gw/simple-shapes/gw_nocycle/low",
+                          "gw/simple-shapes/clip/low", "avae/simple-shapes/low"})
+    EXPECT_EQ(a.at(key).hash, c.at(key).hash) << key;
+  EXPECT_EQ(c.at("gw/simple-shapes/gw_nocycle/low").config.at("coefficients"), json({1.0, 0.1, 0.0, 0.0}));
+
+  auto factory = base;
+  factory["environments"] = {{"factory", json::object()}};
+  const auto f = by_key(expand_stages(parse_config(factory)));
+  EXPECT_EQ(f.at("gw/factory/gw/full").config.at("coefficients"), json({1.0, 0.1, 1.0, 1.0}));
+  EXPECT_EQ(f.at("gw/factory/gw/low").config.at("coefficients"), json({1.0, 0.1, 5.0, 5.0}));
 }
 
 TEST(Stages, AttrOnlyNeedsNoVae) {

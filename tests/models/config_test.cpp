@@ -35,7 +35,10 @@ TEST(ModelConfig, PaperCoefficientTable) {
 TEST(ModelConfig, PresetsApplyTheTable) {
   for (const std::string preset : {"cpu", "paper"}) {
     const GwConfig c = gw_preset("simple-shapes", preset, GwVariant::kGw, Regime::kLow);
-    expect_coefficients(c.coefficients, 1, 0.1f, 10, 10);
+    // The cpu preset's one departure from the table: 5 on the cycles in Simple Shapes' low regime.
+    const float cycles = preset == "cpu" ? 5 : 10;
+    expect_coefficients(c.coefficients, 1, 0.1f, cycles, cycles);
+    expect_coefficients(gw_preset("factory", preset, GwVariant::kGw, Regime::kLow).coefficients, 1, 0.1f, 5, 5);
     EXPECT_EQ(c.gw_dim, 12);
     const GwConfig clip = gw_preset("factory", preset, GwVariant::kClip, Regime::kFull);
     expect_coefficients(clip.coefficients, 0, 1, 0, 0);
