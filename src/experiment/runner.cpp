@@ -202,7 +202,12 @@ bool Runner::update_blocked(Active& exp) {
         store::RunStore::Completion c;
         c.status = "blocked";
         c.error = s.error;
-        store_.finish_stage(s.id, 0, c);
+        try {
+          store_.finish_stage(s.id, 0, c);
+        } catch (const std::exception&) {
+          // The database keeps it pending; the next start blocks it again. An exception here
+          // would end the worker thread, and the process with it.
+        }
         changed = true;
         break;
       }
@@ -255,8 +260,12 @@ void Runner::maybe_finish(const std::shared_ptr<Active>& exp) {
         error = s.key + ": " + s.error;
         break;
       }
-  store_.set_experiment_status(exp->id, status, error);
-  store_.set_experiment_owner(exp->id, 0);
+  try {
+    store_.set_experiment_status(exp->id, status, error);
+    store_.set_experiment_owner(exp->id, 0);
+  } catch (const std::exception&) {
+    // Left "running" with a heartbeat that goes stale, so the next start resumes it.
+  }
   active_.erase(exp->id);
   cv_.notify_all();
 }

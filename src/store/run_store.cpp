@@ -2,6 +2,7 @@
 #include "store/run_store.h"
 
 #include <chrono>
+#include <cmath>
 
 #include "store/migrations.h"
 
@@ -402,6 +403,8 @@ std::vector<CacheEntry> RunStore::cache_entries() {
 // ---------------------------------------------------------------- metrics
 
 void RunStore::record_metric(int64_t stage_id, int64_t step, std::string_view name, double value) {
+  // SQLite would store NaN as NULL, which metrics.value refuses, failing the whole batch.
+  if (!std::isfinite(value)) return;
   std::lock_guard lk(mu_);
   pending_metrics_.push_back({0, stage_id, step, std::string(name), value, now_seconds()});
   if (pending_metrics_.size() >= 20000) flush_locked();

@@ -76,7 +76,8 @@ class RunStore {
   void cache_remove(const std::string& hash);
   std::vector<CacheEntry> cache_entries();
 
-  // --- metrics
+  // --- metrics (non-finite values are not stored: a gap in the curve, as in TensorBoard's
+  // plots; SB3's explained_variance is NaN whenever a rollout's returns are all equal)
   void record_metric(int64_t stage_id, int64_t step, std::string_view name, double value);
   MetricsSink metrics_sink(int64_t stage_id);
   void flush_metrics();

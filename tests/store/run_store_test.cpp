@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <thread>
 
 #include "common/temp_dir.h"
@@ -202,6 +203,26 @@ TEST(RunStore, MetricsAreBufferedThenReadable) {
   auto newer = store.metrics(sid, all[4990].id);
   EXPECT_EQ(newer.size(), 9u);
   EXPECT_EQ(store.metric_names(sid), (std::vector<std::string>{"loss", "return"}));
+}
+
+// SQLite stores NaN as NULL, which the schema refuses; one such point used to fail every
+// later flush of the whole buffer (a standard run died of an A2C explained_variance NaN).
+TEST(RunStore, NonFiniteMetricsAreDroppedAndPoisonNothing) {
+  StoreDir t;
+  RunStore store(t.db());
+  const int64_t id = make_experiment(store);
+  const int64_t sid = store.stages(id)[0].id;
+  auto sink = store.metrics_sink(sid);
+  sink(1, "train/explained_variance", std::numeric_limits<double>::quiet_NaN());
+  sink(1, "loss", 0.5);
+  sink(2, "loss", std::numeric_limits<double>::infinity());
+  sink(3, "loss", 0.25);
+  EXPECT_NO_THROW(store.flush_metrics());
+  const auto all = store.metrics(sid);
+  ASSERT_EQ(all.size(), 2u);
+  EXPECT_EQ(all[0].step, 1);
+  EXPECT_EQ(all[1].value, 0.25);
+  EXPECT_NO_THROW(store.set_experiment_status(id, "done"));
 }
 
 TEST(RunStore, MetricsFlushOnTheirOwnWithinSeconds) {
