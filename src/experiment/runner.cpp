@@ -282,7 +282,18 @@ void Runner::worker_loop() {
     running_total_++;
     running_hashes_.insert(s.hash);
     lk.unlock();
-    execute(p);
+    try {
+      execute(p);
+    } catch (const std::exception& e) {
+      // A store error outside the stage's own handling (recording the start of its run):
+      // the database keeps the stage pending for the next start; this process marks it
+      // failed and goes on, rather than ending the worker thread and the process with it.
+      lk.lock();
+      auto& live = p.exp->stages[p.stage];
+      live.status = "failed";
+      live.error = std::string("recording the stage failed: ") + e.what();
+      lk.unlock();
+    }
     lk.lock();
     p.exp->running--;
     running_total_--;
