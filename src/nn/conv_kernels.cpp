@@ -1,5 +1,6 @@
-// im2col/col2im convolution kernels (the Caffe/PyTorch CPU approach) and direct-loop
-// references. Layouts: cols is [C*kh*kw, nb*Ho*Wo] row-major, columns ordered (n, oh, ow).
+// Patch-matrix (im2row / im2col, col2im) + GEMM convolution kernels (the Caffe/PyTorch CPU
+// approach) and direct-loop references. Layouts: cols is [C*kh*kw, nb*Ho*Wo] row-major,
+// columns ordered (n, oh, ow); rows is its transpose, [nb*Ho*Wo, C*kh*kw] row-major.
 // GCC 12 reports false -Wmaybe-uninitialized inside Eigen's AVX-512 GEMM kernels.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
@@ -32,9 +33,18 @@ struct Geom {
 // bounded memory.
 std::atomic<int64_t> g_max_col_floats{int64_t{16} << 20};
 
-int64_t chunk_size(const Geom& g, int64_t n) {
+int64_t chunk_size(const Geom& g, int64_t n, int64_t max_floats) {
   const int64_t per = std::max<int64_t>(1, g.ck() * g.grid());
-  return std::clamp<int64_t>(g_max_col_floats.load() / per, 1, std::max<int64_t>(1, n));
+  return std::clamp<int64_t>(max_floats / per, 1, std::max<int64_t>(1, n));
+}
+
+int64_t chunk_size(const Geom& g, int64_t n) { return chunk_size(g, n, g_max_col_floats.load()); }
+
+// The forward pass writes its patch rows and reads them straight back in the GEMM, so it
+// keeps them in cache (1 MiB): Factory's 128x128 first convs at batch 256 ran at 60% of
+// their batch-1 speed with the 64 MiB workspace-sized chunk.
+int64_t forward_chunk_size(const Geom& g, int64_t n) {
+  return chunk_size(g, n, std::min<int64_t>(g_max_col_floats.load(), int64_t{1} << 18));
 }
 
 // Valid grid columns [lo, hi) for kernel column kj: 0 <= ow*s - p + kj < w.
@@ -72,6 +82,59 @@ void im2col(const float* x, const Geom& g, int64_t nb, float* cols) {
       }
     }
   });
+}
+
+// The patch matrix of a convolution: rows [nb*P, C*kh*kw] row-major, one row per grid
+// pixel ordered (n, oh, ow), columns ordered (c, ki, kj) like the weight's. Each (c, ki)
+// piece of a row is kw adjacent taps of the zero-padded input, a plain copy, where im2col's
+// rows are stride-s gathers of wo taps that cost far more than the GEMM on small grids
+// (the encoder's stride-2 convs at policy batch sizes; measured 2x the GEMM's time).
+// `padded` is [nb, C, h+2p, w+2p] scratch, unused when p == 0.
+template <int64_t K>
+void copy_taps(const float* src, float* dst, int64_t k) {
+  if constexpr (K > 0) {
+    for (int64_t j = 0; j < K; ++j) dst[j] = src[j];
+  } else {
+    for (int64_t j = 0; j < k; ++j) dst[j] = src[j];
+  }
+}
+
+template <int64_t K>
+void im2row_rows(const float* xp, const Geom& g, int64_t hp, int64_t wp, int64_t rb, int64_t re, float* rows) {
+  const int64_t P = g.grid(), ck = g.ck();
+  for (int64_t r = rb; r < re; ++r) {
+    const int64_t n = r / P, oh = (r % P) / g.wo, ow = r % g.wo;
+    const float* origin = xp + n * g.c * hp * wp + oh * g.s * wp + ow * g.s;
+    float* dst = rows + r * ck;
+    for (int64_t c = 0; c < g.c; ++c)
+      for (int64_t ki = 0; ki < g.kh; ++ki, dst += g.kw)
+        copy_taps<K>(origin + (c * hp + ki) * wp, dst, g.kw);
+  }
+}
+
+void im2row(const float* x, const Geom& g, int64_t nb, float* padded, float* rows) {
+  const int64_t hp = g.h + 2 * g.p, wp = g.w + 2 * g.p;
+  const float* xp = x;
+  if (g.p > 0) {
+    parallel_chunks(nb * g.c, std::max<int64_t>(1, 16384 / (hp * wp)), [&](int64_t qb, int64_t qe) {
+      for (int64_t q = qb; q < qe; ++q) {
+        float* plane = padded + q * hp * wp;
+        std::fill(plane, plane + hp * wp, 0.0f);
+        for (int64_t ih = 0; ih < g.h; ++ih)
+          std::memcpy(plane + (ih + g.p) * wp + g.p, x + (q * g.h + ih) * g.w, g.w * sizeof(float));
+      }
+    });
+    xp = padded;
+  }
+  parallel_chunks(nb * g.grid(), std::max<int64_t>(1, 16384 / g.ck()), [&](int64_t rb, int64_t re) {
+    if (g.kw == 4) im2row_rows<4>(xp, g, hp, wp, rb, re, rows);
+    else if (g.kw == 3) im2row_rows<3>(xp, g, hp, wp, rb, re, rows);
+    else im2row_rows<0>(xp, g, hp, wp, rb, re, rows);
+  });
+}
+
+int64_t padded_floats(const Geom& g, int64_t nb) {
+  return g.p > 0 ? nb * g.c * (g.h + 2 * g.p) * (g.w + 2 * g.p) : 0;
 }
 
 // x += col2im(cols); parallel over (n, c) planes, which never share output.
@@ -189,6 +252,8 @@ Geom conv_transpose_geom(const Tensor& x, const Tensor& w, int stride, int paddi
 // conv): there im2col's column matrix is ~C*k*k times the output while the GEMM is a
 // skinny, memory-bound product, so plain loops over image rows are much faster (measured
 // 0.87 s -> 0.07 s for the forward of [128, 64, 33, 33] -> [128, 3, 32, 32] on one core).
+// Only at stride 1: at stride 2 (the encoders) the strided loads made the direct forward
+// half of the Simple Shapes encoder's time, and the patch rows + GEMM are faster there.
 
 std::atomic<int64_t> g_direct_max_out{8};
 
@@ -274,6 +339,9 @@ void set_conv_workspace_limit(int64_t floats) { g_max_col_floats = std::max<int6
 int64_t conv_workspace_limit() { return g_max_col_floats.load(); }
 
 int64_t conv_output_size(int64_t in, int64_t k, int stride, int padding) {
+  // A kernel wider than the padded input has no valid position (PyTorch refuses it too);
+  // C++ division would round -1/3 up to 0 and report one output.
+  if (in + 2 * padding < k) return 0;
   return (in + 2 * padding - k) / stride + 1;
 }
 
@@ -284,19 +352,25 @@ int64_t conv_transpose_output_size(int64_t in, int64_t k, int stride, int paddin
 Tensor conv2d_forward(const Tensor& x, const Tensor& w, const Tensor* b, int stride, int padding) {
   const Geom g = conv_geom(x, w, stride, padding);
   check_conv_args("conv2d", x, w, b, w.dim(0), stride, padding);
-  const int64_t N = x.dim(0), O = w.dim(0), P = g.grid(), nb = chunk_size(g, N);
+  const int64_t N = x.dim(0), O = w.dim(0), P = g.grid(), nb = forward_chunk_size(g, N);
   Tensor y = Tensor::uninitialized(Shape{N, O, g.ho, g.wo});
-  if (use_direct(O)) {
+  if (use_direct(O) && g.s == 1) {
     direct_forward(x, w, g, y.data());
     if (b) add_channel_bias(y, *b);
     return y;
   }
-  Storage cols(static_cast<size_t>(g.ck() * nb * P)), out(static_cast<size_t>(O * nb * P));
+  Storage rows(static_cast<size_t>(g.ck() * nb * P)), padded(static_cast<size_t>(padded_floats(g, nb)));
+  Storage out(static_cast<size_t>(nb > 1 ? O * nb * P : 0));
   const ConstMap wm(w.data(), O, g.ck());
   for (int64_t n0 = 0; n0 < N; n0 += nb) {
     const int64_t cur = std::min(nb, N - n0);
-    im2col(x.data() + n0 * g.image(), g, cur, cols.data());
-    Map(out.data(), O, cur * P).noalias() = wm * ConstMap(cols.data(), g.ck(), cur * P);
+    im2row(x.data() + n0 * g.image(), g, cur, padded.data(), rows.data());
+    const auto patches = ConstMap(rows.data(), cur * P, g.ck()).transpose();
+    if (cur == 1) {  // [O, P] is already this image's NCHW block
+      Map(y.data() + n0 * O * P, O, P).noalias() = wm * patches;
+      continue;
+    }
+    Map(out.data(), O, cur * P).noalias() = wm * patches;
     from_channel_major_add(out.data(), cur, O, P, y.data() + n0 * O * P, false);
   }
   if (b) add_channel_bias(y, *b);
@@ -317,14 +391,15 @@ void conv2d_backward(const Tensor& x, const Tensor& w, const Tensor& gy, int str
     if (!grads.w) return;
   }
   Storage cols(static_cast<size_t>(g.ck() * nb * P)), gym(static_cast<size_t>(O * nb * P));
+  Storage padded(static_cast<size_t>(grads.w ? padded_floats(g, nb) : 0));
   const ConstMap wm(w.data(), O, g.ck());
   for (int64_t n0 = 0; n0 < N; n0 += nb) {
     const int64_t cur = std::min(nb, N - n0);
     to_channel_major(gy.data() + n0 * O * P, cur, O, P, gym.data());
     const ConstMap gm(gym.data(), O, cur * P);
-    if (grads.w) {
-      im2col(x.data() + n0 * g.image(), g, cur, cols.data());
-      Map(grads.w->data(), O, g.ck()).noalias() += gm * ConstMap(cols.data(), g.ck(), cur * P).transpose();
+    if (grads.w) {  // the patch rows, in the column buffer before the input gradient's use
+      im2row(x.data() + n0 * g.image(), g, cur, padded.data(), cols.data());
+      Map(grads.w->data(), O, g.ck()).noalias() += gm * ConstMap(cols.data(), cur * P, g.ck());
     }
     if (grads.x) {
       Map(cols.data(), g.ck(), cur * P).noalias() = wm.transpose() * gm;

@@ -1,5 +1,6 @@
-// Convolution kernels on plain Tensors: the fast path is im2col / col2im plus one large
-// Eigen GEMM per batch chunk (batch folded into the GEMM's N dimension); the transposed
+// Convolution kernels on plain Tensors: the fast path is a patch matrix (im2row for the
+// forward and the weight gradient, im2col / col2im elsewhere) plus one large Eigen GEMM per
+// batch chunk (batch folded into the GEMM's N dimension); the transposed
 // convolution is the adjoint of the convolution (its forward is conv2d's input gradient).
 // Each fast kernel has a direct-loop reference next to it for tests.
 #pragma once
@@ -40,8 +41,9 @@ void conv_transpose2d_backward_reference(const Tensor& x, const Tensor& w, const
 void set_conv_workspace_limit(int64_t floats);
 int64_t conv_workspace_limit();
 
-// conv2d with at most this many output channels uses direct loops instead of im2col + GEMM
-// (default 8; 0 forces GEMM everywhere). Tests cover both paths.
+// conv2d with at most this many output channels uses direct loops instead of a patch
+// matrix + GEMM (default 8; 0 forces GEMM everywhere; the forward only at stride 1).
+// Tests cover both paths.
 void set_conv_direct_threshold(int64_t max_out_channels);
 int64_t conv_direct_threshold();
 

@@ -63,12 +63,12 @@ std::string describe(const ConvShape& s) {
 }
 
 // Runs body under every kernel configuration: GEMM everywhere / direct loops everywhere
-// (conv2d), and whole-batch / one-sample column chunks.
+// (conv2d), and whole-batch / few-sample / one-sample column chunks.
 template <class F>
 void for_each_kernel_config(F body) {
   const int64_t direct = conv_direct_threshold(), limit = conv_workspace_limit();
   for (int64_t d : {int64_t{0}, int64_t{1000}})
-    for (int64_t l : {limit, int64_t{1}}) {
+    for (int64_t l : {limit, int64_t{200}, int64_t{1}}) {
       set_conv_direct_threshold(d);
       set_conv_workspace_limit(l);
       SCOPED_TRACE("direct<=" + std::to_string(d) + " workspace " + std::to_string(l));
@@ -146,6 +146,14 @@ TEST(Conv, ShapeErrorsNameTheOp) {
     EXPECT_NE(std::string(e.what()).find("[1, 3, 8, 8]"), std::string::npos) << e.what();
   }
   EXPECT_THROW(conv_transpose2d(Var(Tensor({1, 3, 4, 4})), Var(Tensor({3, 2, 3, 3})), Var(), 2, 0, 2), std::invalid_argument);
+}
+
+// A kernel wider than the padded input has no position; with stride > 1 integer division
+// once reported one output and the kernel read past the input.
+TEST(Conv, KernelWiderThanPaddedInputIsRefused) {
+  EXPECT_EQ(conv_output_size(2, 5, 3, 1), 0);
+  EXPECT_EQ(conv_output_size(3, 5, 2, 1), 1);
+  EXPECT_THROW(conv2d(Var(Tensor({1, 1, 2, 2})), Var(Tensor({1, 1, 5, 5})), Var(), 3, 1), std::invalid_argument);
 }
 
 }  // namespace

@@ -1,0 +1,64 @@
+// `gwrl bench nn` cases for image-encoder inference (VaeModel::encode_mean, running batch-norm
+// statistics, no graph) at the batch sizes that matter: 1 and 8 images per call are what a
+// policy's rollout encodes per step (one or eight environment copies), 256 is the chunk of
+// dataset encoding. The policy's image path is bound by these small batches.
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "cli/bench_nn.h"
+#include "models/vae.h"
+#include "util/rng.h"
+
+namespace gwrl::cli {
+namespace {
+
+// Multiply-adds per image of the encoder's four k4 s2 convs and its two linear heads
+// (DESIGN.md 4): channels w/8, w/4, w/2, w on a side halving from `side`.
+double encoder_macs(int width, int side, int latent) {
+  double macs = 0.0, in = 3.0;
+  for (int i = 0; i < 4; ++i) {
+    side /= 2;
+    const double out = double(width / 8 << i);
+    macs += double(side) * side * out * in * 16.0;
+    in = out;
+  }
+  return macs + 2.0 * in * side * side * latent;
+}
+
+void bench_encode(const char* env, const char* tag, int width, const BenchSettings& settings,
+                  nlohmann::json& out) {
+  models::VaeConfig config;
+  config.env = env;
+  config.width = width;
+  const models::VaeModel vae(config, 3);
+  const int side = vae.image_size();
+  Rng rng(5);
+  for (const int64_t batch : {int64_t{1}, int64_t{8}, int64_t{256}}) {
+    // About the same number of images per timed repetition at every batch size.
+    const int64_t calls = std::max<int64_t>(1, 512 / batch / (side / 32));
+    const nn::Tensor images = nn::Tensor::uniform({batch, 3, side, side}, 0.0f, 1.0f, rng);
+    float sink = 0.0f;
+    BenchSettings s = settings;
+    s.min_seconds = std::min(settings.min_seconds, 2.0);
+    s.min_steps = 3;
+    const Timing t = time_repeated(s, [&] {
+      for (int64_t c = 0; c < calls; ++c) sink += vae.encode_mean(images)[0];
+    });
+    if (!std::isfinite(sink)) throw std::runtime_error("bench encode: non-finite latent");
+    const double images_per_s = double(calls * batch) / t.best_s;
+    const std::string key = std::string("vae_encode_") + tag + "_b" + std::to_string(batch) + "_";
+    out[key + "images_per_s"] = images_per_s;
+    out[key + "gflops"] = 2.0 * encoder_macs(width, side, vae.latent_dim()) * images_per_s / 1e9;
+  }
+}
+
+const BenchCaseRegistrar encode_ss_case(
+    {"vae_encode_ss", "Simple Shapes VAE encoder (width 64) inference at batch 1, 8, 256", 13,
+     [](const BenchSettings& s, nlohmann::json& o) { bench_encode("simple-shapes", "ss_w64", 64, s, o); }});
+const BenchCaseRegistrar encode_factory_case(
+    {"vae_encode_factory", "Factory VAE encoder (width 16, 128x128) inference at batch 1, 8, 256", 14,
+     [](const BenchSettings& s, nlohmann::json& o) { bench_encode("factory", "factory_w16", 16, s, o); }});
+
+}  // namespace
+}  // namespace gwrl::cli
