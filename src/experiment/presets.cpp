@@ -42,8 +42,8 @@ json standard() {
         "vae": {"width": 64, "steps": 8000, "batch_size": 64},
         "gw": {"hidden": 128, "layers": 3, "steps": 20000, "batch_size": 256},
         "avae": {"width": 64, "hidden": 128, "steps": 8000, "batch_size": 64},
-        "ppo": {"timesteps": 200000, "n_steps": 4096, "batch_size": 128, "epochs": 10, "gamma": 0.9},
-        "a2c": {"timesteps": 200000}
+        "ppo": {"timesteps": 500000, "n_steps": 4096, "batch_size": 128, "epochs": 10, "gamma": 0.9},
+        "a2c": {"timesteps": 500000}
       },
       "factory": {
         "algorithms": ["ppo"],
