@@ -20,7 +20,7 @@ json quick() {
         "vae": {"width": 64, "steps": 6000, "batch_size": 64},
         "gw": {"hidden": 128, "layers": 3, "steps": 20000, "batch_size": 256},
         "avae": {"width": 64, "hidden": 128, "steps": 4000, "batch_size": 64},
-        "ppo": {"timesteps": 200000, "n_steps": 4096, "batch_size": 128, "epochs": 10, "gamma": 0.9}
+        "ppo": {"timesteps": 500000, "n_steps": 4096, "batch_size": 128, "epochs": 10, "gamma": 0.9}
       }
     },
     "regimes": ["full", "low"],
