@@ -90,25 +90,16 @@ void im2col(const float* x, const Geom& g, int64_t nb, float* cols) {
 // rows are stride-s gathers of wo taps that cost far more than the GEMM on small grids
 // (the encoder's stride-2 convs at policy batch sizes; measured 2x the GEMM's time).
 // `padded` is [nb, C, h+2p, w+2p] scratch, unused when p == 0.
-template <int64_t K>
-void copy_taps(const float* src, float* dst, int64_t k) {
-  if constexpr (K > 0) {
-    for (int64_t j = 0; j < K; ++j) dst[j] = src[j];
-  } else {
-    for (int64_t j = 0; j < k; ++j) dst[j] = src[j];
-  }
-}
-
+// K > 0 is kw known at compile time (the copies then unroll); 0 reads it from g.
 template <int64_t K>
 void im2row_rows(const float* xp, const Geom& g, int64_t hp, int64_t wp, int64_t rb, int64_t re, float* rows) {
-  const int64_t P = g.grid(), ck = g.ck();
+  const int64_t P = g.grid(), ck = g.ck(), kw = K > 0 ? K : g.kw;
   for (int64_t r = rb; r < re; ++r) {
     const int64_t n = r / P, oh = (r % P) / g.wo, ow = r % g.wo;
     const float* origin = xp + n * g.c * hp * wp + oh * g.s * wp + ow * g.s;
     float* dst = rows + r * ck;
     for (int64_t c = 0; c < g.c; ++c)
-      for (int64_t ki = 0; ki < g.kh; ++ki, dst += g.kw)
-        copy_taps<K>(origin + (c * hp + ki) * wp, dst, g.kw);
+      for (int64_t ki = 0; ki < g.kh; ++ki, dst += kw) std::copy_n(origin + (c * hp + ki) * wp, kw, dst);
   }
 }
 
