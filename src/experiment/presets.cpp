@@ -16,8 +16,8 @@ json quick() {
     "environments": {
       "simple-shapes": {
         "algorithms": ["ppo"],
-        "dataset": {"size": 500000, "held_out": 1000},
-        "vae": {"width": 64, "steps": 6000, "batch_size": 64},
+        "dataset": {"size": 500000, "held_out": 2000},
+        "vae": {"width": 64, "steps": 8000, "batch_size": 64},
         "gw": {"hidden": 128, "layers": 3, "steps": 20000, "batch_size": 256},
         "avae": {"width": 64, "hidden": 128, "steps": 4000, "batch_size": 64},
         "ppo": {"timesteps": 500000, "n_steps": 4096, "batch_size": 128, "epochs": 10, "gamma": 0.9}
