@@ -1,5 +1,6 @@
 // Patch-matrix (im2row / im2col, col2im) + GEMM convolution kernels (the Caffe/PyTorch CPU
-// approach) and direct-loop references. Layouts: cols is [C*kh*kw, nb*Ho*Wo] row-major,
+// approach), and direct loops where a GEMM would be skinny; the references are in
+// conv_reference.cpp. Layouts: cols is [C*kh*kw, nb*Ho*Wo] row-major,
 // columns ordered (n, oh, ow); rows is its transpose, [nb*Ho*Wo, C*kh*kw] row-major.
 // GCC 12 reports false -Wmaybe-uninitialized inside Eigen's AVX-512 GEMM kernels.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
@@ -12,38 +13,33 @@
 #include <stdexcept>
 #include <string>
 
+#include "nn/conv_geom.h"
 #include "nn/threads.h"
 
 namespace gwrl::nn {
+
+using namespace conv_detail;
+
 namespace {
 
 using Map = Eigen::Map<RowMatrix>;
 using ConstMap = Eigen::Map<const RowMatrix>;
 
-// Geometry of a convolution from an "image" [c, h, w] to a "grid" [ho, wo]; a transposed
-// convolution uses the same geometry with image and grid swapped in role.
-struct Geom {
-  int64_t c, h, w, kh, kw, s, p, ho, wo;
-  int64_t ck() const { return c * kh * kw; }
-  int64_t grid() const { return ho * wo; }
-  int64_t image() const { return c * h * w; }
-};
-
 // Up to this many floats in the column buffer per chunk (64 MiB by default): large GEMMs,
 // bounded memory.
 std::atomic<int64_t> g_max_col_floats{int64_t{16} << 20};
 
-int64_t chunk_size(const Geom& g, int64_t n, int64_t max_floats) {
+int64_t chunk_size(const ConvGeom& g, int64_t n, int64_t max_floats) {
   const int64_t per = std::max<int64_t>(1, g.ck() * g.grid());
   return std::clamp<int64_t>(max_floats / per, 1, std::max<int64_t>(1, n));
 }
 
-int64_t chunk_size(const Geom& g, int64_t n) { return chunk_size(g, n, g_max_col_floats.load()); }
+int64_t chunk_size(const ConvGeom& g, int64_t n) { return chunk_size(g, n, g_max_col_floats.load()); }
 
 // The forward pass writes its patch rows and reads them straight back in the GEMM, so it
 // keeps them in cache (1 MiB): Factory's 128x128 first convs at batch 256 ran at 60% of
 // their batch-1 speed with the 64 MiB workspace-sized chunk.
-int64_t forward_chunk_size(const Geom& g, int64_t n) {
+int64_t forward_chunk_size(const ConvGeom& g, int64_t n) {
   return chunk_size(g, n, std::min<int64_t>(g_max_col_floats.load(), int64_t{1} << 18));
 }
 
@@ -56,7 +52,7 @@ void valid_range(int64_t w, int64_t s, int64_t p, int64_t k, int64_t wo, int64_t
   lo = std::min(lo, hi);
 }
 
-void im2col(const float* x, const Geom& g, int64_t nb, float* cols) {
+void im2col(const float* x, const ConvGeom& g, int64_t nb, float* cols) {
   const int64_t P = g.grid(), ld = nb * P, kk = g.kh * g.kw;
   parallel_chunks(g.ck(), std::max<int64_t>(1, 16384 / std::max<int64_t>(1, ld)), [&](int64_t rb, int64_t re) {
     for (int64_t r = rb; r < re; ++r) {
@@ -92,7 +88,7 @@ void im2col(const float* x, const Geom& g, int64_t nb, float* cols) {
 // `padded` is [nb, C, h+2p, w+2p] scratch, unused when p == 0.
 // K > 0 is kw known at compile time (the copies then unroll); 0 reads it from g.
 template <int64_t K>
-void im2row_rows(const float* xp, const Geom& g, int64_t hp, int64_t wp, int64_t rb, int64_t re, float* rows) {
+void im2row_rows(const float* xp, const ConvGeom& g, int64_t hp, int64_t wp, int64_t rb, int64_t re, float* rows) {
   const int64_t P = g.grid(), ck = g.ck(), kw = K > 0 ? K : g.kw;
   for (int64_t r = rb; r < re; ++r) {
     const int64_t n = r / P, oh = (r % P) / g.wo, ow = r % g.wo;
@@ -103,7 +99,7 @@ void im2row_rows(const float* xp, const Geom& g, int64_t hp, int64_t wp, int64_t
   }
 }
 
-void im2row(const float* x, const Geom& g, int64_t nb, float* padded, float* rows) {
+void im2row(const float* x, const ConvGeom& g, int64_t nb, float* padded, float* rows) {
   const int64_t hp = g.h + 2 * g.p, wp = g.w + 2 * g.p;
   const float* xp = x;
   if (g.p > 0) {
@@ -124,12 +120,12 @@ void im2row(const float* x, const Geom& g, int64_t nb, float* padded, float* row
   });
 }
 
-int64_t padded_floats(const Geom& g, int64_t nb) {
+int64_t padded_floats(const ConvGeom& g, int64_t nb) {
   return g.p > 0 ? nb * g.c * (g.h + 2 * g.p) * (g.w + 2 * g.p) : 0;
 }
 
 // x += col2im(cols); parallel over (n, c) planes, which never share output.
-void col2im_add(const float* cols, const Geom& g, int64_t nb, float* x) {
+void col2im_add(const float* cols, const ConvGeom& g, int64_t nb, float* x) {
   const int64_t P = g.grid(), ld = nb * P;
   parallel_chunks(nb * g.c, 1, [&](int64_t qb, int64_t qe) {
     for (int64_t q = qb; q < qe; ++q) {
@@ -179,66 +175,6 @@ void from_channel_major_add(const float* src, int64_t nb, int64_t c, int64_t P, 
   });
 }
 
-void add_channel_bias(Tensor& y, const Tensor& b) {
-  const int64_t n = y.dim(0), c = y.dim(1), P = y.numel() / std::max<int64_t>(1, n * c);
-  float* py = y.data();
-  parallel_chunks(n * c, std::max<int64_t>(1, 16384 / std::max<int64_t>(1, P)), [&](int64_t qb, int64_t qe) {
-    for (int64_t q = qb; q < qe; ++q) {
-      const float v = b[q % c];
-      for (int64_t i = 0; i < P; ++i) py[q * P + i] += v;
-    }
-  });
-}
-
-void accumulate_channel_sum(const Tensor& gy, Tensor& gb) {
-  const int64_t n = gy.dim(0), c = gy.dim(1), P = gy.numel() / std::max<int64_t>(1, n * c);
-  for (int64_t ch = 0; ch < c; ++ch) {
-    double acc = 0.0;
-    for (int64_t i = 0; i < n; ++i) {
-      const float* p = gy.data() + (i * c + ch) * P;
-      float s = 0.0f;
-      for (int64_t k = 0; k < P; ++k) s += p[k];
-      acc += s;
-    }
-    gb[ch] += static_cast<float>(acc);
-  }
-}
-
-void check_conv_args(const char* op, const Tensor& x, const Tensor& w, const Tensor* b, int64_t bias_size,
-                     int stride, int padding) {
-  if (x.rank() != 4) throw std::invalid_argument(std::string(op) + ": input must be [N, C, H, W], got " + x.shape_string());
-  if (w.rank() != 4) throw std::invalid_argument(std::string(op) + ": weight must be 4-D, got " + w.shape_string());
-  if (x.dim(1) != w.dim(0) && std::string(op).find("transpose") != std::string::npos)
-    throw_shape_error(op, x.shape(), w.shape(), "(input, weight [C_in, C_out, kh, kw]) differ in C_in");
-  if (b && (b->rank() != 1 || b->dim(0) != bias_size))
-    throw_shape_error(op, w.shape(), b->shape(), "(weight, bias) are not compatible");
-  if (stride < 1 || padding < 0)
-    throw std::invalid_argument(std::string(op) + ": stride must be >= 1 and padding >= 0");
-}
-
-Geom conv_geom(const Tensor& x, const Tensor& w, int stride, int padding) {
-  check_conv_args("conv2d", x, w, nullptr, 0, stride, padding);
-  if (x.dim(1) != w.dim(1)) throw_shape_error("conv2d", x.shape(), w.shape(), "(input, weight [O, C, kh, kw]) differ in C");
-  Geom g{x.dim(1), x.dim(2), x.dim(3), w.dim(2), w.dim(3), stride, padding, 0, 0};
-  g.ho = conv_output_size(g.h, g.kh, stride, padding);
-  g.wo = conv_output_size(g.w, g.kw, stride, padding);
-  if (g.ho <= 0 || g.wo <= 0) throw_shape_error("conv2d", x.shape(), w.shape(), "give an empty output");
-  return g;
-}
-
-// The transposed convolution's output is the image of a convolution whose grid is the input.
-Geom conv_transpose_geom(const Tensor& x, const Tensor& w, int stride, int padding, int output_padding) {
-  check_conv_args("conv_transpose2d", x, w, nullptr, 0, stride, padding);
-  if (output_padding < 0 || output_padding >= stride)
-    throw std::invalid_argument("conv_transpose2d: output_padding must be in [0, stride)");
-  Geom g{w.dim(1), 0, 0, w.dim(2), w.dim(3), stride, padding, x.dim(2), x.dim(3)};
-  g.h = conv_transpose_output_size(x.dim(2), g.kh, stride, padding, output_padding);
-  g.w = conv_transpose_output_size(x.dim(3), g.kw, stride, padding, output_padding);
-  if (g.h <= 0 || g.w <= 0) throw_shape_error("conv_transpose2d", x.shape(), w.shape(), "give an empty output");
-  return g;
-}
-
-
 // ---- direct loops for convolutions with few output channels (the decoder's final RGB
 // conv): there im2col's column matrix is ~C*k*k times the output while the GEMM is a
 // skinny, memory-bound product, so plain loops over image rows are much faster (measured
@@ -250,7 +186,7 @@ std::atomic<int64_t> g_direct_max_out{8};
 
 bool use_direct(int64_t out_channels) { return out_channels <= g_direct_max_out.load(); }
 
-void direct_forward(const Tensor& x, const Tensor& w, const Geom& g, float* y) {
+void direct_forward(const Tensor& x, const Tensor& w, const ConvGeom& g, float* y) {
   const int64_t N = x.dim(0), O = w.dim(0), P = g.grid(), kk = g.kh * g.kw;
   parallel_chunks(N * O, 1, [&](int64_t qb, int64_t qe) {
     for (int64_t q = qb; q < qe; ++q) {
@@ -281,7 +217,7 @@ void direct_forward(const Tensor& x, const Tensor& w, const Geom& g, float* y) {
   });
 }
 
-void direct_backward_input(const Tensor& w, const Tensor& gy, const Geom& g, int64_t N, float* gx) {
+void direct_backward_input(const Tensor& w, const Tensor& gy, const ConvGeom& g, int64_t N, float* gx) {
   const int64_t O = w.dim(0), P = g.grid(), kk = g.kh * g.kw;
   parallel_chunks(N * g.c, 1, [&](int64_t qb, int64_t qe) {
     for (int64_t q = qb; q < qe; ++q) {
@@ -311,7 +247,6 @@ void direct_backward_input(const Tensor& w, const Tensor& gy, const Geom& g, int
   });
 }
 
-
 // A transposed conv of a 1x1 input without padding (the decoder's first layer, latent ->
 // k x k map) writes each output pixel from exactly one tap: y[N, Co*k*k] = x[N, Ci] W.
 bool is_pointwise_expand(const Tensor& x, int padding, int output_padding) {
@@ -322,9 +257,6 @@ bool is_pointwise_expand(const Tensor& x, int padding, int output_padding) {
 
 void set_conv_direct_threshold(int64_t max_out_channels) { g_direct_max_out = max_out_channels; }
 int64_t conv_direct_threshold() { return g_direct_max_out.load(); }
-
-namespace {
-}  // namespace
 
 void set_conv_workspace_limit(int64_t floats) { g_max_col_floats = std::max<int64_t>(1, floats); }
 int64_t conv_workspace_limit() { return g_max_col_floats.load(); }
@@ -341,7 +273,7 @@ int64_t conv_transpose_output_size(int64_t in, int64_t k, int stride, int paddin
 }
 
 Tensor conv2d_forward(const Tensor& x, const Tensor& w, const Tensor* b, int stride, int padding) {
-  const Geom g = conv_geom(x, w, stride, padding);
+  const ConvGeom g = conv_geom(x, w, stride, padding);
   check_conv_args("conv2d", x, w, b, w.dim(0), stride, padding);
   const int64_t N = x.dim(0), O = w.dim(0), P = g.grid(), nb = forward_chunk_size(g, N);
   Tensor y = Tensor::uninitialized(Shape{N, O, g.ho, g.wo});
@@ -369,7 +301,7 @@ Tensor conv2d_forward(const Tensor& x, const Tensor& w, const Tensor* b, int str
 }
 
 void conv2d_backward(const Tensor& x, const Tensor& w, const Tensor& gy, int stride, int padding, Conv2dGrads grads) {
-  const Geom g = conv_geom(x, w, stride, padding);
+  const ConvGeom g = conv_geom(x, w, stride, padding);
   const int64_t N = x.dim(0), O = w.dim(0), P = g.grid(), nb = chunk_size(g, N);
   if (gy.shape() != Shape{N, O, g.ho, g.wo}) throw_shape_error("conv2d backward", gy.shape(), {N, O, g.ho, g.wo}, "(grad, output) differ");
   if (grads.b) accumulate_channel_sum(gy, *grads.b);
@@ -401,7 +333,7 @@ void conv2d_backward(const Tensor& x, const Tensor& w, const Tensor& gy, int str
 
 Tensor conv_transpose2d_forward(const Tensor& x, const Tensor& w, const Tensor* b, int stride, int padding,
                                 int output_padding) {
-  const Geom g = conv_transpose_geom(x, w, stride, padding, output_padding);
+  const ConvGeom g = conv_transpose_geom(x, w, stride, padding, output_padding);
   check_conv_args("conv_transpose2d", x, w, b, w.dim(1), stride, padding);
   const int64_t N = x.dim(0), Ci = x.dim(1), P = g.grid(), nb = chunk_size(g, N);
   const ConstMap wm(w.data(), Ci, g.ck());
@@ -429,7 +361,7 @@ void conv_transpose2d_backward(const Tensor& x, const Tensor& w, const Tensor& g
   // output_padding only adds rows/cols at the far edge; recover it from gy's shape.
   if (gy.rank() != 4) throw std::invalid_argument("conv_transpose2d backward: grad must be 4-D");
   const int output_padding = static_cast<int>(gy.dim(2) - conv_transpose_output_size(x.dim(2), w.dim(2), stride, padding, 0));
-  const Geom g = conv_transpose_geom(x, w, stride, padding, output_padding);
+  const ConvGeom g = conv_transpose_geom(x, w, stride, padding, output_padding);
   if (gy.shape() != Shape{N, g.c, g.h, g.w}) throw_shape_error("conv_transpose2d backward", gy.shape(), {N, g.c, g.h, g.w}, "(grad, output) differ");
   const int64_t P = g.grid(), nb = chunk_size(g, N);
   if (grads.b) accumulate_channel_sum(gy, *grads.b);
@@ -455,90 +387,6 @@ void conv_transpose2d_backward(const Tensor& x, const Tensor& w, const Tensor& g
       Map(grads.w->data(), Ci, g.ck()).noalias() += ConstMap(xm.data(), Ci, cur * P) * cm.transpose();
     }
   }
-}
-
-// ---- direct references
-
-namespace {
-// Calls f(n, o, oh, ow, c, ki, kj, ih, iw) for every in-bounds tap of a convolution.
-template <class F>
-void for_each_tap(const Geom& g, int64_t N, int64_t O, F f) {
-  for (int64_t n = 0; n < N; ++n)
-    for (int64_t o = 0; o < O; ++o)
-      for (int64_t oh = 0; oh < g.ho; ++oh)
-        for (int64_t ow = 0; ow < g.wo; ++ow)
-          for (int64_t c = 0; c < g.c; ++c)
-            for (int64_t ki = 0; ki < g.kh; ++ki)
-              for (int64_t kj = 0; kj < g.kw; ++kj) {
-                const int64_t ih = oh * g.s - g.p + ki, iw = ow * g.s - g.p + kj;
-                if (ih >= 0 && ih < g.h && iw >= 0 && iw < g.w) f(n, o, oh, ow, c, ki, kj, ih, iw);
-              }
-}
-}  // namespace
-
-Tensor conv2d_reference(const Tensor& x, const Tensor& w, const Tensor* b, int stride, int padding) {
-  const Geom g = conv_geom(x, w, stride, padding);
-  const int64_t N = x.dim(0), O = w.dim(0);
-  Tensor y(Shape{N, O, g.ho, g.wo}, 0.0f);
-  for_each_tap(g, N, O, [&](int64_t n, int64_t o, int64_t oh, int64_t ow, int64_t c, int64_t ki, int64_t kj, int64_t ih, int64_t iw) {
-    y[((n * O + o) * g.ho + oh) * g.wo + ow] += x[((n * g.c + c) * g.h + ih) * g.w + iw] * w[((o * g.c + c) * g.kh + ki) * g.kw + kj];
-  });
-  if (b) add_channel_bias(y, *b);
-  return y;
-}
-
-void conv2d_backward_reference(const Tensor& x, const Tensor& w, const Tensor& gy, int stride, int padding, Conv2dGrads grads) {
-  const Geom g = conv_geom(x, w, stride, padding);
-  const int64_t N = x.dim(0), O = w.dim(0);
-  for_each_tap(g, N, O, [&](int64_t n, int64_t o, int64_t oh, int64_t ow, int64_t c, int64_t ki, int64_t kj, int64_t ih, int64_t iw) {
-    const float gv = gy[((n * O + o) * g.ho + oh) * g.wo + ow];
-    const int64_t xi = ((n * g.c + c) * g.h + ih) * g.w + iw, wi = ((o * g.c + c) * g.kh + ki) * g.kw + kj;
-    if (grads.x) (*grads.x)[xi] += gv * w[wi];
-    if (grads.w) (*grads.w)[wi] += gv * x[xi];
-  });
-  if (grads.b) accumulate_channel_sum(gy, *grads.b);
-}
-
-Tensor conv_transpose2d_reference(const Tensor& x, const Tensor& w, const Tensor* b, int stride, int padding, int output_padding) {
-  const Geom g = conv_transpose_geom(x, w, stride, padding, output_padding);
-  const int64_t N = x.dim(0), Ci = x.dim(1), Co = g.c;
-  Tensor y(Shape{N, Co, g.h, g.w}, 0.0f);
-  // Scatter form: input pixel (ih, iw) of channel ci feeds output (ih*s - p + ki, iw*s - p + kj).
-  for (int64_t n = 0; n < N; ++n)
-    for (int64_t ci = 0; ci < Ci; ++ci)
-      for (int64_t ih = 0; ih < x.dim(2); ++ih)
-        for (int64_t iw = 0; iw < x.dim(3); ++iw)
-          for (int64_t co = 0; co < Co; ++co)
-            for (int64_t ki = 0; ki < g.kh; ++ki)
-              for (int64_t kj = 0; kj < g.kw; ++kj) {
-                const int64_t oh = ih * stride - padding + ki, ow = iw * stride - padding + kj;
-                if (oh < 0 || oh >= g.h || ow < 0 || ow >= g.w) continue;
-                y[((n * Co + co) * g.h + oh) * g.w + ow] +=
-                    x[((n * Ci + ci) * x.dim(2) + ih) * x.dim(3) + iw] * w[((ci * Co + co) * g.kh + ki) * g.kw + kj];
-              }
-  if (b) add_channel_bias(y, *b);
-  return y;
-}
-
-void conv_transpose2d_backward_reference(const Tensor& x, const Tensor& w, const Tensor& gy, int stride, int padding,
-                                         Conv2dGrads grads) {
-  const int64_t N = x.dim(0), Ci = x.dim(1), Co = w.dim(1), kh = w.dim(2), kw = w.dim(3);
-  const int64_t H = x.dim(2), W = x.dim(3), Ho = gy.dim(2), Wo = gy.dim(3);
-  for (int64_t n = 0; n < N; ++n)
-    for (int64_t ci = 0; ci < Ci; ++ci)
-      for (int64_t ih = 0; ih < H; ++ih)
-        for (int64_t iw = 0; iw < W; ++iw)
-          for (int64_t co = 0; co < Co; ++co)
-            for (int64_t ki = 0; ki < kh; ++ki)
-              for (int64_t kj = 0; kj < kw; ++kj) {
-                const int64_t oh = ih * stride - padding + ki, ow = iw * stride - padding + kj;
-                if (oh < 0 || oh >= Ho || ow < 0 || ow >= Wo) continue;
-                const float gv = gy[((n * Co + co) * Ho + oh) * Wo + ow];
-                const int64_t xi = ((n * Ci + ci) * H + ih) * W + iw, wi = ((ci * Co + co) * kh + ki) * kw + kj;
-                if (grads.x) (*grads.x)[xi] += gv * w[wi];
-                if (grads.w) (*grads.w)[wi] += gv * x[xi];
-              }
-  if (grads.b) accumulate_channel_sum(gy, *grads.b);
 }
 
 }  // namespace gwrl::nn
