@@ -1,11 +1,13 @@
 // Stage expansion of a small config: the expected stages, inputs before their users,
-// stable hashes, and a changed setting re-hashing exactly the stages downstream of it.
+// stable hashes, and a changed setting re-hashing exactly the stages downstream of it;
+// and the presets' one planned overlap (quick inside standard).
 #include <gtest/gtest.h>
 
 #include <map>
 #include <set>
 
 #include "experiment/config.h"
+#include "experiment/presets.h"
 #include "experiment/stages.h"
 
 using namespace gwrl::experiment;
@@ -126,4 +128,21 @@ TEST(Stages, AttrOnlyNeedsNoVae) {
   EXPECT_EQ(m.count("vae/simple-shapes"), 0u);
   EXPECT_EQ(m.count("gw/simple-shapes/gw/full"), 0u);
   EXPECT_EQ(m.count("avae/simple-shapes/full"), 1u);
+}
+
+// quick's headline rests on GWs whose transfer the standard run measured (docs/results.md),
+// so its dataset, VAE, GWs and their PPO policies must stay standard's stages, hash for hash;
+// only its cheaper AVAEs (and what reads them) and its report differ.
+TEST(Stages, QuickIsStandardsSimpleShapesPpoButTheAvae) {
+  std::set<std::string> standard_hashes;
+  for (const auto& s : expand_stages(parse_config(preset_config("standard")))) standard_hashes.insert(s.hash);
+  int shared = 0;
+  for (const auto& s : expand_stages(parse_config(preset_config("quick")))) {
+    const bool avae_side = s.kind == "avae" || s.key.find("/avae/") != std::string::npos;
+    if (s.kind == "report") continue;
+    SCOPED_TRACE(s.key);
+    EXPECT_EQ(standard_hashes.count(s.hash), avae_side ? 0u : 1u);
+    shared += !avae_side;
+  }
+  EXPECT_EQ(shared, 65);  // dataset, random, vae, 6 GWs, 28 policies and their 28 evals
 }
