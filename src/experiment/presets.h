@@ -1,5 +1,5 @@
 // Named experiment configs: `quick` (Simple Shapes, minutes), `standard` (both
-// environments, about 1 h 55 min on 2 cores), `paper` (the paper's data and model sizes),
+// environments, about 2 h 10 min on 2 cores), `paper` (the paper's data and model sizes),
 // and `smoke` (a few seconds, for tests of the pipeline machinery).
 #pragma once
 
