@@ -9,28 +9,6 @@ namespace {
 
 using nlohmann::json;
 
-json quick() {
-  return json::parse(R"({
-    "name": "quick",
-    "seed": 0,
-    "environments": {
-      "simple-shapes": {
-        "algorithms": ["ppo"],
-        "dataset": {"size": 500000, "held_out": 2000},
-        "vae": {"width": 64, "steps": 8000, "batch_size": 64},
-        "gw": {"hidden": 128, "layers": 3, "steps": 20000, "batch_size": 256},
-        "avae": {"width": 64, "hidden": 128, "steps": 4000, "batch_size": 64},
-        "ppo": {"timesteps": 500000, "n_steps": 4096, "batch_size": 128, "epochs": 10, "gamma": 0.9}
-      }
-    },
-    "regimes": ["full", "low"],
-    "representations": ["attr", "v", "gw", "gw_nocycle", "clip", "avae"],
-    "train_modalities": ["attr", "v"],
-    "seeds": 2,
-    "eval_episodes": 100
-  })");
-}
-
 json standard() {
   return json::parse(R"({
     "name": "standard",
@@ -60,6 +38,21 @@ json standard() {
     "seeds": 5,
     "eval_episodes": 100
   })");
+}
+
+// standard's Simple Shapes side with 2 seeds, PPO only and a shorter AVAE: its dataset, VAE,
+// GWs and PPO policies are standard's stage for stage, so quick's headline rests on the GWs
+// whose transfer standard measured, and a standard run in a quick data directory reuses them.
+json quick() {
+  json q = standard();
+  json ss = q["environments"]["simple-shapes"];
+  ss["algorithms"] = {"ppo"};
+  ss.erase("a2c");
+  ss["avae"]["steps"] = 4000;
+  q["name"] = "quick";
+  q["environments"] = {{"simple-shapes", ss}};
+  q["seeds"] = 2;
+  return q;
 }
 
 json paper() {
