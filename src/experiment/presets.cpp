@@ -29,7 +29,7 @@ json standard() {
         "vae": {"width": 16, "steps": 3000, "batch_size": 32},
         "gw": {"hidden": 256, "layers": 3, "steps": 5000, "batch_size": 256},
         "avae": {"width": 16, "hidden": 256, "steps": 3000, "batch_size": 32},
-        "ppo": {"timesteps": 300000, "n_steps": 4096, "batch_size": 128, "epochs": 10, "gamma": 0.9}
+        "ppo": {"timesteps": 300000, "n_steps": 4096, "batch_size": 128, "epochs": 10, "gamma": 0.9, "lr": 1e-3}
       }
     },
     "regimes": ["full", "low"],
