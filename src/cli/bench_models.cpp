@@ -1,6 +1,8 @@
-// `gwrl bench nn` case for the Global Workspace: one full training step of the Simple
-// Shapes GW of the `cpu` preset (DESIGN.md section 5: encoders and decoders 128 x 3, the four
-// losses with the full-regime coefficients, Adam), on random latents and attribute vectors.
+// `gwrl bench nn` cases for the representation models' training steps: the Simple Shapes GW
+// of the `cpu` preset (DESIGN.md section 5: encoders and decoders 128 x 3, the four losses
+// with the full-regime coefficients, Adam) on random latents and attribute vectors, and the
+// Factory VAE (DESIGN.md section 4, 128x128) at the standard preset's widths and batch.
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -8,6 +10,7 @@
 #include "models/gw.h"
 #include "models/gw_losses.h"
 #include "models/model_config.h"
+#include "models/vae.h"
 #include "nn/optim.h"
 #include "util/rng.h"
 
@@ -59,8 +62,61 @@ void bench_gw_train(const BenchSettings& settings, nlohmann::json& out) {
   out["gw_ss_parameters"] = gw.parameter_count();
 }
 
+// Multiply-adds per image of the Factory VAE's convs, conv-transposes and linear layers in
+// one forward pass (models/vae.cpp: encoder w/8..w channels halving 128 -> 8, decoder
+// max(8, (w/2) >> k) channels doubling 8 -> 128, then a k3 conv to RGB).
+double factory_vae_macs(int width, int latent) {
+  auto dec_channels = [&](int k) { return double(std::max(8, (width / 2) >> k)); };
+  double macs = 0.0, in = 3.0;
+  int side = 128;
+  for (int i = 0; i < 4; ++i) {
+    side /= 2;
+    const double out = double(width / 8 << i);
+    macs += double(side) * side * out * in * 16.0;
+    in = out;
+  }
+  macs += 2.0 * in * side * side * latent + latent * dec_channels(0) * 64.0;
+  for (int i = 0; i < 4; ++i, side *= 2)
+    macs += double(side) * side * dec_channels(i) * dec_channels(i + 1) * 16.0;  // input side
+  return macs + double(side) * side * 3.0 * dec_channels(4) * 9.0;
+}
+
+// One Adam step of the beta-VAE loss on random images; the batch is the standard preset's
+// Factory batch (32), not --batch, so the numbers are those of the pipeline's VAE stage.
+void bench_factory_vae_train(int width, const BenchSettings& settings, nlohmann::json& out) {
+  constexpr int64_t kBatch = 32;
+  models::VaeConfig config = models::vae_preset("factory", "cpu");
+  config.width = width;
+  const models::VaeModel vae(config, 3);
+  nn::AdamOptions adam;
+  adam.lr = config.lr;
+  nn::Adam optimiser(vae.module().parameters(), adam);
+  Rng rng(13);
+  const nn::Tensor images = nn::Tensor::uniform({kBatch, 3, 128, 128}, 0.0f, 1.0f, rng);
+  float last_loss = 0.0f;
+  const Timing t = time_repeated(settings, [&] {
+    optimiser.zero_grad();
+    const models::VaeLosses l = models::vae_loss(vae, images, rng);
+    l.total.backward();
+    optimiser.step();
+    last_loss = l.total.item();
+  });
+  if (!std::isfinite(last_loss)) throw std::runtime_error("bench factory vae: loss is not finite");
+  const std::string key = "vae_factory_w" + std::to_string(width) + "_train_";
+  const double flops = 3.0 * 2.0 * factory_vae_macs(width, vae.latent_dim()) * double(kBatch);
+  out[key + "samples_per_s"] = double(kBatch) / t.best_s;
+  out[key + "median_s"] = t.median_s;
+  out[key + "gflops"] = flops / t.best_s / 1e9;
+  out[key + "gflop_per_step"] = flops / 1e9;
+}
+
 const BenchCaseRegistrar gw_case({"gw_ss", "Simple Shapes GW (cpu preset) train step, 4 losses",
                                   20, bench_gw_train});
+const BenchCaseRegistrar factory_vae_case(
+    {"vae_factory", "Factory VAE (128x128) train step at width 16 and 32, batch 32", 21,
+     [](const BenchSettings& s, nlohmann::json& o) {
+       for (const int width : {16, 32}) bench_factory_vae_train(width, s, o);
+     }});
 
 }  // namespace
 }  // namespace gwrl::cli

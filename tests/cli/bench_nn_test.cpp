@@ -15,7 +15,7 @@ using gwrl::test::run_gwrl;
 TEST(BenchNn, ListsTheCases) {
   auto r = run_gwrl("bench nn --list");
   EXPECT_EQ(r.code, 0);
-  for (const char* name : {"gemm", "vae_ss_w64", "vae_ss_w256", "vae_ss_w1024"})
+  for (const char* name : {"gemm", "vae_ss_w64", "vae_ss_w256", "vae_ss_w1024", "vae_factory"})
     EXPECT_NE(r.out.find(name), std::string::npos) << name;
 }
 
@@ -35,6 +35,20 @@ TEST(BenchNn, TinyRunPrintsTheJsonKeys) {
   EXPECT_NEAR(j.at("vae_ss_w64_train_gflop_per_step").get<double>(), 6.0 * 5527552 * 4 / 1e9,
               1e-9);
   EXPECT_FALSE(j.contains("vae_ss_w256_train_samples_per_s"));
+}
+
+TEST(BenchNn, FactoryVaeCaseCountsTheModelsLayers) {
+  auto r = run_gwrl("bench nn --json --only vae_factory --threads 1 --min-seconds 0 --max-steps 1",
+                    false);
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_GT(j.at("vae_factory_w16_train_samples_per_s").get<double>(), 0.0);
+  EXPECT_GT(j.at("vae_factory_w32_train_gflops").get<double>(), 0.0);
+  // Width 16 by hand: encoder convs 393 216 + 3 x 131 072, heads 20 480, latent FC 5 120,
+  // conv-transposes (8 channels) 65 536 + 262 144 + 1 048 576 + 4 194 304, RGB conv
+  // 3 538 944 = 9 921 536 multiply-adds; x 6 for forward and backward, batch 32.
+  EXPECT_NEAR(j.at("vae_factory_w16_train_gflop_per_step").get<double>(), 6.0 * 9921536 * 32 / 1e9,
+              1e-9);
 }
 
 TEST(BenchNn, BadFlagsExit2) {
