@@ -13,19 +13,6 @@
 namespace gwrl::cli {
 namespace {
 
-// Multiply-adds per image of the encoder's four k4 s2 convs and its two linear heads
-// (DESIGN.md 4): channels w/8, w/4, w/2, w on a side halving from `side`.
-double encoder_macs(int width, int side, int latent) {
-  double macs = 0.0, in = 3.0;
-  for (int i = 0; i < 4; ++i) {
-    side /= 2;
-    const double out = double(width / 8 << i);
-    macs += double(side) * side * out * in * 16.0;
-    in = out;
-  }
-  return macs + 2.0 * in * side * side * latent;
-}
-
 void bench_encode(const char* env, const char* tag, int width, const BenchSettings& settings,
                   nlohmann::json& out) {
   models::VaeConfig config;
@@ -49,7 +36,7 @@ void bench_encode(const char* env, const char* tag, int width, const BenchSettin
     const double images_per_s = double(calls * batch) / t.best_s;
     const std::string key = std::string("vae_encode_") + tag + "_b" + std::to_string(batch) + "_";
     out[key + "images_per_s"] = images_per_s;
-    out[key + "gflops"] = 2.0 * encoder_macs(width, side, vae.latent_dim()) * images_per_s / 1e9;
+    out[key + "gflops"] = 2.0 * vae_encoder_macs(width, side, vae.latent_dim()) * images_per_s / 1e9;
   }
 }
 
@@ -61,4 +48,16 @@ const BenchCaseRegistrar encode_factory_case(
      [](const BenchSettings& s, nlohmann::json& o) { bench_encode("factory", "factory_w16", 16, s, o); }});
 
 }  // namespace
+
+double vae_encoder_macs(int width, int side, int latent) {
+  double macs = 0.0, in = 3.0;
+  for (int i = 0; i < 4; ++i) {
+    side /= 2;
+    const double out = double(width / 8 << i);
+    macs += double(side) * side * out * in * 16.0;
+    in = out;
+  }
+  return macs + 2.0 * in * side * side * latent;
+}
+
 }  // namespace gwrl::cli

@@ -67,15 +67,8 @@ void bench_gw_train(const BenchSettings& settings, nlohmann::json& out) {
 // max(8, (w/2) >> k) channels doubling 8 -> 128, then a k3 conv to RGB).
 double factory_vae_macs(int width, int latent) {
   auto dec_channels = [&](int k) { return double(std::max(8, (width / 2) >> k)); };
-  double macs = 0.0, in = 3.0;
-  int side = 128;
-  for (int i = 0; i < 4; ++i) {
-    side /= 2;
-    const double out = double(width / 8 << i);
-    macs += double(side) * side * out * in * 16.0;
-    in = out;
-  }
-  macs += 2.0 * in * side * side * latent + latent * dec_channels(0) * 64.0;
+  double macs = vae_encoder_macs(width, 128, latent) + latent * dec_channels(0) * 64.0;
+  int side = 8;
   for (int i = 0; i < 4; ++i, side *= 2)
     macs += double(side) * side * dec_channels(i) * dec_channels(i + 1) * 16.0;  // input side
   return macs + double(side) * side * 3.0 * dec_channels(4) * 9.0;
