@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-# PyTorch reference timing for `gwrl bench nn`: the Simple Shapes VAE of DESIGN.md section 4
+# PyTorch reference timing for `gwrl bench nn`: the Simple Shapes VAE of docs/design.md section 4
 # (the authors' stack) trained with Adam on random 32x32 images, batch 128, CPU, 2 threads.
 # Prints one JSON object with the same keys and FLOP convention as the C++ benchmark:
 # counted FLOPs = 2 x multiply-adds of every conv / conv-transpose / linear layer per

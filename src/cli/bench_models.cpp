@@ -1,7 +1,7 @@
 // `gwrl bench nn` cases for the representation models' training steps: the Simple Shapes GW
-// of the `cpu` preset (DESIGN.md section 5: encoders and decoders 128 x 3, the four losses
+// of the `cpu` preset (docs/design.md section 5: encoders and decoders 128 x 3, the four losses
 // with the full-regime coefficients, Adam) on random latents and attribute vectors, and the
-// Factory VAE (DESIGN.md section 4, 128x128) at the standard preset's widths and batch.
+// Factory VAE (docs/design.md section 4, 128x128) at the standard preset's widths and batch.
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>

@@ -1,6 +1,6 @@
 // `gwrl bench nn`: throughput of the nn library on this machine, as one JSON object.
 // Cases: a 1024x1024 float GEMM (the roof) and a full training step (forward, backward,
-// Adam) of the Simple Shapes VAE of DESIGN.md section 4 at several widths, built here
+// Adam) of the Simple Shapes VAE of docs/design.md section 4 at several widths, built here
 // directly from nn ops so src/nn stays free of model code. bench/torch_vae.py times the
 // same VAE in PyTorch with the same FLOP convention (see forward_macs below).
 #include "cli/bench_nn.h"
@@ -96,7 +96,7 @@ void bench_gemm(const BenchSettings& settings, nlohmann::json& out) {
   out["gemm_gflops"] = 2.0 * double(n) * n * n / t.best_s / 1e9;
 }
 
-// ---- the Simple Shapes VAE (DESIGN.md 4) ---------------------------------------------
+// ---- the Simple Shapes VAE (docs/design.md section 4) -----------------------------
 constexpr int kLatent = 12;
 constexpr float kBeta = 0.1f;
 

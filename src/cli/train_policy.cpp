@@ -1,4 +1,4 @@
-// `gwrl train policy`: trains a PPO or A2C policy (SB3 semantics, DESIGN.md section 7) on
+// `gwrl train policy`: trains a PPO or A2C policy (SB3 semantics, docs/design.md section 7) on
 // one observation representation of an environment and writes a policy checkpoint.
 #include <cmath>
 #include <cstdio>

@@ -1,4 +1,4 @@
-// Factory dynamics, reward, attribute coding and dataset sampling (DESIGN.md section 3).
+// Factory dynamics, reward, attribute coding and dataset sampling (docs/design.md section 3).
 // Termination order within a step: success (robot within 0.15 m of the table footprint) is
 // checked before collision, so a step that does both counts as success.
 #include "envs/factory_env.h"

@@ -1,4 +1,4 @@
-// The Factory environment of DESIGN.md section 3 (ours, replacing the paper's Webots world):
+// The Factory environment of docs/design.md section 3 (ours, replacing the paper's Webots world):
 // a robot drives on a shop floor towards a coloured table, seen as a 128x128 camera image
 // or as a 10-value attribute vector; continuous Box(2) actions (forward speed, turn).
 #pragma once

@@ -1,4 +1,4 @@
-// The Factory hall (DESIGN.md section 3, ours): static geometry (floor, ceiling, four walls,
+// The Factory hall (docs/design.md section 3, ours): static geometry (floor, ceiling, four walls,
 // props) in world space built once, the table mesh built per frame, collision tests and the
 // robot camera. Lighting is one directional light plus ambient, baked per face.
 #include "envs/factory_world.h"

@@ -1,4 +1,4 @@
-// The Factory world of DESIGN.md section 3 (ours: the authors' Webots world is not public):
+// The Factory world of docs/design.md section 3 (ours: the authors' Webots world is not public):
 // an 8 m x 8 m hall with four distinct walls, fixed props, a robot disc carrying a camera and
 // a coloured table. Holds the dimensions, the collision geometry and the scene rendering.
 // Conventions (docs/factory.md): x east, y north, z up; heading 0 along +x, counter-clockwise

@@ -1,5 +1,5 @@
 // The uniformly random policy's return, the chance level the paper subtracts from every
-// reported return ("normalised return", DESIGN.md section 7).
+// reported return ("normalised return", docs/design.md section 7).
 #pragma once
 
 #include <cstdint>

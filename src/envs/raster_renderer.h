@@ -1,4 +1,4 @@
-// A small software triangle rasteriser for the Factory environment (DESIGN.md section 3):
+// A small software triangle rasteriser for the Factory environment (docs/design.md section 3):
 // pinhole camera, near-plane clipping, back-face culling, a 1/z depth buffer, perspective-
 // correct texture coordinates, per-triangle light, an object-id buffer, and supersampling
 // (several samples per pixel averaged on resolve) as edge and texture anti-aliasing.

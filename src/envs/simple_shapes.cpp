@@ -1,4 +1,4 @@
-// Simple Shapes environment: dynamics, reward and termination as DESIGN.md section 2.
+// Simple Shapes environment: dynamics, reward and termination as docs/design.md section 2.
 #include "envs/simple_shapes.h"
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// The Simple Shapes RL task (DESIGN.md section 2, after the authors' environment): move and
+// The Simple Shapes RL task (docs/design.md section 2, after the authors' environment): move and
 // rotate a shape until it sits at the image centre pointing up. Discrete(7) actions,
 // reward -||(x,y) - (16,16)|| - 10 arccos(cos theta), 100-step time limit.
 #pragma once

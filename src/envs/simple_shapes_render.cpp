@@ -12,7 +12,7 @@
 namespace gwrl::envs::shapes {
 namespace {
 
-// Unit-box outlines (DESIGN.md section 2).
+// Unit-box outlines (docs/design.md section 2).
 constexpr Point kDiamond[] = {{0.5, 0}, {1, 0.3}, {0.5, 1}, {0, 0.3}};
 constexpr Point kTriangle[] = {{0.5, 1}, {0.2, 0}, {0.8, 0}};
 constexpr Point kEgg[] = {{0.5, 0},   {0.8, 0}, {0.9, 0.1}, {0.9, 0.3}, {0.9, 0.5},

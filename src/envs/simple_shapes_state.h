@@ -1,5 +1,5 @@
 // The state of a Simple Shapes image (class, position, size, rotation, colour), sampled
-// with the dataset's ranges, and its 11-value attribute vector (DESIGN.md section 2,
+// with the dataset's ranges, and its 11-value attribute vector (docs/design.md section 2,
 // after the authors' Simple Shapes code). Colours follow OpenCV's 8-bit HLS convention.
 #pragma once
 

@@ -1,4 +1,4 @@
-// An experiment of the paper (DESIGN.md section 1) as a JSON config: environments with
+// An experiment of the paper (docs/design.md section 1) as a JSON config: environments with
 // their dataset, model and algorithm settings, data regimes, representations, training
 // modalities, policy seeds and evaluation episodes. Parsing validates everything before
 // anything runs and names the offending field; the canonical JSON (every default filled
@@ -29,7 +29,8 @@ using Params = std::map<std::string, double>;
 struct EnvConfig {
   std::string name;                     // "simple-shapes" | "factory"
   std::vector<std::string> algorithms;  // subset of {ppo, a2c}
-  // The low regime pairs 1/100 (Simple Shapes) or 1/4 (Factory) of the items (DESIGN.md 1).
+  // The low regime pairs 1/100 (Simple Shapes) or 1/4 (Factory) of the items
+  // (docs/design.md section 1).
   double low_paired_fraction() const { return name == "factory" ? 0.25 : 0.01; }
   Params dataset, vae, gw, avae;
   std::map<std::string, Params> algorithm_params;  // "ppo" -> {...}

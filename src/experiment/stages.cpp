@@ -11,7 +11,7 @@ namespace {
 
 using nlohmann::json;
 
-// GW loss coefficients (alpha tr, beta cont, gamma dcy, theta cy), DESIGN.md section 5; the
+// GW loss coefficients (alpha tr, beta cont, gamma dcy, theta cy), docs/design.md section 5; the
 // full GW's cycle weights are the env's gw settings cycles_full / cycles_low.
 json gw_coefficients(const Params& gw, const std::string& variant, const std::string& regime) {
   if (variant == "gw_nocycle") return {1.0, 0.1, 0.0, 0.0};

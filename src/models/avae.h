@@ -1,7 +1,8 @@
-// The AVAE baseline (Silva et al. 2020, after Yin et al. 2017; DESIGN.md 6): a vision VAE
-// on raw images (the conv stack of vae.h) and an attribute VAE (MLP) trained jointly on
-// paired data, each with its reconstruction and KL-to-prior terms, plus lambda times the
-// symmetric KL between the two posteriors of a pair, which pulls them into one space.
+// The AVAE baseline (Silva et al. 2020, after Yin et al. 2017; docs/design.md section 6):
+// a vision VAE on raw images (the conv stack of vae.h) and an attribute VAE (MLP) trained
+// jointly on paired data, each with its reconstruction and KL-to-prior terms, plus lambda
+// times the symmetric KL between the two posteriors of a pair, which pulls them into one
+// space.
 // Policies use the posterior mean of the observed modality.
 #pragma once
 

@@ -88,7 +88,7 @@ void add_attribute_errors(Metrics& out, const std::string& prefix, EnvKind kind,
     });
   };
   if (kind == EnvKind::kSimpleShapes) {
-    // x, y span 7..25 and size 7..14 over [-1, 1] (DESIGN.md 2).
+    // x, y span 7..25 and size 7..14 over [-1, 1] (docs/design.md section 2).
     out.emplace_back(p + "x_px", abs_err(0, 9.0));
     out.emplace_back(p + "y_px", abs_err(1, 9.0));
     out.emplace_back(p + "size_px", abs_err(2, 3.5));

@@ -1,4 +1,4 @@
-// Global Workspace model, regimes and trainer (DESIGN.md 5).
+// Global Workspace model, regimes and trainer (docs/design.md section 5).
 #include "models/gw.h"
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// The Global Workspace (DESIGN.md 5; Devillers et al. 2023 as used by the paper): per
+// The Global Workspace (docs/design.md section 5; Devillers et al. 2023 as used by the paper): per
 // modality an MLP encoder into the 12-d GW state (tanh) and an MLP decoder back to that
 // modality's unimodal latent. v's latent is the VAE posterior mean; attr's "latent" is the
 // normalised attribute vector itself, and its decoder ends in a class log-softmax (Simple

@@ -1,5 +1,5 @@
 // Model configurations: presets, the paper's coefficient table and JSON parsing with
-// per-field validation (DESIGN.md 4-6).
+// per-field validation (docs/design.md sections 4-6).
 #include "models/model_config.h"
 
 #include <cmath>
@@ -138,7 +138,7 @@ GwConfig gw_preset(const std::string& env, const std::string& preset, GwVariant 
     // Simple Shapes' low regime: with this schedule the paper's weight 10 on both cycle terms
     // lets the cycles settle on a code of their own, and the image side never reads the
     // rotation (5 000 pairs: 70.9 deg, GW w/o cycles 31.0); the full regime's 5 reads it at
-    // 13-15 deg over two seeds (docs/results.md, "The low regime").
+    // 13-15 deg over two seeds (docs/results.md, "the low regime, 5 000 pairs").
     if (kind == EnvKind::kSimpleShapes && variant == GwVariant::kGw && r == Regime::kLow)
       c.coefficients.demi_cycle = c.coefficients.cycle = 5.0f;
     return c;

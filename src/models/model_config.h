@@ -1,7 +1,7 @@
 // Configuration of the three trained representation models (beta-VAE, Global Workspace,
 // AVAE): sizes, loss coefficients, optimiser settings, the `cpu` and `paper` presets, and
-// JSON round-tripping that names the offending field. Numbers follow DESIGN.md 4-6 and the
-// paper's appendix ("Model Parameters", "GW losses details").
+// JSON round-tripping that names the offending field. Numbers follow docs/design.md
+// sections 4-6 and the paper's appendix ("Model Parameters", "GW losses details").
 #pragma once
 
 #include <nlohmann/json_fwd.hpp>
@@ -42,7 +42,7 @@ struct GwCoefficients {
   float demi_cycle = 0.0f;    // gamma
   float cycle = 0.0f;         // theta
 };
-// The paper's table (DESIGN.md 5) for an environment, variant and regime.
+// The paper's table (docs/design.md section 5) for an environment, variant and regime.
 GwCoefficients paper_coefficients(EnvKind kind, GwVariant variant, Regime regime);
 
 struct VaeConfig {

@@ -1,4 +1,4 @@
-// beta-VAE: architectures of DESIGN.md 4, loss, inference helpers, trainer.
+// beta-VAE: architectures of docs/design.md section 4, loss, inference helpers, trainer.
 #include "models/vae.h"
 
 #include <algorithm>

@@ -1,7 +1,7 @@
-// The image beta-VAE of each environment (DESIGN.md 4, the paper's "Model Parameters"):
-// a 4-conv encoder to a diagonal Gaussian posterior and a transposed-conv decoder with a
-// sigmoid output; loss 0.5 * sum of squared pixel errors + beta * KL(q || N(0, I)) per
-// image. Its posterior mean is the unimodal visual latent the GW and the policies use.
+// The image beta-VAE of each environment (docs/design.md section 4, the paper's "Model
+// Parameters"): a 4-conv encoder to a diagonal Gaussian posterior and a transposed-conv
+// decoder with a sigmoid output; loss 0.5 * sum of squared pixel errors + beta *
+// KL(q || N(0, I)) per image. Its posterior mean is the unimodal visual latent the GW and the policies use.
 #pragma once
 
 #include <cstdint>

@@ -1,5 +1,5 @@
 // Defaults, presets and JSON (de)serialisation of the RL hyper-parameters. Defaults are
-// SB3 2.2's PPO/A2C constructor defaults; see DESIGN.md section 7.
+// SB3 2.2's PPO/A2C constructor defaults; see docs/design.md section 7.
 #include "rl/rl_config.h"
 
 #include <cmath>

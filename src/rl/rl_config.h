@@ -1,5 +1,5 @@
 // Hyper-parameters of the on-policy algorithms (PPO, A2C) and of the actor-critic policy,
-// with Stable-Baselines3 2.2 defaults (DESIGN.md section 7) and the authors' PPO preset.
+// with Stable-Baselines3 2.2 defaults (docs/design.md section 7) and the authors' PPO preset.
 // JSON parsing refuses unknown or ill-typed fields and names the bad one.
 #pragma once
 

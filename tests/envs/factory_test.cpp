@@ -1,4 +1,4 @@
-// Tests of the Factory environment (DESIGN.md section 3): camera geometry, wall looks,
+// Tests of the Factory environment (docs/design.md section 3): camera geometry, wall looks,
 // termination and reward, attribute coding, reset and dataset sampling, determinism.
 #include <gtest/gtest.h>
 

@@ -149,8 +149,8 @@ TEST(SimpleShapesEnv, RandomPolicyReturn) {
   EXPECT_EQ(s.episodes, 500);
   EXPECT_EQ(random_policy_return(env, 500, 0).mean_return, s.mean_return);  // deterministic
   EXPECT_NE(random_policy_return(env, 500, 1).mean_return, s.mean_return);
-  // DESIGN.md: about -2244 per episode with SB3 on the authors' task; episodes almost never
-  // terminate, so they last the full 100 steps.
+  // docs/design.md section 2: about -2244 per episode with SB3 on the authors' task;
+  // episodes almost never terminate, so they last the full 100 steps.
   EXPECT_GT(s.mean_return, -2500);
   EXPECT_LT(s.mean_return, -2000);
   EXPECT_GT(s.mean_length, 99);

@@ -1,5 +1,5 @@
 // Simple Shapes geometry: rotation convention, outlines, position and size, and the
-// exactness of the coverage rasteriser (DESIGN.md section 2).
+// exactness of the coverage rasteriser (docs/design.md section 2).
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Reference images for the Simple Shapes renderer, drawn with matplotlib's Agg backend
-the way the authors' dataset code draws them (DESIGN.md section 2): a 32x32-pixel figure,
+the way the authors' dataset code draws them (docs/design.md section 2): a 32x32-pixel figure,
 axes covering it with xlim = ylim = (0, 32), black background, one filled patch without
 edge, the egg as a Path of four CURVE4 segments.
 
