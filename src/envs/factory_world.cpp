@@ -1,30 +1,33 @@
-// The Factory hall (docs/design.md section 3, ours): static geometry (floor, ceiling, four walls,
-// props) in world space built once, the table mesh built per frame, collision tests and the
-// robot camera. Lighting is one directional light plus ambient, baked per face.
+// The Factory hall (docs/design.md section 3, ours): static geometry (floor, ceiling, four
+// walls, props) in world space built once from the scene file, the table mesh built per frame,
+// collision tests and the robot camera. Lighting is one directional light plus ambient, baked
+// per face.
 #include "envs/factory_world.h"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <map>
+#include <stdexcept>
+#include <string>
 #include <utility>
+
+#include "envs/assets.h"
+#include "envs/factory_scene.h"
 
 namespace gwrl::envs::factory {
 namespace {
 
-constexpr float kAmbient = 0.55f;
-constexpr float kDiffuse = 0.45f;
-const Vec3 kToLight = normalized({0.4f, -0.3f, 1.0f});
-
-uint8_t face_light(Vec3 normal) {
-  const float l = kAmbient + kDiffuse * std::max(0.0f, dot(normalized(normal), kToLight));
+uint8_t face_light(const Lighting& lit, Vec3 normal) {
+  const float l = lit.ambient + lit.diffuse * std::max(0.0f, dot(normalized(normal), lit.to_light));
   return uint8_t(std::lround(std::clamp(l, 0.0f, 1.0f) * 255.0f));
 }
 
 // Adds the quad p0 p1 p2 p3 (in order around it) with texture coordinates, facing `normal`.
-void add_quad(std::vector<RasterTriangle>& out, const std::array<Vec3, 4>& p,
+void add_quad(std::vector<RasterTriangle>& out, const Lighting& lit, const std::array<Vec3, 4>& p,
               const std::array<float, 4>& u, const std::array<float, 4>& v, Vec3 normal,
               int texture, uint8_t object, int light = -1) {
-  const uint8_t l = light >= 0 ? uint8_t(light) : face_light(normal);
+  const uint8_t l = light >= 0 ? uint8_t(light) : face_light(lit, normal);
   const bool flip = dot(cross(p[1] - p[0], p[2] - p[0]), normal) < 0;
   const int tri[2][3] = {{0, 1, 2}, {0, 2, 3}};
   for (const auto& idx : tri) {
@@ -45,8 +48,9 @@ void add_quad(std::vector<RasterTriangle>& out, const std::array<Vec3, 4>& p,
 // A box of half extents (hx, hy) centred at (cx, cy), rotated by `yaw`, spanning z0..z1:
 // four sides and the top (the bottom is never seen from 1.1 m up). Side textures run
 // along each face from left to right as seen from outside, v from the top down.
-void add_box(std::vector<RasterTriangle>& out, float cx, float cy, float hx, float hy, float yaw,
-             float z0, float z1, int texture, float tu, float tv, uint8_t object, bool top = true) {
+void add_box(std::vector<RasterTriangle>& out, const Lighting& lit, float cx, float cy, float hx,
+             float hy, float yaw, float z0, float z1, int texture, float tu, float tv,
+             uint8_t object, bool top = true) {
   const float c = std::cos(yaw), s = std::sin(yaw);
   auto at = [&](float lx, float ly, float z) {
     return Vec3{cx + c * lx - s * ly, cy + s * lx + c * ly, z};
@@ -62,8 +66,8 @@ void add_box(std::vector<RasterTriangle>& out, float cx, float cy, float hx, flo
     // Seen from outside, a counter-clockwise outline runs left to right: u grows from a to b.
     const Vec3 a0{a.x, a.y, z0}, b0{b.x, b.y, z0}, b1{b.x, b.y, z1}, a1{a.x, a.y, z1};
     const float vb = (z1 - z0) * tv;
-    add_quad(out, {a0, b0, b1, a1}, {0, len * tu, len * tu, 0}, {vb, vb, 0, 0}, normal, texture,
-             object);
+    add_quad(out, lit, {a0, b0, b1, a1}, {0, len * tu, len * tu, 0}, {vb, vb, 0, 0}, normal,
+             texture, object);
   }
   if (top) {
     std::array<Vec3, 4> p;
@@ -73,37 +77,88 @@ void add_box(std::vector<RasterTriangle>& out, float cx, float cy, float hx, flo
       u[size_t(i)] = (lx[i] + hx) * tu;
       v[size_t(i)] = (hy - ly[i]) * tv;
     }
-    add_quad(out, p, u, v, {0, 0, 1}, texture, object);
+    add_quad(out, lit, p, u, v, {0, 0, 1}, texture, object);
   }
 }
 
-World build_world() {
+// The scene's materials, painted, and the texels per metre of each, by name.
+struct Materials {
+  std::map<std::string, int> index;
+  std::vector<float> tu, tv;
+  int find(const SceneReader& r, const char* key) const {
+    const std::string name = r.text(key);
+    auto it = index.find(name);
+    if (it == index.end())
+      r.fail("'" + std::string(key) + "' names the material '" + name +
+             "', which \"materials\" does not define");
+    return it->second;
+  }
+};
+
+Lighting read_lighting(const SceneReader& r) {
+  Lighting lit;
+  lit.ambient = r.number("ambient", 0, 1);
+  lit.diffuse = r.number("diffuse", 0, 1);
+  const std::vector<float> d = r.numbers("towards_light", -1e3f, 1e3f);
+  if (d.size() != 3 || d[0] * d[0] + d[1] * d[1] + d[2] * d[2] == 0)
+    r.fail("'towards_light' must be a non-zero direction of 3 numbers");
+  lit.to_light = normalized({d[0], d[1], d[2]});
+  lit.ceiling = uint8_t(r.integer("ceiling", 0, 255));
+  r.finish();
+  return lit;
+}
+
+std::vector<Prop> read_props(const SceneReader& top, const Materials& m) {
+  std::vector<Prop> props;
+  for (const SceneReader& p : top.objects("props")) {
+    if (p.has("name")) p.text("name");
+    const auto x = p.interval("x", -kHalfHall, kHalfHall),
+               y = p.interval("y", -kHalfHall, kHalfHall);
+    props.push_back(
+        {x[0], y[0], x[1], y[1], p.number("height", 0.01f, kWallHeight), m.find(p, "material")});
+    p.finish();
+  }
+  return props;
+}
+
+World assemble_world(const SceneReader& top) {
   World w;
-  w.textures = make_textures();
+  Materials m;
+  const SceneReader materials = top.object("materials");
+  for (const std::string& name : materials.keys()) {
+    Material painted = paint_material(materials.object(name.c_str()));
+    m.index[name] = int(w.textures.size());
+    w.textures.push_back(std::move(painted.texture));
+    m.tu.push_back(painted.texels_per_metre_u);
+    m.tv.push_back(painted.texels_per_metre_v);
+  }
+  materials.finish();
+  w.lighting = read_lighting(top.object("lighting"));
+  w.props = read_props(top, m);
+  const int floor = m.find(top, "floor"), ceiling = m.find(top, "ceiling");
+  const SceneReader wall_names = top.object("walls");
+  const int north = m.find(wall_names, "north"), east = m.find(wall_names, "east");
+  const int south = m.find(wall_names, "south"), west = m.find(wall_names, "west");
+  wall_names.finish();
+  top.finish();
+
+  const Lighting& lit = w.lighting;
   const float h = kHalfHall, z = kWallHeight;
-  auto tu = [](int t) { return texels_per_metre_u(t); };
-  auto tv = [](int t) { return texels_per_metre_v(t); };
+  auto tu = [&](int t) { return m.tu[size_t(t)]; };
+  auto tv = [&](int t) { return m.tv[size_t(t)]; };
   auto& tris = w.triangles;
-  w.props = {
-      {3.4f, -2.6f, 4.0f, -0.4f, 2.0f, kRackTexture},       // shelving rack, east wall
-      {-4.0f, 2.8f, -3.0f, 4.0f, 1.0f, kWoodTexture},       // crates, north-west corner
-      {1.8f, -4.0f, 2.8f, -3.5f, 1.7f, kMetalTexture},      // cabinet, south wall
-      {-4.0f, -2.5f, -3.2f, -1.2f, 1.3f, kMachineTexture},  // machine, west wall
-      {0.8f, 3.3f, 2.0f, 4.0f, 0.9f, kCardboardTexture},    // pallet of boxes, north wall
-  };
   for (const Prop& p : w.props)
-    add_box(tris, 0.5f * (p.x0 + p.x1), 0.5f * (p.y0 + p.y1), 0.5f * (p.x1 - p.x0),
+    add_box(tris, lit, 0.5f * (p.x0 + p.x1), 0.5f * (p.y0 + p.y1), 0.5f * (p.x1 - p.x0),
             0.5f * (p.y1 - p.y0), 0.0f, 0.0f, p.height, p.texture, tu(p.texture), tv(p.texture), 0);
   // Floor and ceiling: u east, v south (row 0 of the texture is the north edge).
   {
-    const float fu = tu(kFloorTexture), fv = tv(kFloorTexture);
-    add_quad(tris, {Vec3{-h, -h, 0}, Vec3{h, -h, 0}, Vec3{h, h, 0}, Vec3{-h, h, 0}},
-             {0, 2 * h * fu, 2 * h * fu, 0}, {2 * h * fv, 2 * h * fv, 0, 0}, {0, 0, 1},
-             kFloorTexture, 0);
-    const float cu = tu(kCeilingTexture), cv = tv(kCeilingTexture);
-    add_quad(tris, {Vec3{-h, -h, z}, Vec3{h, -h, z}, Vec3{h, h, z}, Vec3{-h, h, z}},
-             {0, 2 * h * cu, 2 * h * cu, 0}, {2 * h * cv, 2 * h * cv, 0, 0}, {0, 0, -1},
-             kCeilingTexture, 0, 230);
+    const float fu = tu(floor), fv = tv(floor);
+    add_quad(tris, lit, {Vec3{-h, -h, 0}, Vec3{h, -h, 0}, Vec3{h, h, 0}, Vec3{-h, h, 0}},
+             {0, 2 * h * fu, 2 * h * fu, 0}, {2 * h * fv, 2 * h * fv, 0, 0}, {0, 0, 1}, floor, 0);
+    const float cu = tu(ceiling), cv = tv(ceiling);
+    add_quad(tris, lit, {Vec3{-h, -h, z}, Vec3{h, -h, z}, Vec3{h, h, z}, Vec3{-h, h, z}},
+             {0, 2 * h * cu, 2 * h * cu, 0}, {2 * h * cv, 2 * h * cv, 0, 0}, {0, 0, -1}, ceiling, 0,
+             lit.ceiling);
   }
   // Walls, seen from inside: u runs left to right, v from the top down.
   struct WallSpec {
@@ -112,14 +167,14 @@ World build_world() {
     int texture;
   };
   const WallSpec walls[4] = {
-      {{-h, h, 0}, {h, h, 0}, {0, -1, 0}, kNorthWall},
-      {{h, h, 0}, {h, -h, 0}, {-1, 0, 0}, kEastWall},
-      {{h, -h, 0}, {-h, -h, 0}, {0, 1, 0}, kSouthWall},
-      {{-h, -h, 0}, {-h, h, 0}, {1, 0, 0}, kWestWall},
+      {{-h, h, 0}, {h, h, 0}, {0, -1, 0}, north},
+      {{h, h, 0}, {h, -h, 0}, {-1, 0, 0}, east},
+      {{h, -h, 0}, {-h, -h, 0}, {0, 1, 0}, south},
+      {{-h, -h, 0}, {-h, h, 0}, {1, 0, 0}, west},
   };
   for (const WallSpec& ws : walls) {
     const float wu = 2 * h * tu(ws.texture), wv = z * tv(ws.texture);
-    add_quad(tris, {ws.left, ws.right, ws.right + Vec3{0, 0, z}, ws.left + Vec3{0, 0, z}},
+    add_quad(tris, lit, {ws.left, ws.right, ws.right + Vec3{0, 0, z}, ws.left + Vec3{0, 0, z}},
              {0, wu, wu, 0}, {wv, wv, 0, 0}, ws.normal, ws.texture, 0);
   }
   return w;
@@ -144,7 +199,8 @@ std::array<std::array<float, 2>, 4> table_corners(float x, float y, float rotati
   const float hx = 0.5f * kTableLength, hy = 0.5f * kTableWidth;
   const float lx[4] = {hx, -hx, -hx, hx}, ly[4] = {hy, hy, -hy, -hy};
   std::array<std::array<float, 2>, 4> out;
-  for (int i = 0; i < 4; ++i) out[size_t(i)] = {x + c * lx[i] - s * ly[i], y + s * lx[i] + c * ly[i]};
+  for (int i = 0; i < 4; ++i)
+    out[size_t(i)] = {x + c * lx[i] - s * ly[i], y + s * lx[i] + c * ly[i]};
   return out;
 }
 
@@ -191,8 +247,30 @@ float table_box_distance(float x, float y, float rotation, const Prop& p) {
 
 }  // namespace
 
+World build_world(std::string_view scene_json) {
+  nlohmann::json doc;
+  try {
+    doc = nlohmann::json::parse(scene_json);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw std::invalid_argument(std::string("factory scene: not valid JSON: ") + e.what());
+  }
+  const SceneReader top(doc, "");
+  if (top.text("format") != "gwrl-factory-scene")
+    top.fail("'format' must be \"gwrl-factory-scene\"");
+  if (const int version = top.integer("version", 1, 1 << 20); version != 1)
+    top.fail("version " + std::to_string(version) + " is not supported (this program reads 1)");
+  return assemble_world(top);
+}
+
 const World& world() {
-  static const World w = build_world();
+  static const World w = [] {
+    try {
+      return build_world(embedded_asset("factory/scene.json"));
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(std::string(e.what()) +
+                               " (in assets/factory/scene.json, embedded at build time)");
+    }
+  }();
   return w;
 }
 
@@ -232,8 +310,8 @@ void hue_to_rgb(float hue, float rgb[3]) {
   const int sector = std::min(5, int(h));
   const float f = h - float(sector);
   const float up = f, down = 1.0f - f;
-  const float table[6][3] = {{1, up, 0}, {down, 1, 0}, {0, 1, up},
-                             {0, down, 1}, {up, 0, 1}, {1, 0, down}};
+  const float table[6][3] = {{1, up, 0},   {down, 1, 0}, {0, 1, up},
+                             {0, down, 1}, {up, 0, 1},   {1, 0, down}};
   for (int k = 0; k < 3; ++k) rgb[k] = table[sector][k];
 }
 
@@ -247,13 +325,14 @@ std::vector<RasterTriangle> table_triangles(const State& s) {
   tris.reserve(42);
   constexpr float kTop = 0.04f, kLeg = 0.05f, kInset = 0.05f;
   const float hx = 0.5f * kTableLength, hy = 0.5f * kTableWidth;
-  add_box(tris, s.table_x, s.table_y, hx, hy, s.table_rotation, kTableHeight - kTop, kTableHeight,
-          0, 0, 0, kTableObject);
+  const Lighting& lit = world().lighting;
+  add_box(tris, lit, s.table_x, s.table_y, hx, hy, s.table_rotation, kTableHeight - kTop,
+          kTableHeight, 0, 0, 0, kTableObject);
   const float c = std::cos(s.table_rotation), sn = std::sin(s.table_rotation);
   const float lx = hx - kInset - 0.5f * kLeg, ly = hy - kInset - 0.5f * kLeg;
   for (int i = 0; i < 4; ++i) {
     const float ox = (i & 1) ? lx : -lx, oy = (i & 2) ? ly : -ly;
-    add_box(tris, s.table_x + c * ox - sn * oy, s.table_y + sn * ox + c * oy, 0.5f * kLeg,
+    add_box(tris, lit, s.table_x + c * ox - sn * oy, s.table_y + sn * ox + c * oy, 0.5f * kLeg,
             0.5f * kLeg, s.table_rotation, 0.0f, kTableHeight - kTop, 0, 0, 0, kTableObject, false);
   }
   return tris;
@@ -278,8 +357,9 @@ int render(const State& s, RasterRenderer& renderer, uint8_t* rgb) {
 
 bool table_may_be_visible(const State& s) {
   const RasterCamera camera = robot_camera(s, kImageSize);
-  const float r = std::sqrt(0.25f * kTableLength * kTableLength + 0.25f * kTableWidth * kTableWidth +
-                            0.25f * kTableHeight * kTableHeight);
+  const float r =
+      std::sqrt(0.25f * kTableLength * kTableLength + 0.25f * kTableWidth * kTableWidth +
+                0.25f * kTableHeight * kTableHeight);
   const Vec3 c = camera.to_camera({s.table_x, s.table_y, 0.5f * kTableHeight});
   if (c.z < -r) return false;
   const float half = 0.5f * kFieldOfView;

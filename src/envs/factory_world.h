@@ -1,12 +1,15 @@
 // The Factory world of docs/design.md section 3 (ours: the authors' Webots world is not public):
 // an 8 m x 8 m hall with four distinct walls, fixed props, a robot disc carrying a camera and
-// a coloured table. Holds the dimensions, the collision geometry and the scene rendering.
+// a coloured table. Holds the task's dimensions (in code: the env and its attributes depend on
+// them), the collision geometry and the scene rendering; the shop floor itself (props,
+// materials, light) is the scene file assets/factory/scene.json, embedded at build time.
 // Conventions (docs/factory.md): x east, y north, z up; heading 0 along +x, counter-clockwise
 // positive; image row 0 at the top.
 #pragma once
 
 #include <cstdint>
 #include <numbers>
+#include <string_view>
 #include <vector>
 
 #include "envs/raster_renderer.h"
@@ -24,9 +27,9 @@ inline constexpr int kImageSize = 128;
 inline constexpr float kTableLength = 1.2f;  // along the table's own x axis
 inline constexpr float kTableWidth = 0.7f;
 inline constexpr float kTableHeight = 0.75f;
-inline constexpr float kTableMargin = 0.3f;    // clearance of the table from walls and props
+inline constexpr float kTableMargin = 0.3f;     // clearance of the table from walls and props
 inline constexpr float kSuccessMargin = 0.15f;  // robot disc to table footprint
-inline constexpr uint8_t kTableObject = 1;     // id in the renderer's object buffer
+inline constexpr uint8_t kTableObject = 1;      // id in the renderer's object buffer
 
 // The robot pose and the table (position, rotation in [0, pi), hue in [0, 1)).
 struct State {
@@ -40,23 +43,25 @@ struct Prop {
   int texture;
 };
 
-// The static scene, built once: textures, world-space triangles, props.
+// Baked lighting: ambient + diffuse * max(0, n . to_light) per face; the ceiling is fixed.
+struct Lighting {
+  float ambient = 0, diffuse = 0;
+  Vec3 to_light;          // unit vector towards the light
+  uint8_t ceiling = 255;  // brightness of the ceiling / 255
+};
+
+// The static scene: textures (one per material), world-space triangles, props, lighting.
 struct World {
   std::vector<RasterTexture> textures;
   std::vector<RasterTriangle> triangles;
   std::vector<Prop> props;
+  Lighting lighting;
 };
+// Builds the world from a scene file's text (assets/factory/scene.json, docs/factory.md).
+// Throws std::invalid_argument naming the offending field for a malformed scene.
+World build_world(std::string_view scene_json);
+// The world of the scene embedded at build time, built on first use.
 const World& world();
-
-// Textures of the static scene (factory_textures.cpp), indexed by these ids.
-enum TextureId : int {
-  kFloorTexture, kCeilingTexture, kNorthWall, kEastWall, kSouthWall, kWestWall,
-  kWoodTexture, kMetalTexture, kRackTexture, kMachineTexture, kCardboardTexture, kTextureCount
-};
-std::vector<RasterTexture> make_textures();
-// Texels per metre used for the texture coordinates of each texture (u, v).
-float texels_per_metre_u(int texture);
-float texels_per_metre_v(int texture);
 
 // Geometry -----------------------------------------------------------------------------
 // Distance from a point to the table's footprint (0 inside).
