@@ -74,10 +74,19 @@ TEST(FactoryScene, TheEmbeddedSceneParses) {
 
 // The frames of the hall as it was defined in C++ before the scene file (commit 8366875),
 // recomputed here from the scene file. Someone who changes the scene on purpose changes
-// this number with it.
+// this number with it. Floating-point contraction and the renderer's AVX-512 path make the
+// bytes depend on the instruction set, so the number holds for the build it was recorded
+// with (-march=native on an AVX-512 machine, the project's); elsewhere
+// tools/compare_renders.sh compares two binaries on the same machine instead.
 TEST(FactoryScene, RendersTheSameFramesAsTheFormerBuiltInHall) {
+#if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VL__) && \
+    defined(__AVX512VBMI__) && defined(__FMA__)
   const uint64_t digest = frames_digest();
   EXPECT_EQ(digest, 0x6c03b4a1c32681f2ull) << std::hex << "0x" << digest;
+#else
+  GTEST_SKIP() << "fingerprint recorded with AVX-512 and FMA; this build renders with other "
+                  "instructions";
+#endif
 }
 
 TEST(FactoryScene, AMalformedSceneIsRefusedWithThePathOfTheField) {
