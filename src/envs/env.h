@@ -64,6 +64,13 @@ class Env {
                                    std::vector<float>* state) const = 0;
   // Decodes an attribute vector (for example one a model produced) and renders it.
   virtual void render_attributes(std::span<const float> attr, uint8_t* image) const = 0;
+  // Whether the object the attributes describe (Simple Shapes: the shape, always drawn;
+  // Factory: the table) shows in the image of raw state `state` (as state() lays it out).
+  // Deterministic: Factory re-renders the view. Not thread-safe, like rendering.
+  virtual bool object_visible(std::span<const float> state) const {
+    (void)state;
+    return true;
+  }
 
   virtual std::unique_ptr<Env> clone() const = 0;
 

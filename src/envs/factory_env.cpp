@@ -195,6 +195,18 @@ void FactoryEnv::render_attributes(std::span<const float> attr, uint8_t* image) 
   factory::render(decode(attr), renderer_, image);
 }
 
+State FactoryEnv::from_raw_state(std::span<const float> v) {
+  if (v.size() != 7)
+    throw std::invalid_argument("factory: a raw state has 7 values, got " + std::to_string(v.size()));
+  check_finite(v, "state");
+  return {v[0], v[1], v[2], v[3], v[4], v[5], v[6]};
+}
+
+bool FactoryEnv::object_visible(std::span<const float> state) const {
+  const State s = from_raw_state(state);
+  return factory::table_may_be_visible(s) && factory::render(s, renderer_, nullptr) > 0;
+}
+
 std::unique_ptr<Env> FactoryEnv::clone() const {
   auto copy = std::make_unique<FactoryEnv>(renderer_.samples());
   copy->state_ = state_;

@@ -44,10 +44,15 @@ class FactoryEnv final : public Env {
   void sample_dataset_item(Rng& rng, float* attr, uint8_t* image,
                            std::vector<float>* state) const override;
   void render_attributes(std::span<const float> attr, uint8_t* image) const override;
+  // Whether the table covers at least one output pixel of the view (re-rendered; every
+  // dataset item passes, since sampling keeps only such views).
+  bool object_visible(std::span<const float> state) const override;
   std::unique_ptr<Env> clone() const override;
 
   // Direct access to the world state (tests, tools); set_state restarts the step count.
   const factory::State& world_state() const { return state_; }
+  // The state of a raw state vector (state_names() order); throws on a wrong length.
+  static factory::State from_raw_state(std::span<const float> state);
   void set_state(const factory::State& s);
   // Renders the current view into rgb ([128, 128, 3], may be null); returns the number of
   // pixels showing the table.

@@ -382,8 +382,24 @@ TEST(FactoryDataset, SamplesAlwaysShowTheTable) {
     FactoryEnv::encode(s, expected);
     for (int k = 0; k < 10; ++k) EXPECT_FLOAT_EQ(attr[k], expected[k]);
     EXPECT_EQ(image, render_state(s));
+    EXPECT_TRUE(env.object_visible(st));  // the visibility fact agrees with the sampler
   }
   EXPECT_GT(partial, 0);  // some views show only part of the table
+}
+
+TEST(FactoryDataset, ObjectVisibleReadsTheRawStateAndRefusesBadOnes) {
+  FactoryEnv env;
+  auto raw = [](const State& s) {
+    return std::vector<float>{s.robot_x, s.robot_y, s.robot_heading, s.table_x, s.table_y,
+                              s.table_rotation, s.table_hue};
+  };
+  EXPECT_TRUE(env.object_visible(raw(make_state(0, 0, 0, 2.5f, 0, 0))));
+  EXPECT_FALSE(env.object_visible(raw(make_state(0, 0, 0, -2.5f, 0, 0.4f))));  // behind
+  EXPECT_EQ(FactoryEnv::from_raw_state(raw(make_state(1, 2, 3, -1, -2, 0.5f, 0.25f))).table_hue, 0.25f);
+  EXPECT_THROW(env.object_visible(std::vector<float>(6, 0.0f)), std::invalid_argument);
+  std::vector<float> nan_state = raw(make_state(0, 0, 0, 2.5f, 0, 0));
+  nan_state[3] = std::nanf("");
+  EXPECT_THROW(env.object_visible(nan_state), std::invalid_argument);
 }
 
 }  // namespace
