@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
@@ -160,11 +161,47 @@ void print_metrics(const Metrics& m) {
   for (const auto& [k, v] : m) std::printf("  %-40s %.6g\n", k.c_str(), v);
 }
 
+// The linear probe's rows side by side: metric, probe, constant prediction.
+void print_probe(const Metrics& m) {
+  auto get = [&m](const std::string& name) {
+    for (const auto& [k, v] : m)
+      if (k == name) return v;
+    return 0.0;
+  };
+  std::printf("linear probe of the latent (ridge; held-out items where the object is visible):\n");
+  std::printf("  %-28s %12s %12s\n", "", "probe", "constant");
+  for (const auto& [k, v] : m)
+    if (k.rfind("probe/", 0) == 0)
+      std::printf("  %-28s %12.4g %12.4g\n", k.substr(6).c_str(), v,
+                  get("probe_constant/" + k.substr(6)));
+  std::printf("  items: %g training, %g held-out (%g without the object in view)\n",
+              get("probe_items/train"), get("probe_items/test"), get("probe_items/test_not_visible"));
+}
+
+// The VAE's cached latents (latents.bin) when they match it and the dataset, else none:
+// the probe then encodes the items it needs.
+std::optional<nn::Tensor> existing_latents(const VaeModel& vae, const envs::Dataset& data,
+                                           const std::string& dir) {
+  const std::string path = dir + "/" + kLatentsFile;
+  if (!fs::exists(path)) return std::nullopt;
+  try {
+    return load_latents(path, latents_key(vae, data));
+  } catch (const std::runtime_error&) {
+    return std::nullopt;
+  }
+}
+
 void vae_outputs(const VaeModel& vae, const envs::Dataset& data, const std::string& out,
                  int64_t eval_items) {
   const std::vector<int64_t> items = evaluation_items(data, eval_items);
+  const std::optional<nn::Tensor> latents = existing_latents(vae, data, out);
+  const Metrics m = write_vae_report(vae, data, items, out, latents ? &*latents : nullptr);
   std::printf("vae held-out evaluation (%zu items):\n", items.size());
-  print_metrics(write_vae_report(vae, data, items, out));
+  Metrics rest;
+  for (const auto& kv : m)
+    if (kv.first.rfind("probe", 0) != 0) rest.push_back(kv);
+  print_metrics(rest);
+  print_probe(m);
 }
 
 int run_train_vae(const std::vector<std::string>& args) {

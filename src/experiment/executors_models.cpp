@@ -87,8 +87,9 @@ void run_vae(StageContext& ctx) {
   const models::VaeModel vae = models::train_vae(data, config, train_options(ctx, config.steps));
   save_trained(ctx, vae, kVaeFile, config);
   // Every item's latent, once, for the GW stages of both regimes.
-  models::cached_latents(vae, data, ctx.out_dir + "/" + kLatentsFile, false);
-  models::write_vae_report(vae, data, models::evaluation_items(data, kEvalItems), ctx.out_dir);
+  const nn::Tensor latents = models::cached_latents(vae, data, ctx.out_dir + "/" + kLatentsFile, false);
+  models::write_vae_report(vae, data, models::evaluation_items(data, kEvalItems), ctx.out_dir,
+                           &latents);
 }
 
 void run_gw(StageContext& ctx) {

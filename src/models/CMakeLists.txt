@@ -1,1 +1,1 @@
-gwrl_library(gwrl_models gwrl_nn gwrl_envs gwrl_util)
+gwrl_library(gwrl_models gwrl_nn gwrl_envs gwrl_util Eigen3::Eigen)

@@ -88,18 +88,17 @@ void add_attribute_errors(Metrics& out, const std::string& prefix, EnvKind kind,
     });
   };
   if (kind == EnvKind::kSimpleShapes) {
-    // x, y span 7..25 and size 7..14 over [-1, 1] (docs/design.md section 2).
-    out.emplace_back(p + "x_px", abs_err(0, 9.0));
-    out.emplace_back(p + "y_px", abs_err(1, 9.0));
-    out.emplace_back(p + "size_px", abs_err(2, 3.5));
+    out.emplace_back(p + "x_px", abs_err(0, kShapesPositionPx));
+    out.emplace_back(p + "y_px", abs_err(1, kShapesPositionPx));
+    out.emplace_back(p + "size_px", abs_err(2, kShapesSizePx));
     out.emplace_back(p + "rotation_deg", angle_err(3, 4, 1.0));
     out.emplace_back(p + "colour_255",
-                     (abs_err(5, 127.5) + abs_err(6, 127.5) + abs_err(7, 127.5)) / 3.0);
+                     (abs_err(5, kColour255) + abs_err(6, kColour255) + abs_err(7, kColour255)) / 3.0);
   } else {
-    // Positions are metres / 4; the hue angle is 2 pi h, so 360 degrees = the hue circle.
-    out.emplace_back(p + "robot_pos_m", dist_err(0, 1, 4.0));
+    // The hue angle is 2 pi h, so 360 degrees = the hue circle.
+    out.emplace_back(p + "robot_pos_m", dist_err(0, 1, kFactoryMetres));
     out.emplace_back(p + "robot_heading_deg", angle_err(2, 3, 1.0));
-    out.emplace_back(p + "table_pos_m", dist_err(4, 5, 4.0));
+    out.emplace_back(p + "table_pos_m", dist_err(4, 5, kFactoryMetres));
     out.emplace_back(p + "table_rotation_deg", angle_err(6, 7, 1.0));
     out.emplace_back(p + "hue_deg", angle_err(8, 9, 1.0));
   }

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
+#include "models/latent_probe.h"
 #include "models/model_config.h"
 #include "models/pictures.h"
 #include "util/image.h"
@@ -23,8 +24,12 @@ Metrics write_eval(const Metrics& m, const std::string& dir) {
 }  // namespace
 
 Metrics write_vae_report(const VaeModel& vae, const envs::Dataset& data,
-                         const std::vector<int64_t>& items, const std::string& dir) {
-  const Metrics m = write_eval(evaluate_vae(vae, data, items), dir);
+                         const std::vector<int64_t>& items, const std::string& dir,
+                         const nn::Tensor* latents) {
+  Metrics m = evaluate_vae(vae, data, items);
+  const Metrics probe = probe_vae(vae, data, items, latents);
+  m.insert(m.end(), probe.begin(), probe.end());
+  write_eval(m, dir);
   const int scale = picture_scale(data.image_size());
   const std::vector<float> offsets = default_traversal_offsets();
   write_png(dir + "/traversal.png", vae_traversal(vae, data.image(items[0]), offsets, scale));

@@ -17,9 +17,12 @@
 namespace gwrl::models {
 
 // Each writes DIR/eval.json from `items` (see evaluation_items) and returns the metrics.
-// VAE: also traversal.png (of the first item) and reconstructions.png (up to 32 items).
+// VAE: the linear probe of its latent too (probe_vae, scored on `items`; `latents` as
+// probe_vae takes them), traversal.png (of the first item) and reconstructions.png (up to
+// 32 items).
 Metrics write_vae_report(const VaeModel& vae, const envs::Dataset& data,
-                         const std::vector<int64_t>& items, const std::string& dir);
+                         const std::vector<int64_t>& items, const std::string& dir,
+                         const nn::Tensor* latents = nullptr);
 // GW and AVAE: also translations.png (up to 8 items). `latents` are the VAE latents of
 // every dataset item, as cached_latents gives them.
 Metrics write_gw_report(const GwModel& gw, const VaeModel& vae, const nn::Tensor& latents,
