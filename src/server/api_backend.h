@@ -1,5 +1,6 @@
 // What the HTTP server needs from the rest of gwrl, as one abstract class: the
-// experiments (create, list, cancel, delete, stages, metrics, artifacts, results), the
+// experiments (create, list, cancel, delete, stages, metrics, evaluations, artifacts,
+// results), the
 // trained policies and live episodes. pipeline_backend.cpp implements it on the real run
 // store and pipeline; the server only speaks JSON, so the wire format is set here.
 #pragma once
@@ -64,6 +65,8 @@ class ApiBackend {
   virtual json stages(const std::string& id) = 0;
   // {stage: {metric: [[step, value], ...]}} for one stage, or every stage when empty.
   virtual json metrics(const std::string& id, const std::string& stage) = 0;
+  // A finished model stage's held-out evaluation (its eval.json); 404 when it has none.
+  virtual json evaluation(const std::string& id, const std::string& stage) = 0;
   virtual json artifacts(const std::string& id) = 0;
   virtual Blob artifact(const std::string& id, const std::string& name) = 0;
   virtual json results(const std::string& id) = 0;

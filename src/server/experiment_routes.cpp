@@ -65,6 +65,14 @@ void HttpServer::add_experiment_routes() {
                if (stage) check_id(*stage, "stage");
                send_json(res, {{"metrics", b.metrics(id, stage.value_or(""))}});
              }));
+  http_->Get(R"(/api/experiments/([^/]+)/stages/([^/]+)/evaluation)",
+             guarded([&b](const Req& req, Res& res) {
+               check_query_params(req, {});
+               const std::string id = experiment_id(req);
+               const std::string stage = req.matches[2];
+               check_id(stage, "stage");
+               send_json(res, {{"stage", stage}, {"evaluation", b.evaluation(id, stage)}});
+             }));
   http_->Get(R"(/api/experiments/([^/]+)/artifacts)", guarded([&b](const Req& req, Res& res) {
                check_query_params(req, {});
                send_json(res, {{"artifacts", b.artifacts(experiment_id(req))}});

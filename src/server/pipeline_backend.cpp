@@ -149,6 +149,31 @@ class PipelineBackend : public ApiBackend {
     return out;
   }
 
+  json evaluation(const std::string& id, const std::string& stage) override {
+    const int64_t eid = experiment_id(id);
+    const auto missing = ApiError(404, "experiment " + id + " has no stage '" + stage + "'", "stage");
+    int64_t sid = 0;
+    try {
+      sid = parse_int_id(stage, "stage");
+    } catch (const ApiError&) {
+      throw missing;
+    }
+    const auto s = service_->stage(sid);
+    if (!s || s->experiment_id != eid) throw missing;
+    for (const auto& a : service_->artifacts(sid)) {
+      if (a.name != "eval.json") continue;
+      const fs::path file = fs::weakly_canonical(service_->artifact_file(a));
+      const auto rel = file.lexically_relative(data_dir_);
+      std::ifstream in(file);
+      if (rel.empty() || *rel.begin() == ".." || !in) break;
+      const json j = json::parse(in, nullptr, false);
+      if (j.is_discarded() || !j.is_object())
+        throw ApiError(500, "the evaluation file of stage " + stage + " is not a JSON object");
+      return j;
+    }
+    throw ApiError(404, "stage " + stage + " has no evaluation (yet)", "stage");
+  }
+
   json artifacts(const std::string& id) override {
     const int64_t eid = experiment_id(id);
     std::map<int64_t, std::string> stage_key;

@@ -100,6 +100,14 @@ async function main() {
         imgs.forEach((i) => { i.loading = "eager"; });
         return imgs.length > 0 && imgs.every((i) => i.complete && i.naturalWidth > 0); })()`,
                        { what: "the artifact images" });
+    // The VAE stage's held-out evaluation shows the linear probe beside its constant baseline.
+    await page.eval(`(() => { const p = document.querySelector("#stage-picker");
+        const o = [...p.options].find((x) => x.textContent.startsWith("vae/"));
+        p.value = o.value; p.dispatchEvent(new Event("change")); return true; })()`);
+    const probeRows = await page.waitFor(`(() => { const rows = [...document.querySelectorAll("#probe-table tbody tr")];
+        return rows.length ? rows.map((r) => r.dataset.metric) : null; })()`, { what: "the VAE's probe table" });
+    check(probeRows.includes("class_accuracy") && probeRows.includes("x_px"), `probe rows: ${probeRows}`);
+    await shot(page, "experiment-vae-evaluation");
     log("experiment done:", stageStates.length, "stages");
     await shot(page, "experiment-done");
 

@@ -27,8 +27,10 @@ void check_finished_experiment(httplib::Client& c, const std::string& id) {
   const json e = parse(c.Get("/api/experiments/" + id));
   EXPECT_EQ(e["status"], "done");
   EXPECT_DOUBLE_EQ(e["progress"].get<double>(), 1.0);
-  for (const auto& s : parse(c.Get("/api/experiments/" + id + "/stages"))["stages"])
-    EXPECT_EQ(s["status"], "done") << s.dump();
+  // Named: a range-for over a member of a temporary would read a destroyed object.
+  const json all_stages = parse(c.Get("/api/experiments/" + id + "/stages"));
+  ASSERT_FALSE(all_stages["stages"].empty());
+  for (const auto& s : all_stages["stages"]) EXPECT_EQ(s["status"], "done") << s.dump();
 
   const json metrics = parse(c.Get("/api/experiments/" + id + "/metrics"))["metrics"];
   ASSERT_TRUE(metrics.is_object());
@@ -40,6 +42,23 @@ void check_finished_experiment(httplib::Client& c, const std::string& id) {
     ASSERT_FALSE(points.empty()) << name;
     EXPECT_EQ(points[0].size(), 2u) << name;  // [step, value]
   }
+
+  // The VAE stage's held-out evaluation carries the linear probe beside its baseline.
+  std::string vae_stage, dataset_stage;
+  for (const auto& s : all_stages["stages"]) {
+    if (s["kind"] == "vae") vae_stage = s["id"];
+    if (s["kind"] == "dataset") dataset_stage = s["id"];
+  }
+  ASSERT_FALSE(vae_stage.empty()) << all_stages.dump();
+  const json ev = parse(c.Get("/api/experiments/" + id + "/stages/" + vae_stage + "/evaluation"));
+  EXPECT_EQ(ev["stage"], vae_stage);
+  for (const char* k : {"vae/recon_mse", "probe/class_accuracy", "probe_constant/class_accuracy",
+                        "probe/x_px", "probe_constant/x_px", "probe_items/test"})
+    EXPECT_TRUE(ev["evaluation"].contains(k)) << k << " in " << ev.dump();
+  if (!dataset_stage.empty())
+    expect_json_error(c.Get("/api/experiments/" + id + "/stages/" + dataset_stage + "/evaluation"), 404, "stage");
+  expect_json_error(c.Get("/api/experiments/" + id + "/stages/999999/evaluation"), 404, "stage");
+  expect_json_error(c.Get("/api/experiments/" + id + "/stages/x.y/evaluation"), 404, "stage");
 
   const json artifacts = parse(c.Get("/api/experiments/" + id + "/artifacts"))["artifacts"];
   ASSERT_FALSE(artifacts.empty());

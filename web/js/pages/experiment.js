@@ -1,11 +1,49 @@
-// One experiment: status and progress, the stage graph (live), the training curves of
-// the selected stage, and the pictures the stages saved: VAE latent traversals and
-// reconstructions, GW translations (image imagined from attributes beside the real one).
+// One experiment: status and progress, the stage graph (live), the training curves and
+// held-out evaluation of the selected stage (for a VAE, the linear probe of its latent
+// beside a constant prediction), and the pictures the stages saved: VAE latent traversals
+// and reconstructions, GW translations (image imagined from attributes beside the real one).
 import { api, clear, el, elapsed, errorBanner, formatDuration, formatTime, isActive, progressBar, statusBadge } from "../util.js";
 import { lineChart, stageGraph } from "../charts.js";
 import { onServerEvent } from "../app.js";
 
 const TRAINING_KINDS = new Set(["vae", "gw", "avae", "policy"]);
+const EVALUATED_KINDS = new Set(["vae", "gw", "avae"]);  // stages whose eval.json is flat metrics
+const UNITS = { m: "m", deg: "deg", px: "px", 255: "/255" };
+
+const formatValue = (v) => (typeof v !== "number" ? String(v) : Number.isInteger(v) ? String(v) : v.toPrecision(3));
+
+// "table_pos_m" -> ["table position", "m"]
+function metricLabel(name) {
+  const parts = name.split("_");
+  const unit = UNITS[parts[parts.length - 1]];
+  const words = (unit ? parts.slice(0, -1) : parts).join(" ").replace(/\bpos\b/, "position");
+  return [words, unit || ""];
+}
+
+// The probe rows (probe/<m> beside probe_constant/<m>), then every other number.
+function evaluationView(data) {
+  const probe = Object.keys(data).filter((k) => k.startsWith("probe/")).map((k) => k.slice(6));
+  const others = Object.keys(data).filter((k) => !k.startsWith("probe") && typeof data[k] === "number");
+  const out = [];
+  if (probe.length) {
+    const rows = probe.map((m) => {
+      const [label, unit] = metricLabel(m);
+      return el("tr", { "data-metric": m }, el("td", {}, label), el("td", { class: "num" }, formatValue(data[`probe/${m}`])),
+                el("td", { class: "num" }, formatValue(data[`probe_constant/${m}`])), el("td", {}, unit));
+    });
+    out.push(el("h3", {}, "Linear probe of the latent"),
+             el("p", { class: "muted" }, `Ridge regression from the posterior mean, fitted on ${formatValue(data["probe_items/train"])} training items, ` +
+                `scored on ${formatValue(data["probe_items/test"])} held-out items with the object in view; "constant" predicts the training mean.`),
+             el("table", { class: "data compact", id: "probe-table", style: "width: auto" },
+                el("thead", {}, el("tr", {}, el("th", {}, "attribute"), el("th", { class: "num" }, "probe"),
+                                   el("th", { class: "num" }, "constant"), el("th", {}, "unit"))),
+                el("tbody", {}, rows)));
+  }
+  if (others.length)
+    out.push(el("h3", {}, "Held-out metrics"),
+             el("dl", { class: "kv", id: "eval-metrics" }, others.flatMap((k) => [el("dt", {}, k), el("dd", {}, formatValue(data[k]))])));
+  return out.length ? out : [el("p", { class: "muted" }, "The evaluation holds no numbers.")];
+}
 const KIND_TITLE = { traversal: "VAE latent traversals", reconstruction: "VAE reconstructions",
                      translation: "GW translations", episode: "Episodes", other: "Other pictures" };
 
@@ -16,11 +54,13 @@ export async function experimentView(id) {
   const curvesTitle = el("h2", {}, "Training curves");
   const stagePicker = el("select", { id: "stage-picker", "aria-label": "stage" });
   const curves = el("div", { class: "charts", id: "curves" });
+  const evaluation = el("div", { class: "panel", id: "evaluation" });
   const gallery = el("div", { id: "artifacts" });
   const message = el("div");
   const node = el("section", {}, message, header, el("h2", {}, "Stages"), graph,
                   el("div", { class: "row" }, curvesTitle, el("span", { class: "spacer" }),
                      el("label", {}, "stage ", stagePicker)), curves,
+                  el("h2", {}, "Held-out evaluation"), evaluation,
                   el("h2", {}, "Pictures"), gallery);
   let experiment = null, stages = [], selected = null, userPicked = false, artifactNames = "";
 
@@ -44,7 +84,7 @@ export async function experimentView(id) {
       ...(e.error ? [el("div", { class: "banner error" }, e.error)] : []));
   };
   const renderGraph = () => {
-    clear(graph).append(stages.length ? stageGraph(stages, selected, (s) => { selected = s; userPicked = true; renderGraph(); loadMetrics(); })
+    clear(graph).append(stages.length ? stageGraph(stages, selected, (s) => { selected = s; userPicked = true; renderGraph(); loadMetrics(); loadEvaluation(); })
                                       : el("p", { class: "muted" }, "No stages."));
     const options = stages.map((s) => el("option", { value: s.id, selected: s.id === selected || null }, `${s.label || s.id} (${s.status})`));
     clear(stagePicker).append(...options);
@@ -74,6 +114,26 @@ export async function experimentView(id) {
     clear(curves).append(...(names.length ? names.map((n) => el("div", { class: "chart", "data-metric": n }, lineChart(n, data[n])))
                                           : [el("p", { class: "muted" }, "This stage has recorded no metrics yet.")]));
   };
+  // The selected stage's eval.json, once it is done (kept while the selection stays).
+  const loadEvaluation = async () => {
+    const stage = stages.find((s) => s.id === selected);
+    const note = (text) => { delete evaluation.dataset.stage; clear(evaluation).append(el("p", { class: "muted" }, text)); };
+    if (!stage || !EVALUATED_KINDS.has(stage.kind)) return note("Pick a VAE, GW or AVAE stage to see its held-out evaluation.");
+    if (stage.status !== "done") return note("The evaluation appears when the stage finishes.");
+    if (evaluation.dataset.stage === stage.id) return;
+    let data;
+    try {
+      data = (await api(`${base}/stages/${encodeURIComponent(stage.id)}/evaluation`)).evaluation;
+    } catch (error) {
+      if (stage.id !== selected) return;
+      if (error.status === 404) return note("This stage saved no evaluation.");
+      clear(evaluation).append(errorBanner(error));
+      return;
+    }
+    if (stage.id !== selected) return;
+    evaluation.dataset.stage = stage.id;
+    clear(evaluation).append(...evaluationView(data));
+  };
   const loadArtifacts = async () => {
     const list = (await api(`${base}/artifacts`)).artifacts;
     const key = list.map((a) => a.name).join("|");
@@ -95,12 +155,13 @@ export async function experimentView(id) {
       pickDefaultStage();
       renderHeader();
       renderGraph();
+      loadEvaluation();
       clear(message);
     } catch (error) {
       clear(message).append(errorBanner(error));
     }
   };
-  stagePicker.addEventListener("change", () => { selected = stagePicker.value; userPicked = true; renderGraph(); loadMetrics(); });
+  stagePicker.addEventListener("change", () => { selected = stagePicker.value; userPicked = true; renderGraph(); loadMetrics(); loadEvaluation(); });
 
   experiment = await api(base);  // a 404 here shows as the page's error
   await refresh();
