@@ -7,6 +7,7 @@
 #include <string>
 
 #include "nn/conv_kernels.h"
+#include "nn/simd.h"
 #include "nn/threads.h"
 
 namespace gwrl::nn::conv_detail {
@@ -26,12 +27,7 @@ void accumulate_channel_sum(const Tensor& gy, Tensor& gb) {
   const int64_t n = gy.dim(0), c = gy.dim(1), P = gy.numel() / std::max<int64_t>(1, n * c);
   for (int64_t ch = 0; ch < c; ++ch) {
     double acc = 0.0;
-    for (int64_t i = 0; i < n; ++i) {
-      const float* p = gy.data() + (i * c + ch) * P;
-      float s = 0.0f;
-      for (int64_t k = 0; k < P; ++k) s += p[k];
-      acc += s;
-    }
+    for (int64_t i = 0; i < n; ++i) acc += simd::sum(gy.data() + (i * c + ch) * P, P);
     gb[ch] += static_cast<float>(acc);
   }
 }

@@ -13,7 +13,9 @@
 #include <stdexcept>
 #include <string>
 
+#include "nn/conv_direct.h"
 #include "nn/conv_geom.h"
+#include "nn/gemm.h"
 #include "nn/threads.h"
 
 namespace gwrl::nn {
@@ -175,76 +177,16 @@ void from_channel_major_add(const float* src, int64_t nb, int64_t c, int64_t P, 
   });
 }
 
-// ---- direct loops for convolutions with few output channels (the decoder's final RGB
-// conv): there im2col's column matrix is ~C*k*k times the output while the GEMM is a
-// skinny, memory-bound product, so plain loops over image rows are much faster (measured
-// 0.87 s -> 0.07 s for the forward of [128, 64, 33, 33] -> [128, 3, 32, 32] on one core).
-// Only at stride 1: at stride 2 (the encoders) the strided loads made the direct forward
-// half of the Simple Shapes encoder's time, and the patch rows + GEMM are faster there.
+// ---- kernel choice -------------------------------------------------------------------
 
-std::atomic<int64_t> g_direct_max_out{8};
+std::atomic<ConvPath> g_path{ConvPath::kAuto};
 
-bool use_direct(int64_t out_channels) { return out_channels <= g_direct_max_out.load(); }
-
-void direct_forward(const Tensor& x, const Tensor& w, const ConvGeom& g, float* y) {
-  const int64_t N = x.dim(0), O = w.dim(0), P = g.grid(), kk = g.kh * g.kw;
-  parallel_chunks(N * O, 1, [&](int64_t qb, int64_t qe) {
-    for (int64_t q = qb; q < qe; ++q) {
-      const int64_t n = q / O, o = q % O;
-      float* yp = y + q * P;
-      std::fill(yp, yp + P, 0.0f);
-      for (int64_t c = 0; c < g.c; ++c) {
-        const float* xp = x.data() + (n * g.c + c) * g.h * g.w;
-        const float* wp = w.data() + (o * g.c + c) * kk;
-        for (int64_t ki = 0; ki < g.kh; ++ki)
-          for (int64_t kj = 0; kj < g.kw; ++kj) {
-            const float wv = wp[ki * g.kw + kj];
-            int64_t lo, hi;
-            valid_range(g.w, g.s, g.p, kj, g.wo, lo, hi);
-            for (int64_t oh = 0; oh < g.ho; ++oh) {
-              const int64_t ih = oh * g.s - g.p + ki;
-              if (ih < 0 || ih >= g.h) continue;
-              const float* src = xp + ih * g.w - g.p + kj;
-              float* dst = yp + oh * g.wo;
-              if (g.s == 1)
-                for (int64_t ow = lo; ow < hi; ++ow) dst[ow] += wv * src[ow];
-              else
-                for (int64_t ow = lo; ow < hi; ++ow) dst[ow] += wv * src[ow * g.s];
-            }
-          }
-      }
-    }
-  });
-}
-
-void direct_backward_input(const Tensor& w, const Tensor& gy, const ConvGeom& g, int64_t N, float* gx) {
-  const int64_t O = w.dim(0), P = g.grid(), kk = g.kh * g.kw;
-  parallel_chunks(N * g.c, 1, [&](int64_t qb, int64_t qe) {
-    for (int64_t q = qb; q < qe; ++q) {
-      const int64_t n = q / g.c, c = q % g.c;
-      float* gxp = gx + q * g.h * g.w;
-      for (int64_t o = 0; o < O; ++o) {
-        const float* gyp = gy.data() + (n * O + o) * P;
-        const float* wp = w.data() + (o * g.c + c) * kk;
-        for (int64_t ki = 0; ki < g.kh; ++ki)
-          for (int64_t kj = 0; kj < g.kw; ++kj) {
-            const float wv = wp[ki * g.kw + kj];
-            int64_t lo, hi;
-            valid_range(g.w, g.s, g.p, kj, g.wo, lo, hi);
-            for (int64_t oh = 0; oh < g.ho; ++oh) {
-              const int64_t ih = oh * g.s - g.p + ki;
-              if (ih < 0 || ih >= g.h) continue;
-              const float* src = gyp + oh * g.wo;
-              float* dst = gxp + ih * g.w - g.p + kj;
-              if (g.s == 1)
-                for (int64_t ow = lo; ow < hi; ++ow) dst[ow] += wv * src[ow];
-              else
-                for (int64_t ow = lo; ow < hi; ++ow) dst[ow * g.s] += wv * src[ow];
-            }
-          }
-      }
-    }
-  });
+bool use_direct(const ConvGeom& g, int64_t out_channels) {
+  switch (g_path.load()) {
+    case ConvPath::kGemm: return false;
+    case ConvPath::kDirect: return direct_conv_supported(g);
+    default: return direct_conv_preferred(g, out_channels);
+  }
 }
 
 // A transposed conv of a 1x1 input without padding (the decoder's first layer, latent ->
@@ -255,8 +197,8 @@ bool is_pointwise_expand(const Tensor& x, int padding, int output_padding) {
 
 }  // namespace
 
-void set_conv_direct_threshold(int64_t max_out_channels) { g_direct_max_out = max_out_channels; }
-int64_t conv_direct_threshold() { return g_direct_max_out.load(); }
+void set_conv_path(ConvPath path) { g_path = path; }
+ConvPath conv_path() { return g_path.load(); }
 
 void set_conv_workspace_limit(int64_t floats) { g_max_col_floats = std::max<int64_t>(1, floats); }
 int64_t conv_workspace_limit() { return g_max_col_floats.load(); }
@@ -277,8 +219,8 @@ Tensor conv2d_forward(const Tensor& x, const Tensor& w, const Tensor* b, int str
   check_conv_args("conv2d", x, w, b, w.dim(0), stride, padding);
   const int64_t N = x.dim(0), O = w.dim(0), P = g.grid(), nb = forward_chunk_size(g, N);
   Tensor y = Tensor::uninitialized(Shape{N, O, g.ho, g.wo});
-  if (use_direct(O) && g.s == 1) {
-    direct_forward(x, w, g, y.data());
+  if (use_direct(g, O)) {
+    direct_conv_forward(x.data(), w.data(), g, N, O, y.data());
     if (b) add_channel_bias(y, *b);
     return y;
   }
@@ -290,10 +232,10 @@ Tensor conv2d_forward(const Tensor& x, const Tensor& w, const Tensor* b, int str
     im2row(x.data() + n0 * g.image(), g, cur, padded.data(), rows.data());
     const auto patches = ConstMap(rows.data(), cur * P, g.ck()).transpose();
     if (cur == 1) {  // [O, P] is already this image's NCHW block
-      Map(y.data() + n0 * O * P, O, P).noalias() = wm * patches;
+      gemm(Map(y.data() + n0 * O * P, O, P), wm, patches);
       continue;
     }
-    Map(out.data(), O, cur * P).noalias() = wm * patches;
+    gemm(Map(out.data(), O, cur * P), wm, patches);
     from_channel_major_add(out.data(), cur, O, P, y.data() + n0 * O * P, false);
   }
   if (b) add_channel_bias(y, *b);
@@ -306,12 +248,10 @@ void conv2d_backward(const Tensor& x, const Tensor& w, const Tensor& gy, int str
   if (gy.shape() != Shape{N, O, g.ho, g.wo}) throw_shape_error("conv2d backward", gy.shape(), {N, O, g.ho, g.wo}, "(grad, output) differ");
   if (grads.b) accumulate_channel_sum(gy, *grads.b);
   if (!grads.x && !grads.w) return;
-  // Direct loops win for the input gradient of few-channel convs; the weight gradient
-  // stays a GEMM (a long reduction, which the GEMM vectorises well).
-  if (use_direct(O) && grads.x) {
-    direct_backward_input(w, gy, g, N, grads.x->data());
-    grads.x = nullptr;
-    if (!grads.w) return;
+  if (use_direct(g, O)) {
+    if (grads.x) direct_conv_backward_input(gy.data(), w.data(), g, N, O, grads.x->data());
+    if (grads.w) direct_conv_backward_weight(x.data(), gy.data(), g, N, O, grads.w->data());
+    return;
   }
   Storage cols(static_cast<size_t>(g.ck() * nb * P)), gym(static_cast<size_t>(O * nb * P));
   Storage padded(static_cast<size_t>(grads.w ? padded_floats(g, nb) : 0));
@@ -322,10 +262,10 @@ void conv2d_backward(const Tensor& x, const Tensor& w, const Tensor& gy, int str
     const ConstMap gm(gym.data(), O, cur * P);
     if (grads.w) {  // the patch rows, in the column buffer before the input gradient's use
       im2row(x.data() + n0 * g.image(), g, cur, padded.data(), cols.data());
-      Map(grads.w->data(), O, g.ck()).noalias() += gm * ConstMap(cols.data(), cur * P, g.ck());
+      gemm(Map(grads.w->data(), O, g.ck()), gm, ConstMap(cols.data(), cur * P, g.ck()), true);
     }
     if (grads.x) {
-      Map(cols.data(), g.ck(), cur * P).noalias() = wm.transpose() * gm;
+      gemm(Map(cols.data(), g.ck(), cur * P), wm.transpose(), gm);
       col2im_add(cols.data(), g, cur, grads.x->data() + n0 * g.image());
     }
   }
@@ -339,16 +279,21 @@ Tensor conv_transpose2d_forward(const Tensor& x, const Tensor& w, const Tensor* 
   const ConstMap wm(w.data(), Ci, g.ck());
   if (is_pointwise_expand(x, padding, output_padding)) {
     Tensor y = Tensor::uninitialized(Shape{N, g.c, g.h, g.w});
-    Map(y.data(), N, g.ck()).noalias() = ConstMap(x.data(), N, Ci) * wm;
+    gemm(Map(y.data(), N, g.ck()), ConstMap(x.data(), N, Ci), wm);
     if (b) add_channel_bias(y, *b);
     return y;
   }
   Tensor y(Shape{N, g.c, g.h, g.w}, 0.0f);
+  if (use_direct(g, Ci)) {  // the input gradient of the conv this is the adjoint of
+    direct_conv_backward_input(x.data(), w.data(), g, N, Ci, y.data());
+    if (b) add_channel_bias(y, *b);
+    return y;
+  }
   Storage cols(static_cast<size_t>(g.ck() * nb * P)), xm(static_cast<size_t>(Ci * nb * P));
   for (int64_t n0 = 0; n0 < N; n0 += nb) {
     const int64_t cur = std::min(nb, N - n0);
     to_channel_major(x.data() + n0 * Ci * P, cur, Ci, P, xm.data());
-    Map(cols.data(), g.ck(), cur * P).noalias() = wm.transpose() * ConstMap(xm.data(), Ci, cur * P);
+    gemm(Map(cols.data(), g.ck(), cur * P), wm.transpose(), ConstMap(xm.data(), Ci, cur * P));
     col2im_add(cols.data(), g, cur, y.data() + n0 * g.image());
   }
   if (b) add_channel_bias(y, *b);
@@ -369,8 +314,13 @@ void conv_transpose2d_backward(const Tensor& x, const Tensor& w, const Tensor& g
   const ConstMap wm(w.data(), Ci, g.ck());
   if (is_pointwise_expand(x, padding, output_padding)) {
     const ConstMap gm(gy.data(), N, g.ck());
-    if (grads.x) Map(grads.x->data(), N, Ci).noalias() += gm * wm.transpose();
-    if (grads.w) Map(grads.w->data(), Ci, g.ck()).noalias() += ConstMap(x.data(), N, Ci).transpose() * gm;
+    if (grads.x) gemm(Map(grads.x->data(), N, Ci), gm, wm.transpose(), true);
+    if (grads.w) gemm(Map(grads.w->data(), Ci, g.ck()), ConstMap(x.data(), N, Ci).transpose(), gm, true);
+    return;
+  }
+  if (use_direct(g, Ci)) {  // gx is the conv's forward of gy, gw the conv's weight gradient
+    if (grads.x) direct_conv_forward(gy.data(), w.data(), g, N, Ci, grads.x->data(), true);
+    if (grads.w) direct_conv_backward_weight(gy.data(), x.data(), g, N, Ci, grads.w->data());
     return;
   }
   Storage cols(static_cast<size_t>(g.ck() * nb * P)), xm(static_cast<size_t>(Ci * nb * P));
@@ -379,12 +329,12 @@ void conv_transpose2d_backward(const Tensor& x, const Tensor& w, const Tensor& g
     im2col(gy.data() + n0 * g.image(), g, cur, cols.data());
     const ConstMap cm(cols.data(), g.ck(), cur * P);
     if (grads.x) {
-      Map(xm.data(), Ci, cur * P).noalias() = wm * cm;
+      gemm(Map(xm.data(), Ci, cur * P), wm, cm);
       from_channel_major_add(xm.data(), cur, Ci, P, grads.x->data() + n0 * Ci * P, true);
     }
     if (grads.w) {
       to_channel_major(x.data() + n0 * Ci * P, cur, Ci, P, xm.data());
-      Map(grads.w->data(), Ci, g.ck()).noalias() += ConstMap(xm.data(), Ci, cur * P) * cm.transpose();
+      gemm(Map(grads.w->data(), Ci, g.ck()), ConstMap(xm.data(), Ci, cur * P), cm.transpose(), true);
     }
   }
 }

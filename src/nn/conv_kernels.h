@@ -1,8 +1,9 @@
-// Convolution kernels on plain Tensors: the fast path is a patch matrix (im2row for the
-// forward and the weight gradient, im2col / col2im elsewhere) plus one large Eigen GEMM per
-// batch chunk (batch folded into the GEMM's N dimension); the transposed
-// convolution is the adjoint of the convolution (its forward is conv2d's input gradient).
-// Each fast kernel has a direct-loop reference next to it for tests.
+// Convolution kernels on plain Tensors: a patch matrix (im2row for the forward and the
+// weight gradient, im2col / col2im elsewhere) plus one large GEMM per batch chunk (batch
+// folded into the GEMM's N dimension), or, for few channels on wide grids, the direct
+// kernels of conv_direct.h; the transposed convolution is the adjoint of the convolution
+// (its forward is conv2d's input gradient). Each fast kernel has a direct-loop reference
+// next to it for tests. Results do not depend on the thread count.
 #pragma once
 
 #include "nn/tensor.h"
@@ -41,11 +42,13 @@ void conv_transpose2d_backward_reference(const Tensor& x, const Tensor& w, const
 void set_conv_workspace_limit(int64_t floats);
 int64_t conv_workspace_limit();
 
-// conv2d with at most this many output channels uses direct loops instead of a patch
-// matrix + GEMM (default 8; 0 forces GEMM everywhere; the forward only at stride 1).
-// Tests cover both paths.
-void set_conv_direct_threshold(int64_t max_out_channels);
-int64_t conv_direct_threshold();
+// Which kernels the convolutions use: kAuto picks per layer (the direct kernels of
+// conv_direct.h where channels are few and the grid wide, the patch matrix + GEMM
+// elsewhere); kGemm and kDirect force one (kDirect where it supports the kernel size).
+// Tests cover every path.
+enum class ConvPath { kAuto, kGemm, kDirect };
+void set_conv_path(ConvPath path);
+ConvPath conv_path();
 
 // Output size of a convolution / transposed convolution along one dimension.
 int64_t conv_output_size(int64_t in, int64_t k, int stride, int padding);

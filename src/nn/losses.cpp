@@ -2,11 +2,13 @@
 // of differentiable ops elsewhere.
 #include "nn/losses.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
 
 #include "nn/ops.h"
+#include "nn/simd.h"
 
 namespace gwrl::nn {
 namespace {
@@ -17,11 +19,9 @@ Var squared_error(const Var& pred, const Var& target, bool average, const char* 
   if (n == 0) throw std::invalid_argument(std::string(name) + ": empty input");
   const float* p = pred.value().data();
   const float* t = target.value().data();
+  // Float lane sums over blocks of 4096, the blocks added in double (nn/simd.h's order).
   double acc = 0.0;
-  for (int64_t i = 0; i < n; ++i) {
-    const float d = p[i] - t[i];
-    acc += d * d;
-  }
+  for (int64_t b = 0; b < n; b += 4096) acc += simd::sum_sq_diff(p + b, t + b, std::min<int64_t>(4096, n - b));
   const float scale = average ? 1.0f / static_cast<float>(n) : 1.0f;
   return make_op_result(Tensor::scalar(static_cast<float>(acc) * scale), {pred, target}, [scale, n](Node& self) {
     const float g2 = 2.0f * scale * self.grad[0];

@@ -1,9 +1,11 @@
 // Batch normalisation (Ioffe & Szegedy 2015) with torch.nn.functional.batch_norm semantics,
-// one pass per statistic, parallel over channels.
+// one pass per statistic, parallel over channels (each channel's sums on one thread, in
+// the fixed order of nn/simd.h).
 #include <cmath>
 #include <stdexcept>
 
 #include "nn/ops.h"
+#include "nn/simd.h"
 #include "nn/threads.h"
 
 namespace gwrl::nn {
@@ -26,18 +28,12 @@ Var batch_norm(const Var& x, const Var& gamma, const Var& beta, Tensor& running_
       for (int64_t c = cb; c < ce; ++c) {
         double s = 0.0;
         for (int64_t n = 0; n < N; ++n) {
-          const float* p = px + (n * C + c) * P;
-          float part = 0.0f;
-          for (int64_t i = 0; i < P; ++i) part += p[i];
-          s += part;
+          s += simd::sum(px + (n * C + c) * P, P);
         }
         const double m = s / static_cast<double>(M);
         double ss = 0.0;
         for (int64_t n = 0; n < N; ++n) {
-          const float* p = px + (n * C + c) * P;
-          float part = 0.0f;
-          for (int64_t i = 0; i < P; ++i) part += (p[i] - static_cast<float>(m)) * (p[i] - static_cast<float>(m));
-          ss += part;
+          ss += simd::sum_sq_dev(px + (n * C + c) * P, P, static_cast<float>(m));
         }
         const double var = ss / static_cast<double>(M);
         mean[c] = static_cast<float>(m);
@@ -80,14 +76,8 @@ Var batch_norm(const Var& x, const Var& gamma, const Var& beta, Tensor& running_
         double s1 = 0.0, s2 = 0.0;
         for (int64_t n = 0; n < N; ++n) {
           const float* gp = g + (n * C + c) * P;
-          const float* xp = px + (n * C + c) * P;
-          float a = 0.0f, b = 0.0f;
-          for (int64_t i = 0; i < P; ++i) {
-            a += gp[i];
-            b += gp[i] * (xp[i] - mean[c]);
-          }
-          s1 += a;
-          s2 += b;
+          s1 += simd::sum(gp, P);
+          s2 += simd::sum_prod_dev(gp, px + (n * C + c) * P, P, mean[c]);
         }
         sum_dy[c] = static_cast<float>(s1);
         sum_dy_xhat[c] = static_cast<float>(s2) * invstd[c];

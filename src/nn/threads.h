@@ -1,5 +1,7 @@
-// Thread control for the nn kernels: Eigen's GEMM and our own loops both run on OpenMP, so
-// one setting governs both. Default: every core.
+// Thread control for the nn kernels (OpenMP). Default: every core. The setting belongs to
+// the calling thread. Every kernel splits its work into pieces fixed by the problem's
+// shape, never by the thread count, and sums in a fixed order, so the count changes speed
+// only, never a bit of a result.
 #pragma once
 
 #include <cstdint>
@@ -11,6 +13,8 @@ int num_threads();
 
 // Splits [0, n) into one contiguous chunk per thread and calls f(begin, end) on each; runs
 // inline when n is below `grain` per thread or when already inside a parallel region.
+// The chunk bounds depend on the thread count: f must give every index the same result
+// whichever chunk holds it (no sums across indices).
 template <class F>
 void parallel_chunks(int64_t n, int64_t grain, F&& f);
 

@@ -10,6 +10,8 @@
 #include "models/latents.h"
 #include "models/model_io.h"
 #include "models/vae.h"
+#include "nn/optim.h"
+#include "nn/threads.h"
 #include "test_data.h"
 
 namespace gwrl::models {
@@ -146,6 +148,45 @@ TEST(Training, SameSeedSameModel) {
   const GwModel other = train_gw(tiny_latents(), data, c, quiet_options(6));
   EXPECT_EQ(module_fingerprint(a.module()), module_fingerprint(b.module()));
   EXPECT_NE(module_fingerprint(a.module()), module_fingerprint(other.module()));
+}
+
+// The nn kernels split work by problem shape, never by thread count: a few VAE steps
+// (Simple Shapes from the dataset, Factory on random images) and GW steps at the cpu
+// preset's size give the same bits with 1, 2 and 3 threads.
+TEST(Training, ThreadCountDoesNotChangeTheModel) {
+  const auto& data = testing::tiny_shapes_dataset();
+  VaeConfig vc = tiny_vae(3);
+  vc.width = 32;
+  vc.batch_size = 16;
+  GwConfig gc = gw_preset("simple-shapes", "cpu", GwVariant::kGw, Regime::kFull);
+  gc.steps = 3;
+  const VaeConfig fc = [] {
+    VaeConfig c = vae_preset("factory", "cpu");
+    c.width = 32;
+    return c;
+  }();
+  Rng image_rng(3);
+  const Tensor images = Tensor::uniform({4, 3, 128, 128}, 0.0f, 1.0f, image_rng);
+  const int threads = nn::num_threads();
+  std::vector<uint64_t> first;
+  for (int t : {1, 2, 3}) {
+    nn::set_num_threads(t);
+    std::vector<uint64_t> got;
+    got.push_back(module_fingerprint(train_vae(data, vc, quiet_options(1)).module()));
+    got.push_back(module_fingerprint(train_gw(tiny_latents(), data, gc, quiet_options(2)).module()));
+    const VaeModel factory(fc, 5);
+    nn::Adam adam(factory.module().parameters(), nn::AdamOptions{});
+    Rng noise(6);
+    for (int step = 0; step < 2; ++step) {
+      adam.zero_grad();
+      vae_loss(factory, images, noise).total.backward();
+      adam.step();
+    }
+    got.push_back(module_fingerprint(factory.module()));
+    if (first.empty()) first = got;
+    for (size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i], first[i]) << "threads " << t << ", model " << i;
+  }
+  nn::set_num_threads(threads);
 }
 
 TEST(Training, ResumeEqualsUninterrupted) {

@@ -157,10 +157,12 @@ TEST(Trainer, ThreadCountDoesNotChangeResults) {
   AlgoConfig cfg = ppo_defaults();
   cfg.n_steps = 256;
   cfg.batch_size = 128;
-  OnPolicyTrainer one(env, *enc, cfg, 5, 1), two(env, *enc, cfg, 5, 2);
+  OnPolicyTrainer one(env, *enc, cfg, 5, 1), two(env, *enc, cfg, 5, 2), three(env, *enc, cfg, 5, 3);
   ASSERT_TRUE(one.learn(512, {}));
   ASSERT_TRUE(two.learn(512, {}));
+  ASSERT_TRUE(three.learn(512, {}));
   EXPECT_EQ(one.policy().params(), two.policy().params());
+  EXPECT_EQ(one.policy().params(), three.policy().params());
 }
 
 TEST(Trainer, CancelStopsEarly) {
