@@ -344,9 +344,19 @@ void Runner::execute(const Pick& p) {
   {
     std::lock_guard lk(mu_);
     s = p.exp->stages[p.stage];
-    // Fixed per runner, not per moment: results must not depend on what else was running.
-    threads = std::max(1, options_.cores / options_.concurrency);
+    // Every core no other running stage holds (at least one): the nn kernels give the same
+    // bits whatever their thread count, so this changes speed only, never a result.
+    threads = std::max(1, options_.cores - threads_in_use_);
+    threads_in_use_ += threads;
   }
+  struct ReleaseThreads {
+    Runner& r;
+    int n;
+    ~ReleaseThreads() {
+      std::lock_guard lk(r.mu_);
+      r.threads_in_use_ -= n;
+    }
+  } release{*this, threads};
   auto set_status = [&](const store::RunStore::Completion& c) {
     std::lock_guard lk(mu_);
     auto& live = p.exp->stages[p.stage];

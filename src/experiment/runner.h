@@ -26,7 +26,7 @@ namespace gwrl::experiment {
 struct RunnerOptions {
   std::string data_dir = "gwrl-data";
   int concurrency = 0;  // stages at once; 0 = the number of cores
-  int cores = 0;        // each stage gets cores / concurrency threads; 0 = the number of cores
+  int cores = 0;        // threads shared by the running stages; 0 = the number of cores
   ExecutorMap executors;
 };
 
@@ -84,6 +84,7 @@ class Runner {
   std::map<int64_t, std::shared_ptr<Active>> active_;
   std::set<std::string> running_hashes_;
   int running_total_ = 0;
+  int threads_in_use_ = 0;  // nn threads given to the running stages
   bool stopping_ = false;
   std::atomic<bool> stop_flag_{false};  // stopping_, readable without mu_
   bool stopping_flag() const { return stop_flag_.load(); }
