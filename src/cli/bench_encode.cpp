@@ -8,6 +8,7 @@
 
 #include "cli/bench_nn.h"
 #include "models/vae.h"
+#include "nn/op_trace.h"
 #include "util/rng.h"
 
 namespace gwrl::cli {
@@ -21,6 +22,12 @@ void bench_encode(const char* env, const char* tag, int width, const BenchSettin
   const models::VaeModel vae(config, 3);
   const int side = vae.image_size();
   Rng rng(5);
+  double macs_per_image = 0.0;  // from the encoder's own layers
+  {
+    nn::OpTrace trace;
+    vae.encode_mean(nn::Tensor::uniform({1, 3, side, side}, 0.0f, 1.0f, rng));
+    macs_per_image = double(trace.macs());
+  }
   for (const int64_t batch : {int64_t{1}, int64_t{8}, int64_t{256}}) {
     // About the same number of images per timed repetition at every batch size.
     const int64_t calls = std::max<int64_t>(1, 512 / batch / (side / 32));
@@ -36,7 +43,7 @@ void bench_encode(const char* env, const char* tag, int width, const BenchSettin
     const double images_per_s = double(calls * batch) / t.best_s;
     const std::string key = std::string("vae_encode_") + tag + "_b" + std::to_string(batch) + "_";
     out[key + "images_per_s"] = images_per_s;
-    out[key + "gflops"] = 2.0 * vae_encoder_macs(width, side, vae.latent_dim()) * images_per_s / 1e9;
+    out[key + "gflops"] = 2.0 * macs_per_image * images_per_s / 1e9;
   }
 }
 
@@ -48,16 +55,5 @@ const BenchCaseRegistrar encode_factory_case(
      [](const BenchSettings& s, nlohmann::json& o) { bench_encode("factory", "factory_w16", 16, s, o); }});
 
 }  // namespace
-
-double vae_encoder_macs(int width, int side, int latent) {
-  double macs = 0.0, in = 3.0;
-  for (int i = 0; i < 4; ++i) {
-    side /= 2;
-    const double out = double(width / 8 << i);
-    macs += double(side) * side * out * in * 16.0;
-    in = out;
-  }
-  return macs + 2.0 * in * side * side * latent;
-}
 
 }  // namespace gwrl::cli

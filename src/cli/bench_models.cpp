@@ -1,8 +1,12 @@
 // `gwrl bench nn` cases for the representation models' training steps: the Simple Shapes GW
 // of the `cpu` preset (docs/design.md section 5: encoders and decoders 128 x 3, the four losses
 // with the full-regime coefficients, Adam) on random latents and attribute vectors, and the
-// Factory VAE (docs/design.md section 4, 128x128) at the standard preset's widths and batch.
+// VAEs of models/vae.cpp (docs/design.md section 4): Simple Shapes at widths 64, 256, 1024 and
+// Factory (128x128) at 16 to 128. FLOPs are 6 x the multiply-adds the model's own layers
+// run (nn::OpTrace), the convention bench/torch_vae.py follows.
 #include <algorithm>
+#include <array>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
@@ -11,6 +15,7 @@
 #include "models/gw_losses.h"
 #include "models/model_config.h"
 #include "models/vae.h"
+#include "nn/op_trace.h"
 #include "nn/optim.h"
 #include "util/rng.h"
 
@@ -62,53 +67,82 @@ void bench_gw_train(const BenchSettings& settings, nlohmann::json& out) {
   out["gw_ss_parameters"] = gw.parameter_count();
 }
 
-// Multiply-adds per image of the Factory VAE's convs, conv-transposes and linear layers in
-// one forward pass (models/vae.cpp: encoder w/8..w channels halving 128 -> 8, decoder
-// max(8, (w/2) >> k) channels doubling 8 -> 128, then a k3 conv to RGB).
-double factory_vae_macs(int width, int latent) {
-  auto dec_channels = [&](int k) { return double(std::max(8, (width / 2) >> k)); };
-  double macs = vae_encoder_macs(width, 128, latent) + latent * dec_channels(0) * 64.0;
-  int side = 8;
-  for (int i = 0; i < 4; ++i, side *= 2)
-    macs += double(side) * side * dec_channels(i) * dec_channels(i + 1) * 16.0;  // input side
-  return macs + double(side) * side * 3.0 * dec_channels(4) * 9.0;
+// Multiply-adds of one forward pass of the model's conv, conv-transpose and linear layers
+// (batch norm, activations and the loss are not counted), from the ops it actually runs.
+int64_t traced_forward_macs(const models::VaeModel& vae, const nn::Tensor& images, Rng& rng) {
+  nn::OpTrace trace;
+  models::vae_loss(vae, images, rng);
+  return trace.macs();
 }
 
-// One Adam step of the beta-VAE loss on random images; the batch is the standard preset's
-// Factory batch (32), not --batch, so the numbers are those of the pipeline's VAE stage.
-void bench_factory_vae_train(int width, const BenchSettings& settings, nlohmann::json& out) {
-  constexpr int64_t kBatch = 32;
-  models::VaeConfig config = models::vae_preset("factory", "cpu");
+// One Adam step of the beta-VAE loss (models/vae.cpp, the pipeline's model) on random images,
+// with a forward / backward / optimiser split of the timed steps.
+void bench_vae_train(const std::string& env, int width, int64_t batch, const BenchSettings& settings,
+                     nlohmann::json& out) {
+  const bool reset = reset_peak_rss();
+  models::VaeConfig config = models::vae_preset(env, "cpu");
   config.width = width;
   const models::VaeModel vae(config, 3);
   nn::AdamOptions adam;
   adam.lr = config.lr;
   nn::Adam optimiser(vae.module().parameters(), adam);
   Rng rng(13);
-  const nn::Tensor images = nn::Tensor::uniform({kBatch, 3, 128, 128}, 0.0f, 1.0f, rng);
+  const int64_t side = vae.image_size();
+  const nn::Tensor images = nn::Tensor::uniform({batch, 3, side, side}, 0.0f, 1.0f, rng);
+  const double flops = 3.0 * 2.0 * double(traced_forward_macs(vae, images, rng));  // fwd + 2x bwd
   float last_loss = 0.0f;
+  using clock = std::chrono::steady_clock;
+  auto seconds = [](clock::time_point a, clock::time_point b) { return std::chrono::duration<double>(b - a).count(); };
+  std::vector<std::array<double, 3>> phases;  // forward, backward, optimiser per call
   const Timing t = time_repeated(settings, [&] {
+    const auto t0 = clock::now();
     optimiser.zero_grad();
     const models::VaeLosses l = models::vae_loss(vae, images, rng);
+    const auto t1 = clock::now();
     l.total.backward();
+    const auto t2 = clock::now();
     optimiser.step();
+    phases.push_back({seconds(t0, t1), seconds(t1, t2), seconds(t2, clock::now())});
     last_loss = l.total.item();
   });
-  if (!std::isfinite(last_loss)) throw std::runtime_error("bench factory vae: loss is not finite");
-  const std::string key = "vae_factory_w" + std::to_string(width) + "_train_";
-  const double flops = 3.0 * 2.0 * factory_vae_macs(width, vae.latent_dim()) * double(kBatch);
-  out[key + "samples_per_s"] = double(kBatch) / t.best_s;
-  out[key + "median_s"] = t.median_s;
+  const std::string tag = (env == "factory" ? "vae_factory_w" : "vae_ss_w") + std::to_string(width);
+  if (!std::isfinite(last_loss)) throw std::runtime_error("bench " + tag + ": loss is not finite");
+  const std::string key = tag + "_train_";
+  out[key + "samples_per_s"] = double(batch) / t.best_s;
   out[key + "gflops"] = flops / t.best_s / 1e9;
+  out[key + "median_s"] = t.median_s;
+  out[key + "steps_timed"] = t.repetitions;
   out[key + "gflop_per_step"] = flops / 1e9;
+  std::array<double, 3> mean_phase{};  // the first call was the warm-up
+  for (size_t i = 1; i < phases.size(); ++i)
+    for (int k = 0; k < 3; ++k) mean_phase[k] += phases[i][k] / double(phases.size() - 1);
+  out[key + "forward_s"] = mean_phase[0];
+  out[key + "backward_s"] = mean_phase[1];
+  out[key + "optimizer_s"] = mean_phase[2];
+  out[tag + "_peak_rss_mib"] = peak_rss_mib();
+  if (!reset) out["peak_rss_reset_failed"] = true;  // peaks then include earlier cases
 }
 
 const BenchCaseRegistrar gw_case({"gw_ss", "Simple Shapes GW (cpu preset) train step, 4 losses",
                                   20, bench_gw_train});
+// The Simple Shapes VAE at --batch; the Factory VAE at the standard preset's batch (32),
+// not --batch, so its numbers are those of the pipeline's VAE stage.
+const BenchCaseRegistrar vae64_case({"vae_ss_w64", "Simple Shapes VAE width 64 train step", 10,
+                                     [](const BenchSettings& s, nlohmann::json& o) {
+                                       bench_vae_train("simple-shapes", 64, s.batch, s, o);
+                                     }});
+const BenchCaseRegistrar vae256_case({"vae_ss_w256", "Simple Shapes VAE width 256 train step", 11,
+                                      [](const BenchSettings& s, nlohmann::json& o) {
+                                        bench_vae_train("simple-shapes", 256, s.batch, s, o);
+                                      }});
+const BenchCaseRegistrar vae1024_case({"vae_ss_w1024", "Simple Shapes VAE width 1024 (paper) train step", 12,
+                                       [](const BenchSettings& s, nlohmann::json& o) {
+                                         bench_vae_train("simple-shapes", 1024, s.batch, s, o);
+                                       }});
 const BenchCaseRegistrar factory_vae_case(
-    {"vae_factory", "Factory VAE (128x128) train step at width 16 and 32, batch 32", 21,
+    {"vae_factory", "Factory VAE (128x128) train step at width 16, 32, 64 and 128, batch 32", 21,
      [](const BenchSettings& s, nlohmann::json& o) {
-       for (const int width : {16, 32}) bench_factory_vae_train(width, s, o);
+       for (const int width : {16, 32, 64, 128}) bench_vae_train("factory", width, 32, s, o);
      }});
 
 }  // namespace

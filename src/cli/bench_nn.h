@@ -43,11 +43,6 @@ struct Timing {
 // Runs `step` once untimed (warm-up), then times it per BenchSettings.
 Timing time_repeated(const BenchSettings& settings, const std::function<void()>& step);
 
-// Multiply-adds per image of a VAE image encoder (docs/design.md section 4: four k4 s2
-// convs with w/8, w/4, w/2, w channels on a side halving from `side`, then the mean and
-// log-variance heads).
-double vae_encoder_macs(int width, int side, int latent);
-
 // Peak resident set size of this process in MiB (VmHWM of /proc/self/status).
 double peak_rss_mib();
 // Resets the peak to the current RSS (Linux clear_refs); false if the kernel refuses.

@@ -15,7 +15,7 @@ using gwrl::test::run_gwrl;
 TEST(BenchNn, ListsTheCases) {
   auto r = run_gwrl("bench nn --list");
   EXPECT_EQ(r.code, 0);
-  for (const char* name : {"gemm", "vae_ss_w64", "vae_ss_w256", "vae_ss_w1024", "vae_factory"})
+  for (const char* name : {"gemm", "vae_ss_w64", "vae_ss_w256", "vae_ss_w1024", "vae_factory", "vae_factory_layers"})
     EXPECT_NE(r.out.find(name), std::string::npos) << name;
 }
 
@@ -31,7 +31,9 @@ TEST(BenchNn, TinyRunPrintsTheJsonKeys) {
   EXPECT_GT(j.at("vae_ss_w64_train_samples_per_s").get<double>(), 0.0);
   EXPECT_GT(j.at("vae_ss_w64_train_gflops").get<double>(), 0.0);
   EXPECT_GT(j.at("vae_ss_w64_peak_rss_mib").get<double>(), 1.0);
-  // 6 x multiply-adds of the width-64 stack, batch 4 (see bench_nn.cpp forward_macs).
+  // 6 x multiply-adds of the width-64 models VAE, batch 4, as traced from its layers: by
+  // hand, encoder 98 304 + 3 x 131 072, heads 6 144, conv-transposes 49 152 + 2 x 2 097 152,
+  // RGB conv 786 432.
   EXPECT_NEAR(j.at("vae_ss_w64_train_gflop_per_step").get<double>(), 6.0 * 5527552 * 4 / 1e9,
               1e-9);
   EXPECT_FALSE(j.contains("vae_ss_w256_train_samples_per_s"));
@@ -44,6 +46,8 @@ TEST(BenchNn, FactoryVaeCaseCountsTheModelsLayers) {
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_GT(j.at("vae_factory_w16_train_samples_per_s").get<double>(), 0.0);
   EXPECT_GT(j.at("vae_factory_w32_train_gflops").get<double>(), 0.0);
+  EXPECT_GT(j.at("vae_factory_w64_train_samples_per_s").get<double>(), 0.0);
+  EXPECT_GT(j.at("vae_factory_w128_train_gflops").get<double>(), 0.0);
   // Width 16 by hand: encoder convs 393 216 + 3 x 131 072, heads 20 480, latent FC 5 120,
   // conv-transposes (8 channels) 65 536 + 262 144 + 1 048 576 + 4 194 304, RGB conv
   // 3 538 944 = 9 921 536 multiply-adds; x 6 for forward and backward, batch 32.
