@@ -40,10 +40,12 @@ struct LayerTiming {
 
 LayerTiming time_layer(const nn::OpRecord& op, bool input_grad, const BenchSettings& settings) {
   Rng rng(21);
-  const nn::Tensor x = nn::Tensor::uniform(op.x, -1.0f, 1.0f, rng), w = nn::Tensor::uniform(op.w, -0.1f, 0.1f, rng);
+  const nn::Tensor x = nn::Tensor::uniform(op.x, -1.0f, 1.0f, rng),
+                   w = nn::Tensor::uniform(op.w, -0.1f, 0.1f, rng);
   const bool transpose = op.kind == "conv_transpose2d";
   auto forward = [&] {
-    return transpose ? nn::conv_transpose2d_forward(x, w, nullptr, op.stride, op.padding, op.output_padding)
+    return transpose ? nn::conv_transpose2d_forward(x, w, nullptr, op.stride, op.padding,
+                                                    op.output_padding)
                      : nn::conv2d_forward(x, w, nullptr, op.stride, op.padding);
   };
   const nn::Tensor gy = forward();
@@ -55,15 +57,18 @@ LayerTiming time_layer(const nn::OpRecord& op, bool input_grad, const BenchSetti
   t.forward_s = time_repeated(s, [&] { forward(); }).best_s;
   t.backward_s = time_repeated(s, [&] {
                    nn::Conv2dGrads g{input_grad ? &gx : nullptr, &gw, nullptr};
-                   if (transpose) nn::conv_transpose2d_backward(x, w, gy, op.stride, op.padding, g);
-                   else nn::conv2d_backward(x, w, gy, op.stride, op.padding, g);
+                   if (transpose)
+                     nn::conv_transpose2d_backward(x, w, gy, op.stride, op.padding, g);
+                   else
+                     nn::conv2d_backward(x, w, gy, op.stride, op.padding, g);
                  }).best_s;
   return t;
 }
 
 std::string shape_text(const nn::Shape& s) { return nn::shape_string(s); }
 
-void bench_layers(int width, double roof_flops, double bandwidth, const BenchSettings& settings, nlohmann::json& out) {
+void bench_layers(int width, double roof_flops, double bandwidth, const BenchSettings& settings,
+                  nlohmann::json& out) {
   models::VaeConfig config = models::vae_preset("factory", "cpu");
   config.width = width;
   const models::VaeModel vae(config, 3);
@@ -86,13 +91,16 @@ void bench_layers(int width, double roof_flops, double bandwidth, const BenchSet
     // transposed convolution's output shape.
     int64_t out_elems = op.macs / (nw / op.w[0]);
     if (op.kind == "conv_transpose2d") {
-      const int64_t ho = nn::conv_transpose_output_size(op.x[2], op.w[2], op.stride, op.padding, op.output_padding);
-      const int64_t wo = nn::conv_transpose_output_size(op.x[3], op.w[3], op.stride, op.padding, op.output_padding);
+      const int64_t ho = nn::conv_transpose_output_size(op.x[2], op.w[2], op.stride, op.padding,
+                                                        op.output_padding);
+      const int64_t wo = nn::conv_transpose_output_size(op.x[3], op.w[3], op.stride, op.padding,
+                                                        op.output_padding);
       out_elems = op.x[0] * op.w[1] * ho * wo;
     }
     // At least: forward reads x, w and writes y; backward reads gy, x, w, reads and writes
     // gx (accumulated) and writes gw.
-    const double bytes = 4.0 * double(nx + nw + out_elems) + 4.0 * double(out_elems + nx + 2 * nw + (input_grad ? 2 * nx : 0));
+    const double bytes = 4.0 * double(nx + nw + out_elems) +
+                         4.0 * double(out_elems + nx + 2 * nw + (input_grad ? 2 * nx : 0));
     const double flops = 2.0 * double(op.macs) * (input_grad ? 3.0 : 2.0);
     nlohmann::json row;
     row["layer"] = i;
@@ -104,7 +112,8 @@ void bench_layers(int width, double roof_flops, double bandwidth, const BenchSet
     row["mbytes"] = bytes / 1e6;
     row["flop_per_byte"] = flops / bytes;
     row["bound"] = flops / bytes < roof_flops / bandwidth ? "memory" : "compute";
-    for (const auto& [name, path] : {std::pair{"auto", nn::ConvPath::kAuto}, std::pair{"gemm", nn::ConvPath::kGemm}}) {
+    for (const auto& [name, path] :
+         {std::pair{"auto", nn::ConvPath::kAuto}, std::pair{"gemm", nn::ConvPath::kGemm}}) {
       nn::set_conv_path(path);
       const LayerTiming t = time_layer(op, input_grad, settings);
       row[std::string(name) + "_forward_ms"] = t.forward_s * 1e3;
@@ -118,9 +127,12 @@ void bench_layers(int width, double roof_flops, double bandwidth, const BenchSet
 }
 
 const BenchCaseRegistrar layers_case(
-    {"vae_factory_layers", "Factory VAE conv layers one by one (width 16 and 128, batch 32), both kernel paths", 22,
+    {"vae_factory_layers",
+     "Factory VAE conv layers one by one (width 16 and 128, batch 32), both kernel paths", 22,
      [](const BenchSettings& s, nlohmann::json& o) {
-       if (!o.contains("gemm_gflops")) throw std::runtime_error("vae_factory_layers needs the gemm case: --only gemm,vae_factory_layers");
+       if (!o.contains("gemm_gflops"))
+         throw std::runtime_error(
+             "vae_factory_layers needs the gemm case: --only gemm,vae_factory_layers");
        const double roof = o.at("gemm_gflops").get<double>() * 1e9, bandwidth = copy_bandwidth(s);
        o["copy_bandwidth_gb_per_s"] = bandwidth / 1e9;
        for (const int width : {16, 128}) bench_layers(width, roof, bandwidth, s, o);

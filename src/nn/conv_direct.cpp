@@ -27,8 +27,10 @@ using simd::load;
 using simd::Vec;
 
 inline void store(float* p, const Vec& v, int64_t lanes) {
-  if (lanes == kLanes) std::memcpy(p, &v, sizeof(Vec));
-  else std::memcpy(p, &v, size_t(lanes) * sizeof(float));
+  if (lanes == kLanes)
+    std::memcpy(p, &v, sizeof(Vec));
+  else
+    std::memcpy(p, &v, size_t(lanes) * sizeof(float));
 }
 
 int64_t round_up(int64_t v, int64_t m) { return (v + m - 1) / m * m; }
@@ -61,9 +63,10 @@ Phases phases_of(const ConvGeom& g) { return {g.s, ceil_div(g.kh, g.s), ceil_div
 constexpr int64_t kOutBlock = 8;
 
 template <int OB, int TW>
-void corr_tile_rows(const float* in, int64_t cin, int64_t in_plane, int64_t in_pitch, const float* wp, int64_t kh,
-                    int64_t kw, float* out, int64_t out_plane, int64_t out_pitch, int64_t rows, int64_t cols,
-                    int64_t j0, int64_t j1, bool accumulate) {
+void corr_tile_rows(const float* in, int64_t cin, int64_t in_plane, int64_t in_pitch,
+                    const float* wp, int64_t kh, int64_t kw, float* out, int64_t out_plane,
+                    int64_t out_pitch, int64_t rows, int64_t cols, int64_t j0, int64_t j1,
+                    bool accumulate) {
   for (int64_t i = 0; i < rows; ++i)
     for (int64_t j = j0; j < j1; j += TW * kLanes) {
       Vec acc[OB][TW] = {};
@@ -95,15 +98,15 @@ void corr_tile_rows(const float* in, int64_t cin, int64_t in_plane, int64_t in_p
 }
 
 template <int OB>
-void corr_block(const float* in, int64_t cin, int64_t in_plane, int64_t in_pitch, const float* wp, int64_t kh,
-                int64_t kw, float* out, int64_t out_plane, int64_t out_pitch, int64_t rows, int64_t cols,
-                bool accumulate) {
+void corr_block(const float* in, int64_t cin, int64_t in_plane, int64_t in_pitch, const float* wp,
+                int64_t kh, int64_t kw, float* out, int64_t out_plane, int64_t out_pitch,
+                int64_t rows, int64_t cols, bool accumulate) {
   const int64_t wide = cols / (2 * kLanes) * (2 * kLanes);
-  corr_tile_rows<OB, 2>(in, cin, in_plane, in_pitch, wp, kh, kw, out, out_plane, out_pitch, rows, cols, 0, wide,
-                        accumulate);
+  corr_tile_rows<OB, 2>(in, cin, in_plane, in_pitch, wp, kh, kw, out, out_plane, out_pitch, rows,
+                        cols, 0, wide, accumulate);
   if (wide < cols)
-    corr_tile_rows<OB, 1>(in, cin, in_plane, in_pitch, wp, kh, kw, out, out_plane, out_pitch, rows, cols, wide, cols,
-                          accumulate);
+    corr_tile_rows<OB, 1>(in, cin, in_plane, in_pitch, wp, kh, kw, out, out_plane, out_pitch, rows,
+                          cols, wide, cols, accumulate);
 }
 
 // Packs weight(o, c, ki, kj) for o < O into blocks of kOutBlock outputs,
@@ -117,34 +120,51 @@ std::vector<float> pack_blocks(int64_t O, int64_t cin, int64_t kh, int64_t kw, W
       for (int64_t ki = 0; ki < kh; ++ki)
         for (int64_t kj = 0; kj < kw; ++kj) {
           const int64_t t = (c * kh + ki) * kw + kj;
-          packed[size_t(((o / kOutBlock) * taps + t) * kOutBlock + o % kOutBlock)] = weight(o, c, ki, kj);
+          packed[size_t(((o / kOutBlock) * taps + t) * kOutBlock + o % kOutBlock)] =
+              weight(o, c, ki, kj);
         }
   return packed;
 }
 
 // out[o] (+)= the stride-1 correlation of `in` (from row row0, column col0 on) with the
 // packed weights, for O output planes of rows x cols.
-void corr_forward(const Planes& in, int64_t row0, int64_t col0, const std::vector<float>& packed, int64_t O,
-                  int64_t kh, int64_t kw, float* out, int64_t out_plane, int64_t out_pitch, int64_t rows, int64_t cols,
-                  bool accumulate) {
+void corr_forward(const Planes& in, int64_t row0, int64_t col0, const std::vector<float>& packed,
+                  int64_t O, int64_t kh, int64_t kw, float* out, int64_t out_plane,
+                  int64_t out_pitch, int64_t rows, int64_t cols, bool accumulate) {
   const float* base = in.data.data() + row0 * in.pitch + col0;
   const int64_t taps = in.count * kh * kw;
   for (int64_t o0 = 0; o0 < O; o0 += kOutBlock) {
     const float* wp = packed.data() + (o0 / kOutBlock) * taps * kOutBlock;
     float* dst = out + o0 * out_plane;
     auto run = [&](auto ob) {
-      corr_block<decltype(ob)::value>(base, in.count, in.plane(), in.pitch, wp, kh, kw, dst, out_plane, out_pitch,
-                                      rows, cols, accumulate);
+      corr_block<decltype(ob)::value>(base, in.count, in.plane(), in.pitch, wp, kh, kw, dst,
+                                      out_plane, out_pitch, rows, cols, accumulate);
     };
     switch (std::min(kOutBlock, O - o0)) {
-      case 1: run(std::integral_constant<int, 1>{}); break;
-      case 2: run(std::integral_constant<int, 2>{}); break;
-      case 3: run(std::integral_constant<int, 3>{}); break;
-      case 4: run(std::integral_constant<int, 4>{}); break;
-      case 5: run(std::integral_constant<int, 5>{}); break;
-      case 6: run(std::integral_constant<int, 6>{}); break;
-      case 7: run(std::integral_constant<int, 7>{}); break;
-      default: run(std::integral_constant<int, 8>{}); break;
+      case 1:
+        run(std::integral_constant<int, 1>{});
+        break;
+      case 2:
+        run(std::integral_constant<int, 2>{});
+        break;
+      case 3:
+        run(std::integral_constant<int, 3>{});
+        break;
+      case 4:
+        run(std::integral_constant<int, 4>{});
+        break;
+      case 5:
+        run(std::integral_constant<int, 5>{});
+        break;
+      case 6:
+        run(std::integral_constant<int, 6>{});
+        break;
+      case 7:
+        run(std::integral_constant<int, 7>{});
+        break;
+      default:
+        run(std::integral_constant<int, 8>{});
+        break;
     }
   }
 }
@@ -152,8 +172,8 @@ void corr_forward(const Planes& in, int64_t row0, int64_t col0, const std::vecto
 // G[o][c][ki][kj] += sum_{i < rows, j < wt} dy[o][i][j] * in[c][i + ki][j + kj] for o < OB;
 // wt is a multiple of kLanes and dy is zero in columns it does not have.
 template <int OB, int KW>
-void wgrad_block(const float* dy, int64_t dy_plane, int64_t dy_pitch, const Planes& in, int64_t kh, int64_t rows,
-                 int64_t wt, float* G, int64_t g_plane) {
+void wgrad_block(const float* dy, int64_t dy_plane, int64_t dy_pitch, const Planes& in, int64_t kh,
+                 int64_t rows, int64_t wt, float* G, int64_t g_plane) {
   for (int64_t c = 0; c < in.count; ++c)
     for (int64_t ki = 0; ki < kh; ++ki) {
       Vec acc[OB][KW] = {};
@@ -170,7 +190,8 @@ void wgrad_block(const float* dy, int64_t dy_plane, int64_t dy_pitch, const Plan
         }
       }
       for (int o = 0; o < OB; ++o)
-        for (int kj = 0; kj < KW; ++kj) G[o * g_plane + (c * kh + ki) * KW + kj] += lane_sum(acc[o][kj]);
+        for (int kj = 0; kj < KW; ++kj)
+          G[o * g_plane + (c * kh + ki) * KW + kj] += lane_sum(acc[o][kj]);
     }
 }
 
@@ -178,29 +199,47 @@ constexpr int64_t kGradBlock = 4;
 constexpr int64_t kMaxPhaseKernel = 5;
 
 template <int KW>
-void wgrad_all(const float* dy, int64_t O, int64_t dy_plane, int64_t dy_pitch, const Planes& in, int64_t kh,
-               int64_t rows, int64_t wt, float* G) {
+void wgrad_all(const float* dy, int64_t O, int64_t dy_plane, int64_t dy_pitch, const Planes& in,
+               int64_t kh, int64_t rows, int64_t wt, float* G) {
   const int64_t g_plane = in.count * kh * KW;
   for (int64_t o0 = 0; o0 < O; o0 += kGradBlock) {
     const float* d = dy + o0 * dy_plane;
     float* g = G + o0 * g_plane;
     switch (std::min(kGradBlock, O - o0)) {
-      case 1: wgrad_block<1, KW>(d, dy_plane, dy_pitch, in, kh, rows, wt, g, g_plane); break;
-      case 2: wgrad_block<2, KW>(d, dy_plane, dy_pitch, in, kh, rows, wt, g, g_plane); break;
-      case 3: wgrad_block<3, KW>(d, dy_plane, dy_pitch, in, kh, rows, wt, g, g_plane); break;
-      default: wgrad_block<4, KW>(d, dy_plane, dy_pitch, in, kh, rows, wt, g, g_plane); break;
+      case 1:
+        wgrad_block<1, KW>(d, dy_plane, dy_pitch, in, kh, rows, wt, g, g_plane);
+        break;
+      case 2:
+        wgrad_block<2, KW>(d, dy_plane, dy_pitch, in, kh, rows, wt, g, g_plane);
+        break;
+      case 3:
+        wgrad_block<3, KW>(d, dy_plane, dy_pitch, in, kh, rows, wt, g, g_plane);
+        break;
+      default:
+        wgrad_block<4, KW>(d, dy_plane, dy_pitch, in, kh, rows, wt, g, g_plane);
+        break;
     }
   }
 }
 
-void wgrad(const float* dy, int64_t O, int64_t dy_plane, int64_t dy_pitch, const Planes& in, int64_t kh, int64_t kw,
-           int64_t rows, int64_t wt, float* G) {
+void wgrad(const float* dy, int64_t O, int64_t dy_plane, int64_t dy_pitch, const Planes& in,
+           int64_t kh, int64_t kw, int64_t rows, int64_t wt, float* G) {
   switch (kw) {
-    case 1: wgrad_all<1>(dy, O, dy_plane, dy_pitch, in, kh, rows, wt, G); break;
-    case 2: wgrad_all<2>(dy, O, dy_plane, dy_pitch, in, kh, rows, wt, G); break;
-    case 3: wgrad_all<3>(dy, O, dy_plane, dy_pitch, in, kh, rows, wt, G); break;
-    case 4: wgrad_all<4>(dy, O, dy_plane, dy_pitch, in, kh, rows, wt, G); break;
-    default: wgrad_all<5>(dy, O, dy_plane, dy_pitch, in, kh, rows, wt, G); break;
+    case 1:
+      wgrad_all<1>(dy, O, dy_plane, dy_pitch, in, kh, rows, wt, G);
+      break;
+    case 2:
+      wgrad_all<2>(dy, O, dy_plane, dy_pitch, in, kh, rows, wt, G);
+      break;
+    case 3:
+      wgrad_all<3>(dy, O, dy_plane, dy_pitch, in, kh, rows, wt, G);
+      break;
+    case 4:
+      wgrad_all<4>(dy, O, dy_plane, dy_pitch, in, kh, rows, wt, G);
+      break;
+    default:
+      wgrad_all<5>(dy, O, dy_plane, dy_pitch, in, kh, rows, wt, G);
+      break;
   }
 }
 
@@ -228,11 +267,14 @@ void fill_phases(const float* x, const ConvGeom& g, Planes& in) {
         const float* src = plane + ih * g.w;
         // Columns j with 0 <= s*j + b - p < w.
         const int64_t lo = std::min(in.pitch, g.p - b <= 0 ? int64_t{0} : ceil_div(g.p - b, s));
-        const int64_t hi = std::clamp<int64_t>(g.w - 1 + g.p - b < 0 ? 0 : (g.w - 1 + g.p - b) / s + 1, lo, in.pitch);
+        const int64_t hi = std::clamp<int64_t>(
+            g.w - 1 + g.p - b < 0 ? 0 : (g.w - 1 + g.p - b) / s + 1, lo, in.pitch);
         std::fill(row, row + lo, 0.0f);
         const float* from = src + b - g.p;  // row[j] = from[s * j]
-        if (s == 1) std::memcpy(row + lo, from + lo, size_t(hi - lo) * sizeof(float));
-        else if (s == 2) gather_stride2(from, lo, hi, row);
+        if (s == 1)
+          std::memcpy(row + lo, from + lo, size_t(hi - lo) * sizeof(float));
+        else if (s == 2)
+          gather_stride2(from, lo, hi, row);
         else
           for (int64_t j = lo; j < hi; ++j) row[j] = from[s * j];
         std::fill(row + hi, row + in.pitch, 0.0f);
@@ -261,8 +303,8 @@ bool direct_conv_preferred(const ConvGeom& g, int64_t O) {
   return direct_conv_supported(g) && g.wo >= kLanes && (O <= 16 || g.c * g.kh * g.kw <= 64);
 }
 
-void direct_conv_forward(const float* x, const float* w, const ConvGeom& g, int64_t N, int64_t O, float* y,
-                         bool accumulate) {
+void direct_conv_forward(const float* x, const float* w, const ConvGeom& g, int64_t N, int64_t O,
+                         float* y, bool accumulate) {
   const Phases ph = phases_of(g);
   const int64_t cp = g.c * ph.count(), P = g.grid();
   const std::vector<float> packed = pack_blocks(O, cp, ph.kh, ph.kw, PhaseKernel{w, g});
@@ -272,22 +314,24 @@ void direct_conv_forward(const float* x, const float* w, const ConvGeom& g, int6
     in.resize(cp, rows, pitch);
     for (int64_t n = nb; n < ne; ++n) {
       fill_phases(x + n * g.image(), g, in);
-      corr_forward(in, 0, 0, packed, O, ph.kh, ph.kw, y + n * O * P, P, g.wo, g.ho, g.wo, accumulate);
+      corr_forward(in, 0, 0, packed, O, ph.kh, ph.kw, y + n * O * P, P, g.wo, g.ho, g.wo,
+                   accumulate);
     }
   });
 }
 
-void direct_conv_backward_input(const float* gy, const float* w, const ConvGeom& g, int64_t N, int64_t O,
-                                float* gx) {
+void direct_conv_backward_input(const float* gy, const float* w, const ConvGeom& g, int64_t N,
+                                int64_t O, float* gx) {
   const Phases ph = phases_of(g);
   const int64_t s = g.s, P = g.grid();
   // Per phase q, the flipped, transposed phase kernel: outputs c, inputs o.
   std::vector<std::vector<float>> packed(size_t(ph.count()));
   const PhaseKernel kernel{w, g};
   for (int64_t q = 0; q < ph.count(); ++q)
-    packed[size_t(q)] = pack_blocks(g.c, O, ph.kh, ph.kw, [&](int64_t c, int64_t o, int64_t a, int64_t b) {
-      return kernel(o, q * g.c + c, ph.kh - 1 - a, ph.kw - 1 - b);
-    });
+    packed[size_t(q)] =
+        pack_blocks(g.c, O, ph.kh, ph.kw, [&](int64_t c, int64_t o, int64_t a, int64_t b) {
+          return kernel(o, q * g.c + c, ph.kh - 1 - a, ph.kw - 1 - b);
+        });
   // gy zero-padded by kernel - 1 before, enough after for the last tile's reads.
   const int64_t gy_rows = g.ho + 2 * (ph.kh - 1) + 1;
   const int64_t gy_pitch = round_up(g.wo + ph.kw - 1, kLanes) + ph.kw + ceil_div(g.p, s) + 1;
@@ -303,14 +347,17 @@ void direct_conv_backward_input(const float* gy, const float* w, const ConvGeom&
       for (int64_t q = 0; q < ph.count(); ++q) {
         const int64_t a = q / s, b = q % s;
         // Phase rows i with 0 <= s*i + a - p < h (and i < ho + kh - 1), likewise columns.
-        const int64_t i0 = g.p - a <= 0 ? 0 : ceil_div(g.p - a, s), j0 = g.p - b <= 0 ? 0 : ceil_div(g.p - b, s);
-        const int64_t i1 = std::min(g.ho + ph.kh - 1, g.h - 1 + g.p - a < 0 ? 0 : (g.h - 1 + g.p - a) / s + 1);
-        const int64_t j1 = std::min(g.wo + ph.kw - 1, g.w - 1 + g.p - b < 0 ? 0 : (g.w - 1 + g.p - b) / s + 1);
+        const int64_t i0 = g.p - a <= 0 ? 0 : ceil_div(g.p - a, s),
+                      j0 = g.p - b <= 0 ? 0 : ceil_div(g.p - b, s);
+        const int64_t i1 =
+            std::min(g.ho + ph.kh - 1, g.h - 1 + g.p - a < 0 ? 0 : (g.h - 1 + g.p - a) / s + 1);
+        const int64_t j1 =
+            std::min(g.wo + ph.kw - 1, g.w - 1 + g.p - b < 0 ? 0 : (g.w - 1 + g.p - b) / s + 1);
         if (i1 <= i0 || j1 <= j0) continue;
         const int64_t rows = i1 - i0, cols = j1 - j0;
         if (out.count != g.c || out.rows < rows || out.pitch < cols) out.resize(g.c, rows, cols);
-        corr_forward(padded, i0, j0, packed[size_t(q)], g.c, ph.kh, ph.kw, out.data.data(), out.plane(), out.pitch,
-                     rows, cols, false);
+        corr_forward(padded, i0, j0, packed[size_t(q)], g.c, ph.kh, ph.kw, out.data.data(),
+                     out.plane(), out.pitch, rows, cols, false);
         for (int64_t c = 0; c < g.c; ++c)
           for (int64_t i = 0; i < rows; ++i) {
             const float* src = out.at(c, i);
@@ -325,8 +372,8 @@ void direct_conv_backward_input(const float* gy, const float* w, const ConvGeom&
   });
 }
 
-void direct_conv_backward_weight(const float* x, const float* gy, const ConvGeom& g, int64_t N, int64_t O,
-                                 float* gw) {
+void direct_conv_backward_weight(const float* x, const float* gy, const ConvGeom& g, int64_t N,
+                                 int64_t O, float* gw) {
   const Phases ph = phases_of(g);
   const int64_t cp = g.c * ph.count(), P = g.grid(), wt = round_up(g.wo, kLanes);
   const int64_t rows = g.ho + ph.kh - 1, pitch = wt + ph.kw - 1, per = O * cp * ph.kh * ph.kw;
@@ -352,15 +399,17 @@ void direct_conv_backward_weight(const float* x, const float* gy, const ConvGeom
               partial.data() + piece * per);
       }
   });
-    for (int64_t o = 0; o < O; ++o)
+  for (int64_t o = 0; o < O; ++o)
     for (int64_t qc = 0; qc < cp; ++qc)
       for (int64_t ki = 0; ki < ph.kh; ++ki)
         for (int64_t kj = 0; kj < ph.kw; ++kj) {
-          const int64_t q = qc / g.c, c = qc % g.c, ri = g.s * ki + q / g.s, rj = g.s * kj + q % g.s;
+          const int64_t q = qc / g.c, c = qc % g.c, ri = g.s * ki + q / g.s,
+                        rj = g.s * kj + q % g.s;
           if (ri >= g.kh || rj >= g.kw) continue;
           const int64_t idx = ((o * cp + qc) * ph.kh + ki) * ph.kw + kj;
           float sum = 0.0f;
-          for (int64_t piece = 0; piece < pieces; ++piece) sum += partial[size_t(piece * per + idx)];
+          for (int64_t piece = 0; piece < pieces; ++piece)
+            sum += partial[size_t(piece * per + idx)];
           gw[((o * g.c + c) * g.kh + ri) * g.kw + rj] += sum;
         }
 }

@@ -18,14 +18,14 @@ bool direct_conv_supported(const ConvGeom& g);
 bool direct_conv_preferred(const ConvGeom& g, int64_t O);
 
 // x [N, g.c, g.h, g.w], w [O, g.c, kh, kw] -> y [N, O, g.ho, g.wo] (overwritten, or added to).
-void direct_conv_forward(const float* x, const float* w, const ConvGeom& g, int64_t N, int64_t O, float* y,
-                         bool accumulate = false);
+void direct_conv_forward(const float* x, const float* w, const ConvGeom& g, int64_t N, int64_t O,
+                         float* y, bool accumulate = false);
 // gx [N, g.c, g.h, g.w] += the input gradient given gy [N, O, g.ho, g.wo].
-void direct_conv_backward_input(const float* gy, const float* w, const ConvGeom& g, int64_t N, int64_t O,
-                                float* gx);
+void direct_conv_backward_input(const float* gy, const float* w, const ConvGeom& g, int64_t N,
+                                int64_t O, float* gx);
 // gw [O, g.c, kh, kw] += the weight gradient. The batch is summed in fixed pieces, then the
 // pieces in order, so the bits do not depend on the thread count.
-void direct_conv_backward_weight(const float* x, const float* gy, const ConvGeom& g, int64_t N, int64_t O,
-                                 float* gw);
+void direct_conv_backward_weight(const float* x, const float* gy, const ConvGeom& g, int64_t N,
+                                 int64_t O, float* gw);
 
 }  // namespace gwrl::nn::conv_detail

@@ -36,12 +36,16 @@ void gemm(Dst&& dst, const Lhs& lhs, const Rhs& rhs, bool accumulate = false) {
       const int64_t lo = along * p / pieces, hi = along * (p + 1) / pieces;
       if (by_rows) {
         auto d = dst.middleRows(lo, hi - lo);
-        if (accumulate) d.noalias() += lhs.middleRows(lo, hi - lo) * rhs;
-        else d.noalias() = lhs.middleRows(lo, hi - lo) * rhs;
+        if (accumulate)
+          d.noalias() += lhs.middleRows(lo, hi - lo) * rhs;
+        else
+          d.noalias() = lhs.middleRows(lo, hi - lo) * rhs;
       } else {
         auto d = dst.middleCols(lo, hi - lo);
-        if (accumulate) d.noalias() += lhs * rhs.middleCols(lo, hi - lo);
-        else d.noalias() = lhs * rhs.middleCols(lo, hi - lo);
+        if (accumulate)
+          d.noalias() += lhs * rhs.middleCols(lo, hi - lo);
+        else
+          d.noalias() = lhs * rhs.middleCols(lo, hi - lo);
       }
     }
   };

@@ -42,7 +42,8 @@ float fixed_order_sum(int64_t n, VecTerm vec_term, Term term) {
 
 // sum of p[0..n)
 inline float sum(const float* p, int64_t n) {
-  return fixed_order_sum(n, [&](int64_t i) { return load(p + i); }, [&](int64_t i) { return p[i]; });
+  return fixed_order_sum(
+      n, [&](int64_t i) { return load(p + i); }, [&](int64_t i) { return p[i]; });
 }
 // sum of (p[i] - m)^2
 inline float sum_sq_dev(const float* p, int64_t n, float m) {
@@ -57,7 +58,8 @@ inline float sum_sq_dev(const float* p, int64_t n, float m) {
 // sum of a[i] * (b[i] - m)
 inline float sum_prod_dev(const float* a, const float* b, int64_t n, float m) {
   return fixed_order_sum(
-      n, [&](int64_t i) { return load(a + i) * (load(b + i) - m); }, [&](int64_t i) { return a[i] * (b[i] - m); });
+      n, [&](int64_t i) { return load(a + i) * (load(b + i) - m); },
+      [&](int64_t i) { return a[i] * (b[i] - m); });
 }
 // sum of (a[i] - b[i])^2
 inline float sum_sq_diff(const float* a, const float* b, int64_t n) {
