@@ -1,8 +1,9 @@
 // `gwrl bench nn --only vae_factory_layers`: the Factory VAE's conv and conv-transpose layers
 // one by one (shapes traced from models/vae.cpp at batch 32), forward and backward timed
-// apart on each kernel path (the automatic choice and the patch-matrix GEMM), with the bytes
-// each pass must move at least and a roofline verdict: a layer whose FLOPs per byte are
-// below the machine's (GEMM GFLOP/s over copy bandwidth) is memory-bound.
+// apart on each kernel path (the automatic choice, the patch-matrix GEMM, the direct
+// kernels), with the bytes each pass must move at least and a roofline verdict: a layer
+// whose FLOPs per byte are below the machine's (GEMM GFLOP/s over copy bandwidth) is
+// memory-bound.
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -113,7 +114,8 @@ void bench_layers(int width, double roof_flops, double bandwidth, const BenchSet
     row["flop_per_byte"] = flops / bytes;
     row["bound"] = flops / bytes < roof_flops / bandwidth ? "memory" : "compute";
     for (const auto& [name, path] :
-         {std::pair{"auto", nn::ConvPath::kAuto}, std::pair{"gemm", nn::ConvPath::kGemm}}) {
+         {std::pair{"auto", nn::ConvPath::kAuto}, std::pair{"gemm", nn::ConvPath::kGemm},
+          std::pair{"direct", nn::ConvPath::kDirect}}) {
       nn::set_conv_path(path);
       const LayerTiming t = time_layer(op, input_grad, settings);
       row[std::string(name) + "_forward_ms"] = t.forward_s * 1e3;
@@ -128,7 +130,7 @@ void bench_layers(int width, double roof_flops, double bandwidth, const BenchSet
 
 const BenchCaseRegistrar layers_case(
     {"vae_factory_layers",
-     "Factory VAE conv layers one by one (width 16 and 128, batch 32), both kernel paths", 22,
+     "Factory VAE conv layers one by one (width 16 and 128, batch 32), each kernel path", 22,
      [](const BenchSettings& s, nlohmann::json& o) {
        if (!o.contains("gemm_gflops"))
          throw std::runtime_error(
