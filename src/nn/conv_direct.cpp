@@ -299,8 +299,11 @@ bool direct_conv_supported(const ConvGeom& g) {
   return ceil_div(g.kw, g.s) <= kMaxPhaseKernel && ceil_div(g.kh, g.s) <= kMaxPhaseKernel;
 }
 
+// Measured per layer (gwrl bench nn --only gemm,vae_factory_layers): the direct kernels win
+// or tie wherever a grid row fills a vector, up to 32 x 64 channels (the width-128 Factory
+// encoder's second and third convs); on 8x8 grids, and with more channels, the GEMM wins.
 bool direct_conv_preferred(const ConvGeom& g, int64_t O) {
-  return direct_conv_supported(g) && g.wo >= kLanes && (O <= 16 || g.c * g.kh * g.kw <= 64);
+  return direct_conv_supported(g) && g.wo >= kLanes && O * g.c <= 4096;
 }
 
 void direct_conv_forward(const float* x, const float* w, const ConvGeom& g, int64_t N, int64_t O,
