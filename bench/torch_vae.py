@@ -29,9 +29,9 @@ class SimpleShapesVAE(nn.Module):
         self.fc_mu = nn.Linear(w * 4, LATENT)
         self.fc_logvar = nn.Linear(w * 4, LATENT)
         self.decoder = nn.Sequential(
-            nn.ConvTranspose2d(LATENT, w, 8, 1), nn.BatchNorm2d(w), nn.ReLU(),
-            nn.ConvTranspose2d(w, w // 2, 4, 2, 1), nn.BatchNorm2d(w // 2), nn.ReLU(),
-            nn.ConvTranspose2d(w // 2, w // 4, 4, 2, 1), nn.BatchNorm2d(w // 4), nn.ReLU(),
+            nn.ConvTranspose2d(LATENT, w, 8, 1, bias=False), nn.BatchNorm2d(w), nn.ReLU(),
+            nn.ConvTranspose2d(w, w // 2, 4, 2, 1, bias=False), nn.BatchNorm2d(w // 2), nn.ReLU(),
+            nn.ConvTranspose2d(w // 2, w // 4, 4, 2, 1, bias=False), nn.BatchNorm2d(w // 4), nn.ReLU(),
             nn.ZeroPad2d((0, 1, 0, 1)), nn.Conv2d(w // 4, 3, 4, 1, 1), nn.Sigmoid())
 
     def forward(self, x):
