@@ -1,19 +1,66 @@
 // `gwrl serve`: the dashboard and its JSON API on one port, with the pipeline's job
 // runner executing the experiments launched from it.
+#include <pthread.h>
+
+#include <algorithm>
 #include <atomic>
 #include <csignal>
-#include <cstdlib>
 #include <cstdio>
-#include <pthread.h>
+#include <cstdlib>
 #include <thread>
+#include <vector>
 
 #include "cli/command.h"
+#include "server/access_policy.h"
 #include "server/http_server.h"
 #include "server/pipeline_backend.h"
 #include "util/args.h"
 
 namespace gwrl::cli {
 namespace {
+
+std::vector<std::string> split_list(const std::string& text) {
+  std::vector<std::string> out;
+  size_t pos = 0;
+  while (pos <= text.size()) {
+    const size_t comma = std::min(text.find(',', pos), text.size());
+    if (comma > pos) out.push_back(text.substr(pos, comma - pos));
+    pos = comma + 1;
+  }
+  return out;
+}
+
+struct TokenChoice {
+  std::string value;   // empty: no token
+  std::string source;  // "--token", "GWRL_TOKEN" or "generated"
+};
+
+// A token is needed beyond loopback (anyone on the network could launch experiments
+// otherwise) and on request; --token wins over GWRL_TOKEN, else one is generated.
+TokenChoice choose_token(const std::string& flag, bool require, const std::string& host) {
+  const char* env = std::getenv("GWRL_TOKEN");
+  if (!flag.empty()) return {flag, "--token"};
+  if (env && *env) return {env, "GWRL_TOKEN"};
+  if (require || !server::is_loopback_host(host)) return {server::generate_token(), "generated"};
+  return {};
+}
+
+void print_address(const std::string& host, int port, const TokenChoice& token,
+                   const std::string& data_dir) {
+  const bool wildcard = host == "0.0.0.0" || host == "::" || host.empty();
+  const std::string shown = wildcard                              ? "127.0.0.1"
+                            : host.find(':') != std::string::npos ? "[" + host + "]"
+                                                                  : host;
+  const std::string base = "http://" + shown + ":" + std::to_string(port) + "/";
+  std::printf("gwrl: serving %s on %s:%d (data in %s)\n", base.c_str(), host.c_str(), port,
+              data_dir.c_str());
+  if (token.source == "generated")
+    std::printf("gwrl: open %s?token=%s\n", base.c_str(), token.value.c_str());
+  else if (!token.value.empty())
+    std::printf("gwrl: requests need the token from %s (open %s?token=...)\n", token.source.c_str(),
+                base.c_str());
+  std::fflush(stdout);
+}
 
 int serve(const std::vector<std::string>& args) {
   ArgParser p("gwrl serve", "Serve the dashboard and its API; runs launched experiments.");
@@ -22,6 +69,13 @@ int serve(const std::vector<std::string>& args) {
       .option("data", "gwrl-data", "directory of the run store and the experiments' files")
       .option("web-root", "", "serve the pages from this directory instead of the built-in copy")
       .option("jobs", "1", "stages run at the same time")
+      .option("token", "",
+              "token every request needs (default: $GWRL_TOKEN; generated when listening "
+              "beyond loopback)")
+      .flag("require-token", "need a token on loopback too (generated unless given)")
+      .option("allowed-hosts", "",
+              "comma-separated Host names to serve besides localhost and IP addresses "
+              "('*': any)")
       .flag("log", "print one line per request");
   if (!p.parse(args)) return 0;
   const int64_t port = p.get_int("port");
@@ -43,11 +97,13 @@ int serve(const std::vector<std::string>& args) {
   server::ServerOptions options;
   options.web_root = p.get("web-root");
   options.log_requests = p.get_flag("log");
+  options.allowed_hosts = split_list(p.get("allowed-hosts"));
+  const std::string host = p.get("host");
+  const TokenChoice token = choose_token(p.get("token"), p.get_flag("require-token"), host);
+  options.token = token.value;
   server::HttpServer http(*backend, options);
-  const int bound = http.bind(p.get("host"), int(port));
-  std::printf("gwrl: serving http://%s:%d/ (data in %s)\n", p.get("host").c_str(), bound,
-              backend_options.data_dir.c_str());
-  std::fflush(stdout);
+  const int bound = http.bind(host, int(port));
+  print_address(host, bound, token, backend_options.data_dir);
 
   // The first signal stops serving and waits for running stages to reach a checkpoint;
   // a second one quits at once (they resume on the next start).
@@ -56,7 +112,8 @@ int serve(const std::vector<std::string>& args) {
   std::thread([signals] {
     int sig = 0;
     sigwait(&signals, &sig);
-    std::fprintf(stderr, "gwrl: stopping (signal %d); waiting for running stages, again to quit now\n", sig);
+    std::fprintf(
+        stderr, "gwrl: stopping (signal %d); waiting for running stages, again to quit now\n", sig);
     if (auto* h = serving.load()) h->stop();
     sigwait(&signals, &sig);
     std::fprintf(stderr, "gwrl: quitting now\n");
@@ -68,7 +125,9 @@ int serve(const std::vector<std::string>& args) {
   return 0;
 }
 
-const CommandRegistrar reg({"serve", "serve the dashboard (http://localhost:8080) and run experiments", serve});
+const CommandRegistrar reg({"serve",
+                            "serve the dashboard (http://localhost:8080) and run experiments",
+                            serve});
 
 }  // namespace
 }  // namespace gwrl::cli

@@ -2,12 +2,14 @@
 // as server-sent events ("frame" per step, then "end"), paced for watching.
 #include <httplib.h>
 
+#include <algorithm>
 #include <thread>
 
 #include "server/episode_registry.h"
 #include "server/event_hub.h"
 #include "server/http_server.h"
 #include "server/http_util.h"
+#include "server/httpd.h"
 
 namespace gwrl::server {
 
@@ -75,6 +77,13 @@ void HttpServer::add_episode_routes() {
                check_query_params(req, {"interval_ms"});
                const auto interval = query_int(req, "interval_ms", 150, 0, 5000);
                auto episode = episodes->get(req.matches[1]);
+               // Each episode stream steps on a worker; keep half of them for everything else.
+               const int limit = std::max(1, options_.threads / 2);
+               if (episode_streams_.fetch_add(1) >= limit) {
+                 --episode_streams_;
+                 throw ApiError(503, "too many live episode streams (" + std::to_string(limit) +
+                                         "); close one or step the episode instead");
+               }
                auto started = std::make_shared<bool>(false);
                auto* hub = events_.get();
                res.set_header("Cache-Control", "no-store");
@@ -102,7 +111,8 @@ void HttpServer::add_episode_routes() {
                      if (!sink.write(out.data(), out.size())) return false;
                      if (finished) sink.done();
                      return true;
-                   });
+                   },
+                   [this](bool) { --episode_streams_; });
              }));
 }
 

@@ -12,6 +12,13 @@ void EventHub::publish(const std::string& type, const std::string& data) {
     while (events_.size() > backlog_) events_.pop_front();
   }
   changed_.notify_all();
+  std::lock_guard lock(listener_mutex_);
+  if (listener_) listener_();
+}
+
+void EventHub::set_listener(std::function<void()> listener) {
+  std::lock_guard lock(listener_mutex_);
+  listener_ = std::move(listener);
 }
 
 std::vector<Event> EventHub::wait_after(uint64_t after_id, int timeout_ms) {

@@ -6,6 +6,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -29,6 +30,8 @@ class EventHub {
   // Wakes every waiter for good (server shutdown).
   void close();
   bool closed() const;
+  // Called (from the publishing thread) after every publish; the connection loop's wake-up.
+  void set_listener(std::function<void()> listener);
 
   // One SSE message ("id: ..\nevent: ..\ndata: ..\n\n").
   static std::string format(const Event& event);
@@ -40,6 +43,8 @@ class EventHub {
   std::deque<Event> events_;
   uint64_t next_id_ = 1;
   bool closed_ = false;
+  std::mutex listener_mutex_;
+  std::function<void()> listener_;
 };
 
 }  // namespace gwrl::server

@@ -4,6 +4,7 @@
 
 #include "server/http_server.h"
 #include "server/http_util.h"
+#include "server/httpd.h"
 
 namespace gwrl::server {
 

@@ -86,9 +86,13 @@ export class Page {
       if (msg.method === "Runtime.exceptionThrown") page.errors.push(msg.params.exceptionDetails.exception?.description || msg.params.exceptionDetails.text);
       if (msg.method === "Runtime.consoleAPICalled" && msg.params.type === "error")
         page.errors.push(msg.params.args.map((a) => a.value ?? a.description).join(" "));
+      // What the Content-Security-Policy blocks (an inline style, a script) is logged here.
+      if (msg.method === "Log.entryAdded" && /Content.Security.Policy/i.test(msg.params.entry.text))
+        page.errors.push(msg.params.entry.text);
     });
     await page.send("Page.enable");
     await page.send("Runtime.enable");
+    await page.send("Log.enable");
     await page.goto(url);
     return page;
   }

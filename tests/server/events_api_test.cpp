@@ -37,7 +37,7 @@ TEST(EventsApi, StreamsExperimentEvents) {
   }
   EXPECT_TRUE(seen) << received.substr(0, 2000);
   stop = true;
-  c.Post("/api/experiments/" + id + "/cancel");
+  c.Post("/api/experiments/" + id + "/cancel", "", "application/json");
   listener.join();  // the stream's next write (event or heartbeat) sees the stop
   // Clean up so other tests' counts stay meaningful.
   for (int i = 0; i < 300; ++i) {
@@ -45,7 +45,7 @@ TEST(EventsApi, StreamsExperimentEvents) {
     if (status != "queued" && status != "running") break;
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
-  c.Delete("/api/experiments/" + id);
+  c.Delete("/api/experiments/" + id, "", "application/json");
 }
 
 }  // namespace

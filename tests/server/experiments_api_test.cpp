@@ -65,7 +65,7 @@ TEST(ExperimentsApi, CreateListGetStagesCancelDelete) {
 
   // Cancel: 200 and the experiment ends "cancelled", or 409 if it had already ended
   // (the stages of a tiny experiment can all finish or fail within milliseconds).
-  auto cancelled = c.Post("/api/experiments/" + id + "/cancel");
+  auto cancelled = c.Post("/api/experiments/" + id + "/cancel", "", "application/json");
   ASSERT_TRUE(cancelled);
   ASSERT_TRUE(cancelled->status == 200 || cancelled->status == 409) << cancelled->body;
   std::string status;
@@ -80,7 +80,7 @@ TEST(ExperimentsApi, CreateListGetStagesCancelDelete) {
     EXPECT_TRUE(status == "done" || status == "failed") << status;
   }
 
-  auto removed = c.Delete("/api/experiments/" + id);
+  auto removed = c.Delete("/api/experiments/" + id, "", "application/json");
   ASSERT_TRUE(removed);
   EXPECT_EQ(removed->status, 200) << removed->body;
   expect_json_error(c.Get("/api/experiments/" + id), 404);
@@ -117,8 +117,8 @@ TEST(ExperimentsApi, BadCreateRequestsAre400AndChangeNothing) {
   expect_json_error(r, 400);
   EXPECT_EQ(json::parse(r->body).value("field", "").rfind("config.environments", 0), 0u) << r->body;
 
-  // Form-encoded bodies are not JSON either.
-  expect_json_error(c.Post("/api/experiments", "preset=quick", "application/x-www-form-urlencoded"), 400);
+  // Form-encoded bodies are not JSON either (and a cross-site form could send them: 403).
+  expect_json_error(c.Post("/api/experiments", "preset=quick", "application/x-www-form-urlencoded"), 403);
   expect_json_error(c.Post("/api/experiments?dry=1", request.dump(), "application/json"), 400, "dry");
 
   EXPECT_EQ(experiment_list(c).size(), before);
@@ -131,8 +131,8 @@ TEST(ExperimentsApi, UnknownIdsAre404AndBadIdsAre400) {
   for (const std::string suffix : {"", "/stages", "/metrics", "/artifacts", "/results", "/results.csv",
                                    "/artifacts/vae/traversal.png"})
     expect_json_error(c.Get("/api/experiments/nosuchexperiment" + suffix), 404);
-  expect_json_error(c.Post("/api/experiments/nosuchexperiment/cancel"), 404);
-  expect_json_error(c.Delete("/api/experiments/nosuchexperiment"), 404);
+  expect_json_error(c.Post("/api/experiments/nosuchexperiment/cancel", "", "application/json"), 404);
+  expect_json_error(c.Delete("/api/experiments/nosuchexperiment", "", "application/json"), 404);
   expect_json_error(c.Get("/api/policies?experiment=nosuchexperiment"), 404);
   expect_json_error(c.Get("/api/experiments/bad%20id"), 400, "experiment");
   auto sneaky = c.Get("/api/experiments/..%2f..%2fetc");
@@ -146,7 +146,7 @@ TEST(ExperimentsApi, UnknownRoutesAndMethodsAreJson404) {
   expect_json_error(c.Get("/api/nothing-here"), 404);
   expect_json_error(c.Get("/api"), 404);
   expect_json_error(c.Put("/api/experiments", "{}", "application/json"), 404);
-  expect_json_error(c.Delete("/api/experiments"), 404);
+  expect_json_error(c.Delete("/api/experiments", "", "application/json"), 404);
   auto big = c.Post("/api/experiments", std::string(2 << 20, ' '), "application/json");
   ASSERT_TRUE(big);
   EXPECT_EQ(big->status, 413);

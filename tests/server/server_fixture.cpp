@@ -10,7 +10,7 @@
 
 namespace gwrl::server::testing {
 
-LiveServer::LiveServer(const std::string& web_root) {
+LiveServer::LiveServer(const std::string& web_root, ServerOptions server_options) {
   data_dir = std::filesystem::temp_directory_path() /
              ("gwrl-api-test-" + std::to_string(::getpid()) + "-" + std::to_string(std::random_device{}()));
   std::filesystem::create_directories(data_dir);
@@ -18,7 +18,6 @@ LiveServer::LiveServer(const std::string& web_root) {
   options.data_dir = data_dir.string();
   options.jobs = 2;
   backend = make_pipeline_backend(options);
-  ServerOptions server_options;
   server_options.web_root = web_root;
   server_options.heartbeat_ms = 500;
   http = std::make_unique<HttpServer>(*backend, server_options);

@@ -20,7 +20,7 @@ struct LiveServer {
   std::unique_ptr<HttpServer> http;
   int port = 0;
 
-  explicit LiveServer(const std::string& web_root = "");
+  explicit LiveServer(const std::string& web_root = "", ServerOptions options = {});
   ~LiveServer();
   httplib::Client client() const;
 };

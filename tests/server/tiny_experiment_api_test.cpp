@@ -116,7 +116,7 @@ void check_bad_queries(httplib::Client& c, const std::string& id) {
   expect_json_error(c.Post(base + "/cancel", "{bad", "application/json"), 400);
   expect_json_error(c.Post(base + "/cancel", "{\"force\": true}", "application/json"), 400, "force");
   // Deleting or cancelling a finished experiment is fine to refuse, never a crash.
-  auto again = c.Post(base + "/cancel");
+  auto again = c.Post(base + "/cancel", "", "application/json");
   ASSERT_TRUE(again);
   EXPECT_TRUE(again->status == 200 || again->status == 409) << again->body;
   EXPECT_EQ(parse(c.Get(base))["status"], "done");
@@ -136,7 +136,7 @@ void check_episodes(httplib::Client& c, const std::string& policy) {
     // The reconstruction comes from the modality the policy is not acting from.
     EXPECT_NE(created["frame"]["reconstruction"]["from"], modality);
 
-    const json stepped = parse(c.Post("/api/episodes/" + id + "/step"))["frame"];
+    const json stepped = parse(c.Post("/api/episodes/" + id + "/step", "", "application/json"))["frame"];
     expect_frame(stepped);
     EXPECT_EQ(stepped["step"], 1);
     EXPECT_EQ(parse(c.Get("/api/episodes/" + id))["frame"]["step"], 1);
@@ -151,9 +151,9 @@ void check_episodes(httplib::Client& c, const std::string& policy) {
     EXPECT_NE(stream.find("event: end\n"), std::string::npos);
     const json last = parse(c.Get("/api/episodes/" + id))["frame"];
     EXPECT_TRUE(last["done"].get<bool>());
-    expect_json_error(c.Post("/api/episodes/" + id + "/step"), 409);
+    expect_json_error(c.Post("/api/episodes/" + id + "/step", "", "application/json"), 409);
 
-    EXPECT_EQ(c.Delete("/api/episodes/" + id)->status, 200);
+    EXPECT_EQ(c.Delete("/api/episodes/" + id, "", "application/json")->status, 200);
     expect_json_error(c.Get("/api/episodes/" + id), 404);
   }
 }
@@ -169,8 +169,8 @@ void check_bad_episode_requests(httplib::Client& c, const std::string& policy) {
   expect_json_error(post(json{{"policy", "no-such-policy"}, {"modality", "v"}}.dump()), 404, "policy");
   expect_json_error(post(json{{"policy", "../x"}, {"modality", "v"}}.dump()), 400, "policy");
   expect_json_error(c.Get("/api/episodes/ep999999"), 404);
-  expect_json_error(c.Post("/api/episodes/ep999999/step"), 404);
-  expect_json_error(c.Delete("/api/episodes/ep999999"), 404);
+  expect_json_error(c.Post("/api/episodes/ep999999/step", "", "application/json"), 404);
+  expect_json_error(c.Delete("/api/episodes/ep999999", "", "application/json"), 404);
   auto r = post(json{{"policy", policy}, {"modality", "attr"}}.dump());
   ASSERT_EQ(r->status, 201) << r->body;
   const std::string id = json::parse(r->body)["id"];
@@ -178,7 +178,7 @@ void check_bad_episode_requests(httplib::Client& c, const std::string& policy) {
   expect_json_error(c.Get("/api/episodes/" + id + "/stream?interval_ms=fast"), 400, "interval_ms");
   // None of that moved the episode.
   EXPECT_EQ(parse(c.Get("/api/episodes/" + id))["frame"]["step"], 0);
-  c.Delete("/api/episodes/" + id);
+  c.Delete("/api/episodes/" + id, "", "application/json");
 }
 
 TEST(TinyExperimentApi, ResultsPoliciesAndLiveEpisodes) {

@@ -7,6 +7,8 @@ export function el(tag, attrs = {}, ...children) {
     if (value === undefined || value === null || value === false) continue;
     if (key.startsWith("on")) node.addEventListener(key.slice(2), value);
     else if (key === "dataset") Object.assign(node.dataset, value);
+    // Through CSSOM: the Content-Security-Policy (style-src 'self') refuses style="" attributes.
+    else if (key === "style") node.style.cssText = value;
     else node.setAttribute(key, value === true ? "" : value);
   }
   for (const child of children.flat()) {
@@ -27,10 +29,9 @@ export class ApiError extends Error {
 // fetch + JSON, throwing ApiError with the server's message on 4xx/5xx.
 export async function api(path, options = {}) {
   const init = { method: options.method || "GET", headers: {} };
-  if (options.body !== undefined) {
-    init.body = JSON.stringify(options.body);
-    init.headers["Content-Type"] = "application/json";
-  }
+  // The server refuses a POST or DELETE that is not JSON (its guard against forged requests).
+  if (init.method !== "GET") init.headers["Content-Type"] = "application/json";
+  if (options.body !== undefined) init.body = JSON.stringify(options.body);
   const response = await fetch(path, init);
   const text = await response.text();
   let body = null;
