@@ -28,13 +28,14 @@ inline float lane_sum(const Vec& v) {
   return s;
 }
 
-// sum_i f(i) for i < n, f returning the Vec at i (a multiple of kLanes) or, in the tail,
-// the float at i.
-template <class VecTerm, class Term>
-float fixed_order_sum(int64_t n, VecTerm vec_term, Term term) {
+// sum_i f(i) for i < n: add_vec(acc, i) adds the terms at i..i+15 (i a multiple of kLanes)
+// to the Vec acc, term(i) is the float at i in the tail. (The callbacks take the vector by
+// reference: returning it by value changes the ABI without AVX-512, GWRL_NATIVE=OFF.)
+template <class AddVec, class Term>
+float fixed_order_sum(int64_t n, AddVec add_vec, Term term) {
   Vec acc = {};
   const int64_t whole = n / kLanes * kLanes;
-  for (int64_t i = 0; i < whole; i += kLanes) acc += vec_term(i);
+  for (int64_t i = 0; i < whole; i += kLanes) add_vec(acc, i);
   float s = lane_sum(acc);
   for (int64_t i = whole; i < n; ++i) s += term(i);
   return s;
@@ -43,31 +44,31 @@ float fixed_order_sum(int64_t n, VecTerm vec_term, Term term) {
 // sum of p[0..n)
 inline float sum(const float* p, int64_t n) {
   return fixed_order_sum(
-      n, [&](int64_t i) { return load(p + i); }, [&](int64_t i) { return p[i]; });
+      n, [&](Vec& acc, int64_t i) { acc += load(p + i); }, [&](int64_t i) { return p[i]; });
 }
 // sum of (p[i] - m)^2
 inline float sum_sq_dev(const float* p, int64_t n, float m) {
   return fixed_order_sum(
       n,
-      [&](int64_t i) {
+      [&](Vec& acc, int64_t i) {
         const Vec d = load(p + i) - m;
-        return d * d;
+        acc += d * d;
       },
       [&](int64_t i) { return (p[i] - m) * (p[i] - m); });
 }
 // sum of a[i] * (b[i] - m)
 inline float sum_prod_dev(const float* a, const float* b, int64_t n, float m) {
   return fixed_order_sum(
-      n, [&](int64_t i) { return load(a + i) * (load(b + i) - m); },
+      n, [&](Vec& acc, int64_t i) { acc += load(a + i) * (load(b + i) - m); },
       [&](int64_t i) { return a[i] * (b[i] - m); });
 }
 // sum of (a[i] - b[i])^2
 inline float sum_sq_diff(const float* a, const float* b, int64_t n) {
   return fixed_order_sum(
       n,
-      [&](int64_t i) {
+      [&](Vec& acc, int64_t i) {
         const Vec d = load(a + i) - load(b + i);
-        return d * d;
+        acc += d * d;
       },
       [&](int64_t i) { return (a[i] - b[i]) * (a[i] - b[i]); });
 }
