@@ -168,6 +168,22 @@ ProbeGroup point_group(std::string name, int first, double scale, const std::str
   return g;
 }
 
+// The Factory table in the robot's frame (metres ahead, metres to the left), which is what
+// the camera shows; the world position adds a rotation by the heading that no linear map
+// of a view-based code can undo.
+ProbeGroup table_view_group() {
+  ProbeGroup g = point_group("table_view", 0, 1.0, "m");
+  g.metrics = {"table_ahead_m", "table_left_m", "table_view_pos_m"};
+  g.encode = [](const float* a, double* t) {
+    const double dx = (double(a[4]) - a[0]) * kFactoryMetres,
+                 dy = (double(a[5]) - a[1]) * kFactoryMetres;
+    const double c = a[2], s = a[3];
+    t[0] = c * dx + s * dy;
+    t[1] = -s * dx + c * dy;
+  };
+  return g;
+}
+
 ProbeGroup circle_group(std::string name, int cos_column, std::string metric) {
   ProbeGroup g = linear_group(std::move(name), cos_column, 2, 1.0, {std::move(metric)});
   g.score = [](const double* p, const double* t, double* out) { out[0] = circle_error_deg(p, t); };
@@ -238,7 +254,9 @@ std::vector<ProbeGroup> probe_groups(EnvKind kind) {
   return {point_group("robot", 0, kFactoryMetres, "m"),
           circle_group("robot_heading", 2, "robot_heading_deg"),
           point_group("table", 4, kFactoryMetres, "m"),
-          axis_group("table_rotation", 6, "table_rotation_deg"), circle_group("hue", 8, "hue_deg")};
+          table_view_group(),
+          axis_group("table_rotation", 6, "table_rotation_deg"),
+          circle_group("hue", 8, "hue_deg")};
 }
 
 Metrics linear_probe(EnvKind kind, const nn::Tensor& train_z, const nn::Tensor& train_attrs,

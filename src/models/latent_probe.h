@@ -44,7 +44,8 @@ struct ProbeGroup {
 };
 // Simple Shapes: class (one-vs-rest, accuracy), x, y, size (px), rotation (deg), colour
 // (0-255). Factory: robot x, y, distance (m), heading (deg), table x, y, distance (m),
-// rotation (deg, mod 180: the table is symmetric), hue (deg on the hue circle). Angles are
+// the table in the robot's frame (ahead, left, distance, m), rotation (deg, mod 180: the
+// table is symmetric), hue (deg on the hue circle). Angles are
 // regressed as (cos, sin) and read back with atan2; the table rotation as (cos 2t, sin 2t).
 std::vector<ProbeGroup> probe_groups(EnvKind kind);
 

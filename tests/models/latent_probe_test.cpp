@@ -40,12 +40,13 @@ Tensor to_tensor(const Eigen::MatrixXd& m) {
 }
 
 // Factory attribute vectors of n random states ([n, 10]) and, as the "features" a perfect
-// latent would hold linearly, the attributes plus (cos 2t, sin 2t) of the table ([n, 12]).
+// latent would hold linearly, the attributes plus (cos 2t, sin 2t) of the table and its
+// position in the robot's frame ([n, 14]).
 struct FactoryRows {
   Eigen::MatrixXd attrs, features;
 };
 FactoryRows factory_rows(Rng& rng, int64_t n) {
-  FactoryRows r{Eigen::MatrixXd(n, 10), Eigen::MatrixXd(n, 12)};
+  FactoryRows r{Eigen::MatrixXd(n, 10), Eigen::MatrixXd(n, 14)};
   for (int64_t i = 0; i < n; ++i) {
     envs::factory::State s;
     s.robot_x = rng.uniform(-3.7f, 3.7f);
@@ -60,6 +61,10 @@ FactoryRows factory_rows(Rng& rng, int64_t n) {
     for (int k = 0; k < 10; ++k) r.attrs(i, k) = r.features(i, k) = a[k];
     r.features(i, 10) = std::cos(2.0 * s.table_rotation);
     r.features(i, 11) = std::sin(2.0 * s.table_rotation);
+    // The table in the robot's frame: ahead, left.
+    const double dx = s.table_x - s.robot_x, dy = s.table_y - s.robot_y;
+    r.features(i, 12) = std::cos(s.robot_heading) * dx + std::sin(s.robot_heading) * dy;
+    r.features(i, 13) = -std::sin(s.robot_heading) * dx + std::cos(s.robot_heading) * dy;
   }
   return r;
 }
@@ -92,11 +97,12 @@ TEST(LinearProbe, FactoryLinearLatentGivesNearZeroError) {
   Rng rng(2);
   const FactoryRows train = factory_rows(rng, 3000), test = factory_rows(rng, 500);
   Rng mix_rng(3);
-  const Eigen::MatrixXd mix = random_matrix(mix_rng, 12, 16);
+  const Eigen::MatrixXd mix = random_matrix(mix_rng, 14, 18);
   const Metrics m =
       linear_probe(EnvKind::kFactory, to_tensor(train.features * mix), to_tensor(train.attrs),
                    to_tensor(test.features * mix), to_tensor(test.attrs));
-  for (const char* k : {"table_x_m", "table_y_m", "table_pos_m", "robot_pos_m"}) {
+  for (const char* k : {"table_x_m", "table_y_m", "table_pos_m", "robot_pos_m", "table_ahead_m",
+                        "table_left_m", "table_view_pos_m"}) {
     EXPECT_LT(metric(m, std::string("probe/") + k), 1e-3) << k;
     EXPECT_GT(metric(m, std::string("probe_constant/") + k), 1.0) << k;
   }
