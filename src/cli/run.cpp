@@ -35,7 +35,7 @@ nlohmann::json load_config(const ArgParser& args) {
   ss << in.rdbuf();
   try {
     return nlohmann::json::parse(ss.str());
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // also out_of_range: a number like 2e308
     throw experiment::ConfigError("config", std::string("not valid JSON: ") + e.what());
   }
 }

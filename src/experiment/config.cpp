@@ -280,7 +280,7 @@ ExperimentConfig parse_config_text(const std::string& text) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // also out_of_range: a number like 2e308
     throw ConfigError("config", std::string("not valid JSON: ") + e.what());
   }
   return parse_config(j);

@@ -46,6 +46,7 @@ class Reader {
     return s;
   }
   bool done() const { return pos_ == end_; }
+  size_t left() const { return end_ - pos_; }
 
  private:
   const std::string& data_;
@@ -148,9 +149,15 @@ Checkpoint load_checkpoint(const std::string& path) {
     const uint32_t rank = r.get<uint32_t>("rank");
     if (rank > 16) fail(path, "tensor '" + name + "' has implausible rank " + std::to_string(rank));
     Shape shape(rank);
+    // The size the dims claim must be in the file before anything is allocated for it
+    // (a damaged header once asked for a terabyte; found by tests/fuzz/fuzz_checkpoint).
+    uint64_t numel = 1;
     for (auto& d : shape) {
       d = r.get<int64_t>("dims");
       if (d < 0) fail(path, "tensor '" + name + "' has a negative dimension");
+      if (d > 0 && numel > r.left() / sizeof(float) / uint64_t(d))
+        fail(path, "tensor '" + name + "' is larger than the file");
+      numel *= uint64_t(d);
     }
     Tensor t(shape);
     r.bytes(t.data(), static_cast<size_t>(t.numel()) * sizeof(float), "tensor data");

@@ -50,7 +50,8 @@ json parse_body_object(const httplib::Request& req, std::initializer_list<const 
     throw ApiError(400, std::string("malformed JSON: ") + e.what());
   }
   if (!body.is_object()) throw ApiError(400, "the request body must be a JSON object");
-  for (const auto& [key, value] : body.items()) {
+  for (const auto& item : body.items()) {
+    const std::string& key = item.key();  // (clang 14 cannot capture structured bindings)
     const bool known = std::any_of(allowed.begin(), allowed.end(),
                                    [&](const char* a) { return key == a; });
     if (!known) {
@@ -71,7 +72,8 @@ httplib::Params url_query(const httplib::Request& req) {
 }
 
 void check_query_params(const httplib::Request& req, std::initializer_list<const char*> allowed) {
-  for (const auto& [key, value] : url_query(req)) {
+  for (const auto& param : url_query(req)) {
+    const std::string& key = param.first;
     const bool known = std::any_of(allowed.begin(), allowed.end(),
                                    [&](const char* a) { return key == a; });
     if (!known) throw ApiError(400, "unknown query parameter '" + key + "'", key);

@@ -74,7 +74,7 @@ std::string csv_field(const std::string& s) {
 
 class PipelineBackend : public ApiBackend {
  public:
-  explicit PipelineBackend(const BackendOptions& options) {
+  explicit PipelineBackend(const BackendOptions& options) : run_(options.run_experiments) {
     experiment::ServiceOptions so;
     so.data_dir = options.data_dir;
     so.concurrency = options.jobs;
@@ -101,7 +101,7 @@ class PipelineBackend : public ApiBackend {
   json create_experiment(const json& request) override {
     const json config = build_config(request);  // ApiError on bad overrides
     try {
-      const int64_t id = service_->create(config, true);
+      const int64_t id = service_->create(config, run_);
       return experiment_view(id);
     } catch (const experiment::ConfigError& e) {
       throw ApiError(400, e.field + ": " + e.message, form_field(e.field, request));
@@ -395,6 +395,7 @@ class PipelineBackend : public ApiBackend {
     if (sink_) sink_(type, data);
   }
 
+  bool run_ = true;
   std::unique_ptr<ExperimentService> service_;
   fs::path data_dir_;
   std::mutex sink_mutex_;
