@@ -12,3 +12,18 @@ gwrl_test_suite(experiment gwrl_experiment)
 gwrl_test_suite(server gwrl_server)
 gwrl_test_suite(cli gwrl_util)
 add_subdirectory(e2e)
+
+# Robustness (docs/security.md): libFuzzer targets under ASan+UBSan, built by clang in
+# build/fuzz (skipped, exit 77, without clang's fuzzer runtime), and fault injection
+# against the built binary: SIGKILLs with resume, a full disk, a corrupted cache.
+add_test(NAME fuzz_smoke COMMAND ${CMAKE_SOURCE_DIR}/tools/fuzz.sh --runs 3000
+                                 --build-dir ${CMAKE_BINARY_DIR}/fuzz)
+set_tests_properties(fuzz_smoke PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 LABELS fuzz)
+find_program(GWRL_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+add_test(NAME faults_kill_resume
+         COMMAND ${GWRL_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/faults/kill_resume.py
+                 --gwrl $<TARGET_FILE:gwrl> --kills 5)
+set_tests_properties(faults_kill_resume PROPERTIES TIMEOUT 600 LABELS faults)
+add_test(NAME faults_disk
+         COMMAND ${GWRL_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/faults/disk_faults.py --gwrl $<TARGET_FILE:gwrl>)
+set_tests_properties(faults_disk PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 LABELS faults)

@@ -186,6 +186,13 @@ void generate_dataset(const Env& env, const DatasetSpec& spec, const std::string
     ::close(fd);
     fail_errno("cannot size", path);
   }
+  // Reserve the blocks now: a write through the mapping into a full disk is a SIGBUS that
+  // kills the process, where this is an error naming the file.
+  if (const int err = ::posix_fallocate(fd, 0, off_t(h.file_bytes)); err != 0) {
+    ::close(fd);
+    errno = err;
+    fail_errno("no room for", path);
+  }
   void* map = ::mmap(nullptr, h.file_bytes, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
   ::close(fd);
   if (map == MAP_FAILED) fail_errno("cannot map", path);

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -54,6 +55,20 @@ json scan_files(const fs::path& dir) {
                      {"size", int64_t(fs::file_size(p))},
                      {"sha256", store::sha256_file(p.string())}});
   return files;
+}
+
+// Whether every file the manifest lists is there with its size and sha256. A cache
+// directory changed after its manifest was written (a truncated checkpoint, a file edited
+// or lost) is recomputed, never used.
+bool manifest_intact(const fs::path& dir, const json& m) {
+  for (const auto& f : m.at("files")) {
+    const fs::path p = dir / f.at("name").get<std::string>();
+    std::error_code ec;
+    const auto size = fs::file_size(p, ec);
+    if (ec || int64_t(size) != f.at("size").get<int64_t>()) return false;
+    if (store::sha256_file(p.string()) != f.at("sha256").get<std::string>()) return false;
+  }
+  return true;
 }
 
 std::vector<store::ArtifactRecord> artifacts_from_manifest(const json& m, const std::string& rel_dir) {
@@ -292,6 +307,8 @@ void Runner::worker_loop() {
       auto& live = p.exp->stages[p.stage];
       live.status = "failed";
       live.error = std::string("recording the stage failed: ") + e.what();
+      // The store may be what failed (a full disk), so it cannot carry the message.
+      std::fprintf(stderr, "gwrl: stage %s: %s\n", live.key.c_str(), live.error.c_str());
       lk.unlock();
     }
     lk.lock();
@@ -329,6 +346,12 @@ bool Runner::try_reuse(const store::StageRecord& s, store::RunStore::Completion&
   }
   const json m = read_json(manifest);
   if (m.value("hash", "") != s.hash) return false;
+  if (!manifest_intact(dir, m)) {
+    std::fprintf(stderr, "gwrl: %s does not match its manifest (changed or truncated); recomputing\n",
+                 dir.string().c_str());
+    if (from_cache) store_.cache_remove(s.hash);
+    return false;
+  }
   c.status = "done";
   c.cached = from_cache;
   c.dir = rel;
@@ -432,6 +455,7 @@ void Runner::execute(const Pick& p) {
   } catch (const std::exception& e) {
     c.status = "failed";
     c.error = std::string("recording the stage failed: ") + e.what();
+    std::fprintf(stderr, "gwrl: stage %s: %s\n", s.key.c_str(), c.error.c_str());
   }
   set_status(c);
 }
