@@ -8,6 +8,13 @@ option(GWRL_NATIVE "Optimise for this machine (-O3 -march=native)" ON)
 option(GWRL_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(GWRL_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(GWRL_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; see tools/fuzz.sh)" OFF)
+if(GWRL_SANITIZE)
+  set(gwrl_static_default OFF)  # the sanitizers' runtimes are shared libraries
+else()
+  set(gwrl_static_default ON)
+endif()
+option(GWRL_STATIC "Link the gwrl executable fully statically (cpp-httplib from its source package)"
+       ${gwrl_static_default})
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -54,6 +61,10 @@ target_include_directories(gwrl PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(gwrl PRIVATE gwrl_server gwrl_experiment gwrl_store gwrl_rl gwrl_models
                                    gwrl_envs gwrl_nn gwrl_util)
 target_compile_definitions(gwrl PRIVATE GWRL_VERSION="${PROJECT_VERSION}")
+if(GWRL_STATIC_LINK)
+  # One file that runs on any x86-64 Linux: glibc, libstdc++, libgcc and libgomp included.
+  target_link_options(gwrl PRIVATE -static)
+endif()
 
 if(GWRL_FUZZ)
   add_subdirectory(tests/fuzz)

@@ -4,5 +4,6 @@
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/tools/setup.sh"
 gwrl_install_packages "${GWRL_BUILD_PACKAGES[@]}"
+gwrl_enable_deb_src
 gwrl_build -DGWRL_BUILD_TESTS=OFF
 exec "$GWRL_BUILD_DIR/bin/gwrl" serve "$@"

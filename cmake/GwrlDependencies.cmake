@@ -37,9 +37,30 @@ add_library(gwrl_stb INTERFACE)
 target_include_directories(gwrl_stb INTERFACE ${STB_INCLUDE_DIR})
 target_link_libraries(gwrl_stb INTERFACE ${STB_STATIC_LIBRARY} m)
 
-# cpp-httplib: Debian ships only a shared library (built with OpenSSL, zlib and brotli);
-# the header must see the same feature macros as the library was built with.
-if(PkgConfig_FOUND)
-  pkg_check_modules(HTTPLIB QUIET IMPORTED_TARGET cpp-httplib)
+include(GwrlHttplib)
+
+# A fully static gwrl (glibc, libstdc++, libgcc, libgomp, SQLite, stb, header-only
+# cpp-httplib) when cpp-httplib's source package was had and a static OpenMP program links.
+set(GWRL_STATIC_LINK FALSE)
+if(GWRL_STATIC AND GWRL_HTTPLIB_HEADER_ONLY)
+  include(CheckCXXSourceCompiles)
+  set(CMAKE_REQUIRED_FLAGS ${OpenMP_CXX_FLAGS})
+  set(CMAKE_REQUIRED_LINK_OPTIONS -static ${OpenMP_CXX_FLAGS} -pthread)
+  check_cxx_source_compiles("
+    #include <omp.h>
+    #include <thread>
+    int main() { int n = 0; std::thread t([&] { n = omp_get_max_threads(); }); t.join(); return n < 1; }"
+    GWRL_STATIC_OPENMP_LINKS)
+  unset(CMAKE_REQUIRED_FLAGS)
+  unset(CMAKE_REQUIRED_LINK_OPTIONS)
+  if(GWRL_STATIC_OPENMP_LINKS)
+    set(GWRL_STATIC_LINK TRUE)
+    # FindOpenMP names libgomp.so by its path, which -static cannot link; with -fopenmp on
+    # the link line the compiler driver picks libgomp.so, or libgomp.a under -static.
+    set_property(TARGET OpenMP::OpenMP_CXX PROPERTY INTERFACE_LINK_LIBRARIES
+                 ${OpenMP_CXX_FLAGS} Threads::Threads)
+  else()
+    message(NOTICE "gwrl: a static OpenMP program does not link here (libc6-dev, g++?); "
+                   "linking gwrl dynamically")
+  endif()
 endif()
-gwrl_require(HTTPLIB_FOUND libcpp-httplib-dev)

@@ -27,3 +27,4 @@ set_tests_properties(faults_kill_resume PROPERTIES TIMEOUT 600 LABELS faults)
 add_test(NAME faults_disk
          COMMAND ${GWRL_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/faults/disk_faults.py --gwrl $<TARGET_FILE:gwrl>)
 set_tests_properties(faults_disk PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 LABELS faults)
+add_subdirectory(static)

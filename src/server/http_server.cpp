@@ -19,6 +19,7 @@
 #include "server/httpd.h"
 #include "server/web_assets.h"
 #include "server/worker_pool.h"
+#include "util/host_address.h"
 
 #ifndef GWRL_VERSION
 #define GWRL_VERSION "0.1.0"
@@ -194,11 +195,12 @@ void HttpServer::add_static_routes() {
 
 int HttpServer::bind(const std::string& host, int port) {
   if (port < 0 || port > 65535) throw std::invalid_argument("port must be in 0..65535");
+  const std::string address = numeric_host(host);  // no name service in a static gwrl
   int bound = port;
   if (port == 0) {
-    bound = http_->bind_to_any_port(host);
+    bound = http_->bind_to_any_port(address);
     if (bound <= 0) throw std::runtime_error("cannot bind " + host + " to a free port");
-  } else if (!http_->bind_to_port(host, port)) {
+  } else if (!http_->bind_to_port(address, port)) {
     throw std::runtime_error("cannot bind " + host + ":" + std::to_string(port) +
                              " (in use, or a bad address?)");
   }
