@@ -50,8 +50,8 @@ echo "$out"
 [[ "$out" == *"$version"* ]] || fail "--version printed '$out', not $version"
 
 echo "== run --preset smoke"
-out="$("${in_root[@]}" /gwrl run --preset smoke --data /data --quiet)" || fail "the smoke run failed: $out"
-echo "$out" | head -n 2
+out="$("${in_root[@]}" /gwrl run --preset smoke --data /data --quiet 2>&1)" || fail "the smoke run failed: $out"
+echo "$out" | sed -n 1,2p
 [[ "$out" == *" 0 failed, 0 blocked"* ]] || fail "the smoke run did not finish every stage"
 
 # health HOST: starts `gwrl serve --host HOST --port 0` in the root, reads the port it
