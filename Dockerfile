@@ -1,25 +1,25 @@
-# Multi-stage build of gwrl on Debian 12: the build stage runs the same steps as ./run.sh
-# (install the Debian packages, configure and build with CMake); the runtime stage keeps
-# only the binary and the shared libraries it still needs (cpp-httplib and what it pulls in).
+# Multi-stage build of gwrl on Debian 12. The build stage runs the same steps as ./run.sh
+# (tools/setup.sh: Debian packages, deb-src entries; CMake fetches and verifies cpp-httplib's
+# source package) and links gwrl fully statically; the runtime stage is that one file.
 FROM debian:12 AS build
 WORKDIR /src
 COPY . .
-RUN apt-get update -qq \
- && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
-      ca-certificates cmake g++ make pkg-config libeigen3-dev libcpp-httplib-dev \
-      nlohmann-json3-dev libstb-dev libsqlite3-dev libgtest-dev \
- && rm -rf /var/lib/apt/lists/*
 # GWRL_NATIVE=OFF: an image may run on another CPU than the one that built it.
-RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DGWRL_BUILD_TESTS=OFF -DGWRL_NATIVE=OFF \
- && cmake --build build -j"$(nproc)"
+RUN bash -euo pipefail -c '\
+  source tools/setup.sh; \
+  gwrl_install_packages "${GWRL_BUILD_PACKAGES[@]}"; \
+  gwrl_enable_deb_src; \
+  cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DGWRL_BUILD_TESTS=OFF -DGWRL_NATIVE=OFF; \
+  cmake --build build -j"$(nproc)"; \
+  if readelf -l build/bin/gwrl | grep -q "program interpreter"; then \
+    echo "gwrl is not static (see the configure output above)" >&2; exit 1; fi; \
+  mkdir -p /rootfs/data; \
+  cp build/bin/gwrl /rootfs/gwrl'
 
-FROM debian:12-slim AS runtime
-RUN apt-get update -qq \
- && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
-      libcpp-httplib0.11 libgomp1 \
- && rm -rf /var/lib/apt/lists/*
-COPY --from=build /src/build/bin/gwrl /usr/local/bin/gwrl
+# Nothing but the static binary and the data directory (a volume): no shell, no libraries.
+FROM scratch AS runtime
+COPY --from=build /rootfs/ /
 WORKDIR /data
 VOLUME /data
 EXPOSE 8080
-ENTRYPOINT ["gwrl", "serve", "--host", "0.0.0.0", "--data", "/data"]
+ENTRYPOINT ["/gwrl", "serve", "--host", "0.0.0.0", "--data", "/data"]
