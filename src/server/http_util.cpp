@@ -10,7 +10,9 @@ namespace gwrl::server {
 void send_json(httplib::Response& res, const json& body, int status) {
   res.status = status;
   res.set_header("Cache-Control", "no-store");
-  res.set_content(body.dump(), "application/json");
+  // Error messages echo request bytes (a method, a Host) that need not be UTF-8; dump()
+  // would throw on them (found by tests/fuzz/fuzz_router: the process terminated).
+  res.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
 }
 
 void send_error(httplib::Response& res, int status, const std::string& message,
