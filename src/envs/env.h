@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "envs/env_spec.h"
 #include "util/rng.h"
 
 namespace gwrl::envs {
@@ -73,6 +74,9 @@ class Env {
   }
 
   virtual std::unique_ptr<Env> clone() const = 0;
+
+  // The registered environment's facts (env_spec(name())); throws for an unregistered one.
+  const EnvSpec& spec() const { return env_spec(name()); }
 
  protected:
   bool render_ = false;

@@ -1,5 +1,4 @@
-// make_env / env_names: the table of every environment gwrl knows, by CLI name.
-#include <functional>
+// make_env / env_names: the constructor of every environment in env_specs().
 #include <stdexcept>
 
 #include "envs/env.h"
@@ -9,33 +8,21 @@
 namespace gwrl::envs {
 namespace {
 
-struct EnvEntry {
-  const char* name;
-  std::function<std::unique_ptr<Env>()> make;
-};
-
-// One line per environment.
-const std::vector<EnvEntry>& env_table() {
-  static const std::vector<EnvEntry> table = {
-      {"simple-shapes", [] { return std::make_unique<SimpleShapesEnv>(); }},
-      {"factory", [] { return std::make_unique<FactoryEnv>(); }},
-  };
-  return table;
+std::unique_ptr<Env> construct(EnvId id) {
+  switch (id) {
+    case EnvId::kSimpleShapes: return std::make_unique<SimpleShapesEnv>();
+    case EnvId::kFactory: return std::make_unique<FactoryEnv>();
+  }
+  throw std::logic_error("make_env: an EnvId without a constructor");
 }
 
 }  // namespace
 
-std::unique_ptr<Env> make_env(const std::string& name) {
-  for (const auto& e : env_table())
-    if (name == e.name) return e.make();
-  std::string known;
-  for (const auto& e : env_table()) known += (known.empty() ? "" : ", ") + std::string(e.name);
-  throw std::invalid_argument("unknown environment '" + name + "' (known: " + known + ")");
-}
+std::unique_ptr<Env> make_env(const std::string& name) { return construct(env_spec(name).id); }
 
 std::vector<std::string> env_names() {
   std::vector<std::string> names;
-  for (const auto& e : env_table()) names.emplace_back(e.name);
+  for (const auto& s : env_specs()) names.push_back(s.name);
   return names;
 }
 

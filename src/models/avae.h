@@ -56,7 +56,7 @@ class AvaeModel {
   const AvaeConfig& config() const { return config_; }
   const AttrLayout& attr_layout() const { return layout_; }
   int latent_dim() const { return config_.latent_dim; }
-  int image_size() const { return models::image_size(kind_); }
+  int image_size() const { return envs::env_spec(kind_).image_size; }
 
   // Differentiable, in the current mode. v takes images [N, 3, H, W] in [0, 1]; attr
   // takes attribute vectors [N, attr_dim].

@@ -128,7 +128,7 @@ TrainingSets training_sets(const envs::Dataset& data, Regime r) {
     s.paired = s.u_v;
     return s;
   }
-  const double fraction = low_paired_fraction(env_kind(data.env_name()));
+  const double fraction = envs::env_spec(data.env_name()).low_paired_fraction;
   if (std::abs(data.paired_fraction() - fraction) < 1e-12) {
     s.paired.assign(data.paired().begin(), data.paired().end());
   } else {

@@ -72,8 +72,9 @@ class GwModel {
 };
 
 // The training sets of a regime: full uses every training item as paired; low keeps U_v
-// and U_attr whole and pairs the fraction low_paired_fraction(env) of them (the dataset's
-// own M when it was generated with that fraction, else the same seeded construction).
+// and U_attr whole and pairs the environment's EnvSpec::low_paired_fraction of them (the
+// dataset's own M when it was generated with that fraction, else the same seeded
+// construction).
 struct TrainingSets {
   std::vector<int64_t> paired, u_v, u_attr;
 };

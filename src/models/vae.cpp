@@ -32,7 +32,7 @@ ImageEncoder::ImageEncoder(EnvKind kind, int width, int latent, Rng& rng) {
     norms[i] = nn::BatchNorm(out);
     in = out;
   }
-  const int64_t side = image_size(kind) / 16;
+  const int64_t side = envs::env_spec(kind).image_size / 16;
   const int64_t flat = in * side * side;
   to_mean = nn::Linear(flat, latent, true, rng);
   to_logvar = nn::Linear(flat, latent, true, rng);
@@ -224,10 +224,10 @@ VaeModel train_vae(const envs::Dataset& data, const VaeConfig& config,
   if (data.env_name() != config.env)
     throw std::invalid_argument("train_vae: dataset is for '" + data.env_name() +
                                 "', config for '" + config.env + "'");
-  if (data.image_size() != image_size(kind))
+  if (data.image_size() != envs::env_spec(kind).image_size)
     throw std::invalid_argument("train_vae: dataset images are " +
                                 std::to_string(data.image_size()) + " pixels, expected " +
-                                std::to_string(image_size(kind)));
+                                std::to_string(envs::env_spec(kind).image_size));
   VaeModel vae(config, options.seed);
   nn::AdamOptions adam;
   adam.lr = config.lr;

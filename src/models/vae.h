@@ -87,7 +87,7 @@ class VaeModel {
   const VaeConfig& config() const { return config_; }
   EnvKind env() const { return kind_; }
   int latent_dim() const { return config_.latent_dim; }
-  int image_size() const { return models::image_size(kind_); }
+  int image_size() const { return envs::env_spec(kind_).image_size; }
 
   // Differentiable passes in the current mode (training: batch statistics, and the
   // running statistics are updated).

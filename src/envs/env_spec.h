@@ -1,0 +1,45 @@
+// What an environment is, declared once: its attribute vector (names, and the one-hot class
+// block the models treat as a classification), image size, action space and labels, time
+// limit and the fraction of the dataset paired in the low data regime. models, experiment,
+// rl and server read these facts here; the dashboard reads them through /api/options.
+#pragma once
+
+#include <span>
+#include <string>
+#include <vector>
+
+namespace gwrl::envs {
+
+// The environments gwrl knows; models pick their image architecture by it.
+enum class EnvId { kSimpleShapes, kFactory };
+
+struct EnvSpec {
+  EnvId id;
+  std::string name;   // CLI and config name: "simple-shapes" | "factory"
+  std::string label;  // for people: "Simple Shapes"
+  int image_size;     // images are [image_size, image_size, 3] RGB
+  // The normalised attribute vector: `attr_classes` one-hot class values first, then
+  // continuous values in [-1, 1]; one name per value.
+  int attr_classes;
+  std::vector<std::string> attr_names;
+  bool discrete_actions;
+  // Discrete: one label per action index; continuous: one per dimension of the box.
+  std::vector<std::string> action_labels;
+  int max_steps;
+  // The low regime pairs this fraction of the training items (the paper: 1/100 Simple
+  // Shapes, 1/4 Factory).
+  double low_paired_fraction;
+
+  int attr_dim() const { return int(attr_names.size()); }
+  int attr_continuous() const { return attr_dim() - attr_classes; }
+  // "x+1" for a discrete action, "forward 0.50, turn -0.20" for a continuous one.
+  std::string action_label(std::span<const float> action) const;
+};
+
+// Every environment, in registry order.
+const std::vector<EnvSpec>& env_specs();
+// Throws std::invalid_argument naming the known environments.
+const EnvSpec& env_spec(const std::string& name);
+const EnvSpec& env_spec(EnvId id);
+
+}  // namespace gwrl::envs
