@@ -132,6 +132,15 @@ class VaeGwEncoder final : public ObservationEncoder {
   const ReprSpec& spec() const override { return spec_; }
   int dim() const override { return dim_; }
   ModelPaths model_paths() const override { return {paths_.vae, paths_.model, false}; }
+  bool translates() const override { return gw_.has_value(); }
+  nn::Tensor image_from_attr(const nn::Tensor& attr) const override {
+    if (!gw_) return ObservationEncoder::image_from_attr(attr);
+    return vae_->decode(gw_->translate(models::Modality::kAttr, models::Modality::kV, attr));
+  }
+  nn::Tensor attr_from_image(const nn::Tensor& images) const override {
+    if (!gw_) return ObservationEncoder::attr_from_image(images);
+    return gw_->translate(models::Modality::kV, models::Modality::kAttr, vae_->encode_mean(images));
+  }
   void encode(const envs::Observation* const* obs, int n, float* out) override {
     if (n == 0) return;
     nn::Tensor z;
@@ -169,6 +178,13 @@ class AvaeEncoder final : public ObservationEncoder {
   const ReprSpec& spec() const override { return spec_; }
   int dim() const override { return avae_->latent_dim(); }
   ModelPaths model_paths() const override { return {"", paths_.model, false}; }
+  bool translates() const override { return true; }
+  nn::Tensor image_from_attr(const nn::Tensor& attr) const override {
+    return avae_->decode(models::Modality::kV, avae_->encode_mean(models::Modality::kAttr, attr));
+  }
+  nn::Tensor attr_from_image(const nn::Tensor& images) const override {
+    return avae_->decode(models::Modality::kAttr, avae_->encode_mean(models::Modality::kV, images));
+  }
   void encode(const envs::Observation* const* obs, int n, float* out) override {
     if (n == 0) return;
     const nn::Tensor z =
@@ -186,6 +202,14 @@ class AvaeEncoder final : public ObservationEncoder {
 };
 
 }  // namespace
+
+nn::Tensor ObservationEncoder::image_from_attr(const nn::Tensor&) const {
+  throw std::logic_error("the representation '" + spec().name + "' has no attr -> v translation");
+}
+
+nn::Tensor ObservationEncoder::attr_from_image(const nn::Tensor&) const {
+  throw std::logic_error("the representation '" + spec().name + "' has no v -> attr translation");
+}
 
 ReprSpec parse_repr(const std::string& name) {
   if (name == "attr") return {name, "", "attr"};

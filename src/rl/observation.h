@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "envs/env.h"
+#include "nn/tensor.h"
 
 namespace gwrl::rl {
 
@@ -48,6 +49,15 @@ class ObservationEncoder {
   virtual void encode(const envs::Observation* const* obs, int n, float* out) = 0;
   // The model files used, recorded in policy checkpoints.
   virtual ModelPaths model_paths() const { return {}; }
+
+  // The cross-modal translations of the multimodal model behind this encoder, run on the
+  // models it already holds (the dashboard's reconstructions). Unimodal encoders have none
+  // and throw std::logic_error.
+  virtual bool translates() const { return false; }
+  // attributes [N, attr_dim] -> images [N, 3, H, W] in (0, 1)
+  virtual nn::Tensor image_from_attr(const nn::Tensor& attr) const;
+  // images [N, 3, H, W] in [0, 1] -> attributes [N, attr_dim]
+  virtual nn::Tensor attr_from_image(const nn::Tensor& images) const;
 };
 
 // Builds the encoder of `repr` for `env` (throws std::invalid_argument for an unknown
