@@ -80,8 +80,9 @@ int run_eval(const std::vector<std::string>& args) {
       random_mean = rl::random_policy_return(*env, eo).mean_return;
       have_random = true;
     }
-    const rl::EvalResult r = rl::evaluate_policy(*ck.policy, *env, *encoder, eo);
-    const double norm = r.mean_return - random_mean;
+    const rl::NormalisedEval n = rl::evaluate_normalised(*ck.policy, *env, *encoder, eo, random_mean);
+    const rl::EvalResult& r = n.eval;
+    const double norm = n.normalised_return;
     normalised.push_back(norm);
     rows.push_back({{"policy", path},
                     {"seed", ck.seed},

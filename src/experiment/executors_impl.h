@@ -3,13 +3,13 @@
 #pragma once
 
 #include "experiment/stage_context.h"
+#include "models/model_dir.h"
 
 namespace gwrl::experiment {
 
-inline constexpr const char* kVaeFile = "vae.gwck";
-inline constexpr const char* kLatentsFile = "latents.bin";
-inline constexpr const char* kGwFile = "gw.gwck";
-inline constexpr const char* kAvaeFile = "avae.gwck";
+using models::kAvaeFile;
+using models::kGwFile;
+using models::kVaeFile;
 inline constexpr const char* kPolicyFile = "policy.ckpt";
 
 void run_vae(StageContext& ctx);     // executors_models.cpp

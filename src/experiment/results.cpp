@@ -8,6 +8,8 @@
 #include <sstream>
 #include <tuple>
 
+#include "rl/bootstrap.h"
+#include "rl/evaluation.h"
 #include "util/rng.h"
 
 namespace gwrl::experiment {
@@ -46,27 +48,10 @@ void bootstrap_ci(const std::vector<double>& values, int samples, uint64_t seed,
     low = high = 0;
     return;
   }
-  if (values.size() == 1) {
-    low = high = values[0];
-    return;
-  }
   Rng rng(seed);
-  std::vector<double> means(static_cast<size_t>(samples));
-  const int64_t n = int64_t(values.size());
-  for (auto& m : means) {
-    double s = 0;
-    for (int64_t i = 0; i < n; ++i) s += values[size_t(rng.randint(0, n - 1))];
-    m = s / double(n);
-  }
-  std::sort(means.begin(), means.end());
-  auto at = [&](double q) {
-    const double pos = q * double(samples - 1);
-    const size_t i = size_t(std::floor(pos));
-    const double f = pos - double(i);
-    return i + 1 < means.size() ? means[i] * (1 - f) + means[i + 1] * f : means[i];
-  };
-  low = at(0.025);
-  high = at(0.975);
+  const rl::ConfidenceInterval ci = rl::bootstrap_ci(values, samples, 0.95, rng);
+  low = ci.low;
+  high = ci.high;
 }
 
 std::vector<Aggregate> aggregate_results(const std::vector<store::ResultRow>& rows, int samples, uint64_t seed) {
@@ -120,7 +105,7 @@ store::ResultRow eval_result_row(const nlohmann::json& c, const std::string& tes
   r.episodes = c.at("episodes");
   r.mean_return = mean_return;
   r.random_return = random_return;
-  r.normalised_return = mean_return - random_return;
+  r.normalised_return = rl::normalised_return(mean_return, random_return);
   return r;
 }
 

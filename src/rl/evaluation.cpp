@@ -152,6 +152,20 @@ EvalResult random_policy_return(const envs::Env& prototype, const EvalOptions& o
                       });
 }
 
+double normalised_return(double mean_return, double random_mean_return) {
+  return mean_return - random_mean_return;
+}
+
+NormalisedEval evaluate_normalised(const ActorCriticPolicy& policy, const envs::Env& prototype,
+                                   ObservationEncoder& encoder, const EvalOptions& options,
+                                   double random_mean_return) {
+  NormalisedEval r;
+  r.eval = evaluate_policy(policy, prototype, encoder, options);
+  r.random_mean_return = random_mean_return;
+  r.normalised_return = normalised_return(r.eval.mean_return, random_mean_return);
+  return r;
+}
+
 LiveEpisode::LiveEpisode(const ActorCriticPolicy& policy, const envs::Env& prototype,
                          ObservationEncoder& encoder, uint64_t seed, bool deterministic)
     : policy_(policy),

@@ -39,6 +39,18 @@ EvalResult evaluate_policy(const ActorCriticPolicy& policy, const envs::Env& pro
 // in the box, as gym's Space.sample()).
 EvalResult random_policy_return(const envs::Env& prototype, const EvalOptions& options);
 
+// The paper's score of a policy: its mean return minus the uniformly random policy's on the
+// same episodes (random_mean_return: random_policy_return with the same EvalOptions).
+struct NormalisedEval {
+  EvalResult eval;
+  double random_mean_return = 0;
+  double normalised_return = 0;
+};
+double normalised_return(double mean_return, double random_mean_return);
+NormalisedEval evaluate_normalised(const ActorCriticPolicy& policy, const envs::Env& prototype,
+                                   ObservationEncoder& encoder, const EvalOptions& options,
+                                   double random_mean_return);
+
 // One frame of a live episode.
 struct EpisodeFrame {
   int step = 0;                 // 0 = just after reset
