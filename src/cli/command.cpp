@@ -61,7 +61,6 @@ bool print_group(const std::string& group) {
 }  // namespace
 
 void register_command(Command command) { registry().push_back(std::move(command)); }
-const std::vector<Command>& commands() { return registry(); }
 
 int run_cli(int argc, char** argv) {
   std::vector<std::string> words(argv + 1, argv + argc);

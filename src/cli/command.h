@@ -17,7 +17,6 @@ struct Command {
 };
 
 void register_command(Command command);
-const std::vector<Command>& commands();
 
 struct CommandRegistrar {
   explicit CommandRegistrar(Command command) { register_command(std::move(command)); }

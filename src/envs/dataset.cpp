@@ -375,9 +375,4 @@ void Dataset::gather_attrs(std::span<const int64_t> items, float* out) const {
     std::copy_n(attr(items[b]), attr_dim_, out + b * size_t(attr_dim_));
 }
 
-void Dataset::gather_states(std::span<const int64_t> items, float* out) const {
-  for (size_t b = 0; b < items.size(); ++b)
-    std::copy_n(state(items[b]), state_dim_, out + b * size_t(state_dim_));
-}
-
 }  // namespace gwrl::envs

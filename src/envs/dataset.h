@@ -67,7 +67,6 @@ class Dataset {
   // ([B, 3, H, W]), attributes and states as [B, attr_dim] / [B, state_dim].
   void gather_images(std::span<const int64_t> items, float* out) const;
   void gather_attrs(std::span<const int64_t> items, float* out) const;
-  void gather_states(std::span<const int64_t> items, float* out) const;
 
   std::span<const int64_t> u_v() const { return u_v_; }
   std::span<const int64_t> u_attr() const { return u_attr_; }

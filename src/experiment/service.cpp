@@ -6,7 +6,6 @@
 #include <filesystem>
 
 #include "experiment/executors.h"
-#include "experiment/presets.h"
 #include "experiment/results.h"
 #include "experiment/stages.h"
 #include "store/sha256.h"
@@ -64,10 +63,6 @@ int64_t ExperimentService::insert(const ExperimentConfig& config, bool start) {
 }
 
 int64_t ExperimentService::create(const json& config, bool start) { return insert(parse_config(config), start); }
-
-int64_t ExperimentService::create_preset(const std::string& preset, bool start) {
-  return create(preset_config(preset), start);
-}
 
 int64_t ExperimentService::create_or_resume(const json& config, bool* resumed) {
   const auto c = parse_config(config);
@@ -138,39 +133,5 @@ std::string ExperimentService::artifact_file(const store::ArtifactRecord& a) con
   return fs::absolute(fs::path(options_.data_dir) / a.path).string();
 }
 std::vector<store::ResultRow> ExperimentService::results(int64_t id) { return store_->results(id); }
-
-json experiment_json(const store::ExperimentRecord& e, bool with_config) {
-  json j = {{"id", e.id}, {"name", e.name}, {"status", e.status}, {"config_hash", e.config_hash},
-            {"created_at", e.created_at}, {"started_at", e.started_at}, {"finished_at", e.finished_at},
-            {"error", e.error}, {"owner_pid", e.owner_pid}};
-  if (with_config) j["config"] = json::parse(e.config);
-  return j;
-}
-
-json summary_json(const ExperimentSummary& s) {
-  json j = experiment_json(s.experiment);
-  j["stages"] = {{"total", s.total}, {"pending", s.pending}, {"running", s.running}, {"done", s.done},
-                 {"failed", s.failed}, {"blocked", s.blocked}, {"cancelled", s.cancelled}, {"cached", s.cached}};
-  j["progress"] = s.progress;
-  return j;
-}
-
-json stage_json(const store::StageRecord& s) {
-  return {{"id", s.id}, {"experiment_id", s.experiment_id}, {"key", s.key}, {"kind", s.kind},
-          {"hash", s.hash}, {"config", json::parse(s.config)}, {"deps", json::parse(s.deps)},
-          {"status", s.status}, {"progress", s.progress}, {"started_at", s.started_at},
-          {"finished_at", s.finished_at}, {"error", s.error}, {"attempts", s.attempts},
-          {"cached", s.cached}, {"dir", s.dir}};
-}
-
-json metric_json(const store::MetricPoint& m) {
-  return {{"id", m.id}, {"stage_id", m.stage_id}, {"step", m.step}, {"name", m.name}, {"value", m.value},
-          {"time", m.time}};
-}
-
-json artifact_json(const store::ArtifactRecord& a) {
-  return {{"id", a.id}, {"stage_id", a.stage_id}, {"name", a.name}, {"path", a.path}, {"size", a.size},
-          {"sha256", a.sha256}};
-}
 
 }  // namespace gwrl::experiment

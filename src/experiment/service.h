@@ -55,7 +55,6 @@ class ExperimentService {
   // Validates (throws ConfigError naming the field), expands into stages, stores the
   // experiment and, if `start`, schedules it. Returns its id.
   int64_t create(const nlohmann::json& config, bool start = true);
-  int64_t create_preset(const std::string& preset, bool start = true);  // std::invalid_argument if unknown
   // Like create, but if an unfinished experiment with the same canonical config exists,
   // resumes that one instead (`resumed` tells which happened).
   int64_t create_or_resume(const nlohmann::json& config, bool* resumed = nullptr);
@@ -99,12 +98,5 @@ class ExperimentService {
   std::unique_ptr<store::RunStore> store_;
   std::unique_ptr<Runner> runner_;
 };
-
-// JSON views of the records, the shapes the dashboard's HTTP API returns.
-nlohmann::json experiment_json(const store::ExperimentRecord& e, bool with_config = false);
-nlohmann::json summary_json(const ExperimentSummary& s);
-nlohmann::json stage_json(const store::StageRecord& s);
-nlohmann::json metric_json(const store::MetricPoint& m);
-nlohmann::json artifact_json(const store::ArtifactRecord& a);
 
 }  // namespace gwrl::experiment

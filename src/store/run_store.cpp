@@ -348,11 +348,6 @@ void RunStore::set_stage_progress(int64_t stage_id, double progress) {
   bump();
 }
 
-void RunStore::set_stage_dir(int64_t stage_id, const std::string& dir) {
-  std::lock_guard lk(mu_);
-  stmt("UPDATE stages SET dir=? WHERE id=?").bind_all(dir, stage_id).run();
-}
-
 int RunStore::reset_unfinished_stages(int64_t experiment_id, bool include_failed) {
   int n;
   {

@@ -93,11 +93,6 @@ Statement& Statement::bind(int index, std::string_view value) {
   check(sqlite3_bind_text(stmt_, index, value.data(), int(value.size()), SQLITE_TRANSIENT), "bind");
   return *this;
 }
-Statement& Statement::bind_null(int index) {
-  check(sqlite3_bind_null(stmt_, index), "bind");
-  return *this;
-}
-
 bool Statement::step() {
   const int rc = sqlite3_step(stmt_);
   if (rc == SQLITE_ROW) return true;
@@ -125,10 +120,6 @@ std::string Statement::column_text(int index) const {
 }
 bool Statement::column_is_null(int index) const {
   return sqlite3_column_type(stmt_, index) == SQLITE_NULL;
-}
-std::optional<double> Statement::column_opt_double(int index) const {
-  if (column_is_null(index)) return std::nullopt;
-  return column_double(index);
 }
 
 Transaction::Transaction(Database& db) : db_(db) { db_.exec("BEGIN IMMEDIATE"); }

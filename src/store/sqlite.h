@@ -56,7 +56,6 @@ class Statement {
   Statement& bind(int index, std::string_view value);
   Statement& bind(int index, const char* value) { return bind(index, std::string_view(value)); }
   Statement& bind(int index, const std::string& value) { return bind(index, std::string_view(value)); }
-  Statement& bind_null(int index);
   // Binds the values to positions 1..N in order, so a call site cannot skip or repeat one.
   template <class... Values>
   Statement& bind_all(const Values&... values) {
@@ -75,7 +74,6 @@ class Statement {
   double column_double(int index) const;
   std::string column_text(int index) const;
   bool column_is_null(int index) const;
-  std::optional<double> column_opt_double(int index) const;
 
  private:
   void check(int rc, const char* what) const;

@@ -21,12 +21,6 @@ ArgParser& ArgParser::flag(const std::string& name, const std::string& help) {
   return *this;
 }
 
-ArgParser& ArgParser::positionals(const std::string& name, const std::string& help) {
-  positional_name_ = name;
-  positional_help_ = help;
-  return *this;
-}
-
 bool ArgParser::parse(const std::vector<std::string>& args) {
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -34,12 +28,7 @@ bool ArgParser::parse(const std::vector<std::string>& args) {
       std::fputs(help().c_str(), stdout);
       return false;
     }
-    if (a.rfind("--", 0) != 0) {
-      if (positional_name_.empty())
-        throw UsageError(program_ + ": unexpected argument '" + a + "' (see --help)");
-      positional_.push_back(a);
-      continue;
-    }
+    if (a.rfind("--", 0) != 0) throw UsageError(program_ + ": unexpected argument '" + a + "' (see --help)");
     std::string name = a.substr(2), value;
     const auto eq = name.find('=');
     const bool inline_value = eq != std::string::npos;
@@ -73,10 +62,6 @@ const ArgParser::Spec& ArgParser::spec(const std::string& name) const {
 bool ArgParser::given(const std::string& name) const {
   spec(name);
   return values_.count(name) > 0;
-}
-
-bool ArgParser::has(const std::string& name) const {
-  return given(name) || !spec(name).default_value.empty();
 }
 
 std::string ArgParser::get(const std::string& name) const {
@@ -113,7 +98,6 @@ bool ArgParser::get_flag(const std::string& name) const {
 std::string ArgParser::help() const {
   std::ostringstream out;
   out << "usage: " << program_ << " [flags]";
-  if (!positional_name_.empty()) out << " " << positional_name_ << "...";
   out << "\n\n" << summary_ << "\n\nflags:\n";
   for (const auto& name : order_) {
     const Spec& s = specs_.at(name);
@@ -124,7 +108,6 @@ std::string ArgParser::help() const {
     else if (!s.is_flag && !s.default_value.empty()) out << " [default: " << s.default_value << "]";
     out << "\n";
   }
-  if (!positional_name_.empty()) out << "  " << positional_name_ << "  " << positional_help_ << "\n";
   out << "  --help                     show this help\n";
   return out.str();
 }

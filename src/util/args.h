@@ -23,20 +23,16 @@ class ArgParser {
                     const std::string& help, bool required = false);
   // A boolean switch, false unless given.
   ArgParser& flag(const std::string& name, const std::string& help);
-  // Positional arguments are refused unless allowed.
-  ArgParser& positionals(const std::string& name, const std::string& help);
 
   // Parses args (without the program and command words). Returns false if --help was
   // given (help() has been printed to stdout); throws UsageError on bad input.
   bool parse(const std::vector<std::string>& args);
 
-  bool has(const std::string& name) const;  // given on the command line or has a default
   bool given(const std::string& name) const;  // given on the command line
   std::string get(const std::string& name) const;
   int64_t get_int(const std::string& name) const;
   double get_double(const std::string& name) const;
   bool get_flag(const std::string& name) const;
-  const std::vector<std::string>& positional() const { return positional_; }
 
   std::string help() const;
 
@@ -47,11 +43,10 @@ class ArgParser {
   };
   const Spec& spec(const std::string& name) const;
 
-  std::string program_, summary_, positional_name_, positional_help_;
+  std::string program_, summary_;
   std::vector<std::string> order_;
   std::map<std::string, Spec> specs_;
   std::map<std::string, std::string> values_;
-  std::vector<std::string> positional_;
 };
 
 }  // namespace gwrl

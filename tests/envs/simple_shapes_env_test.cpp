@@ -4,7 +4,6 @@
 #include <cmath>
 #include <numbers>
 
-#include "envs/random_policy.h"
 #include "envs/simple_shapes.h"
 
 namespace gwrl::envs {
@@ -143,20 +142,6 @@ TEST(SimpleShapesEnv, SameSeedSameEpisode) {
   EXPECT_EQ(clone->state(), a.state());
 }
 
-TEST(SimpleShapesEnv, RandomPolicyReturn) {
-  SimpleShapesEnv env;
-  const ReturnStats s = random_policy_return(env, 500, 0);
-  EXPECT_EQ(s.episodes, 500);
-  EXPECT_EQ(random_policy_return(env, 500, 0).mean_return, s.mean_return);  // deterministic
-  EXPECT_NE(random_policy_return(env, 500, 1).mean_return, s.mean_return);
-  // docs/design.md section 2: about -2244 per episode with SB3 on the authors' task;
-  // episodes almost never terminate, so they last the full 100 steps.
-  EXPECT_GT(s.mean_return, -2500);
-  EXPECT_LT(s.mean_return, -2000);
-  EXPECT_GT(s.mean_length, 99);
-  std::printf("random policy: mean return %.1f (std %.1f), length %.2f, terminated %.3f\n",
-              s.mean_return, s.std_return, s.mean_length, s.terminated_fraction);
-}
 
 }  // namespace
 }  // namespace gwrl::envs

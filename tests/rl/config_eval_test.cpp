@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "envs/random_policy.h"
+#include "envs/simple_shapes.h"
 #include "rl/bootstrap.h"
 #include "rl/evaluation.h"
 #include "rl/policy_checkpoint.h"
@@ -96,8 +96,6 @@ TEST(Evaluation, RandomBaselineAndPolicyOnTheSameEpisodes) {
   const EvalResult r = random_policy_return(env, o);
   EXPECT_NEAR(r.mean_return, 5.0, 0.4);  // half the actions are right
   EXPECT_EQ(r.mean_length, 10.0);
-  // The envs library's baseline runs the same episodes (other action draws).
-  EXPECT_NEAR(envs::random_policy_return(env, 400, 3).mean_return, r.mean_return, 0.5);
   // Batching does not change results.
   EvalOptions o1 = o;
   o1.parallel_episodes = 1;
@@ -178,6 +176,24 @@ TEST(PolicyCheckpoint, RoundTripAndResumeThroughTheFile) {
 
 TEST(PolicyCheckpoint, RejectsOtherFiles) {
   EXPECT_THROW(load_policy_checkpoint("/nonexistent/p.ckpt"), std::runtime_error);
+}
+
+// The chance level of the Simple Shapes task, the baseline every normalised return subtracts.
+TEST(Evaluation, SimpleShapesRandomPolicyReturn) {
+  envs::SimpleShapesEnv env;
+  EvalOptions o;
+  o.episodes = 500;
+  const EvalResult r = random_policy_return(env, o);
+  EXPECT_EQ(r.returns.size(), 500u);
+  EXPECT_EQ(random_policy_return(env, o).mean_return, r.mean_return);  // deterministic
+  EvalOptions other = o;
+  other.seed = 1;
+  EXPECT_NE(random_policy_return(env, other).mean_return, r.mean_return);
+  // docs/design.md section 2: about -2244 per episode with SB3 on the authors' task;
+  // episodes almost never terminate, so they last the full 100 steps.
+  EXPECT_GT(r.mean_return, -2500);
+  EXPECT_LT(r.mean_return, -2000);
+  EXPECT_GT(r.mean_length, 99);
 }
 
 }  // namespace
