@@ -12,13 +12,11 @@
 
 #include "cli/command.h"
 #include "envs/dataset.h"
-#include "models/avae.h"
-#include "models/evaluation.h"
-#include "models/gw.h"
 #include "models/latents.h"
 #include "models/model_config.h"
+#include "models/model_dir.h"
 #include "models/model_report.h"
-#include "models/vae.h"
+#include "models/model_settings.h"
 #include "nn/threads.h"
 #include "util/args.h"
 
@@ -28,18 +26,12 @@ namespace {
 using namespace gwrl::models;
 namespace fs = std::filesystem;
 
-constexpr const char* kVaeFile = "vae.gwck";
-constexpr const char* kGwFile = "gw.gwck";
-constexpr const char* kAvaeFile = "avae.gwck";
-constexpr const char* kLatentsFile = "latents.bin";
-
 void common_options(ArgParser& p) {
   p.option("env", "", "environment: simple-shapes | factory", true)
       .option("data", "", "dataset directory (from `gwrl dataset`)", true)
       .option("out", "", "output directory", true)
       .option("preset", "cpu", "size preset: cpu | paper")
       .option("config", "", "JSON file overriding preset fields")
-      .option("steps", "", "override the number of optimisation steps")
       .option("seed", "0", "seed of initialisation, batches and noise")
       .option("threads", "0", "compute threads (0: every core)")
       .option("checkpoint-every", "1000", "steps between checkpoints in --out")
@@ -111,19 +103,25 @@ Common read_common(const ArgParser& p, const std::string& command) {
   return c;
 }
 
-int64_t steps_override(const ArgParser& p, const std::string& command, int64_t current) {
-  if (!p.given("steps")) return current;
-  const int64_t s = p.get_int("steps");
-  if (s < 0) throw UsageError(command + ": --steps must be >= 0");
-  return s;
+// One flag per setting of the model's table (--width, --steps...), under the table's name.
+void setting_options(ArgParser& p, const SettingTable& table) {
+  for (const auto& s : table.settings()) p.option(s.name, "", s.help + " (default: the preset's)");
 }
 
-// The preset with --config's fields and --steps over it, validated.
+// The preset with --config's fields and the setting flags over it, validated.
 template <class Config, class FromJson>
-Config final_config(const ArgParser& p, const std::string& command, Config config,
-                    FromJson from_json) {
+Config final_config(const ArgParser& p, const std::string& command, Config config, FromJson from_json,
+                    const SettingTable& table) {
   if (p.given("config")) config = from_json(read_json_file(p.get("config")), config);
-  config.steps = steps_override(p, command, config.steps);
+  Settings s = settings_of(config);
+  try {
+    for (const auto& setting : table.settings())
+      if (p.given(setting.name))
+        s = table.read_override(setting.name + "=" + p.get(setting.name), "--" + setting.name, s);
+  } catch (const SettingError& e) {
+    throw UsageError(command + ": " + e.what());
+  }
+  apply_settings(config, s);
   validate(config);
   return config;
 }
@@ -135,26 +133,12 @@ envs::Dataset open_dataset(const Common& c) {
   return data;
 }
 
-// Writes --out/config.json and sends the training metrics to --out/metrics.jsonl; the
-// returned sink must outlive the training.
-std::unique_ptr<JsonlSink> start_outputs(Common& c, const nlohmann::json& config) {
-  write_json_file(c.out + "/config.json", config);
+// Sends the training metrics to --out/metrics.jsonl; the returned sink must outlive the
+// training.
+std::unique_ptr<JsonlSink> start_metrics(Common& c) {
   auto sink = std::make_unique<JsonlSink>(c.out + "/metrics.jsonl");
   c.options.metrics = sink->sink();
   return sink;
-}
-
-// A GW's VAE and the VAE latents of the dataset (computed once, then read from the VAE's
-// directory).
-struct VaeLatents {
-  VaeModel vae;
-  nn::Tensor latents;
-};
-
-VaeLatents load_vae_latents(const std::string& vae_dir, const envs::Dataset& data, bool progress) {
-  VaeModel vae = VaeModel::load(vae_dir + "/" + kVaeFile);
-  nn::Tensor latents = cached_latents(vae, data, vae_dir + "/" + kLatentsFile, progress);
-  return {std::move(vae), std::move(latents)};
 }
 
 void print_metrics(const Metrics& m) {
@@ -191,41 +175,36 @@ std::optional<nn::Tensor> existing_latents(const VaeModel& vae, const envs::Data
   }
 }
 
-void vae_outputs(const VaeModel& vae, const envs::Dataset& data, const std::string& out,
-                 int64_t eval_items) {
-  const std::vector<int64_t> items = evaluation_items(data, eval_items);
-  const std::optional<nn::Tensor> latents = existing_latents(vae, data, out);
-  const Metrics m = write_vae_report(vae, data, items, out, latents ? &*latents : nullptr);
-  std::printf("vae held-out evaluation (%zu items):\n", items.size());
+// The report as `gwrl train` and `gwrl eval` print it: the metrics, then the VAE's linear
+// probe as a table of its own.
+void print_report(const char* model, int64_t items, const Metrics& m) {
+  std::printf("%s held-out evaluation (%lld items):\n", model, (long long)items);
   Metrics rest;
   for (const auto& kv : m)
     if (kv.first.rfind("probe", 0) != 0) rest.push_back(kv);
   print_metrics(rest);
-  print_probe(m);
+  if (rest.size() != m.size()) print_probe(m);
 }
+
+// The number of held-out items evaluation_items gives for a request of `n`.
+int64_t report_items(const envs::Dataset& data, int64_t n) { return int64_t(evaluation_items(data, n).size()); }
 
 int run_train_vae(const std::vector<std::string>& args) {
   const std::string cmd = "gwrl train vae";
   ArgParser p(cmd, "train the image beta-VAE of an environment");
   common_options(p);
+  setting_options(p, vae_settings());
   if (!p.parse(args)) return 0;
   Common c = read_common(p, cmd);
-  const VaeConfig config = final_config(p, cmd, vae_preset(c.env, c.preset), vae_config_from_json);
+  const VaeConfig config =
+      final_config(p, cmd, vae_preset(c.env, c.preset), vae_config_from_json, vae_settings());
   const envs::Dataset data = open_dataset(c);
-  const auto sink = start_outputs(c, to_json(config));
-  const VaeModel vae = train_vae(data, config, c.options);
-  vae.save(c.out + "/" + kVaeFile);
-  std::printf("vae: %lld parameters, saved %s/%s\n", (long long)vae.parameter_count(),
+  const auto sink = start_metrics(c);
+  const TrainedVae t = train_vae_into(c.out, data, config, c.options, c.eval_items);
+  std::printf("vae: %lld parameters, saved %s/%s\n", (long long)t.model.parameter_count(),
               c.out.c_str(), kVaeFile);
-  vae_outputs(vae, data, c.out, c.eval_items);
+  print_report("vae", report_items(data, c.eval_items), t.report);
   return 0;
-}
-
-void gw_outputs(const GwModel& gw, const VaeModel& vae, const nn::Tensor& latents,
-                const envs::Dataset& data, const std::string& out, int64_t eval_items) {
-  const std::vector<int64_t> items = evaluation_items(data, eval_items);
-  std::printf("gw held-out evaluation (%zu items):\n", items.size());
-  print_metrics(write_gw_report(gw, vae, latents, data, items, out));
 }
 
 int run_train_gw(const std::vector<std::string>& args) {
@@ -235,28 +214,21 @@ int run_train_gw(const std::vector<std::string>& args) {
   p.option("vae", "", "directory of the trained VAE (from `gwrl train vae`)", true)
       .option("variant", "gw", "gw | gw_nocycle | clip")
       .option("regime", "full", "full | low");
+  setting_options(p, gw_settings());
   if (!p.parse(args)) return 0;
   Common c = read_common(p, cmd);
   const GwVariant variant = parse_choice(cmd, gw_variant, p.get("variant"));
   const Regime reg = parse_choice(cmd, regime, p.get("regime"));
   const GwConfig config =
-      final_config(p, cmd, gw_preset(c.env, c.preset, variant, reg), gw_config_from_json);
+      final_config(p, cmd, gw_preset(c.env, c.preset, variant, reg), gw_config_from_json, gw_settings());
   const envs::Dataset data = open_dataset(c);
-  const auto [vae, latents] = load_vae_latents(p.get("vae"), data, c.options.progress);
-  const auto sink = start_outputs(c, to_json(config));
-  const GwModel gw = train_gw(latents, data, config, c.options);
-  gw.save(c.out + "/" + kGwFile);
+  const VaeLatents vae = load_vae_latents(p.get("vae"), data, true, c.options.progress);
+  const auto sink = start_metrics(c);
+  const TrainedGw t = train_gw_into(c.out, vae, data, config, c.options, c.eval_items);
   std::printf("gw (%s, %s): %lld parameters, saved %s/%s\n", gw_variant_name(variant).c_str(),
-              regime_name(reg).c_str(), (long long)gw.parameter_count(), c.out.c_str(), kGwFile);
-  gw_outputs(gw, vae, latents, data, c.out, c.eval_items);
+              regime_name(reg).c_str(), (long long)t.model.parameter_count(), c.out.c_str(), kGwFile);
+  print_report("gw", report_items(data, c.eval_items), t.report);
   return 0;
-}
-
-void avae_outputs(const AvaeModel& avae, const envs::Dataset& data, const std::string& out,
-                  int64_t eval_items) {
-  const std::vector<int64_t> items = evaluation_items(data, eval_items);
-  std::printf("avae held-out evaluation (%zu items):\n", items.size());
-  print_metrics(write_avae_report(avae, data, items, out));
 }
 
 int run_train_avae(const std::vector<std::string>& args) {
@@ -264,18 +236,18 @@ int run_train_avae(const std::vector<std::string>& args) {
   ArgParser p(cmd, "train the AVAE baseline (vision VAE + attribute VAE) on paired data");
   common_options(p);
   p.option("regime", "full", "full | low");
+  setting_options(p, avae_settings());
   if (!p.parse(args)) return 0;
   Common c = read_common(p, cmd);
   const Regime reg = parse_choice(cmd, regime, p.get("regime"));
   const AvaeConfig config =
-      final_config(p, cmd, avae_preset(c.env, c.preset), avae_config_from_json);
+      final_config(p, cmd, avae_preset(c.env, c.preset), avae_config_from_json, avae_settings());
   const envs::Dataset data = open_dataset(c);
-  const auto sink = start_outputs(c, to_json(config));
-  const AvaeModel avae = train_avae(data, reg, config, c.options);
-  avae.save(c.out + "/" + kAvaeFile);
+  const auto sink = start_metrics(c);
+  const TrainedAvae t = train_avae_into(c.out, data, reg, config, c.options, c.eval_items);
   std::printf("avae (%s): %lld parameters, saved %s/%s\n", regime_name(reg).c_str(),
-              (long long)avae.parameter_count(), c.out.c_str(), kAvaeFile);
-  avae_outputs(avae, data, c.out, c.eval_items);
+              (long long)t.model.parameter_count(), c.out.c_str(), kAvaeFile);
+  print_report("avae", report_items(data, c.eval_items), t.report);
   return 0;
 }
 
@@ -293,14 +265,19 @@ int run_eval(const std::string& kind, const std::vector<std::string>& args) {
   const envs::Dataset data(p.get("data"));
   const std::string dir = p.get("model");
   const int64_t n = eval_item_count(p, cmd);
+  const std::vector<int64_t> items = evaluation_items(data, n);
+  Metrics report;
   if (kind == "vae") {
-    vae_outputs(VaeModel::load(dir + "/" + kVaeFile), data, dir, n);
+    const VaeModel vae = VaeModel::load(dir + "/" + kVaeFile);
+    const std::optional<nn::Tensor> latents = existing_latents(vae, data, dir);
+    report = write_vae_report(vae, data, items, dir, latents ? &*latents : nullptr);
   } else if (kind == "gw") {
-    const auto [vae, latents] = load_vae_latents(p.get("vae"), data, true);
-    gw_outputs(GwModel::load(dir + "/" + kGwFile), vae, latents, data, dir, n);
+    const VaeLatents vae = load_vae_latents(p.get("vae"), data, true, true);
+    report = write_gw_report(GwModel::load(dir + "/" + kGwFile), vae.vae, vae.latents, data, items, dir);
   } else {
-    avae_outputs(AvaeModel::load(dir + "/" + kAvaeFile), data, dir, n);
+    report = write_avae_report(AvaeModel::load(dir + "/" + kAvaeFile), data, items, dir);
   }
+  print_report(kind.c_str(), int64_t(items.size()), report);
   return 0;
 }
 

@@ -1,94 +1,20 @@
-// Parsing and validation of experiment configs (see config.h). Every accepted setting is
-// declared once in the tables below with its range and per-environment default.
+// Parsing and validation of experiment configs (see config.h). Every stage setting is
+// declared once, in the settings table of the library that runs the stage.
 #include "experiment/config.h"
 
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 
+#include "envs/dataset_settings.h"
+#include "models/model_settings.h"
+#include "rl/rl_settings.h"
+
 namespace gwrl::experiment {
 namespace {
 
-struct ParamSpec {
-  const char* name;
-  double shapes_default, factory_default;
-  double min, max;
-  bool integer;
-};
-
-// Defaults are moderate sizes for this 2-core machine; the paper's sizes are the `paper`
-// preset. Names match the adapters in executors.cpp.
-const std::map<std::string, std::vector<ParamSpec>>& param_specs() {
-  static const std::map<std::string, std::vector<ParamSpec>> specs = {
-      {"dataset",
-       {{"size", 20000, 20000, 16, 1e7, true},
-        {"held_out", 1000, 1000, 0, 1e6, true}}},
-      {"vae",
-       {{"width", 64, 64, 4, 4096, true},
-        {"latent", 12, 10, 1, 512, true},
-        {"beta", 0.1, 0.1, 0, 100, false},
-        {"steps", 4000, 4000, 1, 1e8, true},
-        {"batch_size", 64, 64, 1, 65536, true},
-        {"lr", 1e-3, 1e-3, 1e-7, 1, false}}},
-      {"gw",
-       {{"hidden", 128, 512, 1, 65536, true},
-        {"layers", 3, 5, 1, 64, true},
-        {"size", 12, 12, 1, 4096, true},
-        {"steps", 3000, 3000, 1, 1e8, true},
-        {"batch_size", 256, 256, 1, 65536, true},
-        {"lr", 3e-3, 3e-3, 1e-7, 1, false},
-        {"cosine_lr", 1, 1, 0, 1, true},          // 1: lr annealed to 0 (models::GwConfig)
-        {"cycle_warmup", 0.5, 0.5, 0, 1, false},
-        // gamma = theta of the full GW per regime: the paper's, but 5 instead of 10 in Simple
-        // Shapes' low regime (models::gw_preset says why; the `paper` preset sets 10).
-        {"cycles_full", 5, 1, 0, 1e6, false},
-        {"cycles_low", 5, 5, 0, 1e6, false}}},
-      {"avae",
-       {{"width", 64, 64, 4, 4096, true},
-        {"latent", 12, 40, 1, 512, true},
-        {"hidden", 128, 512, 1, 65536, true},
-        {"beta", 0.1, 0.1, 0, 100, false},
-        {"lambda", 1, 1, 0, 1e6, false},
-        {"steps", 4000, 4000, 1, 1e8, true},
-        {"batch_size", 64, 64, 1, 65536, true},
-        {"lr", 1e-3, 1e-3, 1e-7, 1, false}}},
-      {"ppo",
-       {{"timesteps", 200000, 200000, 1, 1e10, true},
-        {"n_steps", 2048, 2048, 1, 1e7, true},
-        {"batch_size", 64, 64, 1, 1e7, true},
-        {"epochs", 10, 10, 1, 1000, true},
-        {"lr", 3e-4, 3e-4, 1e-8, 1, false},
-        {"gamma", 0.99, 0.99, 0, 1, false},
-        {"gae_lambda", 0.95, 0.95, 0, 1, false},
-        {"clip", 0.2, 0.2, 0, 10, false},
-        {"ent_coef", 0, 0, 0, 10, false},
-        {"vf_coef", 0.5, 0.5, 0, 100, false},
-        {"max_grad_norm", 0.5, 0.5, 0, 1e6, false},
-        {"n_envs", 1, 1, 1, 1024, true}}},
-      {"a2c",
-       {{"timesteps", 200000, 200000, 1, 1e10, true},
-        {"n_steps", 5, 5, 1, 1e7, true},
-        {"lr", 7e-4, 7e-4, 1e-8, 1, false},
-        {"gamma", 0.99, 0.99, 0, 1, false},
-        {"gae_lambda", 1, 1, 0, 1, false},
-        {"ent_coef", 0, 0, 0, 10, false},
-        {"vf_coef", 0.5, 0.5, 0, 100, false},
-        {"max_grad_norm", 0.5, 0.5, 0, 1e6, false},
-        {"n_envs", 1, 1, 1, 1024, true}}},
-  };
-  return specs;
-}
-
-std::string join(const std::vector<std::string>& v) {
-  std::string s;
-  for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + v[i];
-  return s;
-}
-
-std::string show(const nlohmann::json& j) {
-  std::string s = j.dump();
-  return s.size() > 40 ? s.substr(0, 37) + "..." : s;
-}
+std::string join(const std::vector<std::string>& v) { return join_names(v); }
+std::string show(const nlohmann::json& j) { return show_json(j); }
 
 void check_keys(const nlohmann::json& obj, const std::string& path,
                 const std::vector<std::string>& allowed) {
@@ -122,46 +48,21 @@ std::vector<std::string> name_list(const nlohmann::json& j, const std::string& p
 }
 
 double number(const nlohmann::json& j, const std::string& path, double min, double max, bool integer) {
-  if (!j.is_number()) throw ConfigError(path, "must be a number (got " + show(j) + ")");
-  const double v = j.get<double>();
-  if (integer && v != std::floor(v))
-    throw ConfigError(path, "must be an integer (got " + show(j) + ")");
-  if (!(v >= min && v <= max)) {
-    std::ostringstream os;
-    os << "must be in [" << min << ", " << max << "] (got " << show(j) << ")";
-    throw ConfigError(path, os.str());
-  }
-  return v;
+  return read_number(j, path, min, max, integer);
 }
 
 Params parse_params(const nlohmann::json* j, const std::string& path, const std::string& family,
-                    bool factory) {
-  const auto& specs = param_specs().at(family);
-  Params p;
-  for (const auto& s : specs) p[s.name] = factory ? s.factory_default : s.shapes_default;
-  if (!j) return p;
-  require_object(*j, path);
-  std::vector<std::string> names;
-  for (const auto& s : specs) names.push_back(s.name);
-  check_keys(*j, path, names);
-  for (const auto& s : specs)
-    if (j->contains(s.name)) p[s.name] = number((*j)[s.name], path + "." + s.name, s.min, s.max, s.integer);
-  return p;
+                    const std::string& env) {
+  const SettingTable& table = family_settings(family);
+  Params p = table.defaults(env);
+  return j ? table.read(*j, path, std::move(p)) : p;
 }
 
-nlohmann::json params_json(const Params& p) {
-  nlohmann::json j = nlohmann::json::object();
-  for (const auto& [k, v] : p) {
-    if (v == std::floor(v) && std::fabs(v) < 9e15) j[k] = int64_t(v);
-    else j[k] = v;
-  }
-  return j;
-}
+nlohmann::json params_json(const Params& p) { return settings_json(p); }
 
 EnvConfig parse_env(const std::string& name, const nlohmann::json* j, const std::string& path) {
   EnvConfig e;
   e.name = name;
-  const bool factory = name == "factory";
   e.algorithms = {"ppo"};
   if (j) {
     require_object(*j, path);
@@ -172,11 +73,11 @@ EnvConfig parse_env(const std::string& name, const nlohmann::json* j, const std:
   auto sub = [&](const char* key) -> const nlohmann::json* {
     return j && j->contains(key) ? &(*j)[key] : nullptr;
   };
-  e.dataset = parse_params(sub("dataset"), path + ".dataset", "dataset", factory);
-  e.vae = parse_params(sub("vae"), path + ".vae", "vae", factory);
-  e.gw = parse_params(sub("gw"), path + ".gw", "gw", factory);
-  e.avae = parse_params(sub("avae"), path + ".avae", "avae", factory);
-  for (const auto& a : e.algorithms) e.algorithm_params[a] = parse_params(sub(a.c_str()), path + "." + a, a, factory);
+  e.dataset = parse_params(sub("dataset"), path + ".dataset", "dataset", name);
+  e.vae = parse_params(sub("vae"), path + ".vae", "vae", name);
+  e.gw = parse_params(sub("gw"), path + ".gw", "gw", name);
+  e.avae = parse_params(sub("avae"), path + ".avae", "avae", name);
+  for (const auto& a : e.algorithms) e.algorithm_params[a] = parse_params(sub(a.c_str()), path + "." + a, a, name);
   for (const auto& a : known_algorithms())
     if (sub(a.c_str()) && !e.algorithm_params.count(a))
       throw ConfigError(path + "." + a, "settings for algorithm '" + a + "', which is not in " + path + ".algorithms");
@@ -185,11 +86,27 @@ EnvConfig parse_env(const std::string& name, const nlohmann::json* j, const std:
 
 }  // namespace
 
-ConfigError::ConfigError(std::string f, std::string m)
-    : std::invalid_argument(f + ": " + m), field(std::move(f)), message(std::move(m)) {}
+const std::vector<std::string>& families() {
+  static const std::vector<std::string> f = {"dataset", "vae", "gw", "avae", "ppo", "a2c"};
+  return f;
+}
+
+const SettingTable& family_settings(const std::string& family) {
+  if (family == "dataset") return envs::dataset_settings();
+  if (family == "vae") return models::vae_settings();
+  if (family == "gw") return models::gw_settings();
+  if (family == "avae") return models::avae_settings();
+  if (family == "ppo") return rl::ppo_settings();
+  if (family == "a2c") return rl::a2c_settings();
+  throw std::invalid_argument("unknown settings family '" + family + "'");
+}
 
 const std::vector<std::string>& known_environments() {
-  static const std::vector<std::string> v = {"simple-shapes", "factory"};
+  static const std::vector<std::string> v = [] {
+    std::vector<std::string> names;
+    for (const auto& s : envs::env_specs()) names.push_back(s.name);
+    return names;
+  }();
   return v;
 }
 const std::vector<std::string>& known_regimes() {
@@ -205,10 +122,6 @@ const std::vector<std::string>& known_algorithms() {
   return v;
 }
 bool is_unimodal(const std::string& r) { return r == "attr" || r == "v"; }
-
-int64_t EnvConfig::param_int(const Params& p, const std::string& key) const {
-  return int64_t(std::llround(p.at(key)));
-}
 
 const EnvConfig& ExperimentConfig::env(const std::string& n) const {
   for (const auto& e : environments)

@@ -13,28 +13,29 @@
 
 #include <nlohmann/json.hpp>
 
+#include "envs/env_spec.h"
+#include "util/settings.h"
+
 namespace gwrl::experiment {
 
 // A config that cannot run. `field` is the JSON path ("config.regimes[1]"), `message`
-// what is wrong with it; what() is "field: message".
-struct ConfigError : std::invalid_argument {
-  ConfigError(std::string field, std::string message);
-  std::string field, message;
-};
+// what is wrong with it; what() is "field: message". The settings tables throw it too.
+using ConfigError = SettingError;
 
 // Numeric settings of one stage family (dataset, vae, gw, avae, ppo, a2c), by name.
-// The accepted names, ranges and defaults per environment are in config.cpp.
 using Params = std::map<std::string, double>;
+// The table that declares a family's names, ranges, per-environment defaults and help:
+// envs::dataset_settings, models::vae_settings, ..., rl::ppo_settings, rl::a2c_settings.
+const SettingTable& family_settings(const std::string& family);
+const std::vector<std::string>& families();  // dataset, vae, gw, avae, ppo, a2c
 
 struct EnvConfig {
   std::string name;                     // "simple-shapes" | "factory"
   std::vector<std::string> algorithms;  // subset of {ppo, a2c}
-  // The low regime pairs 1/100 (Simple Shapes) or 1/4 (Factory) of the items
-  // (docs/design.md section 1).
-  double low_paired_fraction() const { return name == "factory" ? 0.25 : 0.01; }
+  // The low regime pairs the environment's envs::EnvSpec::low_paired_fraction of the items.
+  double low_paired_fraction() const { return envs::env_spec(name).low_paired_fraction; }
   Params dataset, vae, gw, avae;
   std::map<std::string, Params> algorithm_params;  // "ppo" -> {...}
-  int64_t param_int(const Params& p, const std::string& key) const;
 };
 
 struct ExperimentConfig {

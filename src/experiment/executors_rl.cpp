@@ -16,6 +16,7 @@
 #include "rl/observation.h"
 #include "rl/policy_checkpoint.h"
 #include "rl/rl_config.h"
+#include "rl/rl_settings.h"
 #include "rl/train.h"
 
 namespace gwrl::experiment {
@@ -50,24 +51,13 @@ rl::ModelPaths model_paths(const StageContext& ctx) {
   return p;
 }
 
+// The stage's settings as rl's settings table names them.
 rl::AlgoConfig algo_config(const json& c) {
-  const std::string algo = c.at("algorithm");
-  rl::AlgoConfig a = algo == "a2c" ? rl::a2c_defaults() : rl::ppo_defaults();
-  a.n_envs = int(c.at("n_envs").get<double>());
-  a.n_steps = int(c.at("n_steps").get<double>());
-  a.learning_rate = c.at("lr");
-  a.gamma = c.at("gamma");
-  a.gae_lambda = c.at("gae_lambda");
-  a.ent_coef = c.at("ent_coef");
-  a.vf_coef = c.at("vf_coef");
-  a.max_grad_norm = c.at("max_grad_norm");
-  if (algo == "ppo") {
-    a.batch_size = int(c.at("batch_size").get<double>());
-    a.n_epochs = int(c.at("epochs").get<double>());
-    a.clip_range = c.at("clip");
-  }
-  a.validate();
-  return a;
+  const rl::Algo algo = rl::parse_algo(c.at("algorithm"));
+  std::map<std::string, double> s;
+  for (const auto& name : rl::algo_settings(algo).names())
+    if (c.contains(name)) s[name] = c[name].get<double>();
+  return rl::algo_config(algo, s);
 }
 
 }  // namespace
@@ -135,12 +125,12 @@ void run_eval(StageContext& ctx) {
     const std::string test = tests[i];
     const std::string repr = repr_name(c.at("representation"), test);
     auto encoder = rl::make_observation_encoder(repr, *env, model_paths(ctx));
-    const rl::EvalResult r = rl::evaluate_policy(*policy.policy, *env, *encoder, o);
-    const store::ResultRow row = eval_result_row(c, test, r.mean_return, random_return);
-    ctx.results.push_back(row);
+    const rl::NormalisedEval n = rl::evaluate_normalised(*policy.policy, *env, *encoder, o, random_return);
+    const rl::EvalResult& r = n.eval;
+    ctx.results.push_back(eval_result_row(c, test, r.mean_return, random_return));
     out[test] = {{"representation", repr}, {"mean_return", r.mean_return}, {"std_return", r.std_return},
                  {"mean_length", r.mean_length}, {"terminated_fraction", r.terminated_fraction},
-                 {"normalised_return", row.normalised_return}, {"returns", r.returns}};
+                 {"normalised_return", n.normalised_return}, {"returns", r.returns}};
     ctx.progress(double(i + 1) / double(tests.size()));
   }
   write_json(fs::path(ctx.out_dir) / "eval.json", out);

@@ -2,8 +2,11 @@
 // per-field validation (docs/design.md sections 4-6).
 #include "models/model_config.h"
 
+#include "models/model_settings.h"
+
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -13,22 +16,14 @@ namespace gwrl::models {
 
 using nlohmann::json;
 
-EnvKind env_kind(const std::string& env_name) {
-  if (env_name == "simple-shapes") return EnvKind::kSimpleShapes;
-  if (env_name == "factory") return EnvKind::kFactory;
-  throw std::invalid_argument("unknown environment '" + env_name +
-                              "' (known: simple-shapes, factory)");
-}
+EnvKind env_kind(const std::string& env_name) { return envs::env_spec(env_name).id; }
 
-std::string env_name(EnvKind kind) {
-  return kind == EnvKind::kSimpleShapes ? "simple-shapes" : "factory";
-}
+std::string env_name(EnvKind kind) { return envs::env_spec(kind).name; }
 
 AttrLayout attr_layout(EnvKind kind) {
-  return kind == EnvKind::kSimpleShapes ? AttrLayout{3, 8} : AttrLayout{0, 10};
+  const envs::EnvSpec& spec = envs::env_spec(kind);
+  return {spec.attr_classes, spec.attr_continuous()};
 }
-
-int image_size(EnvKind kind) { return kind == EnvKind::kSimpleShapes ? 32 : 128; }
 
 GwVariant gw_variant(const std::string& name) {
   if (name == "gw") return GwVariant::kGw;
@@ -53,8 +48,6 @@ Regime regime(const std::string& name) {
 }
 
 std::string regime_name(Regime r) { return r == Regime::kFull ? "full" : "low"; }
-
-double low_paired_fraction(EnvKind kind) { return kind == EnvKind::kSimpleShapes ? 0.01 : 0.25; }
 
 GwCoefficients paper_coefficients(EnvKind kind, GwVariant variant, Regime r) {
   switch (variant) {
@@ -81,28 +74,14 @@ void check_preset(const std::string& preset) {
 
 }  // namespace
 
+// `cpu` is the settings tables' defaults (model_settings.cpp); `paper` the paper's sizes.
 VaeConfig vae_preset(const std::string& env, const std::string& preset) {
   check_preset(preset);
-  const EnvKind kind = env_kind(env);
-  VaeConfig c;
-  c.env = env;
-  c.latent_dim = kind == EnvKind::kSimpleShapes ? 12 : 10;
+  VaeConfig c = vae_config(env, vae_settings().defaults(env));
   if (preset == "paper") {
     c.width = 1024;
     c.batch_size = 64;
     c.steps = 100000;
-    c.lr = 1e-3f;
-  } else if (kind == EnvKind::kSimpleShapes) {
-    // Width 64 is the narrowest that encodes shape and orientation; the reconstruction error
-    // plateaus after about 6000 steps (docs/results.md).
-    c.width = 64;
-    c.batch_size = 64;
-    c.steps = 6000;
-    c.lr = 1e-3f;
-  } else {
-    c.width = 32;
-    c.batch_size = 32;
-    c.steps = 2000;
     c.lr = 1e-3f;
   }
   return c;
@@ -111,57 +90,29 @@ VaeConfig vae_preset(const std::string& env, const std::string& preset) {
 GwConfig gw_preset(const std::string& env, const std::string& preset, GwVariant variant,
                    Regime r) {
   check_preset(preset);
-  const EnvKind kind = env_kind(env);
-  GwConfig c;
-  c.env = env;
-  c.variant = variant;
-  c.regime = r;
-  c.coefficients = paper_coefficients(kind, variant, r);
-  c.gw_dim = 12;
+  GwConfig c = gw_config(env, variant, r, gw_settings().defaults(env));
   if (preset == "paper") {
-    c.hidden = kind == EnvKind::kSimpleShapes ? 128 : 512;
-    c.layers = kind == EnvKind::kSimpleShapes ? 3 : 5;
+    const bool shapes = env_kind(env) == EnvKind::kSimpleShapes;
+    c.coefficients = paper_coefficients(env_kind(env), variant, r);
+    c.hidden = shapes ? 128 : 512;
+    c.layers = shapes ? 3 : 5;
     c.batch_size = 2056;
     c.steps = 100000;
-  } else {
-    c.hidden = kind == EnvKind::kSimpleShapes ? 128 : 256;
-    c.layers = kind == EnvKind::kSimpleShapes ? 3 : 3;
-    c.batch_size = 256;
-    c.steps = kind == EnvKind::kSimpleShapes ? 20000 : 3000;
-    // The cycle term, on from the first step, holds the translation back (a constant 1e-3:
-    // class accuracy 0.79 and rotation error 81 deg at 10 000 steps, 50 deg at 30 000).
-    // Ramped in over the first half with a cosine-annealed 3e-3, 20 000 steps reach 0.996
-    // and 10 deg (docs/results.md, "Why the full GW lagged").
-    c.lr = 3e-3f;
-    c.lr_schedule = "cosine";
-    c.cycle_warmup = 0.5f;
-    // Simple Shapes' low regime: with this schedule the paper's weight 10 on both cycle terms
-    // lets the cycles settle on a code of their own, and the image side never reads the
-    // rotation (5 000 pairs: 70.9 deg, GW w/o cycles 31.0); the full regime's 5 reads it at
-    // 13-15 deg over two seeds (docs/results.md, "the low regime, 5 000 pairs").
-    if (kind == EnvKind::kSimpleShapes && variant == GwVariant::kGw && r == Regime::kLow)
-      c.coefficients.demi_cycle = c.coefficients.cycle = 5.0f;
-    return c;
+    c.lr = 1e-3f;
+    c.lr_schedule = "constant";
+    c.cycle_warmup = 0.0f;
   }
-  c.lr = 1e-3f;
   return c;
 }
 
 AvaeConfig avae_preset(const std::string& env, const std::string& preset) {
   check_preset(preset);
-  const EnvKind kind = env_kind(env);
-  AvaeConfig c;
-  c.env = env;
-  c.latent_dim = kind == EnvKind::kSimpleShapes ? 12 : 40;
-  c.attr_hidden = kind == EnvKind::kSimpleShapes ? 128 : 512;
+  AvaeConfig c = avae_config(env, avae_settings().defaults(env));
   if (preset == "paper") {
     c.width = 1024;
+    c.attr_hidden = env_kind(env) == EnvKind::kSimpleShapes ? 128 : 512;
+    c.batch_size = 64;
     c.steps = 100000;
-  } else {
-    c.width = kind == EnvKind::kSimpleShapes ? 64 : 32;
-    c.attr_hidden = kind == EnvKind::kSimpleShapes ? 128 : 256;
-    c.steps = kind == EnvKind::kSimpleShapes ? 4000 : 2000;
-    c.batch_size = kind == EnvKind::kSimpleShapes ? 64 : 32;
   }
   return c;
 }
@@ -250,7 +201,7 @@ void coefficient_fields(C& k, Visit&& visit) {
 template <class C, class Visit>
 void vae_fields(C& c, Visit&& visit) {
   visit("env", c.env);
-  visit("latent_dim", c.latent_dim);
+  visit("latent", c.latent_dim);
   visit("width", c.width);
   visit("beta", c.beta);
   visit("lr", c.lr);
@@ -261,12 +212,11 @@ void vae_fields(C& c, Visit&& visit) {
 // After env, variant, regime and coefficients, which need more than a plain read.
 template <class C, class Visit>
 void gw_plain_fields(C& c, Visit&& visit) {
-  visit("gw_dim", c.gw_dim);
+  visit("size", c.gw_dim);
   visit("hidden", c.hidden);
   visit("layers", c.layers);
   visit("contrastive_scale", c.contrastive_scale);
   visit("lr", c.lr);
-  visit("lr_schedule", c.lr_schedule);
   visit("cycle_warmup", c.cycle_warmup);
   visit("batch_size", c.batch_size);
   visit("steps", c.steps);
@@ -275,11 +225,11 @@ void gw_plain_fields(C& c, Visit&& visit) {
 template <class C, class Visit>
 void avae_fields(C& c, Visit&& visit) {
   visit("env", c.env);
-  visit("latent_dim", c.latent_dim);
+  visit("latent", c.latent_dim);
   visit("width", c.width);
-  visit("attr_hidden", c.attr_hidden);
+  visit("hidden", c.attr_hidden);
   visit("beta", c.beta);
-  visit("cross_kl", c.cross_kl);
+  visit("lambda", c.cross_kl);
   visit("attr_recon_weight", c.attr_recon_weight);
   visit("lr", c.lr);
   visit("batch_size", c.batch_size);
@@ -297,7 +247,7 @@ auto json_reader(FieldReader& r) {
 // The image VAE's sizes, as the VAE and the AVAE's vision half both have them.
 template <class Config>
 void check_image_vae(const Config& c, const std::string& w) {
-  require(c.latent_dim > 0, w, "latent_dim", "> 0", c.latent_dim);
+  require(c.latent_dim > 0, w, "latent", "> 0", c.latent_dim);
   require(c.width >= 8 && c.width % 8 == 0, w, "width", "a positive multiple of 8", c.width);
 }
 
@@ -325,7 +275,7 @@ void validate(const GwConfig& c) {
   coefficient_fields(c.coefficients, [&](const char* name, float v) {
     require(v >= 0 && std::isfinite(v), w, std::string("coefficients.") + name, ">= 0", v);
   });
-  require(c.gw_dim > 0, w, "gw_dim", "> 0", c.gw_dim);
+  require(c.gw_dim > 0, w, "size", "> 0", c.gw_dim);
   require(c.hidden > 0, w, "hidden", "> 0", c.hidden);
   require(c.layers >= 0, w, "layers", ">= 0", c.layers);
   require(c.contrastive_scale > 0 && std::isfinite(c.contrastive_scale), w, "contrastive_scale",
@@ -341,9 +291,9 @@ void validate(const AvaeConfig& c) {
   const std::string w = "avae config";
   check_env(w, c.env);
   check_image_vae(c, w);
-  require(c.attr_hidden > 0, w, "attr_hidden", "> 0", c.attr_hidden);
+  require(c.attr_hidden > 0, w, "hidden", "> 0", c.attr_hidden);
   require(c.beta >= 0 && std::isfinite(c.beta), w, "beta", ">= 0", c.beta);
-  require(c.cross_kl >= 0 && std::isfinite(c.cross_kl), w, "cross_kl", ">= 0", c.cross_kl);
+  require(c.cross_kl >= 0 && std::isfinite(c.cross_kl), w, "lambda", ">= 0", c.cross_kl);
   require(c.attr_recon_weight >= 0 && std::isfinite(c.attr_recon_weight), w,
           "attr_recon_weight", ">= 0", c.attr_recon_weight);
   check_optimiser(c, w, ">= 2 (batch norm)");
@@ -363,6 +313,7 @@ json to_json(const GwConfig& c) {
             {"regime", regime_name(c.regime)},
             {"coefficients", coefficients}};
   gw_plain_fields(c, json_writer(j));
+  j["cosine_lr"] = c.lr_schedule == "cosine" ? 1 : 0;
   return j;
 }
 
@@ -373,7 +324,8 @@ json to_json(const AvaeConfig& c) {
 }
 
 VaeConfig vae_config_from_json(const json& j, VaeConfig c) {
-  FieldReader r(j, "vae config");
+  const json named = current_names(j);
+  FieldReader r(named, "vae config");
   vae_fields(c, json_reader(r));
   r.refuse_unknown();
   validate(c);
@@ -381,7 +333,8 @@ VaeConfig vae_config_from_json(const json& j, VaeConfig c) {
 }
 
 GwConfig gw_config_from_json(const json& j, GwConfig c) {
-  FieldReader r(j, "gw config");
+  const json named = current_names(j);
+  FieldReader r(named, "gw config");
   r.read("env", c.env);
   std::string variant = gw_variant_name(c.variant), reg = regime_name(c.regime);
   r.read("variant", variant);
@@ -398,17 +351,40 @@ GwConfig gw_config_from_json(const json& j, GwConfig c) {
     kr.refuse_unknown();
   }
   gw_plain_fields(c, json_reader(r));
+  int cosine = c.lr_schedule == "cosine" ? 1 : 0;
+  r.read("cosine_lr", cosine);
+  if (cosine != 0 && cosine != 1)
+    throw std::invalid_argument("gw config: 'cosine_lr' must be 0 or 1, got " + std::to_string(cosine));
+  c.lr_schedule = cosine ? "cosine" : "constant";
   r.refuse_unknown();
   validate(c);
   return c;
 }
 
 AvaeConfig avae_config_from_json(const json& j, AvaeConfig c) {
-  FieldReader r(j, "avae config");
+  const json named = current_names(j);
+  FieldReader r(named, "avae config");
   avae_fields(c, json_reader(r));
   r.refuse_unknown();
   validate(c);
   return c;
+}
+
+json current_names(const json& j) {
+  if (!j.is_object()) return j;
+  static const std::map<std::string, std::string> former = {
+      {"latent_dim", "latent"}, {"gw_dim", "size"}, {"attr_hidden", "hidden"}, {"cross_kl", "lambda"}};
+  json out = json::object();
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const auto f = former.find(it.key());
+    if (it.key() == "lr_schedule" && (*it == "cosine" || *it == "constant"))
+      out["cosine_lr"] = *it == "cosine" ? 1 : 0;
+    else if (it.key() == "config")
+      out["config"] = current_names(*it);
+    else
+      out[f == former.end() ? it.key() : f->second] = *it;
+  }
+  return out;
 }
 
 json read_json_file(const std::string& path) {

@@ -9,9 +9,13 @@
 #include <string>
 #include <vector>
 
+#include "envs/env_spec.h"
+
 namespace gwrl::models {
 
-enum class EnvKind { kSimpleShapes, kFactory };
+// The environment a model is for (its facts: envs/env_spec.h); the image VAEs have one
+// architecture per environment.
+using EnvKind = envs::EnvId;
 EnvKind env_kind(const std::string& env_name);  // "simple-shapes" | "factory", else throws
 std::string env_name(EnvKind kind);
 
@@ -22,8 +26,7 @@ struct AttrLayout {
   int continuous = 0;  // 8 for Simple Shapes, 10 for Factory
   int dim() const { return classes + continuous; }
 };
-AttrLayout attr_layout(EnvKind kind);
-int image_size(EnvKind kind);  // 32 or 128
+AttrLayout attr_layout(EnvKind kind);  // from the environment's spec
 
 enum class GwVariant { kGw, kGwNoCycle, kClip };  // full GW, GW w/o cycles, CLIP-like
 GwVariant gw_variant(const std::string& name);  // "gw" | "gw_nocycle" | "clip"
@@ -32,8 +35,6 @@ std::string gw_variant_name(GwVariant variant);
 enum class Regime { kFull, kLow };
 Regime regime(const std::string& name);  // "full" | "low"
 std::string regime_name(Regime regime);
-// Fraction of the training set that is paired in the low regime (1/100 or 1/4).
-double low_paired_fraction(EnvKind kind);
 
 // L_GW = translation * L_tr + contrastive * L_cont + demi_cycle * L_dcy + cycle * L_cy
 struct GwCoefficients {
@@ -86,15 +87,18 @@ struct AvaeConfig {
   int64_t steps = 4000;
 };
 
-// Presets: "cpu" (the default, sized to train in minutes on two cores) and "paper".
+// Presets: "cpu" (the default, sized to train in minutes on two cores: the defaults of the
+// settings tables, model_settings.h) and "paper".
 std::vector<std::string> preset_names();
 VaeConfig vae_preset(const std::string& env, const std::string& preset);
 GwConfig gw_preset(const std::string& env, const std::string& preset, GwVariant variant,
                    Regime regime);
 AvaeConfig avae_preset(const std::string& env, const std::string& preset);
 
-// JSON: to_json writes every field; the *_from_json functions start from `base` and
-// override the fields present. Unknown fields, wrong types and out-of-range values throw
+// JSON: to_json writes every field, the settings under their settings-table names
+// (model_settings.h: latent, size, hidden, lambda, cosine_lr); the *_from_json functions
+// start from `base` and override the fields present, reading the names files written
+// before took (latent_dim, gw_dim, attr_hidden, cross_kl, lr_schedule) as the current ones. Unknown fields, wrong types and out-of-range values throw
 // std::invalid_argument naming the field ("gw config: 'hidden' must be > 0, got -3").
 nlohmann::json to_json(const VaeConfig& c);
 nlohmann::json to_json(const GwConfig& c);
@@ -106,6 +110,11 @@ AvaeConfig avae_config_from_json(const nlohmann::json& j, AvaeConfig base);
 void validate(const VaeConfig& c);
 void validate(const GwConfig& c);
 void validate(const AvaeConfig& c);
+
+// A model config (or a checkpoint's metadata holding one under "config") with the former
+// field names replaced by the current ones, so checkpoints written before still load and
+// resume.
+nlohmann::json current_names(const nlohmann::json& j);
 
 // Reads a JSON file (throws std::runtime_error with the path on I/O or parse errors).
 nlohmann::json read_json_file(const std::string& path);

@@ -26,9 +26,9 @@ TrainedVae train_vae_into(const std::string& dir, const envs::Dataset& data,
                           int64_t eval_items) {
   VaeModel vae = train_vae(data, config, options);
   save_into(dir, vae, kVaeFile, config, options);
-  cached_latents(vae, data, dir + "/" + kLatentsFile,
-                 options.progress);  // for the GWs of both regimes
-  Metrics report = write_vae_report(vae, data, evaluation_items(data, eval_items), dir);
+  // Every item's latent, once, for the GWs of both regimes (and the report's probe).
+  const nn::Tensor latents = cached_latents(vae, data, dir + "/" + kLatentsFile, options.progress);
+  Metrics report = write_vae_report(vae, data, evaluation_items(data, eval_items), dir, &latents);
   return {std::move(vae), std::move(report)};
 }
 

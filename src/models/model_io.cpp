@@ -3,6 +3,7 @@
 
 #include <stdexcept>
 
+#include "models/model_config.h"
 #include "nn/checkpoint.h"
 
 namespace gwrl::models {
@@ -68,7 +69,8 @@ int64_t load_training_checkpoint(const std::string& path, const std::string& kin
                                  const nlohmann::json& config, nn::Module& module,
                                  nn::Optimizer& optimiser, bool steps_may_grow) {
   const nn::Checkpoint ckpt = nn::load_checkpoint(path);
-  const nlohmann::json meta = parse_metadata(path, ckpt.metadata, kind);
+  nlohmann::json meta = parse_metadata(path, ckpt.metadata, kind);
+  meta["config"] = current_names(meta["config"]);
   const bool only_steps_differ = without_steps(meta["config"]) == without_steps(config);
   if (meta["config"] != config && !(steps_may_grow && only_steps_differ))
     throw std::runtime_error(path + " was written with another config; refusing to resume (" +

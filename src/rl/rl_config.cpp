@@ -70,11 +70,11 @@ const std::map<std::string, Field>& fields() {
     m["n_envs"] = number_field(&AlgoConfig::n_envs);
     m["n_steps"] = number_field(&AlgoConfig::n_steps);
     m["batch_size"] = number_field(&AlgoConfig::batch_size);
-    m["n_epochs"] = number_field(&AlgoConfig::n_epochs);
-    m["learning_rate"] = number_field(&AlgoConfig::learning_rate);
+    m["epochs"] = number_field(&AlgoConfig::n_epochs);
+    m["lr"] = number_field(&AlgoConfig::learning_rate);
     m["gamma"] = number_field(&AlgoConfig::gamma);
     m["gae_lambda"] = number_field(&AlgoConfig::gae_lambda);
-    m["clip_range"] = number_field(&AlgoConfig::clip_range);
+    m["clip"] = number_field(&AlgoConfig::clip_range);
     m["ent_coef"] = number_field(&AlgoConfig::ent_coef);
     m["vf_coef"] = number_field(&AlgoConfig::vf_coef);
     m["max_grad_norm"] = number_field(&AlgoConfig::max_grad_norm);
@@ -134,17 +134,17 @@ std::string algo_name(Algo algo) { return algo == Algo::ppo ? "ppo" : "a2c"; }
 void AlgoConfig::validate() const {
   require(n_envs >= 1, "n_envs", "must be >= 1");
   require(n_steps >= 1, "n_steps", "must be >= 1");
-  require(n_epochs >= 1, "n_epochs", "must be >= 1");
+  require(n_epochs >= 1, "epochs", "must be >= 1");
   require(batch_size >= 1, "batch_size", "must be >= 1");
   if (algo == Algo::ppo)
     require(static_cast<long long>(n_steps) * n_envs > 1, "n_steps",
             "n_steps * n_envs must be > 1 for PPO (advantage normalisation)");
-  require(learning_rate > 0 && std::isfinite(learning_rate), "learning_rate", "must be > 0");
+  require(learning_rate > 0 && std::isfinite(learning_rate), "lr", "must be > 0");
   require(lr_schedule == "constant" || lr_schedule == "linear", "lr_schedule",
           "must be \"constant\" or \"linear\", got \"" + lr_schedule + "\"");
   require(gamma >= 0 && gamma <= 1, "gamma", "must be in [0, 1]");
   require(gae_lambda >= 0 && gae_lambda <= 1, "gae_lambda", "must be in [0, 1]");
-  require(clip_range > 0, "clip_range", "must be > 0");
+  require(clip_range > 0, "clip", "must be > 0");
   require(ent_coef >= 0, "ent_coef", "must be >= 0");
   require(vf_coef >= 0, "vf_coef", "must be >= 0");
   require(max_grad_norm > 0, "max_grad_norm", "must be > 0");
@@ -191,13 +191,21 @@ AlgoConfig algo_preset(const std::string& name) {
                               "' (known: ppo, a2c, authors-ppo)");
 }
 
-std::vector<std::string> algo_preset_names() { return {"ppo", "a2c", "authors-ppo"}; }
+// The names these fields had before they took the settings tables' (rl_settings.h), read
+// so that policy checkpoints written then still load.
+const std::map<std::string, std::string>& former_names() {
+  static const std::map<std::string, std::string> m = {
+      {"learning_rate", "lr"}, {"n_epochs", "epochs"}, {"clip_range", "clip"}};
+  return m;
+}
 
 AlgoConfig algo_config_from_json(const json& j, AlgoConfig base) {
   if (!j.is_object()) throw std::invalid_argument("rl config: expected a JSON object");
   // The algorithm first: a2c and ppo differ in what other fields mean.
   if (j.contains("algo")) fields().at("algo").read(base, j.at("algo"), "algo");
-  for (const auto& [key, value] : j.items()) {
+  for (const auto& [given, value] : j.items()) {
+    const auto former = former_names().find(given);
+    const std::string key = former == former_names().end() ? given : former->second;
     const auto it = fields().find(key);
     if (it == fields().end()) {
       std::string known;

@@ -1,6 +1,7 @@
 // Hyper-parameters of the on-policy algorithms (PPO, A2C) and of the actor-critic policy,
 // with Stable-Baselines3 2.2 defaults (docs/design.md section 7) and the authors' PPO preset.
-// JSON parsing refuses unknown or ill-typed fields and names the bad one.
+// JSON parsing refuses unknown or ill-typed fields and names the bad one. The JSON names
+// of the settings the pipeline exposes are those of rl_settings.h (lr, epochs, clip).
 #pragma once
 
 #include <string>
@@ -57,7 +58,6 @@ AlgoConfig a2c_defaults();   // SB3 A2C defaults (n_steps 5, lr 7e-4, RMSprop, l
 AlgoConfig authors_ppo();    // PPO with n_steps 4096, batch 128, gamma 0.9
 // "ppo" | "a2c" | "authors-ppo"
 AlgoConfig algo_preset(const std::string& name);
-std::vector<std::string> algo_preset_names();
 
 // Applies the fields present in `j` (an object) on top of `base`; unknown fields, wrong
 // types and invalid values throw std::invalid_argument("rl config: field 'x': ...").

@@ -2,9 +2,11 @@
 #include "server/launch_form.h"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <mutex>
 
+#include "envs/env_spec.h"
 #include "experiment/config.h"
 #include "experiment/presets.h"
 #include "server/api_backend.h"
@@ -12,7 +14,7 @@
 namespace gwrl::server {
 namespace {
 
-const std::vector<std::string> families = {"dataset", "vae", "gw", "avae", "ppo", "a2c"};
+const std::vector<std::string>& families = experiment::families();
 const std::vector<std::string> list_keys = {"environments", "regimes", "representations",
                                             "train_modalities", "algorithms"};
 
@@ -31,21 +33,29 @@ const json& default_env() {
   return d;
 }
 
+// A family's setting as a form field: its range and help from the family's settings table.
+NumberField setting_field(const std::string& family, const std::string& name, const std::string& label,
+                          const std::string& hint) {
+  const Setting* s = experiment::family_settings(family).find(name);
+  if (!s) throw std::logic_error("launch form: no setting " + family + "." + name);
+  return {family + "." + name, label, s->min, s->max, hint.empty() ? s->help : hint + ": " + s->help};
+}
+
 // Seeds, evaluation episodes, dataset size and each family's training budget, under the
-// name the pipeline uses for it (steps, epochs or timesteps); the pipeline checks ranges.
+// name the pipeline uses for it (steps, epochs or timesteps).
 const std::vector<NumberField>& number_fields() {
   static const std::vector<NumberField> fields = [] {
     std::vector<NumberField> f = {
         {"seeds", "Policy seeds", 1, 1000, "policies trained per setting"},
         {"eval_episodes", "Evaluation episodes", 1, 10000000, "per policy and test modality"},
-        {"dataset.size", "Dataset size", 16, 10000000, "samples per environment"}};
+        setting_field("dataset", "size", "Dataset size", "")};
     const std::vector<std::pair<std::string, std::string>> budgets = {
         {"vae", "VAE"}, {"gw", "GW"}, {"avae", "AVAE"}, {"ppo", "PPO"}, {"a2c", "A2C"}};
     for (const auto& [family, label] : budgets)
       for (const char* param : {"timesteps", "steps", "epochs"})
-        if (default_env()[family].contains(param)) {
-          f.push_back({family + "." + param, label + " " + param, 1, 1e10,
-                       family == "gw" ? "GW, GW w/o cycles and CLIP-like" : ""});
+        if (experiment::family_settings(family).find(param)) {
+          f.push_back(setting_field(family, param, label + " " + param,
+                                    family == "gw" ? "GW, GW w/o cycles and CLIP-like" : ""));
           break;
         }
     return f;
@@ -53,13 +63,41 @@ const std::vector<NumberField>& number_fields() {
   return fields;
 }
 
+// Every family's settings table, for the dashboard and scripts (GET /api/options).
+json settings_tables() {
+  json out = json::object();
+  for (const auto& family : experiment::families())
+    out[family] = experiment::family_settings(family).describe(experiment::known_environments());
+  return out;
+}
+
 const std::map<std::string, std::string>& labels() {
   static const std::map<std::string, std::string> l = {
-      {"simple-shapes", "Simple Shapes"}, {"factory", "Factory"},
       {"attr", "attr (unimodal)"}, {"v", "v (unimodal)"}, {"gw", "GW"},
       {"gw_nocycle", "GW w/o cycles"}, {"clip", "CLIP-like"}, {"avae", "AVAE"},
       {"full", "full"}, {"low", "low"}, {"ppo", "PPO"}, {"a2c", "A2C"}};
   return l;
+}
+
+// Each environment's facts (envs::EnvSpec), for the dashboard's labels and episode view.
+json environments() {
+  json out = json::array();
+  for (const auto& s : envs::env_specs())
+    out.push_back({{"id", s.name}, {"label", s.label}, {"image_size", s.image_size},
+                   {"attributes", s.attr_names}, {"attr_classes", s.attr_classes},
+                   {"discrete_actions", s.discrete_actions}, {"actions", s.action_labels},
+                   {"max_steps", s.max_steps}, {"low_paired_fraction", s.low_paired_fraction}});
+  return out;
+}
+
+// "low: Simple Shapes 1/100 paired, Factory 1/4"
+std::string low_regime_hint() {
+  std::string hint;
+  for (const auto& s : envs::env_specs()) {
+    const std::string share = "1/" + std::to_string(std::lround(1.0 / s.low_paired_fraction));
+    hint += hint.empty() ? "low: " + s.label + " " + share + " paired" : ", " + s.label + " " + share;
+  }
+  return hint;
 }
 
 json labelled(const std::vector<std::string>& ids) {
@@ -134,21 +172,22 @@ json launch_form_options() {
   for (const auto& f : number_fields())
     numbers.push_back({{"key", f.key}, {"label", f.label}, {"min", f.min}, {"max", f.max}, {"hint", f.hint}});
   json choices = {
-      {{"key", "environments"}, {"label", "Environments"}, {"values", labelled(experiment::known_environments())}},
+      {{"key", "environments"}, {"label", "Environments"}, {"values", environments()}},
       {{"key", "regimes"}, {"label", "Data regimes"}, {"values", labelled(experiment::known_regimes())},
-       {"hint", "low: Simple Shapes 1/100 paired, Factory 1/4"}},
+       {"hint", low_regime_hint()}},
       {{"key", "representations"}, {"label", "Representations"},
        {"values", labelled(experiment::known_representations())}},
       {{"key", "train_modalities"}, {"label", "Policies trained on"},
        {"values", {{{"id", "attr"}, {"label", "attributes (attr)"}}, {{"id", "v"}, {"label", "images (v)"}}}},
        {"hint", "multimodal representations; each is tested on both modalities"}},
       {{"key", "algorithms"}, {"label", "Algorithms"}, {"values", labelled(experiment::known_algorithms())}}};
-  return {{"environments", labelled(experiment::known_environments())},
+  return {{"environments", environments()},
           {"representations", labelled(experiment::known_representations())},
           {"unimodal_representations", {"attr", "v"}},
           {"presets", presets},
           {"choices", choices},
-          {"numbers", numbers}};
+          {"numbers", numbers},
+          {"settings", settings_tables()}};
 }
 
 json build_config(const json& request) {

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include "experiment/config.h"
+#include "models/model_settings.h"
+#include "rl/rl_settings.h"
 #include "experiment/presets.h"
 
 using namespace gwrl::experiment;
@@ -36,7 +38,31 @@ TEST(Config, MinimalConfigGetsDefaults) {
   EXPECT_DOUBLE_EQ(c.environments[0].algorithm_params.at("ppo").at("n_steps"), 2048);
   auto f = parse_config(json{{"environments", {"factory"}}});
   EXPECT_DOUBLE_EQ(f.environments[0].low_paired_fraction(), 0.25);
-  EXPECT_DOUBLE_EQ(f.environments[0].gw.at("layers"), 5);
+  // Factory's defaults are the models' `cpu` preset (models/model_settings.cpp).
+  EXPECT_DOUBLE_EQ(f.environments[0].gw.at("layers"), 3);
+  EXPECT_DOUBLE_EQ(f.environments[0].vae.at("width"), 32);
+}
+
+// A setting has one default: a bare experiment config trains the models `gwrl train` trains
+// with its `cpu` preset, and runs the policies with rl's SB3 defaults.
+TEST(Config, DefaultsAreTheLibrariesDefaults) {
+  for (const std::string env : {"simple-shapes", "factory"}) {
+    SCOPED_TRACE(env);
+    const auto c = parse_config(json{{"environments", {{env, {{"algorithms", {"ppo", "a2c"}}}}}}});
+    const EnvConfig& e = c.env(env);
+    EXPECT_EQ(gwrl::models::to_json(gwrl::models::vae_config(env, e.vae)),
+              gwrl::models::to_json(gwrl::models::vae_preset(env, "cpu")));
+    EXPECT_EQ(gwrl::models::to_json(gwrl::models::avae_config(env, e.avae)),
+              gwrl::models::to_json(gwrl::models::avae_preset(env, "cpu")));
+    for (const auto variant : {gwrl::models::GwVariant::kGw, gwrl::models::GwVariant::kClip})
+      for (const auto regime : {gwrl::models::Regime::kFull, gwrl::models::Regime::kLow})
+        EXPECT_EQ(gwrl::models::to_json(gwrl::models::gw_config(env, variant, regime, e.gw)),
+                  gwrl::models::to_json(gwrl::models::gw_preset(env, "cpu", variant, regime)));
+    EXPECT_EQ(gwrl::rl::algo_config_to_json(gwrl::rl::algo_config(gwrl::rl::Algo::ppo, e.algorithm_params.at("ppo"))),
+              gwrl::rl::algo_config_to_json(gwrl::rl::ppo_defaults()));
+    EXPECT_EQ(gwrl::rl::algo_config_to_json(gwrl::rl::algo_config(gwrl::rl::Algo::a2c, e.algorithm_params.at("a2c"))),
+              gwrl::rl::algo_config_to_json(gwrl::rl::a2c_defaults()));
+  }
 }
 
 TEST(Config, ErrorsNameTheField) {

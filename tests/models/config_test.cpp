@@ -82,13 +82,13 @@ std::vector<std::string> keys(const nlohmann::json& j) {
 TEST(ModelConfig, JsonHasEveryField) {
   using V = std::vector<std::string>;
   EXPECT_EQ(keys(to_json(VaeConfig{})),
-            (V{"batch_size", "beta", "env", "latent_dim", "lr", "steps", "width"}));
+            (V{"batch_size", "beta", "env", "latent", "lr", "steps", "width"}));
   EXPECT_EQ(keys(to_json(AvaeConfig{})),
-            (V{"attr_hidden", "attr_recon_weight", "batch_size", "beta", "cross_kl", "env",
-               "latent_dim", "lr", "steps", "width"}));
+            (V{"attr_recon_weight", "batch_size", "beta", "env", "hidden", "lambda", "latent", "lr", "steps",
+               "width"}));
   const auto gw = to_json(GwConfig{});
-  EXPECT_EQ(keys(gw), (V{"batch_size", "coefficients", "contrastive_scale", "cycle_warmup", "env", "gw_dim",
-                         "hidden", "layers", "lr", "lr_schedule", "regime", "steps", "variant"}));
+  EXPECT_EQ(keys(gw), (V{"batch_size", "coefficients", "contrastive_scale", "cosine_lr", "cycle_warmup", "env",
+                         "hidden", "layers", "lr", "regime", "size", "steps", "variant"}));
   EXPECT_EQ(keys(gw["coefficients"]), (V{"contrastive", "cycle", "demi_cycle", "translation"}));
   EXPECT_EQ(gw["variant"], "gw");
   EXPECT_EQ(gw["regime"], "full");
@@ -123,7 +123,20 @@ TEST(ModelConfig, BadFieldsAreNamed) {
   EXPECT_NE(error_of({{"env", "atari"}}).find("atari"), std::string::npos);
   EXPECT_NE(error_of({{"lr_schedule", "step"}}).find("lr_schedule"), std::string::npos);
   EXPECT_NE(error_of({{"cycle_warmup", 1.5}}).find("'cycle_warmup'"), std::string::npos);
+  EXPECT_NE(error_of({{"cosine_lr", 2}}).find("'cosine_lr'"), std::string::npos);
   EXPECT_EQ(error_of({{"hidden", 3}}), "");
+}
+
+// Configs and checkpoints written before the fields took the settings tables' names read
+// the same.
+TEST(ModelConfig, FormerNamesStillRead) {
+  const GwConfig gw = gw_config_from_json({{"gw_dim", 9}, {"lr_schedule", "constant"}}, GwConfig{});
+  EXPECT_EQ(gw.gw_dim, 9);
+  EXPECT_EQ(gw.lr_schedule, "constant");
+  EXPECT_EQ(vae_config_from_json({{"latent_dim", 7}}, VaeConfig{}).latent_dim, 7);
+  const AvaeConfig a = avae_config_from_json({{"attr_hidden", 33}, {"cross_kl", 2}}, AvaeConfig{});
+  EXPECT_EQ(a.attr_hidden, 33);
+  EXPECT_EQ(a.cross_kl, 2);
 }
 
 // The cycle warm-up ramps only the cycle coefficient, linearly, and only over its fraction.

@@ -29,6 +29,25 @@ TEST(LaunchForm, OptionsCoverEveryPresetAndField) {
   }
 }
 
+// /api/options carries what the dashboard shows of the libraries: each environment's facts
+// (envs::EnvSpec) and every settings table, with the ranges the form fields use.
+TEST(LaunchForm, OptionsCarryEnvironmentFactsAndSettingsTables) {
+  const json options = launch_form_options();
+  ASSERT_EQ(options["environments"].size(), 2u);
+  const json& factory = options["environments"][1];
+  EXPECT_EQ(factory["id"], "factory");
+  EXPECT_EQ(factory["label"], "Factory");
+  EXPECT_EQ(factory["image_size"], 128);
+  EXPECT_EQ(factory["attributes"].size(), 10u);
+  EXPECT_EQ(factory["low_paired_fraction"], 0.25);
+  for (const auto& family : experiment::families()) EXPECT_TRUE(options["settings"].contains(family)) << family;
+  const json& width = options["settings"]["vae"][0];
+  EXPECT_EQ(width["name"], "width");
+  EXPECT_EQ(width["defaults"]["factory"], 32);
+  for (const auto& number : options["numbers"])
+    if (number["key"] == "gw.steps") EXPECT_EQ(number["max"], 1e8);
+}
+
 TEST(LaunchForm, OverridesApplyToEveryEnvironment) {
   const json config = build_config(
       {{"preset", "standard"},
