@@ -117,9 +117,9 @@ Config final_config(const ArgParser& p, const std::string& command, Config confi
   try {
     for (const auto& setting : table.settings())
       if (p.given(setting.name))
-        s = table.read_override(setting.name + "=" + p.get(setting.name), "--" + setting.name, s);
+        s = table.read_override(setting.name + "=" + p.get(setting.name), "", s);
   } catch (const SettingError& e) {
-    throw UsageError(command + ": " + e.what());
+    throw UsageError(command + ": --" + e.field + ": " + e.message);
   }
   apply_settings(config, s);
   validate(config);

@@ -67,16 +67,18 @@ std::vector<std::string> preset_names() { return {"cpu", "paper"}; }
 
 namespace {
 
-void check_preset(const std::string& preset) {
+// A known preset for a known environment (env_kind throws naming the known ones).
+void check_preset(const std::string& env, const std::string& preset) {
   if (preset != "cpu" && preset != "paper")
     throw std::invalid_argument("unknown preset '" + preset + "' (known: cpu, paper)");
+  env_kind(env);
 }
 
 }  // namespace
 
 // `cpu` is the settings tables' defaults (model_settings.cpp); `paper` the paper's sizes.
 VaeConfig vae_preset(const std::string& env, const std::string& preset) {
-  check_preset(preset);
+  check_preset(env, preset);
   VaeConfig c = vae_config(env, vae_settings().defaults(env));
   if (preset == "paper") {
     c.width = 1024;
@@ -89,7 +91,7 @@ VaeConfig vae_preset(const std::string& env, const std::string& preset) {
 
 GwConfig gw_preset(const std::string& env, const std::string& preset, GwVariant variant,
                    Regime r) {
-  check_preset(preset);
+  check_preset(env, preset);
   GwConfig c = gw_config(env, variant, r, gw_settings().defaults(env));
   if (preset == "paper") {
     const bool shapes = env_kind(env) == EnvKind::kSimpleShapes;
@@ -106,7 +108,7 @@ GwConfig gw_preset(const std::string& env, const std::string& preset, GwVariant 
 }
 
 AvaeConfig avae_preset(const std::string& env, const std::string& preset) {
-  check_preset(preset);
+  check_preset(env, preset);
   AvaeConfig c = avae_config(env, avae_settings().defaults(env));
   if (preset == "paper") {
     c.width = 1024;

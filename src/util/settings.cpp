@@ -47,14 +47,15 @@ std::map<std::string, double> SettingTable::defaults(const std::string& env) con
 std::map<std::string, double> SettingTable::read(const nlohmann::json& j, const std::string& path,
                                                  std::map<std::string, double> base) const {
   if (!j.is_object()) throw SettingError(path, "must be an object (got " + show_json(j) + ")");
+  auto field = [&path](const std::string& name) { return path.empty() ? name : path + "." + name; };
   for (auto it = j.begin(); it != j.end(); ++it)
     if (!find(it.key()))
-      throw SettingError(path + "." + it.key(),
+      throw SettingError(field(it.key()),
                          "unknown field (expected one of " + join_names(names()) + ")");
   for (const auto& s : settings_)
     if (j.contains(s.name))
       base[s.name] =
-          read_number(j[s.name], path + "." + s.name, s.min, s.max, s.type == Setting::Type::kInt);
+          read_number(j[s.name], field(s.name), s.min, s.max, s.type == Setting::Type::kInt);
   return base;
 }
 

@@ -46,7 +46,7 @@ class SettingTable {
   // Every setting at its default for `env`.
   std::map<std::string, double> defaults(const std::string& env) const;
   // `j` (an object at JSON path `path`) over `base`: unknown names, wrong types and values
-  // out of range throw SettingError naming "path.name".
+  // out of range throw SettingError naming "path.name" (just "name" for an empty path).
   std::map<std::string, double> read(const nlohmann::json& j, const std::string& path,
                                      std::map<std::string, double> base) const;
   // One "name=value" override over `base` (`path` names where it came from in errors).

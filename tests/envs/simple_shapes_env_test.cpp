@@ -142,6 +142,5 @@ TEST(SimpleShapesEnv, SameSeedSameEpisode) {
   EXPECT_EQ(clone->state(), a.state());
 }
 
-
 }  // namespace
 }  // namespace gwrl::envs

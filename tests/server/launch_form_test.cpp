@@ -44,8 +44,11 @@ TEST(LaunchForm, OptionsCarryEnvironmentFactsAndSettingsTables) {
   const json& width = options["settings"]["vae"][0];
   EXPECT_EQ(width["name"], "width");
   EXPECT_EQ(width["defaults"]["factory"], 32);
-  for (const auto& number : options["numbers"])
-    if (number["key"] == "gw.steps") EXPECT_EQ(number["max"], 1e8);
+  for (const auto& number : options["numbers"]) {
+    if (number["key"] == "gw.steps") {
+      EXPECT_EQ(number["max"], 1e8);
+    }
+  }
 }
 
 TEST(LaunchForm, OverridesApplyToEveryEnvironment) {
