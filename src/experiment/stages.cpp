@@ -60,7 +60,7 @@ class Builder {
 
 int stage_code_version(const std::string& kind) {
   static const std::map<std::string, int> versions = {
-      {"dataset", 1}, {"vae", 1}, {"gw", 2}, {"avae", 1}, {"random", 1},
+      {"dataset", 1}, {"vae", 2}, {"gw", 2}, {"avae", 2}, {"random", 1},
       {"policy", 1},  {"eval", 1}, {"report", 1}};
   auto it = versions.find(kind);
   if (it == versions.end()) throw std::invalid_argument("unknown stage kind '" + kind + "'");
