@@ -8,11 +8,13 @@
 #   tools/fuzz.sh                      # 60 s per target
 #   tools/fuzz.sh --time 600 router    # one target, longer
 #   tools/fuzz.sh --runs 2000          # what ctest runs
+#   tools/fuzz.sh --build-only         # what ./test.sh runs before ctest
 set -euo pipefail
 
 src="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="$src/build/fuzz"
 runs=""
+build_only=0
 seconds=60
 targets=()
 while [[ $# -gt 0 ]]; do
@@ -20,7 +22,8 @@ while [[ $# -gt 0 ]]; do
     --runs) runs="$2"; shift 2 ;;
     --time) seconds="$2"; shift 2 ;;
     --build-dir) build="$2"; shift 2 ;;
-    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+    --build-only) build_only=1; shift ;;
+    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
     *) targets+=("$1"); shift ;;
   esac
 done
@@ -51,6 +54,7 @@ fi
 jobs="${GWRL_FUZZ_JOBS:-2}"
 nice -n 5 cmake --build "$build" --target fuzz_all -j"$jobs" >"$build.build.log" 2>&1 ||
   { tail -40 "$build.build.log"; exit 1; }
+[[ $build_only -eq 0 ]] || { echo "fuzz: targets built in $build"; exit 0; }
 
 export ASAN_OPTIONS="${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
