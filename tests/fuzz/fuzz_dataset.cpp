@@ -4,6 +4,7 @@
 // chose), so inputs get past the layout check into the index sets and state names.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -96,10 +97,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     for (int64_t i = 0; i < ds.size() && i < 4; ++i) items.push_back(i);
     std::vector<float> images(items.size() * 3 * size_t(ds.image_size()) * ds.image_size());
     std::vector<float> attrs(items.size() * size_t(ds.attr_dim()));
-    std::vector<float> states(items.size() * size_t(ds.state_dim()));
     ds.gather_images(items, images.data());
     ds.gather_attrs(items, attrs.data());
-    ds.gather_states(items, states.data());
+    std::vector<float> states(items.size() * size_t(ds.state_dim()));
+    for (size_t b = 0; b < items.size(); ++b)
+      std::copy_n(ds.state(items[b]), ds.state_dim(), states.data() + b * size_t(ds.state_dim()));
     for (auto s : {ds.u_v(), ds.u_attr(), ds.paired(), ds.held_out()})
       for (int64_t i : s) (void)ds.attr(i);
   } catch (const std::runtime_error&) {
