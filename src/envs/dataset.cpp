@@ -292,6 +292,21 @@ Dataset::Dataset(const std::string& dir) {
     bad("truncated: " + std::to_string(map_.bytes()) + " bytes, header says " +
         std::to_string(h.file_bytes));
 
+  // The layout check above recomputes the offsets with wrapping arithmetic, so a damaged
+  // header can agree with it and still point past the file: check every region.
+  auto inside = [&](uint64_t off, int64_t n, uint64_t item_bytes) {
+    if (off > h.file_bytes || n < 0) return false;
+    return item_bytes == 0 || uint64_t(n) <= (h.file_bytes - off) / item_bytes;
+  };
+  const uint64_t pixels = uint64_t(h.image_size) * uint64_t(h.image_size) * 3;
+  if (!inside(h.off_images, h.count, pixels) ||
+      !inside(h.off_attrs, h.count, 4 * uint64_t(h.attr_dim)) ||
+      !inside(h.off_states, h.count, 4 * uint64_t(h.state_dim)) || !inside(h.off_u_v, h.n_u_v, 8) ||
+      !inside(h.off_u_attr, h.n_u_attr, 8) || !inside(h.off_paired, h.n_paired, 8) ||
+      !inside(h.off_held_out, h.n_held_out, 8) || h.bytes_names > uint64_t(INT64_MAX) ||
+      !inside(h.off_names, int64_t(h.bytes_names), 1))
+    bad("inconsistent header (a section lies outside the file)");
+
   const auto* base = static_cast<const uint8_t*>(map_.data());
   env_name_.assign(h.env, strnlen(h.env, sizeof(h.env)));
   version_ = h.version;
