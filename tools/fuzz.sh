@@ -76,7 +76,8 @@ for t in "${targets[@]}"; do
     fi
   fi
   limit=(-max_total_time="$seconds")
-  [[ -n "$runs" ]] && limit=(-runs="$runs")
+  # A bounded run (ctest's) explores from a fixed seed, so a test result is repeatable.
+  [[ -n "$runs" ]] && limit=(-runs="$runs" -seed=1)
   log="$build/$t.log"
   if ! "$bin" "${limit[@]}" -timeout=10 -rss_limit_mb=2560 -max_len=65536 -print_final_stats=1 \
       -artifact_prefix="$crashes/" "$work" "$seeds" >"$log" 2>&1; then

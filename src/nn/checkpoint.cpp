@@ -36,6 +36,7 @@ class Reader {
   }
   void bytes(void* dst, size_t n, const char* what) {
     if (n > end_ - pos_) fail(path_, std::string("truncated while reading ") + what);
+    if (n == 0) return;  // an empty tensor's data() may be null, which memcpy must not get
     std::memcpy(dst, data_.data() + pos_, n);
     pos_ += n;
   }
