@@ -28,3 +28,7 @@ add_test(NAME faults_disk
          COMMAND ${GWRL_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/faults/disk_faults.py --gwrl $<TARGET_FILE:gwrl>)
 set_tests_properties(faults_disk PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 LABELS faults)
 add_subdirectory(static)
+
+# Every tracked .cpp/.h as .clang-format lays it out (Debian's clang-format 14).
+add_test(NAME format COMMAND ${CMAKE_SOURCE_DIR}/tools/format.sh --check)
+set_tests_properties(format PROPERTIES SKIP_RETURN_CODE 77 LABELS style)

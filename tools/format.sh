@@ -6,7 +6,7 @@ set -euo pipefail
 clang_format="${CLANG_FORMAT:-clang-format}"
 if ! command -v "$clang_format" >/dev/null 2>&1; then
   echo "format.sh: $clang_format not found (apt-get install clang-format)" >&2
-  exit 1
+  exit 77  # ctest's `format` test counts this as skipped
 fi
 check=0
 if [ "${1:-}" = "--check" ]; then check=1; shift; fi

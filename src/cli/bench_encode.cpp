@@ -49,10 +49,14 @@ void bench_encode(const char* env, const char* tag, int width, const BenchSettin
 
 const BenchCaseRegistrar encode_ss_case(
     {"vae_encode_ss", "Simple Shapes VAE encoder (width 64) inference at batch 1, 8, 256", 13,
-     [](const BenchSettings& s, nlohmann::json& o) { bench_encode("simple-shapes", "ss_w64", 64, s, o); }});
+     [](const BenchSettings& s, nlohmann::json& o) {
+       bench_encode("simple-shapes", "ss_w64", 64, s, o);
+     }});
 const BenchCaseRegistrar encode_factory_case(
-    {"vae_encode_factory", "Factory VAE encoder (width 16, 128x128) inference at batch 1, 8, 256", 14,
-     [](const BenchSettings& s, nlohmann::json& o) { bench_encode("factory", "factory_w16", 16, s, o); }});
+    {"vae_encode_factory", "Factory VAE encoder (width 16, 128x128) inference at batch 1, 8, 256",
+     14, [](const BenchSettings& s, nlohmann::json& o) {
+       bench_encode("factory", "factory_w16", 16, s, o);
+     }});
 
 }  // namespace
 

@@ -36,8 +36,8 @@ nn::Tensor random_attrs(int64_t n, const models::AttrLayout& layout, Rng& rng) {
 }
 
 void bench_gw_train(const BenchSettings& settings, nlohmann::json& out) {
-  const models::GwConfig config = models::gw_preset("simple-shapes", "cpu", models::GwVariant::kGw,
-                                                    models::Regime::kFull);
+  const models::GwConfig config =
+      models::gw_preset("simple-shapes", "cpu", models::GwVariant::kGw, models::Regime::kFull);
   models::GwModel gw(config, kVaeLatent, 7);
   nn::AdamOptions adam;
   adam.lr = config.lr;
@@ -77,8 +77,8 @@ int64_t traced_forward_macs(const models::VaeModel& vae, const nn::Tensor& image
 
 // One Adam step of the beta-VAE loss (models/vae.cpp, the pipeline's model) on random images,
 // with a forward / backward / optimiser split of the timed steps.
-void bench_vae_train(const std::string& env, int width, int64_t batch, const BenchSettings& settings,
-                     nlohmann::json& out) {
+void bench_vae_train(const std::string& env, int width, int64_t batch,
+                     const BenchSettings& settings, nlohmann::json& out) {
   const bool reset = reset_peak_rss();
   models::VaeConfig config = models::vae_preset(env, "cpu");
   config.width = width;
@@ -92,7 +92,9 @@ void bench_vae_train(const std::string& env, int width, int64_t batch, const Ben
   const double flops = 3.0 * 2.0 * double(traced_forward_macs(vae, images, rng));  // fwd + 2x bwd
   float last_loss = 0.0f;
   using clock = std::chrono::steady_clock;
-  auto seconds = [](clock::time_point a, clock::time_point b) { return std::chrono::duration<double>(b - a).count(); };
+  auto seconds = [](clock::time_point a, clock::time_point b) {
+    return std::chrono::duration<double>(b - a).count();
+  };
   std::vector<std::array<double, 3>> phases;  // forward, backward, optimiser per call
   const Timing t = time_repeated(settings, [&] {
     const auto t0 = clock::now();
@@ -123,8 +125,8 @@ void bench_vae_train(const std::string& env, int width, int64_t batch, const Ben
   if (!reset) out["peak_rss_reset_failed"] = true;  // peaks then include earlier cases
 }
 
-const BenchCaseRegistrar gw_case({"gw_ss", "Simple Shapes GW (cpu preset) train step, 4 losses",
-                                  20, bench_gw_train});
+const BenchCaseRegistrar gw_case({"gw_ss", "Simple Shapes GW (cpu preset) train step, 4 losses", 20,
+                                  bench_gw_train});
 // The Simple Shapes VAE at --batch; the Factory VAE at the standard preset's batch (32),
 // not --batch, so its numbers are those of the pipeline's VAE stage.
 const BenchCaseRegistrar vae64_case({"vae_ss_w64", "Simple Shapes VAE width 64 train step", 10,
@@ -135,7 +137,8 @@ const BenchCaseRegistrar vae256_case({"vae_ss_w256", "Simple Shapes VAE width 25
                                       [](const BenchSettings& s, nlohmann::json& o) {
                                         bench_vae_train("simple-shapes", 256, s.batch, s, o);
                                       }});
-const BenchCaseRegistrar vae1024_case({"vae_ss_w1024", "Simple Shapes VAE width 1024 (paper) train step", 12,
+const BenchCaseRegistrar vae1024_case({"vae_ss_w1024",
+                                       "Simple Shapes VAE width 1024 (paper) train step", 12,
                                        [](const BenchSettings& s, nlohmann::json& o) {
                                          bench_vae_train("simple-shapes", 1024, s.batch, s, o);
                                        }});

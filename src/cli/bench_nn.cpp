@@ -48,8 +48,9 @@ Timing time_repeated(const BenchSettings& settings, const std::function<void()>&
   std::vector<double> times;
   const auto start = clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(clock::now() - start).count(); };
-  while (static_cast<int>(times.size()) < settings.max_steps &&
-         (static_cast<int>(times.size()) < settings.min_steps || elapsed() < settings.min_seconds)) {
+  while (
+      static_cast<int>(times.size()) < settings.max_steps &&
+      (static_cast<int>(times.size()) < settings.min_steps || elapsed() < settings.min_seconds)) {
     const auto t0 = clock::now();
     step();
     times.push_back(std::chrono::duration<double>(clock::now() - t0).count());
@@ -121,7 +122,8 @@ int run_bench_nn(const std::vector<std::string>& args) {
   }
   const auto only = split_commas(parser.get("only"));
   for (const auto& name : only)
-    if (std::none_of(cases.begin(), cases.end(), [&](const BenchCase& c) { return c.name == name; }))
+    if (std::none_of(cases.begin(), cases.end(),
+                     [&](const BenchCase& c) { return c.name == name; }))
       throw UsageError("--only: unknown case '" + name + "' (see gwrl bench nn --list)");
   const int64_t threads = parser.get_int("threads"), batch = parser.get_int("batch");
   if (threads < 0) throw UsageError("--threads must be >= 0");

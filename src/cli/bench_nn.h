@@ -3,16 +3,15 @@
 // case with a static BenchCaseRegistrar (e.g. the GW training step of src/models).
 #pragma once
 
-#include <nlohmann/json.hpp>
-
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 namespace gwrl::cli {
 
 struct BenchSettings {
-  int threads = 0;           // resolved thread count (nn::num_threads())
+  int threads = 0;  // resolved thread count (nn::num_threads())
   int64_t batch = 128;
   double min_seconds = 5.0;  // keep timing a case until this much time has passed...
   int min_steps = 2;         // ...and at least this many timed repetitions
@@ -36,7 +35,7 @@ struct BenchCaseRegistrar {
 };
 
 struct Timing {
-  double best_s = 0.0;    // fastest repetition
+  double best_s = 0.0;  // fastest repetition
   double median_s = 0.0;
   int repetitions = 0;
 };

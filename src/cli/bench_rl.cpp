@@ -4,10 +4,9 @@
 // given, freshly initialised models of the default size (speed does not depend on weights).
 #include <chrono>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "cli/command.h"
 #include "envs/env.h"
@@ -33,8 +32,8 @@ Figures measure(const envs::Env& env, rl::ObservationEncoder& enc, const rl::Alg
     const auto start = clock::now();
     t.learn(steps, {});
     f.steps = t.num_timesteps();
-    f.end_to_end = static_cast<double>(f.steps) /
-                   std::chrono::duration<double>(clock::now() - start).count();
+    f.end_to_end =
+        static_cast<double>(f.steps) / std::chrono::duration<double>(clock::now() - start).count();
   }
   {
     rl::OnPolicyTrainer t(env, enc, cfg, 1, threads);
@@ -65,13 +64,16 @@ int run_bench_rl(const std::vector<std::string>& args) {
   const int grad_threads = static_cast<int>(p.get_int("grad-threads"));
   nn::set_num_threads(threads);
   const int n_envs = static_cast<int>(p.get_int("n-envs"));
-  if (n_envs < 1 || 4096 % n_envs != 0) throw UsageError("gwrl bench rl: --n-envs must divide 4096");
+  if (n_envs < 1 || 4096 % n_envs != 0)
+    throw UsageError("gwrl bench rl: --n-envs must divide 4096");
   rl::AlgoConfig cfg = rl::authors_ppo();
   cfg.n_envs = n_envs;
   cfg.n_steps = 4096 / n_envs;
   const auto env = envs::make_env(p.get("env"));
-  nlohmann::json out{{"env", env->name()}, {"algo", "ppo (authors' settings)"},
-                     {"threads", threads}, {"grad_threads", grad_threads},
+  nlohmann::json out{{"env", env->name()},
+                     {"algo", "ppo (authors' settings)"},
+                     {"threads", threads},
+                     {"grad_threads", grad_threads},
                      {"n_envs", n_envs}};
   std::stringstream ss(p.get("obs"));
   std::string repr;
@@ -84,15 +86,17 @@ int run_bench_rl(const std::vector<std::string>& args) {
     out[repr + "_steps_per_s"] = f.end_to_end;
     out[repr + "_rollout_steps_per_s"] = f.rollout;
     if (!p.get_flag("json"))
-      std::printf("%-12s PPO end-to-end %9.0f steps/s   rollout only %9.0f steps/s   (%lld steps)\n",
-                  repr.c_str(), f.end_to_end, f.rollout, static_cast<long long>(f.steps));
+      std::printf(
+          "%-12s PPO end-to-end %9.0f steps/s   rollout only %9.0f steps/s   (%lld steps)\n",
+          repr.c_str(), f.end_to_end, f.rollout, static_cast<long long>(f.steps));
   }
   if (p.get_flag("json")) std::printf("%s\n", out.dump(2).c_str());
   return 0;
 }
 
 const CommandRegistrar kBenchRl{
-    {"bench rl", "PPO environment steps/s on Simple Shapes (attr, gw_v observations)", run_bench_rl}};
+    {"bench rl", "PPO environment steps/s on Simple Shapes (attr, gw_v observations)",
+     run_bench_rl}};
 
 }  // namespace
 }  // namespace gwrl::cli

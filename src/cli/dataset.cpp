@@ -1,9 +1,10 @@
 // `gwrl dataset`: generates an environment's multimodal dataset (docs/datasets.md).
+#include "envs/dataset.h"
+
 #include <cstdio>
 #include <string>
 
 #include "cli/command.h"
-#include "envs/dataset.h"
 #include "util/args.h"
 
 namespace gwrl::cli {
@@ -35,9 +36,10 @@ int run_dataset(const std::vector<std::string>& args) {
   const std::string out = p.get("out");
   envs::generate_dataset(*env, spec, out, !p.get_flag("no-progress"));
   const envs::Dataset ds(out);
-  std::printf("%s: %lld items (%lld training, %zu held out), |M| = %zu, images %dx%d, %d attributes\n",
-              out.c_str(), (long long)ds.size(), (long long)ds.train_size(), ds.held_out().size(),
-              ds.paired().size(), ds.image_size(), ds.image_size(), ds.attr_dim());
+  std::printf(
+      "%s: %lld items (%lld training, %zu held out), |M| = %zu, images %dx%d, %d attributes\n",
+      out.c_str(), (long long)ds.size(), (long long)ds.train_size(), ds.held_out().size(),
+      ds.paired().size(), ds.image_size(), ds.image_size(), ds.attr_dim());
   return 0;
 }
 

@@ -2,10 +2,9 @@
 // possibly another modality of the same model (zero-shot transfer), against the uniformly
 // random policy on the same episodes; prints per-seed rows and a bootstrap interval.
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "cli/command.h"
 #include "envs/env.h"
@@ -69,7 +68,8 @@ int run_eval(const std::vector<std::string>& args) {
     if (!rl::same_representation_space(rl::parse_repr(ck.repr), rl::parse_repr(repr)))
       throw UsageError("gwrl eval: " + path + " was trained on '" + ck.repr +
                        "'; it can be evaluated on that or on the other modality of the same "
-                       "multimodal model, not on '" + repr + "'");
+                       "multimodal model, not on '" +
+                       repr + "'");
     eval_repr = repr;
     rl::ModelPaths models = ck.models;
     if (p.given("vae")) models.vae = p.get("vae");
@@ -80,7 +80,8 @@ int run_eval(const std::vector<std::string>& args) {
       random_mean = rl::random_policy_return(*env, eo).mean_return;
       have_random = true;
     }
-    const rl::NormalisedEval n = rl::evaluate_normalised(*ck.policy, *env, *encoder, eo, random_mean);
+    const rl::NormalisedEval n =
+        rl::evaluate_normalised(*ck.policy, *env, *encoder, eo, random_mean);
     const rl::EvalResult& r = n.eval;
     const double norm = n.normalised_return;
     normalised.push_back(norm);
@@ -96,9 +97,10 @@ int run_eval(const std::vector<std::string>& args) {
                     {"random_mean_return", random_mean},
                     {"normalised_return", norm}});
     if (!json_out)
-      std::printf("%-40s seed %3llu  %s -> %s  return %9.1f (sd %7.1f)  random %9.1f  normalised %9.1f\n",
-                  path.c_str(), static_cast<unsigned long long>(ck.seed), ck.repr.c_str(),
-                  repr.c_str(), r.mean_return, r.std_return, random_mean, norm);
+      std::printf(
+          "%-40s seed %3llu  %s -> %s  return %9.1f (sd %7.1f)  random %9.1f  normalised %9.1f\n",
+          path.c_str(), static_cast<unsigned long long>(ck.seed), ck.repr.c_str(), repr.c_str(),
+          r.mean_return, r.std_return, random_mean, norm);
   }
   Rng rng(mix_seed(eo.seed, 0x626f6f74));
   const rl::ConfidenceInterval ci = rl::bootstrap_ci(
@@ -116,8 +118,8 @@ int run_eval(const std::vector<std::string>& args) {
                                        {"ci_low", ci.low},
                                        {"ci_high", ci.high},
                                        {"confidence", p.get_double("confidence")}}
-                                .dump(2)
-                                .c_str());
+                            .dump(2)
+                            .c_str());
   } else {
     std::printf("normalised return over %zu policies: %.1f  [%.1f, %.1f] (%.0f%% bootstrap CI)\n",
                 normalised.size(), ci.mean, ci.low, ci.high, 100 * p.get_double("confidence"));

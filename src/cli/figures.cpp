@@ -1,8 +1,9 @@
 // `gwrl figures` writes an experiment's Figure 3 style SVG bar charts.
+#include "experiment/figures.h"
+
 #include <cstdio>
 
 #include "cli/command.h"
-#include "experiment/figures.h"
 #include "experiment/results.h"
 #include "store/run_store.h"
 #include "util/args.h"
@@ -11,7 +12,8 @@ namespace gwrl::cli {
 namespace {
 
 int figures(const std::vector<std::string>& argv) {
-  ArgParser args("gwrl figures", "Write SVG bar charts of an experiment laid out like the paper's Figure 3.");
+  ArgParser args("gwrl figures",
+                 "Write SVG bar charts of an experiment laid out like the paper's Figure 3.");
   args.option("experiment", "", "experiment id", true)
       .option("out", "", "output directory", true)
       .option("data", "gwrl-data", "data directory");
@@ -20,8 +22,10 @@ int figures(const std::vector<std::string>& argv) {
   const int64_t id = args.get_int("experiment");
   if (!store.experiment(id)) throw std::runtime_error("no experiment " + std::to_string(id));
   const auto rows = store.results(id);
-  if (rows.empty()) throw std::runtime_error("experiment " + std::to_string(id) + " has no results yet");
-  for (const auto& p : experiment::write_figures(experiment::aggregate_results(rows), args.get("out")))
+  if (rows.empty())
+    throw std::runtime_error("experiment " + std::to_string(id) + " has no results yet");
+  for (const auto& p :
+       experiment::write_figures(experiment::aggregate_results(rows), args.get("out")))
     std::printf("%s\n", p.c_str());
   return 0;
 }

@@ -44,8 +44,11 @@ int run_render(const std::vector<std::string>& args) {
     for (size_t i = 0; i < names.size(); ++i) st[names[i]] = state[i];
     listing.push_back({{"file", file}, {"state", st}, {"attr", attr}});
   }
-  nlohmann::json doc = {{"env", env->name()}, {"seed", seed}, {"image_size", env->image_size()},
-                        {"scale", scale}, {"states", listing}};
+  nlohmann::json doc = {{"env", env->name()},
+                        {"seed", seed},
+                        {"image_size", env->image_size()},
+                        {"scale", scale},
+                        {"states", listing}};
   std::ofstream f(out + "/states.json");
   f << doc.dump(1) << "\n";
   if (!f) throw std::runtime_error("cannot write " + out + "/states.json");

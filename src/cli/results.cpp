@@ -1,9 +1,10 @@
 // `gwrl results` prints an experiment's result table (CSV, JSON or Markdown);
 // `gwrl experiments` lists the experiments of a data directory.
+#include "experiment/results.h"
+
 #include <cstdio>
 
 #include "cli/command.h"
-#include "experiment/results.h"
 #include "store/run_store.h"
 #include "util/args.h"
 
@@ -17,7 +18,8 @@ std::unique_ptr<store::RunStore> open_store(const std::string& data) {
 int results(const std::vector<std::string>& argv) {
   ArgParser args("gwrl results", "Print the result table of an experiment.");
   args.option("experiment", "", "experiment id", true)
-      .option("format", "md", "csv (one row per seed and test), json (rows and aggregates) or md (aggregates)")
+      .option("format", "md",
+              "csv (one row per seed and test), json (rows and aggregates) or md (aggregates)")
       .option("data", "gwrl-data", "data directory")
       .flag("paper", "md: add a column with what the paper reports for each bar");
   if (!args.parse(argv)) return 0;
@@ -28,12 +30,17 @@ int results(const std::vector<std::string>& argv) {
   const int64_t id = args.get_int("experiment");
   if (!store->experiment(id)) throw std::runtime_error("no experiment " + std::to_string(id));
   const auto rows = store->results(id);
-  if (format == "csv") std::printf("%s", experiment::results_csv(rows).c_str());
+  if (format == "csv")
+    std::printf("%s", experiment::results_csv(rows).c_str());
   else if (format == "json")
-    std::printf("%s\n", experiment::results_json(rows, experiment::aggregate_results(rows)).dump(2).c_str());
+    std::printf(
+        "%s\n",
+        experiment::results_json(rows, experiment::aggregate_results(rows)).dump(2).c_str());
   else if (args.get_flag("paper"))
-    std::printf("%s", experiment::results_markdown_with_paper(experiment::aggregate_results(rows)).c_str());
-  else std::printf("%s", experiment::results_markdown(experiment::aggregate_results(rows)).c_str());
+    std::printf(
+        "%s", experiment::results_markdown_with_paper(experiment::aggregate_results(rows)).c_str());
+  else
+    std::printf("%s", experiment::results_markdown(experiment::aggregate_results(rows)).c_str());
   return 0;
 }
 
@@ -49,12 +56,14 @@ int experiments(const std::vector<std::string>& argv) {
       total++;
       done += s.status == "done";
     }
-    std::printf("%-5lld %-12s %-12s %-8d %d\n", (long long)e.id, e.name.c_str(), e.status.c_str(), total, done);
+    std::printf("%-5lld %-12s %-12s %-8d %d\n", (long long)e.id, e.name.c_str(), e.status.c_str(),
+                total, done);
   }
   return 0;
 }
 
-CommandRegistrar reg_results({"results", "print an experiment's result table (csv, json, md)", results});
+CommandRegistrar reg_results({"results", "print an experiment's result table (csv, json, md)",
+                              results});
 CommandRegistrar reg_list({"experiments", "list the experiments of a data directory", experiments});
 
 }  // namespace

@@ -51,7 +51,8 @@ std::string running_status(experiment::ExperimentService& service, int64_t id) {
 }
 
 int run(const std::vector<std::string>& argv) {
-  ArgParser args("gwrl run", "Run an experiment of the paper: dataset, VAE, GW models, policies, evaluation.");
+  ArgParser args("gwrl run",
+                 "Run an experiment of the paper: dataset, VAE, GW models, policies, evaluation.");
   args.option("preset", "", "a named experiment: quick, standard, paper, smoke")
       .option("config", "", "a JSON experiment config (docs/pipeline.md)")
       .option("data", "gwrl-data", "data directory (run store and stage outputs)")
@@ -77,7 +78,8 @@ int run(const std::vector<std::string>& argv) {
       const auto config = load_config(args);
       experiment::parse_config(config);  // refuse a bad config before opening anything
       service = std::make_unique<experiment::ExperimentService>(opts);
-      id = args.get_flag("new") ? service->create(config) : service->create_or_resume(config, &resumed);
+      id = args.get_flag("new") ? service->create(config)
+                                : service->create_or_resume(config, &resumed);
     }
   } catch (const experiment::ConfigError& e) {
     std::fprintf(stderr, "gwrl run: invalid config: %s\n", e.what());
@@ -87,9 +89,9 @@ int run(const std::vector<std::string>& argv) {
   std::signal(SIGTERM, on_signal);
 
   auto sum = service->summary(id);
-  std::fprintf(stderr, "experiment %lld '%s' (%s): %d stages, %d already done; data in %s\n", (long long)id,
-               sum.experiment.name.c_str(), resumed ? "resumed" : "new", sum.total, sum.done,
-               opts.data_dir.c_str());
+  std::fprintf(stderr, "experiment %lld '%s' (%s): %d stages, %d already done; data in %s\n",
+               (long long)id, sum.experiment.name.c_str(), resumed ? "resumed" : "new", sum.total,
+               sum.done, opts.data_dir.c_str());
   ProgressBar bar("stages", sum.total, !args.get_flag("quiet"));
   while (!service->wait_for(id, 500)) {
     if (g_interrupted) break;
@@ -98,23 +100,29 @@ int run(const std::vector<std::string>& argv) {
   }
   if (g_interrupted) {
     service.reset();  // interrupts running stages; they resume from their checkpoints
-    std::fprintf(stderr, "\ninterrupted: run the same command again (or --resume %lld) to continue\n", (long long)id);
+    std::fprintf(stderr,
+                 "\ninterrupted: run the same command again (or --resume %lld) to continue\n",
+                 (long long)id);
     return 130;
   }
   sum = service->summary(id);
   bar.finish(sum.experiment.status);
-  std::fprintf(stderr, "experiment %lld %s: %d done (%d reused from cache), %d failed, %d blocked\n",
-               (long long)id, sum.experiment.status.c_str(), sum.done, sum.cached, sum.failed, sum.blocked);
-  if (!sum.experiment.error.empty()) std::fprintf(stderr, "first error: %s\n", sum.experiment.error.c_str());
+  std::fprintf(
+      stderr, "experiment %lld %s: %d done (%d reused from cache), %d failed, %d blocked\n",
+      (long long)id, sum.experiment.status.c_str(), sum.done, sum.cached, sum.failed, sum.blocked);
+  if (!sum.experiment.error.empty())
+    std::fprintf(stderr, "first error: %s\n", sum.experiment.error.c_str());
   const auto rows = service->results(id);
-  if (!rows.empty()) std::printf("%s", experiment::results_markdown(experiment::aggregate_results(rows)).c_str());
+  if (!rows.empty())
+    std::printf("%s", experiment::results_markdown(experiment::aggregate_results(rows)).c_str());
   for (const auto& st : service->stages(id))
     if (st.kind == "report" && st.status == "done")
       std::fprintf(stderr, "tables and figures: %s/%s\n", opts.data_dir.c_str(), st.dir.c_str());
   return sum.experiment.status == "done" ? 0 : 1;
 }
 
-CommandRegistrar reg({"run", "run an experiment (--preset quick|standard|paper or --config FILE)", run});
+CommandRegistrar reg({"run", "run an experiment (--preset quick|standard|paper or --config FILE)",
+                      run});
 
 }  // namespace
 }  // namespace gwrl::cli

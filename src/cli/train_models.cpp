@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <optional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -88,7 +88,8 @@ Common read_common(const ArgParser& p, const std::string& command) {
   c.preset = p.get("preset");
   try {
     env_kind(c.env);
-    if (c.preset != "cpu" && c.preset != "paper") throw std::invalid_argument("unknown preset '" + c.preset + "' (known: cpu, paper)");
+    if (c.preset != "cpu" && c.preset != "paper")
+      throw std::invalid_argument("unknown preset '" + c.preset + "' (known: cpu, paper)");
   } catch (const std::invalid_argument& e) {
     throw UsageError(command + ": " + e.what());
   }
@@ -110,8 +111,8 @@ void setting_options(ArgParser& p, const SettingTable& table) {
 
 // The preset with --config's fields and the setting flags over it, validated.
 template <class Config, class FromJson>
-Config final_config(const ArgParser& p, const std::string& command, Config config, FromJson from_json,
-                    const SettingTable& table) {
+Config final_config(const ArgParser& p, const std::string& command, Config config,
+                    FromJson from_json, const SettingTable& table) {
   if (p.given("config")) config = from_json(read_json_file(p.get("config")), config);
   Settings s = settings_of(config);
   try {
@@ -159,7 +160,8 @@ void print_probe(const Metrics& m) {
       std::printf("  %-28s %12.4g %12.4g\n", k.substr(6).c_str(), v,
                   get("probe_constant/" + k.substr(6)));
   std::printf("  items: %g training, %g held-out (%g without the object in view)\n",
-              get("probe_items/train"), get("probe_items/test"), get("probe_items/test_not_visible"));
+              get("probe_items/train"), get("probe_items/test"),
+              get("probe_items/test_not_visible"));
 }
 
 // The VAE's cached latents (latents.bin) when they match it and the dataset, else none:
@@ -187,7 +189,9 @@ void print_report(const char* model, int64_t items, const Metrics& m) {
 }
 
 // The number of held-out items evaluation_items gives for a request of `n`.
-int64_t report_items(const envs::Dataset& data, int64_t n) { return int64_t(evaluation_items(data, n).size()); }
+int64_t report_items(const envs::Dataset& data, int64_t n) {
+  return int64_t(evaluation_items(data, n).size());
+}
 
 int run_train_vae(const std::vector<std::string>& args) {
   const std::string cmd = "gwrl train vae";
@@ -219,14 +223,15 @@ int run_train_gw(const std::vector<std::string>& args) {
   Common c = read_common(p, cmd);
   const GwVariant variant = parse_choice(cmd, gw_variant, p.get("variant"));
   const Regime reg = parse_choice(cmd, regime, p.get("regime"));
-  const GwConfig config =
-      final_config(p, cmd, gw_preset(c.env, c.preset, variant, reg), gw_config_from_json, gw_settings());
+  const GwConfig config = final_config(p, cmd, gw_preset(c.env, c.preset, variant, reg),
+                                       gw_config_from_json, gw_settings());
   const envs::Dataset data = open_dataset(c);
   const VaeLatents vae = load_vae_latents(p.get("vae"), data, true, c.options.progress);
   const auto sink = start_metrics(c);
   const TrainedGw t = train_gw_into(c.out, vae, data, config, c.options, c.eval_items);
   std::printf("gw (%s, %s): %lld parameters, saved %s/%s\n", gw_variant_name(variant).c_str(),
-              regime_name(reg).c_str(), (long long)t.model.parameter_count(), c.out.c_str(), kGwFile);
+              regime_name(reg).c_str(), (long long)t.model.parameter_count(), c.out.c_str(),
+              kGwFile);
   print_report("gw", report_items(data, c.eval_items), t.report);
   return 0;
 }
@@ -273,7 +278,8 @@ int run_eval(const std::string& kind, const std::vector<std::string>& args) {
     report = write_vae_report(vae, data, items, dir, latents ? &*latents : nullptr);
   } else if (kind == "gw") {
     const VaeLatents vae = load_vae_latents(p.get("vae"), data, true, true);
-    report = write_gw_report(GwModel::load(dir + "/" + kGwFile), vae.vae, vae.latents, data, items, dir);
+    report =
+        write_gw_report(GwModel::load(dir + "/" + kGwFile), vae.vae, vae.latents, data, items, dir);
   } else {
     report = write_avae_report(AvaeModel::load(dir + "/" + kAvaeFile), data, items, dir);
   }
@@ -282,8 +288,8 @@ int run_eval(const std::string& kind, const std::vector<std::string>& args) {
 }
 
 const CommandRegistrar kTrainVae{{"train vae", "train the image beta-VAE", run_train_vae}};
-const CommandRegistrar kTrainGw{{"train gw", "train a Global Workspace (gw, gw_nocycle, clip)",
-                                 run_train_gw}};
+const CommandRegistrar kTrainGw{
+    {"train gw", "train a Global Workspace (gw, gw_nocycle, clip)", run_train_gw}};
 const CommandRegistrar kTrainAvae{{"train avae", "train the AVAE baseline", run_train_avae}};
 const CommandRegistrar kEvalVae{{"eval vae", "evaluate a trained VAE, redraw its pictures",
                                  [](const auto& a) { return run_eval("vae", a); }}};

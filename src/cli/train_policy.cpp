@@ -4,10 +4,9 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "cli/command.h"
 #include "envs/env.h"
@@ -32,7 +31,8 @@ rl::AlgoConfig build_config(const ArgParser& p) {
     std::ifstream in(p.get("config"));
     if (!in) throw std::runtime_error("cannot read config file " + p.get("config"));
     const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
-    if (j.is_discarded()) throw std::runtime_error("config file " + p.get("config") + " is not JSON");
+    if (j.is_discarded())
+      throw std::runtime_error("config file " + p.get("config") + " is not JSON");
     c = rl::algo_config_from_json(j, c);
   }
   if (p.given("set")) {
@@ -52,16 +52,19 @@ int run_train_policy(const std::vector<std::string>& args) {
   p.option("env", "simple-shapes", "environment")
       .option("obs", "attr", "observation: attr, v, gw_attr, gw_v, gw_nocycle_*, clip_*, avae_*")
       .option("algo", "ppo", "ppo or a2c")
-      .option("preset", "", "hyper-parameters: authors-ppo (default for ppo), ppo (SB3 defaults), a2c")
+      .option("preset", "",
+              "hyper-parameters: authors-ppo (default for ppo), ppo (SB3 defaults), a2c")
       .option("config", "", "JSON file of hyper-parameter overrides (fields of rl::AlgoConfig)")
       .option("set", "", "overrides key=value[,key=value...], e.g. gamma=0.99,batch_size=64")
       .option("n-envs", "", "parallel environment copies (n_steps is per copy)")
       .option("steps", "200000", "environment steps (rounded up to whole rollouts)")
       .option("seed", "0", "seed of the policy init, actions and episodes")
-      .option("threads", "1", "threads for the observation encoders (nn kernels; on a busy "
-                              "machine 1 is fastest)")
-      .option("grad-threads", "1", "threads for PPO/A2C minibatch gradients (results do not "
-                                   "depend on it; 1 is fastest on a busy machine)")
+      .option("threads", "1",
+              "threads for the observation encoders (nn kernels; on a busy "
+              "machine 1 is fastest)")
+      .option("grad-threads", "1",
+              "threads for PPO/A2C minibatch gradients (results do not "
+              "depend on it; 1 is fastest on a busy machine)")
       .option("out", "policy.ckpt", "policy checkpoint to write")
       .option("checkpoint-every", "0", "also checkpoint every N steps (0: only at the end)")
       .option("vae", "", "image VAE checkpoint (v and *_v observations)")
@@ -102,7 +105,8 @@ int run_train_policy(const std::vector<std::string>& args) {
   int64_t iterations = 0;
   o.metrics = [&](int64_t step, std::string_view name, double value) {
     if (metrics_file.is_open())
-      metrics_file << nlohmann::json{{"step", step}, {"name", name}, {"value", value}}.dump() << "\n";
+      metrics_file << nlohmann::json{{"step", step}, {"name", name}, {"value", value}}.dump()
+                   << "\n";
     latest[std::string(name)] = value;
     if (name != "train/n_updates" || quiet) return;
     if (++iterations % log_interval != 0) return;
@@ -128,13 +132,14 @@ int run_train_policy(const std::vector<std::string>& args) {
                                        {"ep_rew_mean", r.ep_rew_mean},
                                        {"resumed", r.resumed},
                                        {"config", rl::algo_config_to_json(config)}}
-                                .dump(2)
-                                .c_str());
+                            .dump(2)
+                            .c_str());
   } else {
-    std::printf("trained %s on %s/%s: %lld steps in %.1f s (%.0f steps/s), ep_rew_mean %.1f -> %s\n",
-                rl::algo_name(config.algo).c_str(), env->name().c_str(),
-                encoder->spec().name.c_str(), static_cast<long long>(r.checkpoint.num_timesteps),
-                r.seconds, r.steps_per_second, r.ep_rew_mean, o.checkpoint_path.c_str());
+    std::printf(
+        "trained %s on %s/%s: %lld steps in %.1f s (%.0f steps/s), ep_rew_mean %.1f -> %s\n",
+        rl::algo_name(config.algo).c_str(), env->name().c_str(), encoder->spec().name.c_str(),
+        static_cast<long long>(r.checkpoint.num_timesteps), r.seconds, r.steps_per_second,
+        r.ep_rew_mean, o.checkpoint_path.c_str());
   }
   return r.completed ? 0 : 1;
 }

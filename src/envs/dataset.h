@@ -14,7 +14,7 @@
 namespace gwrl::envs {
 
 inline constexpr uint32_t kDatasetVersion = 1;
-inline constexpr const char* kDatasetFile = "data.gwds";    // the binary file in DIR
+inline constexpr const char* kDatasetFile = "data.gwds";      // the binary file in DIR
 inline constexpr const char* kDatasetMetaFile = "meta.json";  // a readable copy of the header
 inline constexpr const char* kDatasetContactSheet = "contact_sheet.png";
 
@@ -23,7 +23,7 @@ struct DatasetSpec {
   int64_t held_out_size = 0;     // extra items kept out of every training set
   double paired_fraction = 1.0;  // |M| = round(F * size); 1 = full regime, 0.01 = low
   uint64_t seed = 0;
-  int threads = 1;               // generation workers; the result does not depend on it
+  int threads = 1;  // generation workers; the result does not depend on it
 };
 
 // Draws spec.size + spec.held_out_size items with env.sample_dataset_item (item i from

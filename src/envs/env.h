@@ -16,8 +16,8 @@ namespace gwrl::envs {
 
 struct ActionSpace {
   bool discrete = true;
-  int n = 0;           // discrete: number of actions; continuous: dimension of the box
-  float low = -1.0f;   // continuous only: the box bounds, the same for every dimension
+  int n = 0;          // discrete: number of actions; continuous: dimension of the box
+  float low = -1.0f;  // continuous only: the box bounds, the same for every dimension
   float high = 1.0f;
 };
 

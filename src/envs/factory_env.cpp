@@ -86,7 +86,8 @@ float FactoryEnv::reward(const State& s) {
 
 StepResult FactoryEnv::step(std::span<const float> action) {
   if (action.size() != 2)
-    throw std::invalid_argument("factory: an action has 2 values, got " + std::to_string(action.size()));
+    throw std::invalid_argument("factory: an action has 2 values, got " +
+                                std::to_string(action.size()));
   check_finite(action, "action");
   const float forward = std::clamp(action[0], -1.0f, 1.0f);
   const float turn = std::clamp(action[1], -1.0f, 1.0f);
@@ -127,12 +128,13 @@ Observation FactoryEnv::observe() const {
 }
 
 std::vector<float> FactoryEnv::state() const {
-  return {state_.robot_x, state_.robot_y, state_.robot_heading, state_.table_x,
+  return {state_.robot_x, state_.robot_y,        state_.robot_heading, state_.table_x,
           state_.table_y, state_.table_rotation, state_.table_hue};
 }
 
 std::vector<std::string> FactoryEnv::state_names() const {
-  return {"robot_x", "robot_y", "robot_heading", "table_x", "table_y", "table_rotation", "table_hue"};
+  return {"robot_x", "robot_y",        "robot_heading", "table_x",
+          "table_y", "table_rotation", "table_hue"};
 }
 
 void FactoryEnv::encode(const State& s, float* a) {
@@ -184,8 +186,9 @@ void FactoryEnv::sample_dataset_item(Rng& rng, float* attr, uint8_t* image,
     if (!factory::table_may_be_visible(s)) continue;
     if (factory::render(s, renderer_, image) == 0) continue;
     if (attr) encode(s, attr);
-    if (state) *state = {s.robot_x, s.robot_y, s.robot_heading, s.table_x, s.table_y,
-                         s.table_rotation, s.table_hue};
+    if (state)
+      *state = {s.robot_x, s.robot_y,        s.robot_heading, s.table_x,
+                s.table_y, s.table_rotation, s.table_hue};
     return;
   }
   throw std::runtime_error("factory: no view with the table visible found");
@@ -197,7 +200,8 @@ void FactoryEnv::render_attributes(std::span<const float> attr, uint8_t* image) 
 
 State FactoryEnv::from_raw_state(std::span<const float> v) {
   if (v.size() != 7)
-    throw std::invalid_argument("factory: a raw state has 7 values, got " + std::to_string(v.size()));
+    throw std::invalid_argument("factory: a raw state has 7 values, got " +
+                                std::to_string(v.size()));
   check_finite(v, "state");
   return {v[0], v[1], v[2], v[3], v[4], v[5], v[6]};
 }

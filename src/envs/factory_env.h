@@ -20,13 +20,13 @@ class FactoryEnv final : public Env {
  public:
   static constexpr int kAttrDim = 10;
   static constexpr int kMaxSteps = 300;
-  static constexpr float kStepLength = 0.05f;                // m per unit of action[0]
-  static constexpr float kTurn = factory::kPi / 16.0f;       // rad per unit of action[1]
+  static constexpr float kStepLength = 0.05f;           // m per unit of action[0]
+  static constexpr float kTurn = factory::kPi / 16.0f;  // rad per unit of action[1]
   static constexpr float kCollisionReward = -10000.0f;
-  static constexpr float kResetHalfSide = 0.5f;              // robot starts in a 1 m square
-  static constexpr float kMinTableDistance = 1.5f;           // at reset, centre to centre
+  static constexpr float kResetHalfSide = 0.5f;     // robot starts in a 1 m square
+  static constexpr float kMinTableDistance = 1.5f;  // at reset, centre to centre
   static constexpr float kAngleWeight = 10.0f;
-  static constexpr int kDefaultSamples = 2;                  // supersampling per axis
+  static constexpr int kDefaultSamples = 2;  // supersampling per axis
 
   explicit FactoryEnv(int samples = kDefaultSamples);
 

@@ -181,7 +181,8 @@ void fill_span(int len, float iz0, float uz0, float vz0, float diz, float duz, f
 void RasterRenderer::raster(const ScreenVertex& a, const ScreenVertex& b0, const ScreenVertex& c0,
                             const RasterTexture& texture, uint32_t light_bits, uint8_t object) {
   // Setup in double: clipped triangles can reach far outside the screen.
-  double area = (double(b0.x) - a.x) * (double(c0.y) - a.y) - (double(c0.x) - a.x) * (double(b0.y) - a.y);
+  double area =
+      (double(b0.x) - a.x) * (double(c0.y) - a.y) - (double(c0.x) - a.x) * (double(b0.y) - a.y);
   const ScreenVertex* b = &b0;
   const ScreenVertex* c = &c0;
   if (area < 0) {
@@ -272,21 +273,26 @@ void RasterRenderer::resolve_2x2(uint8_t* rgb) const {
     for (int x = 0; x < size_; x += 16) {
       const __m512i a0 = _mm512_loadu_si512(r0 + 2 * x), a1 = _mm512_loadu_si512(r0 + 2 * x + 16);
       const __m512i b0 = _mm512_loadu_si512(r1 + 2 * x), b1 = _mm512_loadu_si512(r1 + 2 * x + 16);
-      const __m512i t[4] = {_mm512_permutex2var_epi32(a0, even, a1), _mm512_permutex2var_epi32(a0, odd, a1),
-                            _mm512_permutex2var_epi32(b0, even, b1), _mm512_permutex2var_epi32(b0, odd, b1)};
+      const __m512i t[4] = {
+          _mm512_permutex2var_epi32(a0, even, a1), _mm512_permutex2var_epi32(a0, odd, a1),
+          _mm512_permutex2var_epi32(b0, even, b1), _mm512_permutex2var_epi32(b0, odd, b1)};
       __m512i sr = _mm512_setzero_si512(), sg = sr, sb = sr;
       for (const __m512i& v : t) {
         const __m512i l = _mm512_srli_epi32(v, 24);
         sr = _mm512_add_epi32(sr, _mm512_mullo_epi32(_mm512_and_si512(v, byte), l));
-        sg = _mm512_add_epi32(sg, _mm512_mullo_epi32(_mm512_and_si512(_mm512_srli_epi32(v, 8), byte), l));
-        sb = _mm512_add_epi32(sb, _mm512_mullo_epi32(_mm512_and_si512(_mm512_srli_epi32(v, 16), byte), l));
+        sg = _mm512_add_epi32(
+            sg, _mm512_mullo_epi32(_mm512_and_si512(_mm512_srli_epi32(v, 8), byte), l));
+        sb = _mm512_add_epi32(
+            sb, _mm512_mullo_epi32(_mm512_and_si512(_mm512_srli_epi32(v, 16), byte), l));
       }
       auto quantise = [&](__m512i sum) {
         return _mm512_cvttps_epi32(_mm512_fmadd_ps(_mm512_cvtepi32_ps(sum), scale, half));
       };
       const __m512i packed = _mm512_or_si512(
-          quantise(sr), _mm512_or_si512(_mm512_slli_epi32(quantise(sg), 8), _mm512_slli_epi32(quantise(sb), 16)));
-      _mm512_mask_storeu_epi8(out + 3 * x, __mmask64(0xFFFFFFFFFFFFull), _mm512_permutexvar_epi8(to_rgb, packed));
+          quantise(sr),
+          _mm512_or_si512(_mm512_slli_epi32(quantise(sg), 8), _mm512_slli_epi32(quantise(sb), 16)));
+      _mm512_mask_storeu_epi8(out + 3 * x, __mmask64(0xFFFFFFFFFFFFull),
+                              _mm512_permutexvar_epi8(to_rgb, packed));
     }
   }
 }

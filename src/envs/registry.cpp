@@ -10,8 +10,10 @@ namespace {
 
 std::unique_ptr<Env> construct(EnvId id) {
   switch (id) {
-    case EnvId::kSimpleShapes: return std::make_unique<SimpleShapesEnv>();
-    case EnvId::kFactory: return std::make_unique<FactoryEnv>();
+    case EnvId::kSimpleShapes:
+      return std::make_unique<SimpleShapesEnv>();
+    case EnvId::kFactory:
+      return std::make_unique<FactoryEnv>();
   }
   throw std::logic_error("make_env: an EnvId without a constructor");
 }

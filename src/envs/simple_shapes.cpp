@@ -62,13 +62,26 @@ StepResult SimpleShapesEnv::step(std::span<const float> action) {
     return std::clamp(v + float(delta), float(shapes::kMinPos), float(shapes::kMaxPos));
   };
   switch (int(a)) {
-    case 0: break;
-    case 1: shape_.x = move(shape_.x, +1); break;
-    case 2: shape_.y = move(shape_.y, +1); break;
-    case 3: shape_.x = move(shape_.x, -1); break;
-    case 4: shape_.y = move(shape_.y, -1); break;
-    case 5: shape_.theta = wrap(double(shape_.theta) + kRotationStep); break;
-    case 6: shape_.theta = wrap(double(shape_.theta) - kRotationStep); break;
+    case 0:
+      break;
+    case 1:
+      shape_.x = move(shape_.x, +1);
+      break;
+    case 2:
+      shape_.y = move(shape_.y, +1);
+      break;
+    case 3:
+      shape_.x = move(shape_.x, -1);
+      break;
+    case 4:
+      shape_.y = move(shape_.y, -1);
+      break;
+    case 5:
+      shape_.theta = wrap(double(shape_.theta) + kRotationStep);
+      break;
+    case 6:
+      shape_.theta = wrap(double(shape_.theta) - kRotationStep);
+      break;
   }
   ++steps_;
   StepResult r;

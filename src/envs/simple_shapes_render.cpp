@@ -21,17 +21,20 @@ constexpr Point kEgg[] = {{0.5, 0},   {0.8, 0}, {0.9, 0.1}, {0.9, 0.3}, {0.9, 0.
 
 std::span<const Point> unit_outline(int cls) {
   switch (cls) {
-    case 0: return kDiamond;
-    case 1: return kEgg;
-    case 2: return kTriangle;
+    case 0:
+      return kDiamond;
+    case 1:
+      return kEgg;
+    case 2:
+      return kTriangle;
   }
   throw std::invalid_argument("simple-shapes class must be 0, 1 or 2, got " + std::to_string(cls));
 }
 
 // Agg's curve4_div::recursive_bezier with distance tolerance 0.5 px and angle tolerance 0:
 // it stops where the control points are within tolerance of the chord.
-void recursive_bezier(double x1, double y1, double x2, double y2, double x3, double y3,
-                      double x4, double y4, int level, std::vector<Point>& out) {
+void recursive_bezier(double x1, double y1, double x2, double y2, double x3, double y3, double x4,
+                      double y4, int level, std::vector<Point>& out) {
   constexpr double kTolSq = 0.25, kCollinearityEps = 1e-30;
   if (level > 32) return;
   const double x12 = (x1 + x2) / 2, y12 = (y1 + y2) / 2;
@@ -58,10 +61,10 @@ void recursive_bezier(double x1, double y1, double x2, double y2, double x3, dou
         d2 = k * ((x2 - x1) * dx + (y2 - y1) * dy);
         d3 = k * ((x3 - x1) * dx + (y3 - y1) * dy);
         if (d2 > 0 && d2 < 1 && d3 > 0 && d3 < 1) return;
-        d2 = d2 <= 0 ? sq(x2, y2, x1, y1)
+        d2 = d2 <= 0   ? sq(x2, y2, x1, y1)
              : d2 >= 1 ? sq(x2, y2, x4, y4)
                        : sq(x2, y2, x1 + d2 * dx, y1 + d2 * dy);
-        d3 = d3 <= 0 ? sq(x3, y3, x1, y1)
+        d3 = d3 <= 0   ? sq(x3, y3, x1, y1)
              : d3 >= 1 ? sq(x3, y3, x4, y4)
                        : sq(x3, y3, x1 + d3 * dx, y1 + d3 * dy);
       }
@@ -226,7 +229,8 @@ Bounds bounds_of(std::span<const Point> polygon, int size) {
     y1 = std::max(y1, p.y);
   }
   auto clip = [size](double v) { return int(std::clamp(v, 0.0, double(size))); };
-  Bounds b{clip(std::floor(y0)), clip(std::ceil(y1)), clip(std::floor(x0)), clip(std::ceil(x1) + 1)};
+  Bounds b{clip(std::floor(y0)), clip(std::ceil(y1)), clip(std::floor(x0)),
+           clip(std::ceil(x1) + 1)};
   if (b.r1 < b.r0) b.r1 = b.r0;
   return b;
 }

@@ -12,10 +12,10 @@
 namespace gwrl::envs::shapes {
 
 inline constexpr int kImageSize = 32;
-inline constexpr int kNumClasses = 3;  // 0 diamond, 1 egg, 2 triangle
-inline constexpr int kAttrDim = 11;    // one-hot class (3), x, y, size, cos, sin, r, g, b
-inline constexpr int kStateDim = 8;    // class, x, y, size, theta, r, g, b
-inline constexpr int kMinPos = 7, kMaxPos = 24;    // sampled positions, pixels
+inline constexpr int kNumClasses = 3;            // 0 diamond, 1 egg, 2 triangle
+inline constexpr int kAttrDim = 11;              // one-hot class (3), x, y, size, cos, sin, r, g, b
+inline constexpr int kStateDim = 8;              // class, x, y, size, theta, r, g, b
+inline constexpr int kMinPos = 7, kMaxPos = 24;  // sampled positions, pixels
 inline constexpr int kMinSize = 7, kMaxSize = 14;  // sampled sizes, pixels
 inline constexpr int kMinLightness = 46;           // OpenCV HLS, L in 46..255
 
@@ -23,7 +23,7 @@ struct ShapeState {
   int cls = 0;
   float x = 16, y = 16;  // centre, axes units (pixels), y up
   float size = 10;
-  float theta = 0;       // radians in [0, 2 pi); 0 = tip up, pi/2 = tip left
+  float theta = 0;  // radians in [0, 2 pi); 0 = tip up, pi/2 = tip left
   std::array<uint8_t, 3> rgb{255, 255, 255};
 };
 

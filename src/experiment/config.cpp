@@ -20,7 +20,8 @@ void check_keys(const nlohmann::json& obj, const std::string& path,
                 const std::vector<std::string>& allowed) {
   for (auto it = obj.begin(); it != obj.end(); ++it)
     if (std::find(allowed.begin(), allowed.end(), it.key()) == allowed.end())
-      throw ConfigError(path + "." + it.key(), "unknown field (expected one of " + join(allowed) + ")");
+      throw ConfigError(path + "." + it.key(),
+                        "unknown field (expected one of " + join(allowed) + ")");
 }
 
 const nlohmann::json& require_object(const nlohmann::json& j, const std::string& path) {
@@ -30,8 +31,10 @@ const nlohmann::json& require_object(const nlohmann::json& j, const std::string&
 
 // A list of distinct names from `allowed`; `what` names one entry in messages.
 std::vector<std::string> name_list(const nlohmann::json& j, const std::string& path,
-                                   const std::string& what, const std::vector<std::string>& allowed) {
-  if (!j.is_array()) throw ConfigError(path, "must be a list of " + what + "s (got " + show(j) + ")");
+                                   const std::string& what,
+                                   const std::vector<std::string>& allowed) {
+  if (!j.is_array())
+    throw ConfigError(path, "must be a list of " + what + "s (got " + show(j) + ")");
   if (j.empty()) throw ConfigError(path, "must name at least one " + what);
   std::vector<std::string> out;
   for (size_t i = 0; i < j.size(); ++i) {
@@ -47,7 +50,8 @@ std::vector<std::string> name_list(const nlohmann::json& j, const std::string& p
   return out;
 }
 
-double number(const nlohmann::json& j, const std::string& path, double min, double max, bool integer) {
+double number(const nlohmann::json& j, const std::string& path, double min, double max,
+              bool integer) {
   return read_number(j, path, min, max, integer);
 }
 
@@ -68,7 +72,8 @@ EnvConfig parse_env(const std::string& name, const nlohmann::json* j, const std:
     require_object(*j, path);
     check_keys(*j, path, {"algorithms", "dataset", "vae", "gw", "avae", "ppo", "a2c"});
     if (j->contains("algorithms"))
-      e.algorithms = name_list((*j)["algorithms"], path + ".algorithms", "algorithm", known_algorithms());
+      e.algorithms =
+          name_list((*j)["algorithms"], path + ".algorithms", "algorithm", known_algorithms());
   }
   auto sub = [&](const char* key) -> const nlohmann::json* {
     return j && j->contains(key) ? &(*j)[key] : nullptr;
@@ -77,10 +82,12 @@ EnvConfig parse_env(const std::string& name, const nlohmann::json* j, const std:
   e.vae = parse_params(sub("vae"), path + ".vae", "vae", name);
   e.gw = parse_params(sub("gw"), path + ".gw", "gw", name);
   e.avae = parse_params(sub("avae"), path + ".avae", "avae", name);
-  for (const auto& a : e.algorithms) e.algorithm_params[a] = parse_params(sub(a.c_str()), path + "." + a, a, name);
+  for (const auto& a : e.algorithms)
+    e.algorithm_params[a] = parse_params(sub(a.c_str()), path + "." + a, a, name);
   for (const auto& a : known_algorithms())
     if (sub(a.c_str()) && !e.algorithm_params.count(a))
-      throw ConfigError(path + "." + a, "settings for algorithm '" + a + "', which is not in " + path + ".algorithms");
+      throw ConfigError(path + "." + a, "settings for algorithm '" + a + "', which is not in " +
+                                            path + ".algorithms");
   return e;
 }
 
@@ -131,8 +138,9 @@ const EnvConfig& ExperimentConfig::env(const std::string& n) const {
 
 ExperimentConfig parse_config(const nlohmann::json& j) {
   require_object(j, "config");
-  check_keys(j, "config", {"name", "seed", "environments", "regimes", "representations",
-                           "train_modalities", "seeds", "eval_episodes"});
+  check_keys(j, "config",
+             {"name", "seed", "environments", "regimes", "representations", "train_modalities",
+              "seeds", "eval_episodes"});
   ExperimentConfig c;
   c.name = "experiment";
   if (j.contains("name")) {
@@ -141,13 +149,16 @@ ExperimentConfig parse_config(const nlohmann::json& j) {
     c.name = j["name"].get<std::string>();
   }
   if (j.contains("seed")) c.seed = uint64_t(number(j["seed"], "config.seed", 0, 9e15, true));
-  if (!j.contains("environments")) throw ConfigError("config.environments", "missing (name at least one environment)");
+  if (!j.contains("environments"))
+    throw ConfigError("config.environments", "missing (name at least one environment)");
   const auto& envs = j["environments"];
   if (envs.is_array()) {
-    for (const auto& n : name_list(envs, "config.environments", "environment", known_environments()))
+    for (const auto& n :
+         name_list(envs, "config.environments", "environment", known_environments()))
       c.environments.push_back(parse_env(n, nullptr, "config.environments." + n));
   } else if (envs.is_object()) {
-    if (envs.empty()) throw ConfigError("config.environments", "must name at least one environment");
+    if (envs.empty())
+      throw ConfigError("config.environments", "must name at least one environment");
     for (auto it = envs.begin(); it != envs.end(); ++it) {
       const auto& known = known_environments();
       if (std::find(known.begin(), known.end(), it.key()) == known.end())
@@ -156,17 +167,20 @@ ExperimentConfig parse_config(const nlohmann::json& j) {
       c.environments.push_back(parse_env(it.key(), &it.value(), "config.environments." + it.key()));
     }
   } else {
-    throw ConfigError("config.environments", "must be a list of names or an object (got " + show(envs) + ")");
+    throw ConfigError("config.environments",
+                      "must be a list of names or an object (got " + show(envs) + ")");
   }
-  c.regimes = j.contains("regimes") ? name_list(j["regimes"], "config.regimes", "regime", known_regimes())
-                                    : known_regimes();
+  c.regimes = j.contains("regimes")
+                  ? name_list(j["regimes"], "config.regimes", "regime", known_regimes())
+                  : known_regimes();
   c.representations = j.contains("representations")
-                          ? name_list(j["representations"], "config.representations", "representation",
-                                      known_representations())
+                          ? name_list(j["representations"], "config.representations",
+                                      "representation", known_representations())
                           : known_representations();
-  c.train_modalities = j.contains("train_modalities")
-                           ? name_list(j["train_modalities"], "config.train_modalities", "modality", {"attr", "v"})
-                           : std::vector<std::string>{"attr", "v"};
+  c.train_modalities =
+      j.contains("train_modalities")
+          ? name_list(j["train_modalities"], "config.train_modalities", "modality", {"attr", "v"})
+          : std::vector<std::string>{"attr", "v"};
   if (!j.contains("seeds")) {
     c.seeds = {0, 1, 2, 3, 4};
   } else if (j["seeds"].is_number()) {
@@ -182,7 +196,8 @@ ExperimentConfig parse_config(const nlohmann::json& j) {
       c.seeds.push_back(s);
     }
   } else {
-    throw ConfigError("config.seeds", "must be a count or a list of seeds (got " + show(j["seeds"]) + ")");
+    throw ConfigError("config.seeds",
+                      "must be a count or a list of seeds (got " + show(j["seeds"]) + ")");
   }
   if (j.contains("eval_episodes"))
     c.eval_episodes = int64_t(number(j["eval_episodes"], "config.eval_episodes", 1, 1e7, true));

@@ -12,7 +12,7 @@ using models::kGwFile;
 using models::kVaeFile;
 inline constexpr const char* kPolicyFile = "policy.ckpt";
 
-void run_vae(StageContext& ctx);     // executors_models.cpp
+void run_vae(StageContext& ctx);  // executors_models.cpp
 void run_gw(StageContext& ctx);
 void run_avae(StageContext& ctx);
 void run_random(StageContext& ctx);  // executors_rl.cpp

@@ -1,10 +1,9 @@
 // Executors of the representation-model stages (vae, gw, avae): a stage's settings, as
-// models' settings tables name them, to the trainers of src/models, with their checkpoints in the stage directory
-// (resumed after a crash), metrics and progress forwarded to the run store, and
+// models' settings tables name them, to the trainers of src/models, with their checkpoints in the
+// stage directory (resumed after a crash), metrics and progress forwarded to the run store, and
 // cancellation raised from the trainer's metrics callback.
-#include "experiment/executors_impl.h"
-
 #include "envs/dataset.h"
+#include "experiment/executors_impl.h"
 #include "models/model_config.h"
 #include "models/model_dir.h"
 #include "models/model_settings.h"
@@ -49,7 +48,8 @@ constexpr int64_t kEvalItems = 1000;  // held-out items of each stage's eval.jso
 void run_vae(StageContext& ctx) {
   const auto& c = ctx.config;
   nn::set_num_threads(ctx.threads);
-  const models::VaeConfig config = models::vae_config(c.at("env"), stage_settings(c, models::vae_settings()));
+  const models::VaeConfig config =
+      models::vae_config(c.at("env"), stage_settings(c, models::vae_settings()));
   models::validate(config);
   const envs::Dataset data(ctx.input("dataset"));
   models::train_vae_into(ctx.out_dir, data, config, train_options(ctx, config.steps), kEvalItems);
@@ -64,22 +64,25 @@ void run_gw(StageContext& ctx) {
       models::gw_config(c.at("env"), variant, regime, stage_settings(c, models::gw_settings()));
   // The stage's coefficients (stages.cpp: the cycle weights were cycles_full / cycles_low).
   const auto& k = c.at("coefficients");
-  config.coefficients = {float(k[0].get<double>()), float(k[1].get<double>()), float(k[2].get<double>()),
-                         float(k[3].get<double>())};
+  config.coefficients = {float(k[0].get<double>()), float(k[1].get<double>()),
+                         float(k[2].get<double>()), float(k[3].get<double>())};
   models::validate(config);
   const envs::Dataset data(ctx.input("dataset"));
   const models::VaeLatents vae = models::load_vae_latents(ctx.input("vae"), data, false);
-  models::train_gw_into(ctx.out_dir, vae, data, config, train_options(ctx, config.steps), kEvalItems);
+  models::train_gw_into(ctx.out_dir, vae, data, config, train_options(ctx, config.steps),
+                        kEvalItems);
 }
 
 void run_avae(StageContext& ctx) {
   const auto& c = ctx.config;
   nn::set_num_threads(ctx.threads);
-  const models::AvaeConfig config = models::avae_config(c.at("env"), stage_settings(c, models::avae_settings()));
+  const models::AvaeConfig config =
+      models::avae_config(c.at("env"), stage_settings(c, models::avae_settings()));
   models::validate(config);
   const envs::Dataset data(ctx.input("dataset"));
   const auto regime = models::regime(c.at("regime"));
-  models::train_avae_into(ctx.out_dir, data, regime, config, train_options(ctx, config.steps), kEvalItems);
+  models::train_avae_into(ctx.out_dir, data, regime, config, train_options(ctx, config.steps),
+                          kEvalItems);
 }
 
 }  // namespace gwrl::experiment

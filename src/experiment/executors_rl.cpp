@@ -2,14 +2,13 @@
 // to src/rl. A policy stage checkpoints its trainer in its directory and resumes from it;
 // an eval stage tests a policy on its training modality and, for multimodal models, on
 // the other one (zero-shot cross-modal transfer), on the episodes of the random baseline.
-#include "experiment/executors_impl.h"
-
 #include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 
 #include "envs/env.h"
+#include "experiment/executors_impl.h"
 #include "experiment/results.h"
 #include "nn/threads.h"
 #include "rl/evaluation.h"
@@ -47,7 +46,8 @@ rl::ModelPaths model_paths(const StageContext& ctx) {
   rl::ModelPaths p;
   if (ctx.inputs.count("vae")) p.vae = ctx.input("vae") + "/" + kVaeFile;
   if (ctx.inputs.count("model"))
-    p.model = ctx.input("model") + "/" + (ctx.config.at("representation") == "avae" ? kAvaeFile : kGwFile);
+    p.model = ctx.input("model") + "/" +
+              (ctx.config.at("representation") == "avae" ? kAvaeFile : kGwFile);
   return p;
 }
 
@@ -69,9 +69,12 @@ void run_random(StageContext& ctx) {
   o.episodes = int(c.at("episodes").get<int64_t>());
   o.seed = c.at("seed");
   const rl::EvalResult r = rl::random_policy_return(*env, o);
-  write_json(fs::path(ctx.out_dir) / "random.json",
-             {{"env", c.at("env")}, {"episodes", o.episodes}, {"seed", o.seed}, {"mean_return", r.mean_return},
-              {"std_return", r.std_return}, {"returns", r.returns}});
+  write_json(fs::path(ctx.out_dir) / "random.json", {{"env", c.at("env")},
+                                                     {"episodes", o.episodes},
+                                                     {"seed", o.seed},
+                                                     {"mean_return", r.mean_return},
+                                                     {"std_return", r.std_return},
+                                                     {"returns", r.returns}});
 }
 
 void run_policy(StageContext& ctx) {
@@ -100,8 +103,11 @@ void run_policy(StageContext& ctx) {
   const rl::TrainResult r = rl::train_policy(*env, *encoder, algo, o);
   if (!r.completed) throw StageCancelled();
   write_json(fs::path(ctx.out_dir) / "train.json",
-             {{"representation", repr}, {"timesteps", r.checkpoint.num_timesteps}, {"resumed", r.resumed},
-              {"seconds", r.seconds}, {"steps_per_second", r.steps_per_second},
+             {{"representation", repr},
+              {"timesteps", r.checkpoint.num_timesteps},
+              {"resumed", r.resumed},
+              {"seconds", r.seconds},
+              {"steps_per_second", r.steps_per_second},
               {"ep_rew_mean", std::isfinite(r.ep_rew_mean) ? json(r.ep_rew_mean) : json(nullptr)},
               {"algo", rl::algo_config_to_json(algo)}});
 }
@@ -110,7 +116,8 @@ void run_eval(StageContext& ctx) {
   const auto& c = ctx.config;
   nn::set_num_threads(ctx.threads);
   auto env = envs::make_env(c.at("env"));
-  const rl::PolicyCheckpoint policy = rl::load_policy_checkpoint(ctx.input("policy") + "/" + kPolicyFile);
+  const rl::PolicyCheckpoint policy =
+      rl::load_policy_checkpoint(ctx.input("policy") + "/" + kPolicyFile);
   const json random = read_json(fs::path(ctx.input("random")) / "random.json");
   const double random_return = random.at("mean_return");
   rl::EvalOptions o;
@@ -125,12 +132,17 @@ void run_eval(StageContext& ctx) {
     const std::string test = tests[i];
     const std::string repr = repr_name(c.at("representation"), test);
     auto encoder = rl::make_observation_encoder(repr, *env, model_paths(ctx));
-    const rl::NormalisedEval n = rl::evaluate_normalised(*policy.policy, *env, *encoder, o, random_return);
+    const rl::NormalisedEval n =
+        rl::evaluate_normalised(*policy.policy, *env, *encoder, o, random_return);
     const rl::EvalResult& r = n.eval;
     ctx.results.push_back(eval_result_row(c, test, r.mean_return, random_return));
-    out[test] = {{"representation", repr}, {"mean_return", r.mean_return}, {"std_return", r.std_return},
-                 {"mean_length", r.mean_length}, {"terminated_fraction", r.terminated_fraction},
-                 {"normalised_return", n.normalised_return}, {"returns", r.returns}};
+    out[test] = {{"representation", repr},
+                 {"mean_return", r.mean_return},
+                 {"std_return", r.std_return},
+                 {"mean_length", r.mean_length},
+                 {"terminated_fraction", r.terminated_fraction},
+                 {"normalised_return", n.normalised_return},
+                 {"returns", r.returns}};
     ctx.progress(double(i + 1) / double(tests.size()));
   }
   write_json(fs::path(ctx.out_dir) / "eval.json", out);

@@ -12,7 +12,8 @@ namespace gwrl::experiment {
 
 // The figure for one environment and algorithm (regime "all" rows, the unimodal ones,
 // appear in every regime panel).
-std::string figure_svg(const std::vector<Aggregate>& aggs, const std::string& env, const std::string& algorithm);
+std::string figure_svg(const std::vector<Aggregate>& aggs, const std::string& env,
+                       const std::string& algorithm);
 
 // Writes fig3_<env>_<algorithm>.svg for every pair present into `dir`; returns the paths.
 std::vector<std::string> write_figures(const std::vector<Aggregate>& aggs, const std::string& dir);

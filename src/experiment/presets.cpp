@@ -117,7 +117,8 @@ nlohmann::json preset_config(const std::string& name) {
   if (name == "standard") return standard();
   if (name == "paper") return paper();
   if (name == "smoke") return smoke();
-  throw std::invalid_argument("unknown preset '" + name + "' (expected quick, standard, paper, smoke)");
+  throw std::invalid_argument("unknown preset '" + name +
+                              "' (expected quick, standard, paper, smoke)");
 }
 
 }  // namespace gwrl::experiment

@@ -3,10 +3,9 @@
 // and `smoke` (a few seconds, for tests of the pipeline machinery).
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace gwrl::experiment {
 

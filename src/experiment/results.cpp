@@ -38,12 +38,14 @@ std::string csv_field(const std::string& s) {
 
 }  // namespace
 
-std::string setting_of(const std::string& model, const std::string& train, const std::string& test) {
+std::string setting_of(const std::string& model, const std::string& train,
+                       const std::string& test) {
   if (model == "attr" || model == "v") return "unimodal";
   return train == test ? "multimodal" : "cross-modal";
 }
 
-void bootstrap_ci(const std::vector<double>& values, int samples, uint64_t seed, double& low, double& high) {
+void bootstrap_ci(const std::vector<double>& values, int samples, uint64_t seed, double& low,
+                  double& high) {
   if (values.empty()) {
     low = high = 0;
     return;
@@ -54,11 +56,14 @@ void bootstrap_ci(const std::vector<double>& values, int samples, uint64_t seed,
   high = ci.high;
 }
 
-std::vector<Aggregate> aggregate_results(const std::vector<store::ResultRow>& rows, int samples, uint64_t seed) {
-  using Key = std::tuple<std::string, std::string, std::string, std::string, std::string, std::string>;
+std::vector<Aggregate> aggregate_results(const std::vector<store::ResultRow>& rows, int samples,
+                                         uint64_t seed) {
+  using Key =
+      std::tuple<std::string, std::string, std::string, std::string, std::string, std::string>;
   std::map<Key, std::vector<const store::ResultRow*>> groups;
   for (const auto& r : rows)
-    groups[{r.env, r.regime, r.model, r.algorithm, r.train_modality, r.test_modality}].push_back(&r);
+    groups[{r.env, r.regime, r.model, r.algorithm, r.train_modality, r.test_modality}].push_back(
+        &r);
   std::vector<Aggregate> out;
   for (const auto& [k, g] : groups) {
     Aggregate a;
@@ -76,19 +81,26 @@ std::vector<Aggregate> aggregate_results(const std::vector<store::ResultRow>& ro
     out.push_back(a);
   }
   std::stable_sort(out.begin(), out.end(), [](const Aggregate& x, const Aggregate& y) {
-    return std::make_tuple(x.env, x.algorithm, x.regime, setting_rank(x.setting), model_rank(x.model),
-                           x.train_modality, x.test_modality) <
-           std::make_tuple(y.env, y.algorithm, y.regime, setting_rank(y.setting), model_rank(y.model),
-                           y.train_modality, y.test_modality);
+    return std::make_tuple(x.env, x.algorithm, x.regime, setting_rank(x.setting),
+                           model_rank(x.model), x.train_modality, x.test_modality) <
+           std::make_tuple(y.env, y.algorithm, y.regime, setting_rank(y.setting),
+                           model_rank(y.model), y.train_modality, y.test_modality);
   });
   return out;
 }
 
 nlohmann::json result_row_json(const store::ResultRow& r) {
-  return {{"env", r.env}, {"regime", r.regime}, {"model", r.model}, {"algorithm", r.algorithm},
-          {"seed", r.seed}, {"train_modality", r.train_modality}, {"test_modality", r.test_modality},
+  return {{"env", r.env},
+          {"regime", r.regime},
+          {"model", r.model},
+          {"algorithm", r.algorithm},
+          {"seed", r.seed},
+          {"train_modality", r.train_modality},
+          {"test_modality", r.test_modality},
           {"setting", setting_of(r.model, r.train_modality, r.test_modality)},
-          {"episodes", r.episodes}, {"mean_return", r.mean_return}, {"random_return", r.random_return},
+          {"episodes", r.episodes},
+          {"mean_return", r.mean_return},
+          {"random_return", r.random_return},
           {"normalised_return", r.normalised_return}};
 }
 
@@ -112,10 +124,17 @@ store::ResultRow eval_result_row(const nlohmann::json& c, const std::string& tes
 nlohmann::json result_rows_to_json(const std::vector<store::ResultRow>& rows) {
   nlohmann::json a = nlohmann::json::array();
   for (const auto& r : rows)
-    a.push_back({{"env", r.env}, {"regime", r.regime}, {"model", r.model}, {"algorithm", r.algorithm},
-                 {"seed", r.seed}, {"train_modality", r.train_modality}, {"test_modality", r.test_modality},
-                 {"episodes", r.episodes}, {"mean_return", r.mean_return},
-                 {"random_return", r.random_return}, {"normalised_return", r.normalised_return}});
+    a.push_back({{"env", r.env},
+                 {"regime", r.regime},
+                 {"model", r.model},
+                 {"algorithm", r.algorithm},
+                 {"seed", r.seed},
+                 {"train_modality", r.train_modality},
+                 {"test_modality", r.test_modality},
+                 {"episodes", r.episodes},
+                 {"mean_return", r.mean_return},
+                 {"random_return", r.random_return},
+                 {"normalised_return", r.normalised_return}});
   return a;
 }
 
@@ -145,41 +164,53 @@ std::string results_csv(const std::vector<store::ResultRow>& rows) {
         "random_return,normalised_return\n";
   for (const auto& r : rows) {
     os << csv_field(r.env) << ',' << csv_field(r.regime) << ',' << csv_field(r.model) << ','
-       << csv_field(r.algorithm) << ',' << r.seed << ',' << r.train_modality << ',' << r.test_modality << ','
-       << setting_of(r.model, r.train_modality, r.test_modality) << ',' << r.episodes << ','
-       << fmt(r.mean_return, 3) << ',' << fmt(r.random_return, 3) << ',' << fmt(r.normalised_return, 3) << '\n';
+       << csv_field(r.algorithm) << ',' << r.seed << ',' << r.train_modality << ','
+       << r.test_modality << ',' << setting_of(r.model, r.train_modality, r.test_modality) << ','
+       << r.episodes << ',' << fmt(r.mean_return, 3) << ',' << fmt(r.random_return, 3) << ','
+       << fmt(r.normalised_return, 3) << '\n';
   }
   return os.str();
 }
 
-nlohmann::json results_json(const std::vector<store::ResultRow>& rows, const std::vector<Aggregate>& aggs) {
+nlohmann::json results_json(const std::vector<store::ResultRow>& rows,
+                            const std::vector<Aggregate>& aggs) {
   nlohmann::json j;
   j["rows"] = nlohmann::json::array();
   for (const auto& r : rows) j["rows"].push_back(result_row_json(r));
   j["aggregates"] = nlohmann::json::array();
   for (const auto& a : aggs)
-    j["aggregates"].push_back({{"env", a.env}, {"regime", a.regime}, {"model", a.model},
-                               {"algorithm", a.algorithm}, {"train_modality", a.train_modality},
-                               {"test_modality", a.test_modality}, {"setting", a.setting}, {"seeds", a.n},
-                               {"mean", a.mean}, {"ci_low", a.ci_low}, {"ci_high", a.ci_high},
-                               {"mean_return", a.mean_return}, {"random_return", a.random_return}});
+    j["aggregates"].push_back({{"env", a.env},
+                               {"regime", a.regime},
+                               {"model", a.model},
+                               {"algorithm", a.algorithm},
+                               {"train_modality", a.train_modality},
+                               {"test_modality", a.test_modality},
+                               {"setting", a.setting},
+                               {"seeds", a.n},
+                               {"mean", a.mean},
+                               {"ci_low", a.ci_low},
+                               {"ci_high", a.ci_high},
+                               {"mean_return", a.mean_return},
+                               {"random_return", a.random_return}});
   return j;
 }
 
 namespace {
 
-// The columns both markdown tables share, up to and including the interval: "| env | ... | [lo, hi] | ".
+// The columns both markdown tables share, up to and including the interval: "| env | ... | [lo, hi]
+// | ".
 void write_markdown_row_start(std::ostream& os, const Aggregate& a) {
-  os << "| " << a.env << " | " << a.algorithm << " | " << a.regime << " | " << a.setting << " | " << a.model
-     << " | " << a.train_modality << " | " << a.test_modality << " | " << a.n << " | " << fmt(a.mean) << " | ["
-     << fmt(a.ci_low) << ", " << fmt(a.ci_high) << "] | ";
+  os << "| " << a.env << " | " << a.algorithm << " | " << a.regime << " | " << a.setting << " | "
+     << a.model << " | " << a.train_modality << " | " << a.test_modality << " | " << a.n << " | "
+     << fmt(a.mean) << " | [" << fmt(a.ci_low) << ", " << fmt(a.ci_high) << "] | ";
 }
 
 }  // namespace
 
 std::string results_markdown(const std::vector<Aggregate>& aggs) {
   std::ostringstream os;
-  os << "| env | algo | regime | setting | model | train | test | seeds | normalised return | 95% CI | "
+  os << "| env | algo | regime | setting | model | train | test | seeds | normalised return | 95% "
+        "CI | "
         "raw return | random |\n";
   os << "|---|---|---|---|---|---|---|---|---:|---|---:|---:|\n";
   for (const auto& a : aggs) {
@@ -196,20 +227,26 @@ std::string paper_expectation(const Aggregate& a) {
     return a.model == "attr" ? "upper baseline" : "below attr (partial observability)";
   }
   if (a.setting == "multimodal") {
-    if (a.model == "gw") return full ? "similar to the attr baseline" : "near the baseline in both modalities (only model without a drop)";
-    if (a.model == "gw_nocycle") return full ? "similar to the attr baseline" : "drops in at least one modality";
+    if (a.model == "gw")
+      return full ? "similar to the attr baseline"
+                  : "near the baseline in both modalities (only model without a drop)";
+    if (a.model == "gw_nocycle")
+      return full ? "similar to the attr baseline" : "drops in at least one modality";
     if (a.model == "avae")
-      return full ? (shapes ? "similar to the baseline" : "degraded") : "drops in at least one modality";
+      return full ? (shapes ? "similar to the baseline" : "degraded")
+                  : "drops in at least one modality";
     if (a.model == "clip") return full ? "poor" : "poor / drops in at least one modality";
   }
   if (a.model == "gw") return "nearly optimal zero-shot transfer (close to in-modality)";
-  if (a.model == "avae") return full && shapes ? "transfers (the only other model that does)" : "does not transfer well";
+  if (a.model == "avae")
+    return full && shapes ? "transfers (the only other model that does)" : "does not transfer well";
   return "does not transfer well";
 }
 
 std::string results_markdown_with_paper(const std::vector<Aggregate>& aggs) {
   std::ostringstream os;
-  os << "| env | algo | regime | setting | model | train | test | seeds | normalised return | 95% CI | "
+  os << "| env | algo | regime | setting | model | train | test | seeds | normalised return | 95% "
+        "CI | "
         "paper (qualitative, Fig. 3/5 and text) |\n";
   os << "|---|---|---|---|---|---|---|---|---:|---|---|\n";
   for (const auto& a : aggs) {

@@ -4,10 +4,9 @@
 #pragma once
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "store/records.h"
 
@@ -16,24 +15,26 @@ namespace gwrl::experiment {
 // One bar of Figure 3: a model, trained on one modality, tested on one, over seeds.
 struct Aggregate {
   std::string env, regime, model, algorithm, train_modality, test_modality;
-  std::string setting;  // unimodal | multimodal | cross-modal
-  int n = 0;            // seeds
-  double mean = 0;      // of the normalised return
-  double ci_low = 0, ci_high = 0;  // 95% bootstrap interval of the mean
+  std::string setting;                        // unimodal | multimodal | cross-modal
+  int n = 0;                                  // seeds
+  double mean = 0;                            // of the normalised return
+  double ci_low = 0, ci_high = 0;             // 95% bootstrap interval of the mean
   double mean_return = 0, random_return = 0;  // raw means, for reference
 };
 
 std::string setting_of(const std::string& model, const std::string& train, const std::string& test);
 
 // Percentile bootstrap of the mean over `values` (resampled `samples` times, seeded).
-void bootstrap_ci(const std::vector<double>& values, int samples, uint64_t seed, double& low, double& high);
+void bootstrap_ci(const std::vector<double>& values, int samples, uint64_t seed, double& low,
+                  double& high);
 
 // Groups rows by (env, regime, model, algorithm, train, test), in a stable order.
-std::vector<Aggregate> aggregate_results(const std::vector<store::ResultRow>& rows, int samples = 10000,
-                                         uint64_t seed = 0);
+std::vector<Aggregate> aggregate_results(const std::vector<store::ResultRow>& rows,
+                                         int samples = 10000, uint64_t seed = 0);
 
 std::string results_csv(const std::vector<store::ResultRow>& rows);
-nlohmann::json results_json(const std::vector<store::ResultRow>& rows, const std::vector<Aggregate>& aggs);
+nlohmann::json results_json(const std::vector<store::ResultRow>& rows,
+                            const std::vector<Aggregate>& aggs);
 // A Markdown table of the aggregates, one line per bar.
 std::string results_markdown(const std::vector<Aggregate>& aggs);
 
@@ -42,8 +43,9 @@ nlohmann::json result_row_json(const store::ResultRow& r);
 // The row of an eval stage for one test modality: who was evaluated comes from the stage's
 // config (env, regime, representation, algorithm, seed, train_modality, episodes); the
 // normalised return is mean_return - random_return.
-store::ResultRow eval_result_row(const nlohmann::json& eval_config, const std::string& test_modality,
-                                 double mean_return, double random_return);
+store::ResultRow eval_result_row(const nlohmann::json& eval_config,
+                                 const std::string& test_modality, double mean_return,
+                                 double random_return);
 
 // A stage's results.json: the rows as stored, without the derived "setting", so the
 // runner's writer and every reader (runner recovery, the report stage) agree on one format.

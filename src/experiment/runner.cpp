@@ -5,8 +5,8 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdio>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -71,7 +71,8 @@ bool manifest_intact(const fs::path& dir, const json& m) {
   return true;
 }
 
-std::vector<store::ArtifactRecord> artifacts_from_manifest(const json& m, const std::string& rel_dir) {
+std::vector<store::ArtifactRecord> artifacts_from_manifest(const json& m,
+                                                           const std::string& rel_dir) {
   std::vector<store::ArtifactRecord> out;
   for (const auto& f : m.at("files")) {
     store::ArtifactRecord a;
@@ -97,14 +98,17 @@ const std::string& StageContext::input(const std::string& role) const {
   return it->second;
 }
 
-bool process_alive(int64_t pid) { return pid > 0 && (::kill(pid_t(pid), 0) == 0 || errno == EPERM); }
+bool process_alive(int64_t pid) {
+  return pid > 0 && (::kill(pid_t(pid), 0) == 0 || errno == EPERM);
+}
 
 bool owned_by_another_live_process(const store::ExperimentRecord& e) {
   return e.owner_pid != 0 && e.owner_pid != getpid() && process_alive(e.owner_pid) &&
          store::now_seconds() - e.heartbeat_at < kStaleHeartbeat;
 }
 
-Runner::Runner(store::RunStore& store, RunnerOptions options) : store_(store), options_(std::move(options)) {
+Runner::Runner(store::RunStore& store, RunnerOptions options)
+    : store_(store), options_(std::move(options)) {
   if (options_.concurrency <= 0) options_.concurrency = hardware_cores();
   if (options_.cores <= 0) options_.cores = hardware_cores();
   fs::create_directories(fs::path(options_.data_dir) / "cache");
@@ -156,7 +160,8 @@ void Runner::start(int64_t id) {
     for (const auto& [role, key] : deps.items()) {
       auto it = exp->index.find(key.get<std::string>());
       if (it == exp->index.end())
-        throw std::runtime_error("stage " + st.key + " needs missing stage " + key.get<std::string>());
+        throw std::runtime_error("stage " + st.key + " needs missing stage " +
+                                 key.get<std::string>());
       d.push_back(it->second);
     }
     exp->deps.push_back(d);
@@ -187,7 +192,8 @@ void Runner::wait(int64_t id) {
 
 bool Runner::wait_for(int64_t id, int timeout_ms) {
   std::unique_lock lk(mu_);
-  return cv_.wait_for(lk, std::chrono::milliseconds(timeout_ms), [&] { return !active_.count(id); });
+  return cv_.wait_for(lk, std::chrono::milliseconds(timeout_ms),
+                      [&] { return !active_.count(id); });
 }
 
 void Runner::heartbeat_loop() {
@@ -267,7 +273,10 @@ void Runner::maybe_finish(const std::shared_ptr<Active>& exp) {
     any_failed |= s.status == "failed";
   }
   if (!exp->cancel && any_pending) return;
-  std::string status = all_done ? "done" : exp->cancel ? "cancelled" : any_failed ? "failed" : "failed";
+  std::string status = all_done      ? "done"
+                       : exp->cancel ? "cancelled"
+                       : any_failed  ? "failed"
+                                     : "failed";
   std::string error;
   if (status == "failed")
     for (const auto& s : exp->stages)
@@ -347,7 +356,8 @@ bool Runner::try_reuse(const store::StageRecord& s, store::RunStore::Completion&
   const json m = read_json(manifest);
   if (m.value("hash", "") != s.hash) return false;
   if (!manifest_intact(dir, m)) {
-    std::fprintf(stderr, "gwrl: %s does not match its manifest (changed or truncated); recomputing\n",
+    std::fprintf(stderr,
+                 "gwrl: %s does not match its manifest (changed or truncated); recomputing\n",
                  dir.string().c_str());
     if (from_cache) store_.cache_remove(s.hash);
     return false;
@@ -356,7 +366,8 @@ bool Runner::try_reuse(const store::StageRecord& s, store::RunStore::Completion&
   c.cached = from_cache;
   c.dir = rel;
   c.artifacts = artifacts_from_manifest(m, rel);
-  if (fs::exists(dir / "results.json")) c.results = result_rows_from_json(read_json(dir / "results.json"));
+  if (fs::exists(dir / "results.json"))
+    c.results = result_rows_from_json(read_json(dir / "results.json"));
   c.cache_entry = store::CacheEntry{s.hash, s.kind, rel, 0};
   return true;
 }
@@ -409,7 +420,8 @@ void Runner::execute(const Pick& p) {
   c = {};
   try {
     auto ex = options_.executors.find(s.kind);
-    if (ex == options_.executors.end()) throw std::runtime_error("no executor for stage kind '" + s.kind + "'");
+    if (ex == options_.executors.end())
+      throw std::runtime_error("no executor for stage kind '" + s.kind + "'");
     fs::create_directories(partial);
     StageContext ctx;
     ctx.key = s.key;
@@ -435,7 +447,8 @@ void Runner::execute(const Pick& p) {
     ctx.check_cancelled();
 
     write_json_atomic(partial / "results.json", result_rows_to_json(ctx.results));
-    json manifest = {{"hash", s.hash}, {"kind", s.kind}, {"key", s.key}, {"files", scan_files(partial)}};
+    json manifest = {
+        {"hash", s.hash}, {"kind", s.kind}, {"key", s.key}, {"files", scan_files(partial)}};
     write_json_atomic(partial / "manifest.json", manifest);
     if (fs::exists(final_dir)) fs::remove_all(final_dir);
     fs::rename(partial, final_dir);

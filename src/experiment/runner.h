@@ -58,7 +58,7 @@ class Runner {
   struct Active {
     int64_t id = 0;
     std::vector<store::StageRecord> stages;
-    std::map<std::string, size_t> index;  // key -> position in stages
+    std::map<std::string, size_t> index;    // key -> position in stages
     std::vector<std::vector<size_t>> deps;  // positions of each stage's inputs
     std::atomic<bool> cancel{false};
     int running = 0;
@@ -70,8 +70,8 @@ class Runner {
 
   void worker_loop();
   void heartbeat_loop();
-  bool pick(Pick& out);                      // hold mu_
-  bool update_blocked(Active& exp);          // hold mu_; true if anything changed
+  bool pick(Pick& out);                                   // hold mu_
+  bool update_blocked(Active& exp);                       // hold mu_; true if anything changed
   void maybe_finish(const std::shared_ptr<Active>& exp);  // hold mu_
   void execute(const Pick& p);
   bool try_reuse(const store::StageRecord& s, store::RunStore::Completion& c);

@@ -62,7 +62,9 @@ int64_t ExperimentService::insert(const ExperimentConfig& config, bool start) {
   return id;
 }
 
-int64_t ExperimentService::create(const json& config, bool start) { return insert(parse_config(config), start); }
+int64_t ExperimentService::create(const json& config, bool start) {
+  return insert(parse_config(config), start);
+}
 
 int64_t ExperimentService::create_or_resume(const json& config, bool* resumed) {
   const auto c = parse_config(config);
@@ -79,7 +81,9 @@ void ExperimentService::start(int64_t id) { runner_->start(id); }
 void ExperimentService::cancel(int64_t id) { runner_->cancel(id); }
 bool ExperimentService::is_running(int64_t id) { return runner_->is_active(id); }
 void ExperimentService::wait(int64_t id) { runner_->wait(id); }
-bool ExperimentService::wait_for(int64_t id, int timeout_ms) { return runner_->wait_for(id, timeout_ms); }
+bool ExperimentService::wait_for(int64_t id, int timeout_ms) {
+  return runner_->wait_for(id, timeout_ms);
+}
 
 bool ExperimentService::is_running_anywhere(const store::ExperimentRecord& e) {
   return runner_->is_active(e.id) || owned_by_another_live_process(e);
@@ -94,7 +98,9 @@ void ExperimentService::remove(int64_t id) {
 }
 
 std::vector<store::ExperimentRecord> ExperimentService::list() { return store_->experiments(); }
-std::optional<store::ExperimentRecord> ExperimentService::get(int64_t id) { return store_->experiment(id); }
+std::optional<store::ExperimentRecord> ExperimentService::get(int64_t id) {
+  return store_->experiment(id);
+}
 
 ExperimentSummary ExperimentService::summary(int64_t id) {
   auto e = store_->experiment(id);
@@ -103,12 +109,18 @@ ExperimentSummary ExperimentService::summary(int64_t id) {
   s.experiment = *e;
   for (const auto& st : store_->stages(id)) {
     s.total++;
-    if (st.status == "pending") s.pending++;
-    else if (st.status == "running") s.running++;
-    else if (st.status == "done") s.done++;
-    else if (st.status == "failed") s.failed++;
-    else if (st.status == "blocked") s.blocked++;
-    else if (st.status == "cancelled") s.cancelled++;
+    if (st.status == "pending")
+      s.pending++;
+    else if (st.status == "running")
+      s.running++;
+    else if (st.status == "done")
+      s.done++;
+    else if (st.status == "failed")
+      s.failed++;
+    else if (st.status == "blocked")
+      s.blocked++;
+    else if (st.status == "cancelled")
+      s.cancelled++;
     if (st.cached) s.cached++;
     s.progress += st.status == "done" ? 1.0 : st.status == "running" ? st.progress : 0.0;
   }
@@ -117,12 +129,19 @@ ExperimentSummary ExperimentService::summary(int64_t id) {
 }
 
 std::vector<store::StageRecord> ExperimentService::stages(int64_t id) { return store_->stages(id); }
-std::optional<store::StageRecord> ExperimentService::stage(int64_t stage_id) { return store_->stage(stage_id); }
-std::vector<store::MetricPoint> ExperimentService::metrics(int64_t stage_id, int64_t since, int64_t limit) {
+std::optional<store::StageRecord> ExperimentService::stage(int64_t stage_id) {
+  return store_->stage(stage_id);
+}
+std::vector<store::MetricPoint> ExperimentService::metrics(int64_t stage_id, int64_t since,
+                                                           int64_t limit) {
   return store_->metrics(stage_id, since, limit);
 }
-std::vector<std::string> ExperimentService::metric_names(int64_t stage_id) { return store_->metric_names(stage_id); }
-std::vector<store::ArtifactRecord> ExperimentService::artifacts(int64_t stage_id) { return store_->artifacts(stage_id); }
+std::vector<std::string> ExperimentService::metric_names(int64_t stage_id) {
+  return store_->metric_names(stage_id);
+}
+std::vector<store::ArtifactRecord> ExperimentService::artifacts(int64_t stage_id) {
+  return store_->artifacts(stage_id);
+}
 std::vector<store::ArtifactRecord> ExperimentService::experiment_artifacts(int64_t id) {
   return store_->experiment_artifacts(id);
 }

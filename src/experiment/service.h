@@ -18,11 +18,10 @@
 #pragma once
 
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "experiment/config.h"
 #include "experiment/runner.h"
@@ -34,8 +33,8 @@ namespace gwrl::experiment {
 
 struct ServiceOptions {
   std::string data_dir = "gwrl-data";
-  int concurrency = 0;            // stages at once (0 = the number of cores)
-  int cores = 0;                  // threads shared by running stages (0 = the number of cores)
+  int concurrency = 0;              // stages at once (0 = the number of cores)
+  int cores = 0;                    // threads shared by running stages (0 = the number of cores)
   bool resume_interrupted = false;  // on construction, resume experiments a dead process left
   std::optional<ExecutorMap> executors;  // default: default_executors()
 };
@@ -43,7 +42,8 @@ struct ServiceOptions {
 // Counts of an experiment's stages by status, and overall progress in [0, 1].
 struct ExperimentSummary {
   store::ExperimentRecord experiment;
-  int total = 0, pending = 0, running = 0, done = 0, failed = 0, blocked = 0, cancelled = 0, cached = 0;
+  int total = 0, pending = 0, running = 0, done = 0, failed = 0, blocked = 0, cancelled = 0,
+      cached = 0;
   double progress = 0;
 };
 
@@ -76,7 +76,8 @@ class ExperimentService {
   ExperimentSummary summary(int64_t id);  // std::out_of_range if unknown
   std::vector<store::StageRecord> stages(int64_t id);
   std::optional<store::StageRecord> stage(int64_t stage_id);
-  std::vector<store::MetricPoint> metrics(int64_t stage_id, int64_t since = 0, int64_t limit = 100000);
+  std::vector<store::MetricPoint> metrics(int64_t stage_id, int64_t since = 0,
+                                          int64_t limit = 100000);
   std::vector<std::string> metric_names(int64_t stage_id);
   std::vector<store::ArtifactRecord> artifacts(int64_t stage_id);
   std::vector<store::ArtifactRecord> experiment_artifacts(int64_t id);
@@ -85,7 +86,9 @@ class ExperimentService {
   std::vector<store::ResultRow> results(int64_t id);
 
   uint64_t version() const { return store_->version(); }
-  uint64_t wait_for_change(uint64_t since, int timeout_ms) { return store_->wait_for_change(since, timeout_ms); }
+  uint64_t wait_for_change(uint64_t since, int timeout_ms) {
+    return store_->wait_for_change(since, timeout_ms);
+  }
 
   const std::string& data_dir() const { return options_.data_dir; }
   store::RunStore& store() { return *store_; }

@@ -6,11 +6,10 @@
 #include <atomic>
 #include <functional>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "store/records.h"
 #include "util/metrics.h"
@@ -25,8 +24,8 @@ struct StageCancelled : std::runtime_error {
 
 struct StageContext {
   std::string key, kind, hash;
-  nlohmann::json config;                          // the stage's settings (stages.cpp)
-  std::map<std::string, std::string> inputs;      // role -> absolute output dir of that input
+  nlohmann::json config;                                // the stage's settings (stages.cpp)
+  std::map<std::string, std::string> inputs;            // role -> absolute output dir of that input
   std::map<std::string, nlohmann::json> input_configs;  // role -> that input's settings
   std::string out_dir;  // absolute; persists across crashes until the stage is done
   int threads = 1;      // cores this stage may use

@@ -39,7 +39,8 @@ class Builder {
     json inputs = json::object();
     for (const auto& [role, dep] : s.deps) {
       auto it = index_.find(dep);
-      if (it == index_.end()) throw std::logic_error("stage '" + s.key + "' needs unknown '" + dep + "'");
+      if (it == index_.end())
+        throw std::logic_error("stage '" + s.key + "' needs unknown '" + dep + "'");
       inputs[role] = stages_[it->second].hash;
     }
     h["inputs"] = inputs;
@@ -59,9 +60,9 @@ class Builder {
 }  // namespace
 
 int stage_code_version(const std::string& kind) {
-  static const std::map<std::string, int> versions = {
-      {"dataset", 1}, {"vae", 2}, {"gw", 2}, {"avae", 2}, {"random", 1},
-      {"policy", 1},  {"eval", 1}, {"report", 1}};
+  static const std::map<std::string, int> versions = {{"dataset", 1}, {"vae", 2},    {"gw", 2},
+                                                      {"avae", 2},    {"random", 1}, {"policy", 1},
+                                                      {"eval", 1},    {"report", 1}};
   auto it = versions.find(kind);
   if (it == versions.end()) throw std::invalid_argument("unknown stage kind '" + kind + "'");
   return it->second;
@@ -72,8 +73,9 @@ std::string stage_dir(const std::string& kind, const std::string& hash) {
 }
 
 int stage_priority(const std::string& kind) {
-  static const std::map<std::string, int> p = {{"report", 7}, {"eval", 6}, {"policy", 5}, {"gw", 4},
-                                               {"avae", 3},   {"vae", 3},  {"random", 2}, {"dataset", 1}};
+  static const std::map<std::string, int> p = {{"report", 7}, {"eval", 6},   {"policy", 5},
+                                               {"gw", 4},     {"avae", 3},   {"vae", 3},
+                                               {"random", 2}, {"dataset", 1}};
   auto it = p.find(kind);
   return it == p.end() ? 0 : it->second;
 }
@@ -82,7 +84,8 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
   Builder b;
   std::vector<std::string> evals;
   const auto& reps = c.representations;
-  const bool needs_vae = std::any_of(reps.begin(), reps.end(), [](auto& r) { return r != "attr" && r != "avae"; });
+  const bool needs_vae =
+      std::any_of(reps.begin(), reps.end(), [](auto& r) { return r != "attr" && r != "avae"; });
   for (const auto& env : c.environments) {
     const std::string e = env.name;
     // One dataset per environment: the low regime pairs a seeded subset of its items
@@ -131,13 +134,17 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
       for (const auto& m : reps) {
         const bool uni = is_unimodal(m);
         const std::vector<std::string> regimes = uni ? std::vector<std::string>{"all"} : c.regimes;
-        const std::vector<std::string> mods = uni ? std::vector<std::string>{m} : c.train_modalities;
+        const std::vector<std::string> mods =
+            uni ? std::vector<std::string>{m} : c.train_modalities;
         for (const auto& regime : regimes)
           for (const auto& mod : mods)
             for (int64_t seed : c.seeds) {
-              const std::string tail = e + "/" + m + "/" + regime + "/" + mod + "/" + algo + "/s" + std::to_string(seed);
+              const std::string tail =
+                  e + "/" + m + "/" + regime + "/" + mod + "/" + algo + "/s" + std::to_string(seed);
               std::map<std::string, std::string> deps;
-              if (!uni) deps["model"] = (m == "avae" ? "avae/" + e + "/" + regime : "gw/" + e + "/" + m + "/" + regime);
+              if (!uni)
+                deps["model"] =
+                    (m == "avae" ? "avae/" + e + "/" + regime : "gw/" + e + "/" + m + "/" + regime);
               if (m != "attr" && m != "avae") deps["vae"] = vae;
               json pc = ap;
               pc["env"] = e;
@@ -149,8 +156,13 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
               const std::string policy = "policy/" + tail;
               b.add(policy, "policy", pc, deps);
 
-              json ec = {{"env", e}, {"representation", m}, {"regime", regime}, {"train_modality", mod},
-                         {"algorithm", algo}, {"seed", seed}, {"episodes", c.eval_episodes},
+              json ec = {{"env", e},
+                         {"representation", m},
+                         {"regime", regime},
+                         {"train_modality", mod},
+                         {"algorithm", algo},
+                         {"seed", seed},
+                         {"episodes", c.eval_episodes},
                          {"eval_seed", c.seed}};
               ec["test_modalities"] = uni ? json{mod} : json{"attr", "v"};
               auto edeps = deps;

@@ -97,8 +97,8 @@ Posterior AvaeModel::encode(Modality m, const nn::Var& x) const {
     return net_.image_encoder.forward(x);
   }
   if (x.rank() != 2 || x.dim(1) != layout_.dim())
-    throw std::invalid_argument("avae encode(attr): expected [N, " +
-                                std::to_string(layout_.dim()) + "], got " + x.shape_string());
+    throw std::invalid_argument("avae encode(attr): expected [N, " + std::to_string(layout_.dim()) +
+                                "], got " + x.shape_string());
   return net_.attr_encoder.forward(x);
 }
 
@@ -146,9 +146,9 @@ AvaeLosses avae_loss(const AvaeModel& m, const nn::Tensor& images, const nn::Ten
   const Posterior qa = m.encode(Modality::kAttr, a);
   AvaeLosses l;
   l.recon_v = half_sse_per_item(m.decode_raw(Modality::kV, reparameterise(qv, noise)), x);
-  l.recon_attr = attr_loss(m.decode_raw(Modality::kAttr, reparameterise(qa, noise)), a,
-                           m.attr_layout()) *
-                 c.attr_recon_weight;
+  l.recon_attr =
+      attr_loss(m.decode_raw(Modality::kAttr, reparameterise(qa, noise)), a, m.attr_layout()) *
+      c.attr_recon_weight;
   l.kl_v = nn::mean(nn::gaussian_kl_standard(qv.mean, qv.logvar));
   l.kl_attr = nn::mean(nn::gaussian_kl_standard(qa.mean, qa.logvar));
   l.cross_kl = nn::mean(nn::gaussian_kl(qv.mean, qv.logvar, qa.mean, qa.logvar) +
@@ -186,9 +186,12 @@ AvaeModel train_avae(const envs::Dataset& data, Regime regime, const AvaeConfig&
     const AvaeLosses l = avae_loss(m, images, attrs, noise);
     l.total.backward();
     optimiser.step();
-    return {{"loss", l.total.item()},       {"recon_v", l.recon_v.item()},
-            {"recon_attr", l.recon_attr.item()}, {"kl_v", l.kl_v.item()},
-            {"kl_attr", l.kl_attr.item()},  {"cross_kl", l.cross_kl.item()}};
+    return {{"loss", l.total.item()},
+            {"recon_v", l.recon_v.item()},
+            {"recon_attr", l.recon_attr.item()},
+            {"kl_v", l.kl_v.item()},
+            {"kl_attr", l.kl_attr.item()},
+            {"cross_kl", l.cross_kl.item()}};
   };
   loop.save = [&](const std::string& path, int64_t next) {
     save_training_checkpoint(path, "avae", cfg, m.module(), optimiser, next);

@@ -72,7 +72,8 @@ void add_attribute_errors(Metrics& out, const std::string& prefix, EnvKind kind,
     return n ? s / double(n) : 0.0;
   };
   auto abs_err = [&](int64_t k, double scale) {
-    return mean_over([&](int64_t i) { return std::abs(at(predicted, i, k) - at(target, i, k)) * scale; });
+    return mean_over(
+        [&](int64_t i) { return std::abs(at(predicted, i, k) - at(target, i, k)) * scale; });
   };
   auto angle_err = [&](int64_t kc, int64_t ks, double period_factor) {
     return mean_over([&](int64_t i) {
@@ -92,8 +93,9 @@ void add_attribute_errors(Metrics& out, const std::string& prefix, EnvKind kind,
     out.emplace_back(p + "y_px", abs_err(1, kShapesPositionPx));
     out.emplace_back(p + "size_px", abs_err(2, kShapesSizePx));
     out.emplace_back(p + "rotation_deg", angle_err(3, 4, 1.0));
-    out.emplace_back(p + "colour_255",
-                     (abs_err(5, kColour255) + abs_err(6, kColour255) + abs_err(7, kColour255)) / 3.0);
+    out.emplace_back(
+        p + "colour_255",
+        (abs_err(5, kColour255) + abs_err(6, kColour255) + abs_err(7, kColour255)) / 3.0);
   } else {
     // The hue angle is 2 pi h, so 360 degrees = the hue circle.
     out.emplace_back(p + "robot_pos_m", dist_err(0, 1, kFactoryMetres));

@@ -149,8 +149,8 @@ GwModel train_gw(const nn::Tensor& v_latents, const envs::Dataset& data, const G
                  const TrainOptions& options) {
   validate(config);
   if (data.env_name() != config.env)
-    throw std::invalid_argument("train_gw: dataset is for '" + data.env_name() +
-                                "', config for '" + config.env + "'");
+    throw std::invalid_argument("train_gw: dataset is for '" + data.env_name() + "', config for '" +
+                                config.env + "'");
   if (v_latents.rank() != 2 || v_latents.dim(0) != data.size())
     throw std::invalid_argument("train_gw: expected latents [" + std::to_string(data.size()) +
                                 ", D] (one per dataset item), got " + v_latents.shape_string());
@@ -159,9 +159,10 @@ GwModel train_gw(const nn::Tensor& v_latents, const envs::Dataset& data, const G
   nn::AdamOptions adam;
   adam.lr = config.lr;
   nn::Adam optimiser(gw.module().parameters(), adam);
-  const nn::LrSchedule schedule = config.lr_schedule == "cosine"
-                                      ? nn::LrSchedule::cosine(config.lr, std::max<int64_t>(1, config.steps))
-                                      : nn::LrSchedule::constant(config.lr);
+  const nn::LrSchedule schedule =
+      config.lr_schedule == "cosine"
+          ? nn::LrSchedule::cosine(config.lr, std::max<int64_t>(1, config.steps))
+          : nn::LrSchedule::constant(config.lr);
   BatchSampler paired(sets.paired, config.batch_size, mix_seed(options.seed, kPairedStream));
   BatchSampler u_v(sets.u_v, config.batch_size, mix_seed(options.seed, kVStream));
   BatchSampler u_attr(sets.u_attr, config.batch_size, mix_seed(options.seed, kAttrStream));
@@ -193,8 +194,9 @@ GwModel train_gw(const nn::Tensor& v_latents, const envs::Dataset& data, const G
     save_training_checkpoint(path, "gw", cfg, gw.module(), optimiser, next);
   };
   loop.load = [&](const std::string& path) {
-    return load_training_checkpoint(path, "gw", cfg, gw.module(), optimiser,
-                                    /*steps_may_grow=*/config.lr_schedule == "constant" && config.cycle_warmup == 0);
+    return load_training_checkpoint(
+        path, "gw", cfg, gw.module(), optimiser,
+        /*steps_may_grow=*/config.lr_schedule == "constant" && config.cycle_warmup == 0);
   };
   run_train_loop(loop, options);
   return gw;

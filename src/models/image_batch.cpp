@@ -79,8 +79,7 @@ nn::Tensor gather_rows(const nn::Tensor& table, std::span<const int64_t> indices
   for (size_t r = 0; r < indices.size(); ++r) {
     const int64_t i = indices[r];
     if (i < 0 || i >= m)
-      throw std::out_of_range("gather_rows: row " + std::to_string(i) + " of " +
-                              std::to_string(m));
+      throw std::out_of_range("gather_rows: row " + std::to_string(i) + " of " + std::to_string(m));
     std::memcpy(out.data() + r * d, table.data() + i * d, sizeof(float) * size_t(d));
   }
   return out;

@@ -2,8 +2,6 @@
 // per-field validation (docs/design.md sections 4-6).
 #include "models/model_config.h"
 
-#include "models/model_settings.h"
-
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -11,6 +9,8 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+
+#include "models/model_settings.h"
 
 namespace gwrl::models {
 
@@ -34,9 +34,12 @@ GwVariant gw_variant(const std::string& name) {
 
 std::string gw_variant_name(GwVariant variant) {
   switch (variant) {
-    case GwVariant::kGw: return "gw";
-    case GwVariant::kGwNoCycle: return "gw_nocycle";
-    case GwVariant::kClip: return "clip";
+    case GwVariant::kGw:
+      return "gw";
+    case GwVariant::kGwNoCycle:
+      return "gw_nocycle";
+    case GwVariant::kClip:
+      return "clip";
   }
   return "?";
 }
@@ -51,9 +54,12 @@ std::string regime_name(Regime r) { return r == Regime::kFull ? "full" : "low"; 
 
 GwCoefficients paper_coefficients(EnvKind kind, GwVariant variant, Regime r) {
   switch (variant) {
-    case GwVariant::kGwNoCycle: return {1.0f, 0.1f, 0.0f, 0.0f};
-    case GwVariant::kClip: return {0.0f, 1.0f, 0.0f, 0.0f};
-    case GwVariant::kGw: break;
+    case GwVariant::kGwNoCycle:
+      return {1.0f, 0.1f, 0.0f, 0.0f};
+    case GwVariant::kClip:
+      return {0.0f, 1.0f, 0.0f, 0.0f};
+    case GwVariant::kGw:
+      break;
   }
   float cycles = 0.0f;
   if (kind == EnvKind::kSimpleShapes)
@@ -89,8 +95,7 @@ VaeConfig vae_preset(const std::string& env, const std::string& preset) {
   return c;
 }
 
-GwConfig gw_preset(const std::string& env, const std::string& preset, GwVariant variant,
-                   Regime r) {
+GwConfig gw_preset(const std::string& env, const std::string& preset, GwVariant variant, Regime r) {
   check_preset(env, preset);
   GwConfig c = gw_config(env, variant, r, gw_settings().defaults(env));
   if (preset == "paper") {
@@ -285,7 +290,8 @@ void validate(const GwConfig& c) {
   if (c.lr_schedule != "constant" && c.lr_schedule != "cosine")
     throw std::invalid_argument(w + ": lr_schedule must be \"constant\" or \"cosine\" (got \"" +
                                 c.lr_schedule + "\")");
-  require(c.cycle_warmup >= 0 && c.cycle_warmup <= 1, w, "cycle_warmup", "in [0, 1]", c.cycle_warmup);
+  require(c.cycle_warmup >= 0 && c.cycle_warmup <= 1, w, "cycle_warmup", "in [0, 1]",
+          c.cycle_warmup);
   check_optimiser(c, w, ">= 2");
 }
 
@@ -296,8 +302,8 @@ void validate(const AvaeConfig& c) {
   require(c.attr_hidden > 0, w, "hidden", "> 0", c.attr_hidden);
   require(c.beta >= 0 && std::isfinite(c.beta), w, "beta", ">= 0", c.beta);
   require(c.cross_kl >= 0 && std::isfinite(c.cross_kl), w, "lambda", ">= 0", c.cross_kl);
-  require(c.attr_recon_weight >= 0 && std::isfinite(c.attr_recon_weight), w,
-          "attr_recon_weight", ">= 0", c.attr_recon_weight);
+  require(c.attr_recon_weight >= 0 && std::isfinite(c.attr_recon_weight), w, "attr_recon_weight",
+          ">= 0", c.attr_recon_weight);
   check_optimiser(c, w, ">= 2 (batch norm)");
 }
 
@@ -356,7 +362,8 @@ GwConfig gw_config_from_json(const json& j, GwConfig c) {
   int cosine = c.lr_schedule == "cosine" ? 1 : 0;
   r.read("cosine_lr", cosine);
   if (cosine != 0 && cosine != 1)
-    throw std::invalid_argument("gw config: 'cosine_lr' must be 0 or 1, got " + std::to_string(cosine));
+    throw std::invalid_argument("gw config: 'cosine_lr' must be 0 or 1, got " +
+                                std::to_string(cosine));
   c.lr_schedule = cosine ? "cosine" : "constant";
   r.refuse_unknown();
   validate(c);
@@ -374,8 +381,10 @@ AvaeConfig avae_config_from_json(const json& j, AvaeConfig c) {
 
 json current_names(const json& j) {
   if (!j.is_object()) return j;
-  static const std::map<std::string, std::string> former = {
-      {"latent_dim", "latent"}, {"gw_dim", "size"}, {"attr_hidden", "hidden"}, {"cross_kl", "lambda"}};
+  static const std::map<std::string, std::string> former = {{"latent_dim", "latent"},
+                                                            {"gw_dim", "size"},
+                                                            {"attr_hidden", "hidden"},
+                                                            {"cross_kl", "lambda"}};
   json out = json::object();
   for (auto it = j.begin(); it != j.end(); ++it) {
     const auto f = former.find(it.key());

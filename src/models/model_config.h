@@ -4,8 +4,8 @@
 // sections 4-6 and the paper's appendix ("Model Parameters", "GW losses details").
 #pragma once
 
-#include <nlohmann/json_fwd.hpp>
 #include <cstdint>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -29,7 +29,7 @@ struct AttrLayout {
 AttrLayout attr_layout(EnvKind kind);  // from the environment's spec
 
 enum class GwVariant { kGw, kGwNoCycle, kClip };  // full GW, GW w/o cycles, CLIP-like
-GwVariant gw_variant(const std::string& name);  // "gw" | "gw_nocycle" | "clip"
+GwVariant gw_variant(const std::string& name);    // "gw" | "gw_nocycle" | "clip"
 std::string gw_variant_name(GwVariant variant);
 
 enum class Regime { kFull, kLow };
@@ -38,10 +38,10 @@ std::string regime_name(Regime regime);
 
 // L_GW = translation * L_tr + contrastive * L_cont + demi_cycle * L_dcy + cycle * L_cy
 struct GwCoefficients {
-  float translation = 1.0f;   // alpha
-  float contrastive = 0.1f;   // beta
-  float demi_cycle = 0.0f;    // gamma
-  float cycle = 0.0f;         // theta
+  float translation = 1.0f;  // alpha
+  float contrastive = 0.1f;  // beta
+  float demi_cycle = 0.0f;   // gamma
+  float cycle = 0.0f;        // theta
 };
 // The paper's table (docs/design.md section 5) for an environment, variant and regime.
 GwCoefficients paper_coefficients(EnvKind kind, GwVariant variant, Regime regime);
@@ -76,11 +76,11 @@ struct GwConfig {
 
 struct AvaeConfig {
   std::string env = "simple-shapes";
-  int latent_dim = 12;     // 12 Simple Shapes, 40 Factory
-  int width = 64;          // vision VAE width, as VaeConfig::width
-  int attr_hidden = 128;   // 128 Simple Shapes, 512 Factory
-  float beta = 0.1f;       // KL(q || N(0, I)) weight of both VAEs (ours: as the beta-VAE)
-  float cross_kl = 1.0f;   // lambda on the symmetric KL between the two posteriors (ours)
+  int latent_dim = 12;             // 12 Simple Shapes, 40 Factory
+  int width = 64;                  // vision VAE width, as VaeConfig::width
+  int attr_hidden = 128;           // 128 Simple Shapes, 512 Factory
+  float beta = 0.1f;               // KL(q || N(0, I)) weight of both VAEs (ours: as the beta-VAE)
+  float cross_kl = 1.0f;           // lambda on the symmetric KL between the two posteriors (ours)
   float attr_recon_weight = 1.0f;  // ours: scales the attribute reconstruction term
   float lr = 1e-3f;
   int64_t batch_size = 64;
@@ -98,8 +98,9 @@ AvaeConfig avae_preset(const std::string& env, const std::string& preset);
 // JSON: to_json writes every field, the settings under their settings-table names
 // (model_settings.h: latent, size, hidden, lambda, cosine_lr); the *_from_json functions
 // start from `base` and override the fields present, reading the names files written
-// before took (latent_dim, gw_dim, attr_hidden, cross_kl, lr_schedule) as the current ones. Unknown fields, wrong types and out-of-range values throw
-// std::invalid_argument naming the field ("gw config: 'hidden' must be > 0, got -3").
+// before took (latent_dim, gw_dim, attr_hidden, cross_kl, lr_schedule) as the current ones. Unknown
+// fields, wrong types and out-of-range values throw std::invalid_argument naming the field ("gw
+// config: 'hidden' must be > 0, got -3").
 nlohmann::json to_json(const VaeConfig& c);
 nlohmann::json to_json(const GwConfig& c);
 nlohmann::json to_json(const AvaeConfig& c);

@@ -30,8 +30,8 @@ nlohmann::json parse_metadata(const std::string& path, const std::string& text,
 
 }  // namespace
 
-void save_model_file(const std::string& path, const std::string& kind,
-                     const nlohmann::json& config, nn::Module& module) {
+void save_model_file(const std::string& path, const std::string& kind, const nlohmann::json& config,
+                     nn::Module& module) {
   const nlohmann::json meta = {{"kind", kind}, {"config", config}};
   nn::save_module(path, module, nullptr, meta.dump());
 }
@@ -73,10 +73,12 @@ int64_t load_training_checkpoint(const std::string& path, const std::string& kin
   meta["config"] = current_names(meta["config"]);
   const bool only_steps_differ = without_steps(meta["config"]) == without_steps(config);
   if (meta["config"] != config && !(steps_may_grow && only_steps_differ))
-    throw std::runtime_error(path + " was written with another config; refusing to resume (" +
-                             meta["config"].dump() + " vs " + config.dump() + ")" +
-                             (only_steps_differ ? "; this run cannot be extended (its schedule depends on the step budget)"
-                                                : ""));
+    throw std::runtime_error(
+        path + " was written with another config; refusing to resume (" + meta["config"].dump() +
+        " vs " + config.dump() + ")" +
+        (only_steps_differ
+             ? "; this run cannot be extended (its schedule depends on the step budget)"
+             : ""));
   if (!meta.contains("next_step") || !meta["next_step"].is_number_integer())
     throw std::runtime_error(path + " is a model file, not a training checkpoint");
   const int64_t next = meta["next_step"].get<int64_t>();

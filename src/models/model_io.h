@@ -13,8 +13,8 @@
 
 namespace gwrl::models {
 
-void save_model_file(const std::string& path, const std::string& kind,
-                     const nlohmann::json& config, nn::Module& module);
+void save_model_file(const std::string& path, const std::string& kind, const nlohmann::json& config,
+                     nn::Module& module);
 // The "config" of a model file; throws std::runtime_error if the file holds another kind.
 nlohmann::json read_model_config(const std::string& path, const std::string& kind);
 // Loads the tensors of a model file into `module` (names and shapes must match).

@@ -51,8 +51,8 @@ Metrics write_gw_report(const GwModel& gw, const VaeModel& vae, const nn::Tensor
 Metrics write_avae_report(const AvaeModel& avae, const envs::Dataset& data,
                           const std::vector<int64_t>& items, const std::string& dir) {
   const Metrics m = write_eval(evaluate_avae(avae, data, items), dir);
-  write_png(dir + "/translations.png",
-            avae_translation_picture(avae, data, first(items, 8), picture_scale(data.image_size())));
+  write_png(dir + "/translations.png", avae_translation_picture(avae, data, first(items, 8),
+                                                                picture_scale(data.image_size())));
   return m;
 }
 

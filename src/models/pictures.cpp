@@ -22,8 +22,8 @@ Image from_hwc(const uint8_t* hwc, int size) {
 Image render_decoded(const envs::Env& env, const nn::Tensor& decoded, int64_t row,
                      const AttrLayout& layout) {
   const int64_t d = decoded.dim(1);
-  const std::vector<float> attr = renderable_attributes(
-      std::span<const float>(decoded.data() + row * d, size_t(d)), layout);
+  const std::vector<float> attr =
+      renderable_attributes(std::span<const float>(decoded.data() + row * d, size_t(d)), layout);
   Image img(env.image_size(), env.image_size());
   env.render_attributes(attr, img.rgb.data());
   return img;
@@ -43,7 +43,8 @@ Image vae_traversal(const VaeModel& vae, const uint8_t* image, std::span<const f
                     int scale) {
   const int64_t cols = int64_t(offsets.size());
   if (cols % 2 != 1 || offsets[size_t(cols / 2)] != 0.0f)
-    throw std::invalid_argument("vae_traversal: need an odd number of offsets with 0 in the middle");
+    throw std::invalid_argument(
+        "vae_traversal: need an odd number of offsets with 0 in the middle");
   const int size = vae.image_size();
   const int64_t latent = vae.latent_dim();
   const nn::Tensor mean = vae.encode_mean(images_to_tensor(image, 1, size));
@@ -56,7 +57,8 @@ Image vae_traversal(const VaeModel& vae, const uint8_t* image, std::span<const f
     }
   const nn::Tensor decoded = vae.decode(z);
   std::vector<Image> tiles;
-  for (int64_t i = 0; i < decoded.dim(0); ++i) tiles.push_back(tile(tensor_to_image(decoded, i), scale));
+  for (int64_t i = 0; i < decoded.dim(0); ++i)
+    tiles.push_back(tile(tensor_to_image(decoded, i), scale));
   return tile_images(tiles, int(cols));
 }
 
@@ -94,8 +96,7 @@ std::vector<float> renderable_attributes(std::span<const float> decoded, const A
 }
 
 Image gw_translation_picture(const GwModel& gw, const VaeModel& vae, const nn::Tensor& v_latents,
-                             const envs::Dataset& data, std::span<const int64_t> items,
-                             int scale) {
+                             const envs::Dataset& data, std::span<const int64_t> items, int scale) {
   const auto env = envs::make_env(data.env_name());
   const nn::Tensor v = gather_rows(v_latents, items), a = gather_attrs(data, items);
   const nn::Tensor imagined = vae.decode(gw.translate(Modality::kAttr, Modality::kV, a));

@@ -11,8 +11,7 @@
 
 namespace gwrl::models {
 
-void check_finite(const std::string& model, const std::string& loss, int64_t step,
-                  double value) {
+void check_finite(const std::string& model, const std::string& loss, int64_t step, double value) {
   if (std::isfinite(value)) return;
   throw TrainingDiverged(model + " training diverged: loss '" + loss + "' is " +
                          (std::isnan(value) ? "NaN" : "infinite") + " at step " +
@@ -58,11 +57,12 @@ std::string format_loss(double v) {
 
 int64_t run_train_loop(const TrainLoop& loop, const TrainOptions& options) {
   int64_t step = 0;
-  const std::string ckpt = options.checkpoint_dir.empty() ? "" : checkpoint_file(options.checkpoint_dir);
+  const std::string ckpt =
+      options.checkpoint_dir.empty() ? "" : checkpoint_file(options.checkpoint_dir);
   if (!ckpt.empty()) std::filesystem::create_directories(options.checkpoint_dir);
   if (options.resume && !ckpt.empty() && std::filesystem::exists(ckpt)) step = loop.load(ckpt);
-  const int64_t end = options.stop_after >= 0 ? std::min(options.stop_after, loop.total_steps)
-                                              : loop.total_steps;
+  const int64_t end =
+      options.stop_after >= 0 ? std::min(options.stop_after, loop.total_steps) : loop.total_steps;
   ProgressBar bar(loop.model, loop.total_steps, options.progress);
   bar.update(step);
   std::vector<std::pair<std::string, double>> window;

@@ -17,13 +17,13 @@ namespace gwrl::models {
 
 struct TrainOptions {
   uint64_t seed = 0;
-  bool progress = true;            // terminal progress bar with loss and ETA (stderr)
-  MetricsSink metrics;             // may be empty; gets (step, "loss/...", value)
-  std::string checkpoint_dir;      // empty: no checkpoints
-  int64_t checkpoint_every = 1000; // steps between checkpoints (one is always written at the end)
-  bool resume = false;             // continue from checkpoint_dir's checkpoint if there is one
-  int64_t log_every = 50;          // steps between metrics reports (window means)
-  int64_t stop_after = -1;         // >= 0: stop after this many steps as if interrupted (tests)
+  bool progress = true;             // terminal progress bar with loss and ETA (stderr)
+  MetricsSink metrics;              // may be empty; gets (step, "loss/...", value)
+  std::string checkpoint_dir;       // empty: no checkpoints
+  int64_t checkpoint_every = 1000;  // steps between checkpoints (one is always written at the end)
+  bool resume = false;              // continue from checkpoint_dir's checkpoint if there is one
+  int64_t log_every = 50;           // steps between metrics reports (window means)
+  int64_t stop_after = -1;          // >= 0: stop after this many steps as if interrupted (tests)
 };
 
 // A loss that became NaN or infinite: the run stops with this instead of training on garbage.
@@ -56,7 +56,7 @@ class BatchSampler {
 using StepLosses = std::vector<std::pair<std::string, double>>;
 
 struct TrainLoop {
-  std::string model;       // "vae", "gw", "avae": progress label, error messages, metric prefix
+  std::string model;  // "vae", "gw", "avae": progress label, error messages, metric prefix
   int64_t total_steps = 0;
   // Runs optimisation step `step` (0-based) and returns its losses.
   std::function<StepLosses(int64_t step)> step;

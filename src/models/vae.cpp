@@ -141,8 +141,8 @@ Posterior VaeModel::encode(const nn::Var& images) const {
 
 nn::Var VaeModel::decode(const nn::Var& z) const {
   if (z.rank() != 2 || z.dim(1) != latent_dim())
-    throw std::invalid_argument("vae decode: expected latents [N, " +
-                                std::to_string(latent_dim()) + "], got " + z.shape_string());
+    throw std::invalid_argument("vae decode: expected latents [N, " + std::to_string(latent_dim()) +
+                                "], got " + z.shape_string());
   return net_.decoder.forward(z);
 }
 
@@ -181,9 +181,8 @@ nn::Tensor VaeModel::encode_mean(const nn::Tensor& images, int64_t chunk) const 
   nn::NoGradGuard no_grad;
   EvalScope eval(net_);
   if (images.dim(0) == 0) return nn::Tensor({0, latent_dim()});
-  return map_chunks(images, chunk, [&](const nn::Tensor& part) {
-    return encode(nn::Var(part)).mean.value();
-  });
+  return map_chunks(images, chunk,
+                    [&](const nn::Tensor& part) { return encode(nn::Var(part)).mean.value(); });
 }
 
 nn::Tensor VaeModel::decode(const nn::Tensor& latents, int64_t chunk) const {
@@ -191,9 +190,8 @@ nn::Tensor VaeModel::decode(const nn::Tensor& latents, int64_t chunk) const {
   EvalScope eval(net_);
   const int s = image_size();
   if (latents.rank() == 2 && latents.dim(0) == 0) return nn::Tensor({0, 3, s, s});
-  return map_chunks(latents, chunk, [&](const nn::Tensor& part) {
-    return decode(nn::Var(part)).value();
-  });
+  return map_chunks(latents, chunk,
+                    [&](const nn::Tensor& part) { return decode(nn::Var(part)).value(); });
 }
 
 void VaeModel::save(const std::string& path) const {

@@ -1,7 +1,8 @@
 // The image beta-VAE of each environment (docs/design.md section 4, the paper's "Model
 // Parameters"): a 4-conv encoder to a diagonal Gaussian posterior and a transposed-conv
 // decoder with a sigmoid output; loss 0.5 * sum of squared pixel errors + beta *
-// KL(q || N(0, I)) per image. Its posterior mean is the unimodal visual latent the GW and the policies use.
+// KL(q || N(0, I)) per image. Its posterior mean is the unimodal visual latent the GW and the
+// policies use.
 #pragma once
 
 #include <cstdint>
@@ -121,7 +122,6 @@ struct VaeLosses {
 VaeLosses vae_loss(const VaeModel& vae, const nn::Tensor& images, Rng& noise);
 
 // Trains on the dataset's U_v (Adam), deterministic for options.seed, resumable.
-VaeModel train_vae(const envs::Dataset& data, const VaeConfig& config,
-                   const TrainOptions& options);
+VaeModel train_vae(const envs::Dataset& data, const VaeConfig& config, const TrainOptions& options);
 
 }  // namespace gwrl::models

@@ -54,9 +54,12 @@ void Var::backward() const {
 void Var::backward(const Tensor& seed) const {
   if (!node_) throw std::logic_error("Var::backward: empty Var");
   if (!node_->requires_grad) {
-    throw std::logic_error("Var::backward: the root does not require grad (no parameter reaches it, or built under NoGradGuard)");
+    throw std::logic_error(
+        "Var::backward: the root does not require grad (no parameter reaches it, or built under "
+        "NoGradGuard)");
   }
-  if (seed.shape() != node_->value.shape()) throw_shape_error("Var::backward", seed.shape(), node_->value.shape(), "(seed, root) differ");
+  if (seed.shape() != node_->value.shape())
+    throw_shape_error("Var::backward", seed.shape(), node_->value.shape(), "(seed, root) differ");
 
   // Iterative post-order DFS: children (parents in the graph) before a node, so the reverse
   // is a valid order in which every node has received all its gradient before it runs.

@@ -9,7 +9,7 @@
 namespace gwrl::nn::detail {
 
 struct BroadcastPlan {
-  std::vector<int64_t> sizes;  // coalesced output dims (at least one)
+  std::vector<int64_t> sizes;   // coalesced output dims (at least one)
   std::vector<int64_t> sa, sb;  // element strides of a and b in those dims (0 = broadcast)
   int64_t numel = 1;
 };

@@ -76,7 +76,8 @@ void write_file_atomically(const std::string& path, const std::string& bytes) {
     fail(path, "fsync failed: " + err);
   }
   ::close(fd);
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) fail(path, "rename from " + tmp + " failed: " + std::strerror(errno));
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    fail(path, "rename from " + tmp + " failed: " + std::strerror(errno));
 }
 
 }  // namespace
@@ -106,7 +107,8 @@ void save_checkpoint(const std::string& path, const Checkpoint& ckpt) {
     payload += name;
     put<uint32_t>(payload, static_cast<uint32_t>(t.rank()));
     for (int64_t d : t.shape()) put<int64_t>(payload, d);
-    payload.append(reinterpret_cast<const char*>(t.data()), static_cast<size_t>(t.numel()) * sizeof(float));
+    payload.append(reinterpret_cast<const char*>(t.data()),
+                   static_cast<size_t>(t.numel()) * sizeof(float));
   }
   std::string file(kMagic, sizeof(kMagic));
   put<uint32_t>(file, kCheckpointVersion);
@@ -133,13 +135,16 @@ Checkpoint load_checkpoint(const std::string& path) {
   if (version != kCheckpointVersion)
     fail(path, "unsupported format version " + std::to_string(version) + " (this build reads " +
                    std::to_string(kCheckpointVersion) + ")");
-  if (data.size() - header < sizeof(uint64_t) || payload_size > data.size() - header - sizeof(uint64_t))
+  if (data.size() - header < sizeof(uint64_t) ||
+      payload_size > data.size() - header - sizeof(uint64_t))
     fail(path, "truncated (file has " + std::to_string(data.size()) + " bytes, header promises " +
                    std::to_string(header + payload_size + sizeof(uint64_t)) + ")");
-  if (data.size() != header + payload_size + sizeof(uint64_t)) fail(path, "trailing bytes after checksum");
+  if (data.size() != header + payload_size + sizeof(uint64_t))
+    fail(path, "trailing bytes after checksum");
   uint64_t stored;
   std::memcpy(&stored, data.data() + header + payload_size, sizeof(stored));
-  if (stored != fnv1a64(data.data() + header, payload_size)) fail(path, "checksum mismatch (file corrupt)");
+  if (stored != fnv1a64(data.data() + header, payload_size))
+    fail(path, "checksum mismatch (file corrupt)");
 
   Reader r(data, header, header + payload_size, path);
   Checkpoint ckpt;
@@ -179,16 +184,19 @@ Checkpoint make_checkpoint(Module& module, Optimizer* optimizer, std::string met
 }
 
 namespace {
-void restore_one(const Checkpoint& ckpt, const std::string& path, const std::string& key, Tensor& dst) {
+void restore_one(const Checkpoint& ckpt, const std::string& path, const std::string& key,
+                 Tensor& dst) {
   const Tensor* src = ckpt.find(key);
   if (!src) fail(path, "missing tensor '" + key + "'");
   if (src->shape() != dst.shape())
-    fail(path, "tensor '" + key + "' has shape " + src->shape_string() + ", model expects " + dst.shape_string());
+    fail(path, "tensor '" + key + "' has shape " + src->shape_string() + ", model expects " +
+                   dst.shape_string());
   dst = *src;
 }
 }  // namespace
 
-void restore_checkpoint(const Checkpoint& ckpt, const std::string& path, Module& module, Optimizer* optimizer) {
+void restore_checkpoint(const Checkpoint& ckpt, const std::string& path, Module& module,
+                        Optimizer* optimizer) {
   // Check everything before touching anything, so a failed load leaves the model intact.
   auto params = module.named_parameters();
   auto buffers = module.named_buffers();
@@ -197,7 +205,8 @@ void restore_checkpoint(const Checkpoint& ckpt, const std::string& path, Module&
     const Tensor* src = ckpt.find(key);
     if (!src) fail(path, "missing tensor '" + key + "'");
     if (src->shape() != dst.shape())
-      fail(path, "tensor '" + key + "' has shape " + src->shape_string() + ", model expects " + dst.shape_string());
+      fail(path, "tensor '" + key + "' has shape " + src->shape_string() + ", model expects " +
+                     dst.shape_string());
   };
   for (auto& [name, p] : params) check(name, p->value());
   for (auto& [name, b] : buffers) check(name, *b);
@@ -207,7 +216,8 @@ void restore_checkpoint(const Checkpoint& ckpt, const std::string& path, Module&
   for (auto& [name, s] : state) restore_one(ckpt, path, "optim." + name, *s);
 }
 
-void save_module(const std::string& path, Module& module, Optimizer* optimizer, const std::string& metadata) {
+void save_module(const std::string& path, Module& module, Optimizer* optimizer,
+                 const std::string& metadata) {
   save_checkpoint(path, make_checkpoint(module, optimizer, metadata));
 }
 

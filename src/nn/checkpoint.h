@@ -25,8 +25,9 @@ struct Checkpoint {
   void add(std::string name, Tensor t) { tensors.emplace_back(std::move(name), std::move(t)); }
 };
 
-// Layout (little-endian): "GWRLCKPT" | u32 version | u64 payload bytes | payload | u64 fnv1a(payload)
-// payload: u64 metadata bytes, metadata | u64 count | per tensor: u32 name bytes, name,
+// Layout (little-endian): "GWRLCKPT" | u32 version | u64 payload bytes | payload | u64
+// fnv1a(payload) payload: u64 metadata bytes, metadata | u64 count | per tensor: u32 name bytes,
+// name,
 //          u32 rank, i64 dims[rank], f32 data[numel]
 void save_checkpoint(const std::string& path, const Checkpoint& ckpt);
 // Throws std::runtime_error("checkpoint <path>: <what is wrong>").
@@ -39,7 +40,8 @@ uint64_t fnv1a64(const void* data, size_t size, uint64_t hash = 0xcbf29ce4842223
 Checkpoint make_checkpoint(Module& module, Optimizer* optimizer, std::string metadata);
 // Copies every tensor the module (and optimiser) expects from ckpt; throws naming `path`
 // for a missing tensor or a shape mismatch. Extra tensors in the file are ignored.
-void restore_checkpoint(const Checkpoint& ckpt, const std::string& path, Module& module, Optimizer* optimizer);
+void restore_checkpoint(const Checkpoint& ckpt, const std::string& path, Module& module,
+                        Optimizer* optimizer);
 
 void save_module(const std::string& path, Module& module, Optimizer* optimizer = nullptr,
                  const std::string& metadata = "{}");

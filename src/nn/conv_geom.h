@@ -20,11 +20,12 @@ struct ConvGeom {
 // Checks x [N, C, H, W] against w [O, C, kh, kw] and returns the geometry.
 ConvGeom conv_geom(const Tensor& x, const Tensor& w, int stride, int padding);
 // x [N, Ci, H, W], w [Ci, Co, kh, kw]: the geometry of the convolution it is the adjoint of.
-ConvGeom conv_transpose_geom(const Tensor& x, const Tensor& w, int stride, int padding, int output_padding);
+ConvGeom conv_transpose_geom(const Tensor& x, const Tensor& w, int stride, int padding,
+                             int output_padding);
 // Throws std::invalid_argument naming `op` unless x and w are 4-D, b (if any) has
 // bias_size entries, stride >= 1 and padding >= 0.
-void check_conv_args(const char* op, const Tensor& x, const Tensor& w, const Tensor* b, int64_t bias_size,
-                     int stride, int padding);
+void check_conv_args(const char* op, const Tensor& x, const Tensor& w, const Tensor* b,
+                     int64_t bias_size, int stride, int padding);
 
 // y [N, C, ...] += b [C] per channel.
 void add_channel_bias(Tensor& y, const Tensor& b);

@@ -36,7 +36,9 @@ int64_t chunk_size(const ConvGeom& g, int64_t n, int64_t max_floats) {
   return std::clamp<int64_t>(max_floats / per, 1, std::max<int64_t>(1, n));
 }
 
-int64_t chunk_size(const ConvGeom& g, int64_t n) { return chunk_size(g, n, g_max_col_floats.load()); }
+int64_t chunk_size(const ConvGeom& g, int64_t n) {
+  return chunk_size(g, n, g_max_col_floats.load());
+}
 
 // The forward pass writes its patch rows and reads them straight back in the GEMM, so it
 // keeps them in cache (1 MiB): Factory's 128x128 first convs at batch 256 ran at 60% of
@@ -56,30 +58,32 @@ void valid_range(int64_t w, int64_t s, int64_t p, int64_t k, int64_t wo, int64_t
 
 void im2col(const float* x, const ConvGeom& g, int64_t nb, float* cols) {
   const int64_t P = g.grid(), ld = nb * P, kk = g.kh * g.kw;
-  parallel_chunks(g.ck(), std::max<int64_t>(1, 16384 / std::max<int64_t>(1, ld)), [&](int64_t rb, int64_t re) {
-    for (int64_t r = rb; r < re; ++r) {
-      const int64_t c = r / kk, ki = (r / g.kw) % g.kh, kj = r % g.kw;
-      int64_t lo, hi;
-      valid_range(g.w, g.s, g.p, kj, g.wo, lo, hi);
-      for (int64_t n = 0; n < nb; ++n) {
-        const float* plane = x + n * g.image() + c * g.h * g.w;
-        for (int64_t oh = 0; oh < g.ho; ++oh) {
-          float* dst = cols + r * ld + n * P + oh * g.wo;
-          const int64_t ih = oh * g.s - g.p + ki;
-          if (ih < 0 || ih >= g.h) {
-            std::fill(dst, dst + g.wo, 0.0f);
-            continue;
-          }
-          const float* src = plane + ih * g.w - g.p + kj;
-          std::fill(dst, dst + lo, 0.0f);
-          if (g.s == 1) std::memcpy(dst + lo, src + lo, (hi - lo) * sizeof(float));
-          else
-            for (int64_t ow = lo; ow < hi; ++ow) dst[ow] = src[ow * g.s];
-          std::fill(dst + hi, dst + g.wo, 0.0f);
-        }
-      }
-    }
-  });
+  parallel_chunks(g.ck(), std::max<int64_t>(1, 16384 / std::max<int64_t>(1, ld)),
+                  [&](int64_t rb, int64_t re) {
+                    for (int64_t r = rb; r < re; ++r) {
+                      const int64_t c = r / kk, ki = (r / g.kw) % g.kh, kj = r % g.kw;
+                      int64_t lo, hi;
+                      valid_range(g.w, g.s, g.p, kj, g.wo, lo, hi);
+                      for (int64_t n = 0; n < nb; ++n) {
+                        const float* plane = x + n * g.image() + c * g.h * g.w;
+                        for (int64_t oh = 0; oh < g.ho; ++oh) {
+                          float* dst = cols + r * ld + n * P + oh * g.wo;
+                          const int64_t ih = oh * g.s - g.p + ki;
+                          if (ih < 0 || ih >= g.h) {
+                            std::fill(dst, dst + g.wo, 0.0f);
+                            continue;
+                          }
+                          const float* src = plane + ih * g.w - g.p + kj;
+                          std::fill(dst, dst + lo, 0.0f);
+                          if (g.s == 1)
+                            std::memcpy(dst + lo, src + lo, (hi - lo) * sizeof(float));
+                          else
+                            for (int64_t ow = lo; ow < hi; ++ow) dst[ow] = src[ow * g.s];
+                          std::fill(dst + hi, dst + g.wo, 0.0f);
+                        }
+                      }
+                    }
+                  });
 }
 
 // The patch matrix of a convolution: rows [nb*P, C*kh*kw] row-major, one row per grid
@@ -90,14 +94,16 @@ void im2col(const float* x, const ConvGeom& g, int64_t nb, float* cols) {
 // `padded` is [nb, C, h+2p, w+2p] scratch, unused when p == 0.
 // K > 0 is kw known at compile time (the copies then unroll); 0 reads it from g.
 template <int64_t K>
-void im2row_rows(const float* xp, const ConvGeom& g, int64_t hp, int64_t wp, int64_t rb, int64_t re, float* rows) {
+void im2row_rows(const float* xp, const ConvGeom& g, int64_t hp, int64_t wp, int64_t rb, int64_t re,
+                 float* rows) {
   const int64_t P = g.grid(), ck = g.ck(), kw = K > 0 ? K : g.kw;
   for (int64_t r = rb; r < re; ++r) {
     const int64_t n = r / P, oh = (r % P) / g.wo, ow = r % g.wo;
     const float* origin = xp + n * g.c * hp * wp + oh * g.s * wp + ow * g.s;
     float* dst = rows + r * ck;
     for (int64_t c = 0; c < g.c; ++c)
-      for (int64_t ki = 0; ki < g.kh; ++ki, dst += kw) std::copy_n(origin + (c * hp + ki) * wp, kw, dst);
+      for (int64_t ki = 0; ki < g.kh; ++ki, dst += kw)
+        std::copy_n(origin + (c * hp + ki) * wp, kw, dst);
   }
 }
 
@@ -116,9 +122,12 @@ void im2row(const float* x, const ConvGeom& g, int64_t nb, float* padded, float*
     xp = padded;
   }
   parallel_chunks(nb * g.grid(), std::max<int64_t>(1, 16384 / g.ck()), [&](int64_t rb, int64_t re) {
-    if (g.kw == 4) im2row_rows<4>(xp, g, hp, wp, rb, re, rows);
-    else if (g.kw == 3) im2row_rows<3>(xp, g, hp, wp, rb, re, rows);
-    else im2row_rows<0>(xp, g, hp, wp, rb, re, rows);
+    if (g.kw == 4)
+      im2row_rows<4>(xp, g, hp, wp, rb, re, rows);
+    else if (g.kw == 3)
+      im2row_rows<3>(xp, g, hp, wp, rb, re, rows);
+    else
+      im2row_rows<0>(xp, g, hp, wp, rb, re, rows);
   });
 }
 
@@ -155,26 +164,29 @@ void col2im_add(const float* cols, const ConvGeom& g, int64_t nb, float* x) {
 
 // [nb, C, P] (batch-major) <-> [C, nb*P] (channel-major), for the GEMM operand layout.
 void to_channel_major(const float* src, int64_t nb, int64_t c, int64_t P, float* dst) {
-  parallel_chunks(nb * c, std::max<int64_t>(1, 16384 / std::max<int64_t>(1, P)), [&](int64_t b, int64_t e) {
-    for (int64_t q = b; q < e; ++q) {
-      const int64_t n = q / c, ch = q % c;
-      std::memcpy(dst + ch * nb * P + n * P, src + q * P, P * sizeof(float));
-    }
-  });
+  parallel_chunks(nb * c, std::max<int64_t>(1, 16384 / std::max<int64_t>(1, P)),
+                  [&](int64_t b, int64_t e) {
+                    for (int64_t q = b; q < e; ++q) {
+                      const int64_t n = q / c, ch = q % c;
+                      std::memcpy(dst + ch * nb * P + n * P, src + q * P, P * sizeof(float));
+                    }
+                  });
 }
 
-void from_channel_major_add(const float* src, int64_t nb, int64_t c, int64_t P, float* dst, bool add) {
-  parallel_chunks(nb * c, std::max<int64_t>(1, 16384 / std::max<int64_t>(1, P)), [&](int64_t b, int64_t e) {
-    for (int64_t q = b; q < e; ++q) {
-      const int64_t n = q / c, ch = q % c;
-      const float* s = src + ch * nb * P + n * P;
-      float* d = dst + q * P;
-      if (add)
-        for (int64_t i = 0; i < P; ++i) d[i] += s[i];
-      else
-        std::memcpy(d, s, P * sizeof(float));
-    }
-  });
+void from_channel_major_add(const float* src, int64_t nb, int64_t c, int64_t P, float* dst,
+                            bool add) {
+  parallel_chunks(nb * c, std::max<int64_t>(1, 16384 / std::max<int64_t>(1, P)),
+                  [&](int64_t b, int64_t e) {
+                    for (int64_t q = b; q < e; ++q) {
+                      const int64_t n = q / c, ch = q % c;
+                      const float* s = src + ch * nb * P + n * P;
+                      float* d = dst + q * P;
+                      if (add)
+                        for (int64_t i = 0; i < P; ++i) d[i] += s[i];
+                      else
+                        std::memcpy(d, s, P * sizeof(float));
+                    }
+                  });
 }
 
 // ---- kernel choice -------------------------------------------------------------------
@@ -183,9 +195,12 @@ std::atomic<ConvPath> g_path{ConvPath::kAuto};
 
 bool use_direct(const ConvGeom& g, int64_t out_channels) {
   switch (g_path.load()) {
-    case ConvPath::kGemm: return false;
-    case ConvPath::kDirect: return direct_conv_supported(g);
-    default: return direct_conv_preferred(g, out_channels);
+    case ConvPath::kGemm:
+      return false;
+    case ConvPath::kDirect:
+      return direct_conv_supported(g);
+    default:
+      return direct_conv_preferred(g, out_channels);
   }
 }
 
@@ -210,7 +225,8 @@ int64_t conv_output_size(int64_t in, int64_t k, int stride, int padding) {
   return (in + 2 * padding - k) / stride + 1;
 }
 
-int64_t conv_transpose_output_size(int64_t in, int64_t k, int stride, int padding, int output_padding) {
+int64_t conv_transpose_output_size(int64_t in, int64_t k, int stride, int padding,
+                                   int output_padding) {
   return (in - 1) * stride - 2 * padding + k + output_padding;
 }
 
@@ -224,7 +240,8 @@ Tensor conv2d_forward(const Tensor& x, const Tensor& w, const Tensor* b, int str
     if (b) add_channel_bias(y, *b);
     return y;
   }
-  Storage rows(static_cast<size_t>(g.ck() * nb * P)), padded(static_cast<size_t>(padded_floats(g, nb)));
+  Storage rows(static_cast<size_t>(g.ck() * nb * P)),
+      padded(static_cast<size_t>(padded_floats(g, nb)));
   Storage out(static_cast<size_t>(nb > 1 ? O * nb * P : 0));
   const ConstMap wm(w.data(), O, g.ck());
   for (int64_t n0 = 0; n0 < N; n0 += nb) {
@@ -242,10 +259,12 @@ Tensor conv2d_forward(const Tensor& x, const Tensor& w, const Tensor* b, int str
   return y;
 }
 
-void conv2d_backward(const Tensor& x, const Tensor& w, const Tensor& gy, int stride, int padding, Conv2dGrads grads) {
+void conv2d_backward(const Tensor& x, const Tensor& w, const Tensor& gy, int stride, int padding,
+                     Conv2dGrads grads) {
   const ConvGeom g = conv_geom(x, w, stride, padding);
   const int64_t N = x.dim(0), O = w.dim(0), P = g.grid(), nb = chunk_size(g, N);
-  if (gy.shape() != Shape{N, O, g.ho, g.wo}) throw_shape_error("conv2d backward", gy.shape(), {N, O, g.ho, g.wo}, "(grad, output) differ");
+  if (gy.shape() != Shape{N, O, g.ho, g.wo})
+    throw_shape_error("conv2d backward", gy.shape(), {N, O, g.ho, g.wo}, "(grad, output) differ");
   if (grads.b) accumulate_channel_sum(gy, *grads.b);
   if (!grads.x && !grads.w) return;
   if (use_direct(g, O)) {
@@ -271,8 +290,8 @@ void conv2d_backward(const Tensor& x, const Tensor& w, const Tensor& gy, int str
   }
 }
 
-Tensor conv_transpose2d_forward(const Tensor& x, const Tensor& w, const Tensor* b, int stride, int padding,
-                                int output_padding) {
+Tensor conv_transpose2d_forward(const Tensor& x, const Tensor& w, const Tensor* b, int stride,
+                                int padding, int output_padding) {
   const ConvGeom g = conv_transpose_geom(x, w, stride, padding, output_padding);
   check_conv_args("conv_transpose2d", x, w, b, w.dim(1), stride, padding);
   const int64_t N = x.dim(0), Ci = x.dim(1), P = g.grid(), nb = chunk_size(g, N);
@@ -300,14 +319,17 @@ Tensor conv_transpose2d_forward(const Tensor& x, const Tensor& w, const Tensor* 
   return y;
 }
 
-void conv_transpose2d_backward(const Tensor& x, const Tensor& w, const Tensor& gy, int stride, int padding,
-                               Conv2dGrads grads) {
+void conv_transpose2d_backward(const Tensor& x, const Tensor& w, const Tensor& gy, int stride,
+                               int padding, Conv2dGrads grads) {
   const int64_t N = x.dim(0), Ci = x.dim(1);
   // output_padding only adds rows/cols at the far edge; recover it from gy's shape.
   if (gy.rank() != 4) throw std::invalid_argument("conv_transpose2d backward: grad must be 4-D");
-  const int output_padding = static_cast<int>(gy.dim(2) - conv_transpose_output_size(x.dim(2), w.dim(2), stride, padding, 0));
+  const int output_padding = static_cast<int>(
+      gy.dim(2) - conv_transpose_output_size(x.dim(2), w.dim(2), stride, padding, 0));
   const ConvGeom g = conv_transpose_geom(x, w, stride, padding, output_padding);
-  if (gy.shape() != Shape{N, g.c, g.h, g.w}) throw_shape_error("conv_transpose2d backward", gy.shape(), {N, g.c, g.h, g.w}, "(grad, output) differ");
+  if (gy.shape() != Shape{N, g.c, g.h, g.w})
+    throw_shape_error("conv_transpose2d backward", gy.shape(), {N, g.c, g.h, g.w},
+                      "(grad, output) differ");
   const int64_t P = g.grid(), nb = chunk_size(g, N);
   if (grads.b) accumulate_channel_sum(gy, *grads.b);
   if (!grads.x && !grads.w) return;
@@ -315,7 +337,8 @@ void conv_transpose2d_backward(const Tensor& x, const Tensor& w, const Tensor& g
   if (is_pointwise_expand(x, padding, output_padding)) {
     const ConstMap gm(gy.data(), N, g.ck());
     if (grads.x) gemm(Map(grads.x->data(), N, Ci), gm, wm.transpose(), true);
-    if (grads.w) gemm(Map(grads.w->data(), Ci, g.ck()), ConstMap(x.data(), N, Ci).transpose(), gm, true);
+    if (grads.w)
+      gemm(Map(grads.w->data(), Ci, g.ck()), ConstMap(x.data(), N, Ci).transpose(), gm, true);
     return;
   }
   if (use_direct(g, Ci)) {  // gx is the conv's forward of gy, gw the conv's weight gradient
@@ -334,7 +357,8 @@ void conv_transpose2d_backward(const Tensor& x, const Tensor& w, const Tensor& g
     }
     if (grads.w) {
       to_channel_major(x.data() + n0 * Ci * P, cur, Ci, P, xm.data());
-      gemm(Map(grads.w->data(), Ci, g.ck()), ConstMap(xm.data(), Ci, cur * P), cm.transpose(), true);
+      gemm(Map(grads.w->data(), Ci, g.ck()), ConstMap(xm.data(), Ci, cur * P), cm.transpose(),
+           true);
     }
   }
 }

@@ -52,6 +52,7 @@ ConvPath conv_path();
 
 // Output size of a convolution / transposed convolution along one dimension.
 int64_t conv_output_size(int64_t in, int64_t k, int stride, int padding);
-int64_t conv_transpose_output_size(int64_t in, int64_t k, int stride, int padding, int output_padding);
+int64_t conv_transpose_output_size(int64_t in, int64_t k, int stride, int padding,
+                                   int output_padding);
 
 }  // namespace gwrl::nn

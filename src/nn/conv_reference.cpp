@@ -26,30 +26,40 @@ void for_each_tap(const ConvGeom& g, int64_t N, int64_t O, F f) {
 }
 }  // namespace
 
-Tensor conv2d_reference(const Tensor& x, const Tensor& w, const Tensor* b, int stride, int padding) {
+Tensor conv2d_reference(const Tensor& x, const Tensor& w, const Tensor* b, int stride,
+                        int padding) {
   const ConvGeom g = conv_geom(x, w, stride, padding);
   const int64_t N = x.dim(0), O = w.dim(0);
   Tensor y(Shape{N, O, g.ho, g.wo}, 0.0f);
-  for_each_tap(g, N, O, [&](int64_t n, int64_t o, int64_t oh, int64_t ow, int64_t c, int64_t ki, int64_t kj, int64_t ih, int64_t iw) {
-    y[((n * O + o) * g.ho + oh) * g.wo + ow] += x[((n * g.c + c) * g.h + ih) * g.w + iw] * w[((o * g.c + c) * g.kh + ki) * g.kw + kj];
-  });
+  for_each_tap(g, N, O,
+               [&](int64_t n, int64_t o, int64_t oh, int64_t ow, int64_t c, int64_t ki, int64_t kj,
+                   int64_t ih, int64_t iw) {
+                 y[((n * O + o) * g.ho + oh) * g.wo + ow] +=
+                     x[((n * g.c + c) * g.h + ih) * g.w + iw] *
+                     w[((o * g.c + c) * g.kh + ki) * g.kw + kj];
+               });
   if (b) add_channel_bias(y, *b);
   return y;
 }
 
-void conv2d_backward_reference(const Tensor& x, const Tensor& w, const Tensor& gy, int stride, int padding, Conv2dGrads grads) {
+void conv2d_backward_reference(const Tensor& x, const Tensor& w, const Tensor& gy, int stride,
+                               int padding, Conv2dGrads grads) {
   const ConvGeom g = conv_geom(x, w, stride, padding);
   const int64_t N = x.dim(0), O = w.dim(0);
-  for_each_tap(g, N, O, [&](int64_t n, int64_t o, int64_t oh, int64_t ow, int64_t c, int64_t ki, int64_t kj, int64_t ih, int64_t iw) {
-    const float gv = gy[((n * O + o) * g.ho + oh) * g.wo + ow];
-    const int64_t xi = ((n * g.c + c) * g.h + ih) * g.w + iw, wi = ((o * g.c + c) * g.kh + ki) * g.kw + kj;
-    if (grads.x) (*grads.x)[xi] += gv * w[wi];
-    if (grads.w) (*grads.w)[wi] += gv * x[xi];
-  });
+  for_each_tap(g, N, O,
+               [&](int64_t n, int64_t o, int64_t oh, int64_t ow, int64_t c, int64_t ki, int64_t kj,
+                   int64_t ih, int64_t iw) {
+                 const float gv = gy[((n * O + o) * g.ho + oh) * g.wo + ow];
+                 const int64_t xi = ((n * g.c + c) * g.h + ih) * g.w + iw,
+                               wi = ((o * g.c + c) * g.kh + ki) * g.kw + kj;
+                 if (grads.x) (*grads.x)[xi] += gv * w[wi];
+                 if (grads.w) (*grads.w)[wi] += gv * x[xi];
+               });
   if (grads.b) accumulate_channel_sum(gy, *grads.b);
 }
 
-Tensor conv_transpose2d_reference(const Tensor& x, const Tensor& w, const Tensor* b, int stride, int padding, int output_padding) {
+Tensor conv_transpose2d_reference(const Tensor& x, const Tensor& w, const Tensor* b, int stride,
+                                  int padding, int output_padding) {
   const ConvGeom g = conv_transpose_geom(x, w, stride, padding, output_padding);
   const int64_t N = x.dim(0), Ci = x.dim(1), Co = g.c;
   Tensor y(Shape{N, Co, g.h, g.w}, 0.0f);
@@ -64,14 +74,15 @@ Tensor conv_transpose2d_reference(const Tensor& x, const Tensor& w, const Tensor
                 const int64_t oh = ih * stride - padding + ki, ow = iw * stride - padding + kj;
                 if (oh < 0 || oh >= g.h || ow < 0 || ow >= g.w) continue;
                 y[((n * Co + co) * g.h + oh) * g.w + ow] +=
-                    x[((n * Ci + ci) * x.dim(2) + ih) * x.dim(3) + iw] * w[((ci * Co + co) * g.kh + ki) * g.kw + kj];
+                    x[((n * Ci + ci) * x.dim(2) + ih) * x.dim(3) + iw] *
+                    w[((ci * Co + co) * g.kh + ki) * g.kw + kj];
               }
   if (b) add_channel_bias(y, *b);
   return y;
 }
 
-void conv_transpose2d_backward_reference(const Tensor& x, const Tensor& w, const Tensor& gy, int stride, int padding,
-                                         Conv2dGrads grads) {
+void conv_transpose2d_backward_reference(const Tensor& x, const Tensor& w, const Tensor& gy,
+                                         int stride, int padding, Conv2dGrads grads) {
   const int64_t N = x.dim(0), Ci = x.dim(1), Co = w.dim(1), kh = w.dim(2), kw = w.dim(3);
   const int64_t H = x.dim(2), W = x.dim(3), Ho = gy.dim(2), Wo = gy.dim(3);
   for (int64_t n = 0; n < N; ++n)
@@ -84,7 +95,8 @@ void conv_transpose2d_backward_reference(const Tensor& x, const Tensor& w, const
                 const int64_t oh = ih * stride - padding + ki, ow = iw * stride - padding + kj;
                 if (oh < 0 || oh >= Ho || ow < 0 || ow >= Wo) continue;
                 const float gv = gy[((n * Co + co) * Ho + oh) * Wo + ow];
-                const int64_t xi = ((n * Ci + ci) * H + ih) * W + iw, wi = ((ci * Co + co) * kh + ki) * kw + kj;
+                const int64_t xi = ((n * Ci + ci) * H + ih) * W + iw,
+                              wi = ((ci * Co + co) * kh + ki) * kw + kj;
                 if (grads.x) (*grads.x)[xi] += gv * w[wi];
                 if (grads.w) (*grads.w)[wi] += gv * x[xi];
               }

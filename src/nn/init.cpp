@@ -11,7 +11,8 @@
 namespace gwrl::nn {
 
 int64_t fan_in(const Tensor& weight) {
-  if (weight.rank() < 2) throw std::invalid_argument("fan_in: weight must have rank >= 2, got " + weight.shape_string());
+  if (weight.rank() < 2)
+    throw std::invalid_argument("fan_in: weight must have rank >= 2, got " + weight.shape_string());
   int64_t receptive = 1;
   for (int i = 2; i < weight.rank(); ++i) receptive *= weight.dim(i);
   return weight.dim(1) * receptive;
@@ -28,7 +29,8 @@ void bias_uniform_default(Tensor& bias, int64_t fan, Rng& rng) {
 }
 
 void orthogonal(Tensor& weight, float gain, Rng& rng) {
-  if (weight.rank() < 2) throw std::invalid_argument("orthogonal: needs rank >= 2, got " + weight.shape_string());
+  if (weight.rank() < 2)
+    throw std::invalid_argument("orthogonal: needs rank >= 2, got " + weight.shape_string());
   const int64_t rows = weight.dim(0), cols = weight.numel() / rows;
   const bool flip = rows < cols;
   const int64_t m = flip ? cols : rows, n = flip ? rows : cols;  // m >= n
@@ -42,7 +44,7 @@ void orthogonal(Tensor& weight, float gain, Rng& rng) {
   Eigen::MatrixXd q = qr.householderQ() * Eigen::MatrixXd::Identity(m, n);
   const Eigen::MatrixXd r = qr.matrixQR();
   for (int64_t j = 0; j < n; ++j)
-    if (r(j, j) < 0) q.col(j) *= -1.0;  // unique QR: diag(R) > 0
+    if (r(j, j) < 0) q.col(j) *= -1.0;                                    // unique QR: diag(R) > 0
   const Eigen::MatrixXd out = flip ? Eigen::MatrixXd(q.transpose()) : q;  // [rows, cols]
   for (int64_t i = 0; i < rows; ++i)
     for (int64_t j = 0; j < cols; ++j) weight[i * cols + j] = static_cast<float>(gain * out(i, j));

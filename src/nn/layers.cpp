@@ -13,7 +13,8 @@ void add_weight_and_bias(ParamList& params, Var& weight, Var& bias) {
   if (bias.defined()) params.emplace_back("bias", &bias);
 }
 void require_positive(int64_t v, const char* what) {
-  if (v <= 0) throw std::invalid_argument(std::string(what) + " must be positive, got " + std::to_string(v));
+  if (v <= 0)
+    throw std::invalid_argument(std::string(what) + " must be positive, got " + std::to_string(v));
 }
 }  // namespace
 
@@ -30,9 +31,12 @@ Linear::Linear(int64_t in, int64_t out, bool with_bias, Rng& rng) {
   }
 }
 
-void Linear::own_parameters(ParamList& params, BufferList&) { add_weight_and_bias(params, weight, bias); }
+void Linear::own_parameters(ParamList& params, BufferList&) {
+  add_weight_and_bias(params, weight, bias);
+}
 
-Conv2d::Conv2d(int64_t in, int64_t out, int kernel, int stride_, int padding_, bool with_bias, Rng& rng)
+Conv2d::Conv2d(int64_t in, int64_t out, int kernel, int stride_, int padding_, bool with_bias,
+               Rng& rng)
     : stride(stride_), padding(padding_) {
   require_positive(in, "Conv2d: in_channels");
   require_positive(out, "Conv2d: out_channels");
@@ -48,10 +52,12 @@ Conv2d::Conv2d(int64_t in, int64_t out, int kernel, int stride_, int padding_, b
   }
 }
 
-void Conv2d::own_parameters(ParamList& params, BufferList&) { add_weight_and_bias(params, weight, bias); }
+void Conv2d::own_parameters(ParamList& params, BufferList&) {
+  add_weight_and_bias(params, weight, bias);
+}
 
-ConvTranspose2d::ConvTranspose2d(int64_t in, int64_t out, int kernel, int stride_, int padding_, int output_padding_,
-                                 bool with_bias, Rng& rng)
+ConvTranspose2d::ConvTranspose2d(int64_t in, int64_t out, int kernel, int stride_, int padding_,
+                                 int output_padding_, bool with_bias, Rng& rng)
     : stride(stride_), padding(padding_), output_padding(output_padding_) {
   require_positive(in, "ConvTranspose2d: in_channels");
   require_positive(out, "ConvTranspose2d: out_channels");
@@ -67,7 +73,9 @@ ConvTranspose2d::ConvTranspose2d(int64_t in, int64_t out, int kernel, int stride
   }
 }
 
-void ConvTranspose2d::own_parameters(ParamList& params, BufferList&) { add_weight_and_bias(params, weight, bias); }
+void ConvTranspose2d::own_parameters(ParamList& params, BufferList&) {
+  add_weight_and_bias(params, weight, bias);
+}
 
 BatchNorm::BatchNorm(int64_t features, float momentum_, float eps_)
     : weight(Tensor::ones({features}), true),
@@ -92,17 +100,22 @@ void BatchNorm::own_parameters(ParamList& params, BufferList& buffers) {
 
 Var activate(const Var& x, Activation act) {
   switch (act) {
-    case Activation::kRelu: return relu(x);
-    case Activation::kTanh: return tanh(x);
-    case Activation::kNone: break;
+    case Activation::kRelu:
+      return relu(x);
+    case Activation::kTanh:
+      return tanh(x);
+    case Activation::kNone:
+      break;
   }
   return x;
 }
 
 Mlp::Mlp(const std::vector<int64_t>& sizes, Activation act_, bool activate_last_, Rng& rng)
     : act(act_), activate_last(activate_last_) {
-  if (sizes.size() < 2) throw std::invalid_argument("Mlp: needs at least an input and an output size");
-  for (size_t i = 0; i + 1 < sizes.size(); ++i) layers.emplace_back(sizes[i], sizes[i + 1], true, rng);
+  if (sizes.size() < 2)
+    throw std::invalid_argument("Mlp: needs at least an input and an output size");
+  for (size_t i = 0; i + 1 < sizes.size(); ++i)
+    layers.emplace_back(sizes[i], sizes[i + 1], true, rng);
 }
 
 Var Mlp::forward(const Var& x) const {

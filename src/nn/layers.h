@@ -38,10 +38,12 @@ class Conv2d : public Module {
 class ConvTranspose2d : public Module {
  public:
   ConvTranspose2d() = default;
-  ConvTranspose2d(int64_t in, int64_t out, int kernel, int stride, int padding, int output_padding, bool bias,
-                  Rng& rng);
+  ConvTranspose2d(int64_t in, int64_t out, int kernel, int stride, int padding, int output_padding,
+                  bool bias, Rng& rng);
   // x [N, in, H, W] -> [N, out, (H-1)*stride - 2*padding + k + output_padding, ...]
-  Var forward(const Var& x) const { return conv_transpose2d(x, weight, bias, stride, padding, output_padding); }
+  Var forward(const Var& x) const {
+    return conv_transpose2d(x, weight, bias, stride, padding, output_padding);
+  }
   void own_parameters(ParamList& params, BufferList& buffers) override;
 
   Var weight;  // [in, out, k, k]
@@ -57,10 +59,10 @@ class BatchNorm : public Module {
   Var forward(const Var& x);
   void own_parameters(ParamList& params, BufferList& buffers) override;
 
-  Var weight;            // gamma [C], ones
-  Var bias;              // beta [C], zeros
-  Tensor running_mean;   // [C], zeros
-  Tensor running_var;    // [C], ones
+  Var weight;           // gamma [C], ones
+  Var bias;             // beta [C], zeros
+  Tensor running_mean;  // [C], zeros
+  Tensor running_var;   // [C], ones
   float momentum = 0.1f, eps = 1e-5f;
 };
 

@@ -14,28 +14,31 @@ namespace gwrl::nn {
 namespace {
 
 Var squared_error(const Var& pred, const Var& target, bool average, const char* name) {
-  if (pred.shape() != target.shape()) throw_shape_error(name, pred.shape(), target.shape(), "(pred, target) differ");
+  if (pred.shape() != target.shape())
+    throw_shape_error(name, pred.shape(), target.shape(), "(pred, target) differ");
   const int64_t n = pred.numel();
   if (n == 0) throw std::invalid_argument(std::string(name) + ": empty input");
   const float* p = pred.value().data();
   const float* t = target.value().data();
   // Float lane sums over blocks of 4096, the blocks added in double (nn/simd.h's order).
   double acc = 0.0;
-  for (int64_t b = 0; b < n; b += 4096) acc += simd::sum_sq_diff(p + b, t + b, std::min<int64_t>(4096, n - b));
+  for (int64_t b = 0; b < n; b += 4096)
+    acc += simd::sum_sq_diff(p + b, t + b, std::min<int64_t>(4096, n - b));
   const float scale = average ? 1.0f / static_cast<float>(n) : 1.0f;
-  return make_op_result(Tensor::scalar(static_cast<float>(acc) * scale), {pred, target}, [scale, n](Node& self) {
-    const float g2 = 2.0f * scale * self.grad[0];
-    const float* p = self.parent_value(0).data();
-    const float* t = self.parent_value(1).data();
-    if (self.needs_grad(0)) {
-      float* gp = self.parent_grad(0).data();
-      for (int64_t i = 0; i < n; ++i) gp[i] += g2 * (p[i] - t[i]);
-    }
-    if (self.needs_grad(1)) {
-      float* gt = self.parent_grad(1).data();
-      for (int64_t i = 0; i < n; ++i) gt[i] -= g2 * (p[i] - t[i]);
-    }
-  });
+  return make_op_result(Tensor::scalar(static_cast<float>(acc) * scale), {pred, target},
+                        [scale, n](Node& self) {
+                          const float g2 = 2.0f * scale * self.grad[0];
+                          const float* p = self.parent_value(0).data();
+                          const float* t = self.parent_value(1).data();
+                          if (self.needs_grad(0)) {
+                            float* gp = self.parent_grad(0).data();
+                            for (int64_t i = 0; i < n; ++i) gp[i] += g2 * (p[i] - t[i]);
+                          }
+                          if (self.needs_grad(1)) {
+                            float* gt = self.parent_grad(1).data();
+                            for (int64_t i = 0; i < n; ++i) gt[i] -= g2 * (p[i] - t[i]);
+                          }
+                        });
 }
 
 void require_same(const Var& a, const Var& b, const char* op) {
@@ -43,13 +46,18 @@ void require_same(const Var& a, const Var& b, const char* op) {
 }
 
 void require_2d(const Var& a, const char* op) {
-  if (a.rank() != 2) throw std::invalid_argument(std::string(op) + ": expects [N, D], got " + a.shape_string());
+  if (a.rank() != 2)
+    throw std::invalid_argument(std::string(op) + ": expects [N, D], got " + a.shape_string());
 }
 
 }  // namespace
 
-Var mse_loss(const Var& pred, const Var& target) { return squared_error(pred, target, true, "mse_loss"); }
-Var sse_loss(const Var& pred, const Var& target) { return squared_error(pred, target, false, "sse_loss"); }
+Var mse_loss(const Var& pred, const Var& target) {
+  return squared_error(pred, target, true, "mse_loss");
+}
+Var sse_loss(const Var& pred, const Var& target) {
+  return squared_error(pred, target, false, "sse_loss");
+}
 
 Var gaussian_kl_standard(const Var& mu, const Var& logvar) {
   require_2d(mu, "gaussian_kl_standard");
@@ -102,15 +110,20 @@ Var categorical_entropy(const Var& logits) {
 
 Var gaussian_log_prob(const Var& mean, const Var& log_std, const Tensor& actions) {
   require_2d(mean, "gaussian_log_prob");
-  if (log_std.shape() != Shape{mean.dim(1)}) throw_shape_error("gaussian_log_prob (mean, log_std)", mean.shape(), log_std.shape(), "are not compatible");
-  if (actions.shape() != mean.shape()) throw_shape_error("gaussian_log_prob (mean, actions)", mean.shape(), actions.shape(), "differ");
+  if (log_std.shape() != Shape{mean.dim(1)})
+    throw_shape_error("gaussian_log_prob (mean, log_std)", mean.shape(), log_std.shape(),
+                      "are not compatible");
+  if (actions.shape() != mean.shape())
+    throw_shape_error("gaussian_log_prob (mean, actions)", mean.shape(), actions.shape(), "differ");
   const float half_log_2pi = 0.5f * std::log(2.0f * std::numbers::pi_v<float>);
   Var z = (Var(actions) - mean) * exp(neg(log_std));
   return neg(sum(square(z) * 0.5f + log_std + half_log_2pi, 1));
 }
 
 Var gaussian_entropy(const Var& log_std, int64_t n) {
-  if (log_std.rank() != 1) throw std::invalid_argument("gaussian_entropy: log_std must be [D], got " + log_std.shape_string());
+  if (log_std.rank() != 1)
+    throw std::invalid_argument("gaussian_entropy: log_std must be [D], got " +
+                                log_std.shape_string());
   const float per_dim = 0.5f + 0.5f * std::log(2.0f * std::numbers::pi_v<float>);
   Var total = sum(log_std) + per_dim * static_cast<float>(log_std.dim(0));
   return add(Var(Tensor(Shape{n}, 0.0f)), total);

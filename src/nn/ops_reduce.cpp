@@ -23,8 +23,10 @@ AxisView axis_view(const Shape& s, int axis) {
 
 Shape reduced_shape(const Shape& s, int axis, bool keepdim) {
   Shape out = s;
-  if (keepdim) out[axis] = 1;
-  else out.erase(out.begin() + axis);
+  if (keepdim)
+    out[axis] = 1;
+  else
+    out.erase(out.begin() + axis);
   return out;
 }
 
@@ -34,16 +36,17 @@ Tensor reduce_axis(const Tensor& x, int axis, bool keepdim, float scale) {
   Tensor out(reduced_shape(x.shape(), axis, keepdim), 0.0f);
   const float* px = x.data();
   float* po = out.data();
-  parallel_chunks(v.outer, std::max<int64_t>(1, 16384 / std::max<int64_t>(1, v.n * v.inner)), [&](int64_t b, int64_t e) {
-    for (int64_t o = b; o < e; ++o) {
-      float* dst = po + o * v.inner;
-      for (int64_t k = 0; k < v.n; ++k) {
-        const float* src = px + (o * v.n + k) * v.inner;
-        for (int64_t i = 0; i < v.inner; ++i) dst[i] += src[i];
-      }
-      for (int64_t i = 0; i < v.inner; ++i) dst[i] *= scale;
-    }
-  });
+  parallel_chunks(v.outer, std::max<int64_t>(1, 16384 / std::max<int64_t>(1, v.n * v.inner)),
+                  [&](int64_t b, int64_t e) {
+                    for (int64_t o = b; o < e; ++o) {
+                      float* dst = po + o * v.inner;
+                      for (int64_t k = 0; k < v.n; ++k) {
+                        const float* src = px + (o * v.n + k) * v.inner;
+                        for (int64_t i = 0; i < v.inner; ++i) dst[i] += src[i];
+                      }
+                      for (int64_t i = 0; i < v.inner; ++i) dst[i] *= scale;
+                    }
+                  });
   return out;
 }
 
@@ -51,14 +54,15 @@ Tensor reduce_axis(const Tensor& x, int axis, bool keepdim, float scale) {
 void expand_axis_into(Tensor& gx, const Tensor& g, const AxisView& v, float scale) {
   const float* pg = g.data();
   float* px = gx.data();
-  parallel_chunks(v.outer, std::max<int64_t>(1, 16384 / std::max<int64_t>(1, v.n * v.inner)), [&](int64_t b, int64_t e) {
-    for (int64_t o = b; o < e; ++o)
-      for (int64_t k = 0; k < v.n; ++k) {
-        float* dst = px + (o * v.n + k) * v.inner;
-        const float* src = pg + o * v.inner;
-        for (int64_t i = 0; i < v.inner; ++i) dst[i] += scale * src[i];
-      }
-  });
+  parallel_chunks(v.outer, std::max<int64_t>(1, 16384 / std::max<int64_t>(1, v.n * v.inner)),
+                  [&](int64_t b, int64_t e) {
+                    for (int64_t o = b; o < e; ++o)
+                      for (int64_t k = 0; k < v.n; ++k) {
+                        float* dst = px + (o * v.n + k) * v.inner;
+                        const float* src = pg + o * v.inner;
+                        for (int64_t i = 0; i < v.inner; ++i) dst[i] += scale * src[i];
+                      }
+                  });
 }
 
 Var reduce_all(const Var& x, float scale) {
@@ -84,12 +88,13 @@ Var reduce_along(const Var& x, int axis, bool keepdim, bool average, const char*
 // Runs f(row pointer, stride) over every (outer, inner) line along the axis.
 template <class F>
 void for_each_line(const AxisView& v, F f) {
-  parallel_chunks(v.outer * v.inner, std::max<int64_t>(1, 4096 / std::max<int64_t>(1, v.n)), [&](int64_t b, int64_t e) {
-    for (int64_t line = b; line < e; ++line) {
-      const int64_t o = line / v.inner, i = line % v.inner;
-      f(o * v.n * v.inner + i, v.inner);
-    }
-  });
+  parallel_chunks(v.outer * v.inner, std::max<int64_t>(1, 4096 / std::max<int64_t>(1, v.n)),
+                  [&](int64_t b, int64_t e) {
+                    for (int64_t line = b; line < e; ++line) {
+                      const int64_t o = line / v.inner, i = line % v.inner;
+                      f(o * v.n * v.inner + i, v.inner);
+                    }
+                  });
 }
 
 }  // namespace
@@ -99,8 +104,12 @@ Var mean(const Var& x) {
   if (x.numel() == 0) throw std::invalid_argument("mean: empty tensor");
   return reduce_all(x, 1.0f / static_cast<float>(x.numel()));
 }
-Var sum(const Var& x, int axis, bool keepdim) { return reduce_along(x, axis, keepdim, false, "sum"); }
-Var mean(const Var& x, int axis, bool keepdim) { return reduce_along(x, axis, keepdim, true, "mean"); }
+Var sum(const Var& x, int axis, bool keepdim) {
+  return reduce_along(x, axis, keepdim, false, "sum");
+}
+Var mean(const Var& x, int axis, bool keepdim) {
+  return reduce_along(x, axis, keepdim, true, "mean");
+}
 
 Var softmax(const Var& x, int axis) {
   const int a = normalize_axis(axis, x.rank(), "softmax");
@@ -123,7 +132,8 @@ Var softmax(const Var& x, int axis) {
     for_each_line(v, [&](int64_t base, int64_t st) {
       float dot = 0.0f;
       for (int64_t k = 0; k < v.n; ++k) dot += g[base + k * st] * y[base + k * st];
-      for (int64_t k = 0; k < v.n; ++k) gx[base + k * st] += y[base + k * st] * (g[base + k * st] - dot);
+      for (int64_t k = 0; k < v.n; ++k)
+        gx[base + k * st] += y[base + k * st] * (g[base + k * st] - dot);
     });
   });
 }
@@ -149,7 +159,8 @@ Var log_softmax(const Var& x, int axis) {
     for_each_line(v, [&](int64_t base, int64_t st) {
       float gs = 0.0f;
       for (int64_t k = 0; k < v.n; ++k) gs += g[base + k * st];
-      for (int64_t k = 0; k < v.n; ++k) gx[base + k * st] += g[base + k * st] - std::exp(y[base + k * st]) * gs;
+      for (int64_t k = 0; k < v.n; ++k)
+        gx[base + k * st] += g[base + k * st] - std::exp(y[base + k * st]) * gs;
     });
   });
 }
@@ -184,7 +195,8 @@ Var l2_normalize(const Var& x, int axis, float eps) {
       float dot = 0.0f;
       if (norm > eps)
         for (int64_t k = 0; k < v.n; ++k) dot += g[base + k * st] * y[base + k * st];
-      for (int64_t k = 0; k < v.n; ++k) gx[base + k * st] += (g[base + k * st] - y[base + k * st] * dot) * inv;
+      for (int64_t k = 0; k < v.n; ++k)
+        gx[base + k * st] += (g[base + k * st] - y[base + k * st] * dot) * inv;
     });
   });
 }

@@ -17,7 +17,8 @@ void Optimizer::ensure_state(std::vector<Tensor>& slots) {
   for (const Var& p : params_) slots.emplace_back(p.shape(), 0.0f);
 }
 
-Adam::Adam(std::vector<Var> params, AdamOptions options) : Optimizer(std::move(params)), options_(options) {
+Adam::Adam(std::vector<Var> params, AdamOptions options)
+    : Optimizer(std::move(params)), options_(options) {
   for (const Var& p : params_)
     if (!p.defined()) throw std::invalid_argument("Adam: undefined parameter");
   ensure_state(exp_avg_);
@@ -30,7 +31,8 @@ void Adam::step() {
   const float bc1 = static_cast<float>(1.0 - std::pow(static_cast<double>(options_.beta1), t));
   const float bc2 = static_cast<float>(1.0 - std::pow(static_cast<double>(options_.beta2), t));
   const float step_size = options_.lr / bc1, bc2_sqrt = std::sqrt(bc2);
-  const float b1 = options_.beta1, b2 = options_.beta2, eps = options_.eps, wd = options_.weight_decay;
+  const float b1 = options_.beta1, b2 = options_.beta2, eps = options_.eps,
+              wd = options_.weight_decay;
   for (size_t i = 0; i < params_.size(); ++i) {
     Var& p = params_[i];
     if (!p.has_grad()) continue;
@@ -62,7 +64,8 @@ BufferList Adam::state() {
   return out;
 }
 
-RMSprop::RMSprop(std::vector<Var> params, RmspropOptions options) : Optimizer(std::move(params)), options_(options) {
+RMSprop::RMSprop(std::vector<Var> params, RmspropOptions options)
+    : Optimizer(std::move(params)), options_(options) {
   for (const Var& p : params_)
     if (!p.defined()) throw std::invalid_argument("RMSprop: undefined parameter");
   ensure_state(square_avg_);
@@ -107,7 +110,8 @@ BufferList RMSprop::state() {
   for (size_t i = 0; i < params_.size(); ++i) {
     out.emplace_back("square_avg." + std::to_string(i), &square_avg_[i]);
     if (options_.centered) out.emplace_back("grad_avg." + std::to_string(i), &grad_avg_[i]);
-    if (options_.momentum > 0.0f) out.emplace_back("momentum_buffer." + std::to_string(i), &momentum_buffer_[i]);
+    if (options_.momentum > 0.0f)
+      out.emplace_back("momentum_buffer." + std::to_string(i), &momentum_buffer_[i]);
   }
   return out;
 }
@@ -135,7 +139,8 @@ LrSchedule LrSchedule::constant(float lr) {
 }
 
 LrSchedule LrSchedule::linear(float start, float end, int64_t total_steps) {
-  if (total_steps <= 0) throw std::invalid_argument("LrSchedule::linear: total_steps must be positive");
+  if (total_steps <= 0)
+    throw std::invalid_argument("LrSchedule::linear: total_steps must be positive");
   LrSchedule s;
   s.kind_ = Kind::kLinear;
   s.a_ = start;
@@ -145,15 +150,17 @@ LrSchedule LrSchedule::linear(float start, float end, int64_t total_steps) {
 }
 
 LrSchedule LrSchedule::cosine(float lr, int64_t total_steps, float min_lr) {
-  if (total_steps <= 0) throw std::invalid_argument("LrSchedule::cosine: total_steps must be positive");
+  if (total_steps <= 0)
+    throw std::invalid_argument("LrSchedule::cosine: total_steps must be positive");
   LrSchedule s = linear(lr, min_lr, total_steps);
   s.kind_ = Kind::kCosine;
   return s;
 }
 
-LrSchedule LrSchedule::one_cycle(float max_lr, int64_t total_steps, float pct_start, float div_factor,
-                                 float final_div_factor) {
-  if (total_steps <= 1) throw std::invalid_argument("LrSchedule::one_cycle: total_steps must be > 1");
+LrSchedule LrSchedule::one_cycle(float max_lr, int64_t total_steps, float pct_start,
+                                 float div_factor, float final_div_factor) {
+  if (total_steps <= 1)
+    throw std::invalid_argument("LrSchedule::one_cycle: total_steps must be > 1");
   LrSchedule s;
   s.kind_ = Kind::kOneCycle;
   s.a_ = max_lr / div_factor;
@@ -172,15 +179,19 @@ float cos_anneal(float start, float end, double pct) {
 
 float LrSchedule::at(int64_t step) const {
   switch (kind_) {
-    case Kind::kConstant: return a_;
+    case Kind::kConstant:
+      return a_;
     case Kind::kLinear: {
-      const double f = std::min<double>(1.0, static_cast<double>(step) / static_cast<double>(total_));
+      const double f =
+          std::min<double>(1.0, static_cast<double>(step) / static_cast<double>(total_));
       return static_cast<float>(a_ + (b_ - a_) * f);
     }
     case Kind::kCosine:
-      return cos_anneal(a_, b_, std::min<double>(1.0, static_cast<double>(step) / static_cast<double>(total_)));
+      return cos_anneal(
+          a_, b_, std::min<double>(1.0, static_cast<double>(step) / static_cast<double>(total_)));
     case Kind::kOneCycle: {
-      // Same phase boundaries as torch: warm-up ends at pct_start*total - 1, annealing at total - 1.
+      // Same phase boundaries as torch: warm-up ends at pct_start*total - 1, annealing at total
+      // - 1.
       const double up_end = static_cast<double>(pct_start_) * static_cast<double>(total_) - 1.0;
       const double down_end = static_cast<double>(total_) - 1.0;
       const double t = static_cast<double>(step);

@@ -94,13 +94,14 @@ class LrSchedule {
   static LrSchedule cosine(float lr, int64_t total_steps, float min_lr = 0.0f);
   // torch.optim.lr_scheduler.OneCycleLR defaults: cosine annealing, pct_start 0.3,
   // div_factor 25, final_div_factor 1e4, two phases.
-  static LrSchedule one_cycle(float max_lr, int64_t total_steps, float pct_start = 0.3f, float div_factor = 25.0f,
-                              float final_div_factor = 1e4f);
+  static LrSchedule one_cycle(float max_lr, int64_t total_steps, float pct_start = 0.3f,
+                              float div_factor = 25.0f, float final_div_factor = 1e4f);
   float at(int64_t step) const;
 
  private:
   enum class Kind { kConstant, kLinear, kCosine, kOneCycle } kind_ = Kind::kConstant;
-  float a_ = 0, b_ = 0, c_ = 0;  // constant: a; linear, cosine: start, end; one-cycle: initial, max, min
+  float a_ = 0, b_ = 0,
+        c_ = 0;  // constant: a; linear, cosine: start, end; one-cycle: initial, max, min
   int64_t total_ = 1;
   float pct_start_ = 0.3f;
 };

@@ -19,7 +19,8 @@ std::string shape_string(const Shape& shape) {
 int64_t shape_numel(const Shape& shape) {
   int64_t n = 1;
   for (int64_t d : shape) {
-    if (d < 0) throw std::invalid_argument("tensor: negative dimension in shape " + shape_string(shape));
+    if (d < 0)
+      throw std::invalid_argument("tensor: negative dimension in shape " + shape_string(shape));
     n *= d;
   }
   return n;
@@ -27,8 +28,8 @@ int64_t shape_numel(const Shape& shape) {
 
 void throw_shape_error(const std::string& op, const Shape& a, const Shape& b,
                        const std::string& what) {
-  throw std::invalid_argument(op + ": shapes " + shape_string(a) + " and " + shape_string(b) +
-                              " " + what);
+  throw std::invalid_argument(op + ": shapes " + shape_string(a) + " and " + shape_string(b) + " " +
+                              what);
 }
 
 int normalize_axis(int axis, int rank, const char* op) {
@@ -45,10 +46,13 @@ Shape resolve_shape(Shape shape, int64_t numel, const char* op) {
   int64_t known = 1;
   for (size_t i = 0; i < shape.size(); ++i) {
     if (shape[i] == -1) {
-      if (infer >= 0) throw std::invalid_argument(std::string(op) + ": more than one -1 in " + shape_string(shape));
+      if (infer >= 0)
+        throw std::invalid_argument(std::string(op) + ": more than one -1 in " +
+                                    shape_string(shape));
       infer = static_cast<int>(i);
     } else if (shape[i] < 0) {
-      throw std::invalid_argument(std::string(op) + ": negative dimension in " + shape_string(shape));
+      throw std::invalid_argument(std::string(op) + ": negative dimension in " +
+                                  shape_string(shape));
     } else {
       known *= shape[i];
     }
@@ -61,7 +65,8 @@ Shape resolve_shape(Shape shape, int64_t numel, const char* op) {
     shape[static_cast<size_t>(infer)] = numel / known;
   } else if (known != numel) {
     throw std::invalid_argument(std::string(op) + ": shape " + shape_string(shape) + " has " +
-                                std::to_string(known) + " elements, tensor has " + std::to_string(numel));
+                                std::to_string(known) + " elements, tensor has " +
+                                std::to_string(numel));
   }
   return shape;
 }
@@ -106,10 +111,14 @@ Tensor Tensor::uniform(Shape shape, float lo, float hi, Rng& rng) {
   return t;
 }
 
-int64_t Tensor::dim(int i) const { return shape_[static_cast<size_t>(normalize_axis(i, rank(), "Tensor::dim"))]; }
+int64_t Tensor::dim(int i) const {
+  return shape_[static_cast<size_t>(normalize_axis(i, rank(), "Tensor::dim"))];
+}
 
 float Tensor::item() const {
-  if (numel() != 1) throw std::invalid_argument("Tensor::item: tensor of shape " + shape_string() + " is not one element");
+  if (numel() != 1)
+    throw std::invalid_argument("Tensor::item: tensor of shape " + shape_string() +
+                                " is not one element");
   return data_[0];
 }
 
@@ -124,25 +133,31 @@ Tensor Tensor::reshaped(Shape shape) && {
   return std::move(*this);
 }
 
-void Tensor::reshape_inplace(Shape shape) { shape_ = resolve_shape(std::move(shape), numel(), "reshape"); }
+void Tensor::reshape_inplace(Shape shape) {
+  shape_ = resolve_shape(std::move(shape), numel(), "reshape");
+}
 
 MatrixMap Tensor::matrix(int64_t rows, int64_t cols) {
-  if (rows * cols != numel()) throw_shape_error("Tensor::matrix", shape_, {rows, cols}, "differ in size");
+  if (rows * cols != numel())
+    throw_shape_error("Tensor::matrix", shape_, {rows, cols}, "differ in size");
   return MatrixMap(data(), rows, cols);
 }
 
 ConstMatrixMap Tensor::matrix(int64_t rows, int64_t cols) const {
-  if (rows * cols != numel()) throw_shape_error("Tensor::matrix", shape_, {rows, cols}, "differ in size");
+  if (rows * cols != numel())
+    throw_shape_error("Tensor::matrix", shape_, {rows, cols}, "differ in size");
   return ConstMatrixMap(data(), rows, cols);
 }
 
 MatrixMap Tensor::matrix() {
-  if (rank() != 2) throw std::invalid_argument("Tensor::matrix: tensor " + shape_string() + " is not 2-D");
+  if (rank() != 2)
+    throw std::invalid_argument("Tensor::matrix: tensor " + shape_string() + " is not 2-D");
   return matrix(shape_[0], shape_[1]);
 }
 
 ConstMatrixMap Tensor::matrix() const {
-  if (rank() != 2) throw std::invalid_argument("Tensor::matrix: tensor " + shape_string() + " is not 2-D");
+  if (rank() != 2)
+    throw std::invalid_argument("Tensor::matrix: tensor " + shape_string() + " is not 2-D");
   return matrix(shape_[0], shape_[1]);
 }
 
@@ -150,8 +165,10 @@ void Tensor::fill(float value) { std::fill(data_.begin(), data_.end(), value); }
 
 void Tensor::add_(const Tensor& other, float scale) {
   if (shape_ != other.shape_) throw_shape_error("Tensor::add_", shape_, other.shape_, "differ");
-  if (scale == 1.0f) array() += other.array();
-  else array() += scale * other.array();
+  if (scale == 1.0f)
+    array() += other.array();
+  else
+    array() += scale * other.array();
 }
 
 void Tensor::scale_(float factor) { array() *= factor; }

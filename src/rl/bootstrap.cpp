@@ -18,8 +18,8 @@ double quantile(const std::vector<double>& sorted, double q) {
 
 }  // namespace
 
-ConfidenceInterval bootstrap_ci(const std::vector<double>& values, int resamples,
-                                double confidence, Rng& rng) {
+ConfidenceInterval bootstrap_ci(const std::vector<double>& values, int resamples, double confidence,
+                                Rng& rng) {
   if (values.empty()) throw std::invalid_argument("bootstrap_ci: no values");
   if (resamples < 1) throw std::invalid_argument("bootstrap_ci: resamples must be >= 1");
   if (!(confidence > 0 && confidence < 1))

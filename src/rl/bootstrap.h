@@ -15,7 +15,7 @@ struct ConfidenceInterval {
 // Resamples `values` with replacement `resamples` times and takes the (1-confidence)/2
 // and (1+confidence)/2 quantiles (linear interpolation) of the resampled means. One value
 // gives a zero-width interval; an empty list throws std::invalid_argument.
-ConfidenceInterval bootstrap_ci(const std::vector<double>& values, int resamples,
-                                double confidence, Rng& rng);
+ConfidenceInterval bootstrap_ci(const std::vector<double>& values, int resamples, double confidence,
+                                Rng& rng);
 
 }  // namespace gwrl::rl

@@ -40,8 +40,8 @@ int categorical_argmax(const float* logits, int n) {
   return best;
 }
 
-void categorical_backward(const float* log_probs, int n, int action, float entropy,
-                          float c_logp, float c_ent, float* d_logits) {
+void categorical_backward(const float* log_probs, int n, int action, float entropy, float c_logp,
+                          float c_ent, float* d_logits) {
   // d log p_a / dz_j = [j == a] - p_j ;  d H / dz_j = -p_j (log p_j + H)
   for (int j = 0; j < n; ++j) {
     const float p = std::exp(log_probs[j]);

@@ -14,8 +14,8 @@ float categorical_log_softmax(const float* logits, int n, float* log_probs);
 int categorical_sample(const float* log_probs, int n, Rng& rng);
 int categorical_argmax(const float* logits, int n);
 // d/dlogits of (c_logp * log p[action] + c_ent * entropy), written to d_logits.
-void categorical_backward(const float* log_probs, int n, int action, float entropy,
-                          float c_logp, float c_ent, float* d_logits);
+void categorical_backward(const float* log_probs, int n, int action, float entropy, float c_logp,
+                          float c_ent, float* d_logits);
 
 // --- Diagonal Gaussian(mean, exp(log_std)), dimension d ---
 float gaussian_log_prob(const float* mean, const float* log_std, const float* action, int d);

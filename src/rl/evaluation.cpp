@@ -175,7 +175,8 @@ LiveEpisode::LiveEpisode(const ActorCriticPolicy& policy, const envs::Env& proto
       deterministic_(deterministic) {
   if (encoder.dim() != policy.obs_dim())
     throw std::invalid_argument("live episode: observation has " + std::to_string(encoder.dim()) +
-                                " features, the policy expects " + std::to_string(policy.obs_dim()));
+                                " features, the policy expects " +
+                                std::to_string(policy.obs_dim()));
   env_->set_render(true);
   obs_ = env_->reset(eval_episode_seed(seed, 0));
   capture(obs_);

@@ -53,13 +53,13 @@ NormalisedEval evaluate_normalised(const ActorCriticPolicy& policy, const envs::
 
 // One frame of a live episode.
 struct EpisodeFrame {
-  int step = 0;                 // 0 = just after reset
-  std::vector<uint8_t> image;   // [H, W, 3] RGB
-  std::vector<float> attr;      // the normalised attributes
-  std::vector<float> state;     // the raw state (env.state_names())
-  std::vector<float> action;    // the action that led here (empty at step 0)
-  float reward = 0;             // its reward
-  double episode_return = 0;    // the sum so far
+  int step = 0;                // 0 = just after reset
+  std::vector<uint8_t> image;  // [H, W, 3] RGB
+  std::vector<float> attr;     // the normalised attributes
+  std::vector<float> state;    // the raw state (env.state_names())
+  std::vector<float> action;   // the action that led here (empty at step 0)
+  float reward = 0;            // its reward
+  double episode_return = 0;   // the sum so far
   bool terminated = false, truncated = false;
 };
 

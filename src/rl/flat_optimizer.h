@@ -15,7 +15,7 @@ class FlatOptimizer {
   struct Options {
     Kind kind = Kind::adam;
     double beta1 = 0.9, beta2 = 0.999, eps = 1e-5;  // Adam
-    double alpha = 0.99;                             // RMSprop (eps is shared)
+    double alpha = 0.99;                            // RMSprop (eps is shared)
   };
   FlatOptimizer(size_t num_params, Options options);
 

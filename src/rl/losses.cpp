@@ -40,8 +40,8 @@ void value_and_entropy(int n, float inv_total, const float* values, const float*
 
 LossTerms ppo_loss(int n, float inv_total, const float* log_prob, const float* old_log_prob,
                    const float* advantages, const float* values, const float* returns,
-                   const float* entropy, const LossCoefficients& c, float* d_logp,
-                   float* d_entropy, float* d_value) {
+                   const float* entropy, const LossCoefficients& c, float* d_logp, float* d_entropy,
+                   float* d_value) {
   LossTerms t;
   double pl = 0, kl = 0, clipped = 0;
   const float lo = 1.0f - c.clip_range, hi = 1.0f + c.clip_range;

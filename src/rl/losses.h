@@ -26,8 +26,8 @@ struct LossCoefficients {
 // derivatives of the total loss: d_logp, d_entropy, d_value, each [n].
 LossTerms ppo_loss(int n, float inv_total, const float* log_prob, const float* old_log_prob,
                    const float* advantages, const float* values, const float* returns,
-                   const float* entropy, const LossCoefficients& c, float* d_logp,
-                   float* d_entropy, float* d_value);
+                   const float* entropy, const LossCoefficients& c, float* d_logp, float* d_entropy,
+                   float* d_value);
 LossTerms a2c_loss(int n, float inv_total, const float* log_prob, const float* advantages,
                    const float* values, const float* returns, const float* entropy,
                    const LossCoefficients& c, float* d_logp, float* d_entropy, float* d_value);

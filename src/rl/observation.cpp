@@ -54,8 +54,8 @@ nn::Tensor image_tensor(const envs::Observation* const* obs, int n, int size) {
   const size_t bytes = static_cast<size_t>(size) * size * 3;
   for (int i = 0; i < n; ++i) {
     if (obs[i]->image.size() != bytes)
-      throw std::runtime_error("observation image is missing or not " + std::to_string(size) +
-                               "x" + std::to_string(size) + " RGB (is rendering on?)");
+      throw std::runtime_error("observation image is missing or not " + std::to_string(size) + "x" +
+                               std::to_string(size) + " RGB (is rendering on?)");
     ptrs[i] = obs[i]->image.data();
   }
   return models::images_to_tensor(ptrs, size);
@@ -109,7 +109,8 @@ class VaeGwEncoder final : public ObservationEncoder {
         gw_.emplace(models::gw_preset(env.name(), "cpu", variant, models::Regime::kFull),
                     vae_->latent_dim());
       } else {
-        paths_.model = model_file(paths.model, "gw.gwck", "the " + spec_.model + " model (--model)");
+        paths_.model =
+            model_file(paths.model, "gw.gwck", "the " + spec_.model + " model (--model)");
         gw_.emplace(models::GwModel::load(paths_.model));
         if (gw_->config().variant != variant)
           throw std::runtime_error("the model " + paths_.model + " is a '" +
@@ -118,7 +119,8 @@ class VaeGwEncoder final : public ObservationEncoder {
                                    spec_.model + "'");
         if (gw_->config().env != env.name())
           throw std::runtime_error("the model " + paths_.model + " was trained for '" +
-                                   gw_->config().env + "', the environment is '" + env.name() + "'");
+                                   gw_->config().env + "', the environment is '" + env.name() +
+                                   "'");
         if (gw_->v_dim() != vae_->latent_dim())
           throw std::runtime_error("the model " + paths_.model + " expects " +
                                    std::to_string(gw_->v_dim()) + "-d VAE latents, the VAE gives " +
@@ -172,7 +174,8 @@ class AvaeEncoder final : public ObservationEncoder {
       avae_.emplace(models::AvaeModel::load(paths_.model));
       if (avae_->config().env != env.name())
         throw std::runtime_error("the AVAE " + paths_.model + " was trained for '" +
-                                 avae_->config().env + "', the environment is '" + env.name() + "'");
+                                 avae_->config().env + "', the environment is '" + env.name() +
+                                 "'");
     }
   }
   const ReprSpec& spec() const override { return spec_; }
@@ -220,8 +223,8 @@ ReprSpec parse_repr(const std::string& name) {
   }
   std::string known;
   for (const auto& r : repr_names()) known += (known.empty() ? "" : ", ") + r;
-  throw std::invalid_argument("unknown observation representation '" + name + "' (known: " +
-                              known + ")");
+  throw std::invalid_argument("unknown observation representation '" + name + "' (known: " + known +
+                              ")");
 }
 
 std::vector<std::string> repr_names() {

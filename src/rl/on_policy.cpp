@@ -326,8 +326,8 @@ bool OnPolicyTrainer::learn(int64_t total_steps, const MetricsSink& metrics,
     ++state_.iteration;
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    log_rollout(metrics, static_cast<double>(state_.num_timesteps - start_steps) /
-                             std::max(elapsed, 1e-9));
+    log_rollout(metrics,
+                static_cast<double>(state_.num_timesteps - start_steps) / std::max(elapsed, 1e-9));
     train(total_steps, metrics);
     if (after_iteration) after_iteration(*this);
   }

@@ -32,7 +32,7 @@ struct EnvSlot {
   std::vector<float> episode_actions;  // actions taken in it (for replay on resume)
   double episode_return = 0;
   int episode_length = 0;
-  bool episode_start = true;           // SB3 _last_episode_starts
+  bool episode_start = true;  // SB3 _last_episode_starts
 };
 
 struct EpisodeInfo {
@@ -59,8 +59,8 @@ struct TrainerState {
 class OnPolicyTrainer {
  public:
   // The policy is created and initialised from `seed`; threads only changes speed.
-  OnPolicyTrainer(const envs::Env& prototype, ObservationEncoder& encoder,
-                  const AlgoConfig& config, uint64_t seed, int threads = 1);
+  OnPolicyTrainer(const envs::Env& prototype, ObservationEncoder& encoder, const AlgoConfig& config,
+                  uint64_t seed, int threads = 1);
 
   // Runs iterations until num_timesteps >= total_steps (SB3 learn: the last rollout is
   // completed, so the count rounds up to n_steps * n_envs). `after_iteration` is called

@@ -6,11 +6,11 @@
 
 #include "rl/policy.h"
 
-#include <cmath>
-#include <stdexcept>
+#include <omp.h>
 
 #include <Eigen/QR>
-#include <omp.h>
+#include <cmath>
+#include <stdexcept>
 
 #include "rl/distributions.h"
 
@@ -65,7 +65,8 @@ void orthogonal_init(float* w, int rows, int cols, float gain, Rng& rng) {
     if (d(j) < 0) q.col(j) *= -1.0;
   for (int i = 0; i < rows; ++i)
     for (int j = 0; j < cols; ++j)
-      w[static_cast<size_t>(i) * cols + j] = static_cast<float>(gain * (transpose ? q(j, i) : q(i, j)));
+      w[static_cast<size_t>(i) * cols + j] =
+          static_cast<float>(gain * (transpose ? q(j, i) : q(i, j)));
 }
 
 ActorCriticPolicy::ActorCriticPolicy(int obs_dim, const envs::ActionSpace& space,
@@ -180,8 +181,10 @@ float ActorCriticPolicy::select_action(PolicyWorkspace& ws, int i, bool determin
     return lp[a];
   }
   const float* ls = log_std();
-  if (deterministic) std::copy(head, head + k, action);
-  else gaussian_sample(head, ls, k, rng, action);
+  if (deterministic)
+    std::copy(head, head + k, action);
+  else
+    gaussian_sample(head, ls, k, rng, action);
   return gaussian_log_prob(head, ls, action, k);
 }
 
@@ -190,8 +193,8 @@ void ActorCriticPolicy::act(const float* obs, int n, bool deterministic, Rng& rn
                             float* log_probs) const {
   forward(obs, n, ws);
   for (int i = 0; i < n; ++i)
-    log_probs[i] = select_action(ws, i, deterministic, rng,
-                                 actions + static_cast<size_t>(i) * action_dim());
+    log_probs[i] =
+        select_action(ws, i, deterministic, rng, actions + static_cast<size_t>(i) * action_dim());
   std::copy(ws.value.data(), ws.value.data() + n, values);
 }
 
@@ -245,9 +248,8 @@ void ActorCriticPolicy::backward_mlp(const std::vector<Layer>& hidden, const Lay
   }
 }
 
-void ActorCriticPolicy::backward(const float* obs, const float* actions, int n,
-                                 PolicyWorkspace& ws, const float* d_logp,
-                                 const float* d_entropy, const float* d_value,
+void ActorCriticPolicy::backward(const float* obs, const float* actions, int n, PolicyWorkspace& ws,
+                                 const float* d_logp, const float* d_entropy, const float* d_value,
                                  float* grad) const {
   SerialEigen serial;
   const int k = head_dim();

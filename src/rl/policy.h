@@ -5,12 +5,11 @@
 // parameter vector, so a rollout step or a minibatch costs a few GEMMs and no allocation.
 #pragma once
 
+#include <Eigen/Core>
+#include <Eigen/StdVector>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <Eigen/StdVector>
 
 #include "envs/env.h"
 #include "rl/rl_config.h"
@@ -25,7 +24,7 @@ using AlignedFloats = std::vector<float, Eigen::aligned_allocator<float>>;
 
 // One named parameter inside the flat vector (names follow SB3's state_dict).
 struct ParamInfo {
-  std::string name;           // "mlp_extractor.policy_net.0.weight", "log_std", ...
+  std::string name;            // "mlp_extractor.policy_net.0.weight", "log_std", ...
   std::vector<int64_t> shape;  // [out, in] for weights, [out] for biases
   size_t offset = 0, size = 0;
 };
@@ -33,10 +32,10 @@ struct ParamInfo {
 // Activations of one batch, reused between calls (resized only when n grows).
 struct PolicyWorkspace {
   std::vector<RowMatrix> pi_act, vf_act;  // post-tanh hidden activations, [n, h_i]
-  RowMatrix head;                          // [n, head_dim]: logits or Gaussian mean
-  RowMatrix value;                         // [n, 1]
-  RowMatrix log_probs;                     // [n, n_actions] (discrete only)
-  std::vector<float> entropy, log_prob;    // [n]
+  RowMatrix head;                         // [n, head_dim]: logits or Gaussian mean
+  RowMatrix value;                        // [n, 1]
+  RowMatrix log_probs;                    // [n, n_actions] (discrete only)
+  std::vector<float> entropy, log_prob;   // [n]
   RowMatrix d_head, d_value, d_hidden, d_tmp;
 };
 
@@ -50,7 +49,7 @@ class ActorCriticPolicy {
   int obs_dim() const { return obs_dim_; }
   const envs::ActionSpace& action_space() const { return space_; }
   const PolicyConfig& config() const { return config_; }
-  int head_dim() const { return space_.n; }          // logits or mean
+  int head_dim() const { return space_.n; }                          // logits or mean
   int action_dim() const { return space_.discrete ? 1 : space_.n; }  // stored per action
 
   AlignedFloats& params() { return params_; }
@@ -92,8 +91,8 @@ class ActorCriticPolicy {
   void run_mlp(const std::vector<Layer>& layers, const float* obs, int n,
                std::vector<RowMatrix>& act) const;
   void linear_into(const Layer& l, const float* x, int n, RowMatrix& out) const;
-  void backward_mlp(const std::vector<Layer>& hidden, const Layer& head, const float* obs,
-                    int n, std::vector<RowMatrix>& act, RowMatrix& d_out, RowMatrix& d_hidden,
+  void backward_mlp(const std::vector<Layer>& hidden, const Layer& head, const float* obs, int n,
+                    std::vector<RowMatrix>& act, RowMatrix& d_out, RowMatrix& d_hidden,
                     RowMatrix& d_tmp, float* grad) const;
   void init_params(Rng& rng);
 

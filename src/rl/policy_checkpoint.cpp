@@ -2,9 +2,8 @@
 #include "rl/policy_checkpoint.h"
 
 #include <cstring>
-#include <stdexcept>
-
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 
 #include "nn/checkpoint.h"
 
@@ -23,7 +22,8 @@ nn::Tensor to_tensor(const float* data, size_t n, nn::Shape shape) {
 const nn::Tensor& need(const nn::Checkpoint& c, const std::string& path, const std::string& name,
                        size_t numel) {
   const nn::Tensor* t = c.find(name);
-  if (!t) throw std::runtime_error("policy checkpoint " + path + ": tensor '" + name + "' is missing");
+  if (!t)
+    throw std::runtime_error("policy checkpoint " + path + ": tensor '" + name + "' is missing");
   if (static_cast<size_t>(t->numel()) != numel)
     throw std::runtime_error("policy checkpoint " + path + ": tensor '" + name + "' has " +
                              std::to_string(t->numel()) + " values, expected " +
@@ -65,18 +65,18 @@ void save_policy_checkpoint(const std::string& path, const PolicyCheckpoint& ckp
                        {"episode_length", sl.episode_length},
                        {"episode_start", sl.episode_start}});
       c.add("trainer.slot" + std::to_string(i) + ".actions",
-            to_tensor(sl.actions.data(), sl.actions.size(), {static_cast<int64_t>(sl.actions.size())}));
+            to_tensor(sl.actions.data(), sl.actions.size(),
+                      {static_cast<int64_t>(sl.actions.size())}));
     }
     json window = json::array();
     for (const auto& e : s.episode_window) window.push_back({e.ret, e.length});
-    meta["trainer"] = {{"num_timesteps", s.num_timesteps},
-                       {"iteration", s.iteration},
-                       {"n_updates", s.n_updates},
-                       {"opt_steps", s.opt_steps},
-                       {"slots", slots},
-                       {"episode_window", window}};
-    c.add("trainer.opt_m", to_tensor(s.opt_m.data(), s.opt_m.size(), {static_cast<int64_t>(s.opt_m.size())}));
-    c.add("trainer.opt_v", to_tensor(s.opt_v.data(), s.opt_v.size(), {static_cast<int64_t>(s.opt_v.size())}));
+    meta["trainer"] = {
+        {"num_timesteps", s.num_timesteps}, {"iteration", s.iteration}, {"n_updates", s.n_updates},
+        {"opt_steps", s.opt_steps},         {"slots", slots},           {"episode_window", window}};
+    c.add("trainer.opt_m",
+          to_tensor(s.opt_m.data(), s.opt_m.size(), {static_cast<int64_t>(s.opt_m.size())}));
+    c.add("trainer.opt_v",
+          to_tensor(s.opt_v.data(), s.opt_v.size(), {static_cast<int64_t>(s.opt_v.size())}));
   }
   c.metadata = meta.dump();
   nn::save_checkpoint(path, c);
@@ -89,10 +89,11 @@ PolicyCheckpoint load_policy_checkpoint(const std::string& path) {
   };
   json meta = json::parse(c.metadata, nullptr, false);
   if (meta.is_discarded() || !meta.is_object()) throw fail("metadata is not JSON");
-  if (meta.value("kind", "") != kKind) throw fail("not a policy checkpoint (kind '" + meta.value("kind", "") + "')");
+  if (meta.value("kind", "") != kKind)
+    throw fail("not a policy checkpoint (kind '" + meta.value("kind", "") + "')");
   if (meta.value("version", 0) != kVersion)
-    throw fail("format version " + std::to_string(meta.value("version", 0)) + ", this build reads " +
-               std::to_string(kVersion));
+    throw fail("format version " + std::to_string(meta.value("version", 0)) +
+               ", this build reads " + std::to_string(kVersion));
   PolicyCheckpoint ck;
   try {
     ck.env = meta.at("env").get<std::string>();

@@ -17,9 +17,9 @@
 namespace gwrl::rl {
 
 struct PolicyCheckpoint {
-  std::string env;       // environment name
-  std::string repr;      // the observation representation it was trained on
-  ModelPaths models;     // the encoder's model files
+  std::string env;    // environment name
+  std::string repr;   // the observation representation it was trained on
+  ModelPaths models;  // the encoder's model files
   AlgoConfig config;
   uint64_t seed = 0;
   int64_t num_timesteps = 0;  // environment steps trained

@@ -5,9 +5,8 @@
 #include <cmath>
 #include <functional>
 #include <map>
-#include <stdexcept>
-
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 
 namespace gwrl::rl {
 namespace {
@@ -29,7 +28,8 @@ double get_number(const json& v, const std::string& field) {
 
 int get_int(const json& v, const std::string& field) {
   const double d = get_number(v, field);
-  if (std::floor(d) != d || std::abs(d) > 2e9) bad_field(field, "expected an integer, got " + v.dump());
+  if (std::floor(d) != d || std::abs(d) > 2e9)
+    bad_field(field, "expected an integer, got " + v.dump());
   return static_cast<int>(d);
 }
 
@@ -49,8 +49,10 @@ struct Field {
 template <typename T>
 Field number_field(T AlgoConfig::*member) {
   return {[member](AlgoConfig& c, const json& v, const std::string& f) {
-            if constexpr (std::is_same_v<T, int>) c.*member = get_int(v, f);
-            else c.*member = static_cast<T>(get_number(v, f));
+            if constexpr (std::is_same_v<T, int>)
+              c.*member = get_int(v, f);
+            else
+              c.*member = static_cast<T>(get_number(v, f));
           },
           [member](const AlgoConfig& c) { return json(c.*member); }};
 }

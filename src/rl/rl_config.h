@@ -4,10 +4,9 @@
 // of the settings the pipeline exposes are those of rl_settings.h (lr, epochs, clip).
 #pragma once
 
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json_fwd.hpp>
 
 namespace gwrl::rl {
 
@@ -53,9 +52,9 @@ struct AlgoConfig {
   void validate() const;
 };
 
-AlgoConfig ppo_defaults();   // SB3 PPO defaults
-AlgoConfig a2c_defaults();   // SB3 A2C defaults (n_steps 5, lr 7e-4, RMSprop, lambda 1)
-AlgoConfig authors_ppo();    // PPO with n_steps 4096, batch 128, gamma 0.9
+AlgoConfig ppo_defaults();  // SB3 PPO defaults
+AlgoConfig a2c_defaults();  // SB3 A2C defaults (n_steps 5, lr 7e-4, RMSprop, lambda 1)
+AlgoConfig authors_ppo();   // PPO with n_steps 4096, batch 128, gamma 0.9
 // "ppo" | "a2c" | "authors-ppo"
 AlgoConfig algo_preset(const std::string& name);
 

@@ -25,7 +25,7 @@ class RolloutBuffer {
   void reset() { pos_ = 0; }
 
   // Slots of the current step for all envs, to be filled in place, then commit().
-  float* obs_slot() { return &obs_[row(pos_)] ; }  // [n_envs, obs_dim]
+  float* obs_slot() { return &obs_[row(pos_)]; }  // [n_envs, obs_dim]
   float* action_slot() { return &actions_[static_cast<size_t>(pos_) * n_envs_ * action_dim_]; }
   float* reward_slot() { return &rewards_[static_cast<size_t>(pos_) * n_envs_]; }
   float* value_slot() { return &values_[static_cast<size_t>(pos_) * n_envs_]; }
@@ -36,8 +36,8 @@ class RolloutBuffer {
   // GAE over the filled buffer. last_values [n_envs]: V(obs after the last step);
   // dones [n_envs]: whether that last step ended the episode (terminated or truncated;
   // truncation was already folded into the reward as + gamma * V(terminal obs)).
-  void compute_returns_and_advantage(const float* last_values, const uint8_t* dones,
-                                     float gamma, float gae_lambda);
+  void compute_returns_and_advantage(const float* last_values, const uint8_t* dones, float gamma,
+                                     float gae_lambda);
 
   // Flat views, [size()] or [size(), dim].
   const float* obs() const { return obs_.data(); }

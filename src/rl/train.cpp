@@ -5,9 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <stdexcept>
-
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 
 #include "util/progress.h"
 
@@ -36,7 +35,8 @@ void check_same_run(const PolicyCheckpoint& c, const envs::Env& env, const Obser
   };
   if (!c.trainer) bad("it holds no trainer state");
   if (c.env != env.name()) bad("trained on env '" + c.env + "', not '" + env.name() + "'");
-  if (c.repr != enc.spec().name) bad("trained on observation '" + c.repr + "', not '" + enc.spec().name + "'");
+  if (c.repr != enc.spec().name)
+    bad("trained on observation '" + c.repr + "', not '" + enc.spec().name + "'");
   if (c.seed != seed) bad("seed " + std::to_string(c.seed) + ", not " + std::to_string(seed));
   if (algo_config_to_json(c.config) != algo_config_to_json(config))
     bad("its algorithm config differs: " + algo_config_to_json(c.config).dump());
@@ -47,7 +47,8 @@ void check_same_run(const PolicyCheckpoint& c, const envs::Env& env, const Obser
 TrainResult train_policy(const envs::Env& prototype, ObservationEncoder& encoder,
                          const AlgoConfig& config, const TrainOptions& options) {
   config.validate();
-  if (options.total_steps < 1) throw std::invalid_argument("train_policy: total_steps must be >= 1");
+  if (options.total_steps < 1)
+    throw std::invalid_argument("train_policy: total_steps must be >= 1");
   if (options.checkpoint_every < 0)
     throw std::invalid_argument("train_policy: checkpoint_every must be >= 0");
   OnPolicyTrainer trainer(prototype, encoder, config, options.seed, options.threads);
@@ -72,7 +73,8 @@ TrainResult train_policy(const envs::Env& prototype, ObservationEncoder& encoder
     char status[96];
     std::snprintf(status, sizeof status, "ep_rew_mean %.1f", t.mean_episode_return());
     bar.update(std::min(t.num_timesteps(), options.total_steps), status);
-    if (!path.empty() && t.num_timesteps() >= next_checkpoint && t.num_timesteps() < options.total_steps) {
+    if (!path.empty() && t.num_timesteps() >= next_checkpoint &&
+        t.num_timesteps() < options.total_steps) {
       save_policy_checkpoint(path, snapshot(t, prototype, encoder, options.total_steps, true));
       while (next_checkpoint <= t.num_timesteps()) next_checkpoint += options.checkpoint_every;
     }

@@ -40,11 +40,11 @@ struct TrainResult {
   // policy of the last completed iteration, without trainer state, and nothing is written
   // (the last periodic checkpoint stays the resume point).
   PolicyCheckpoint checkpoint;
-  bool completed = false;       // false when cancelled
+  bool completed = false;  // false when cancelled
   bool resumed = false;
   double seconds = 0;
-  double steps_per_second = 0;   // environment steps of this call / wall time
-  double ep_rew_mean = 0;        // over the last stats_window training episodes (NaN if none)
+  double steps_per_second = 0;  // environment steps of this call / wall time
+  double ep_rew_mean = 0;       // over the last stats_window training episodes (NaN if none)
 };
 
 // Throws std::invalid_argument for a bad config or a checkpoint of another run.

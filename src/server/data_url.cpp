@@ -9,8 +9,8 @@ std::string base64_encode(std::string_view bytes) {
   out.reserve((bytes.size() + 2) / 3 * 4);
   size_t i = 0;
   for (; i + 2 < bytes.size(); i += 3) {
-    const unsigned v = (unsigned(uint8_t(bytes[i])) << 16) | (unsigned(uint8_t(bytes[i + 1])) << 8) |
-                       unsigned(uint8_t(bytes[i + 2]));
+    const unsigned v = (unsigned(uint8_t(bytes[i])) << 16) |
+                       (unsigned(uint8_t(bytes[i + 1])) << 8) | unsigned(uint8_t(bytes[i + 2]));
     out += {table[v >> 18], table[(v >> 12) & 63], table[(v >> 6) & 63], table[v & 63]};
   }
   if (i + 1 == bytes.size()) {

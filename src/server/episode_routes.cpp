@@ -54,8 +54,9 @@ void HttpServer::add_episode_routes() {
                check_query_params(req, {});
                auto e = episodes->get(req.matches[1]);
                std::lock_guard lock(e->mutex);
-               send_json(res, {{"id", e->id}, {"info", e->session->info()},
-                               {"frame", e->session->frame()}});
+               send_json(
+                   res,
+                   {{"id", e->id}, {"info", e->session->info()}, {"frame", e->session->frame()}});
              }));
   http_->Post(R"(/api/episodes/([^/]+)/step)", guarded([episodes](const Req& req, Res& res) {
                 check_query_params(req, {});

@@ -23,9 +23,8 @@ void EventHub::set_listener(std::function<void()> listener) {
 
 std::vector<Event> EventHub::wait_after(uint64_t after_id, int timeout_ms) {
   std::unique_lock lock(mutex_);
-  changed_.wait_for(lock, std::chrono::milliseconds(timeout_ms), [&] {
-    return closed_ || (!events_.empty() && events_.back().id > after_id);
-  });
+  changed_.wait_for(lock, std::chrono::milliseconds(timeout_ms),
+                    [&] { return closed_ || (!events_.empty() && events_.back().id > after_id); });
   std::vector<Event> out;
   for (const auto& e : events_)
     if (e.id > after_id) out.push_back(e);

@@ -78,8 +78,7 @@ void HttpServer::add_experiment_routes() {
                check_query_params(req, {});
                send_json(res, {{"artifacts", b.artifacts(experiment_id(req))}});
              }));
-  http_->Get(R"(/api/experiments/([^/]+)/artifacts/(.+))",
-             guarded([&b](const Req& req, Res& res) {
+  http_->Get(R"(/api/experiments/([^/]+)/artifacts/(.+))", guarded([&b](const Req& req, Res& res) {
                check_query_params(req, {});
                const std::string id = experiment_id(req);
                const std::string name = req.matches[2];

@@ -121,7 +121,8 @@ StreamStart HttpServer::open_event_stream(const httplib::Request& req) {
   const auto refuse = [](int status, const std::string& message, httplib::Headers extra = {}) {
     json body = {{"error", message}, {"status", status}};
     return StreamStart{simple_response(status, "application/json",
-                                      body.dump(-1, ' ', false, json::error_handler_t::replace), extra)};
+                                       body.dump(-1, ' ', false, json::error_handler_t::replace),
+                                       extra)};
   };
   const AccessVerdict v = policy_->check(req);
   if (v.status != 0) {

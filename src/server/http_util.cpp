@@ -54,8 +54,8 @@ json parse_body_object(const httplib::Request& req, std::initializer_list<const 
   if (!body.is_object()) throw ApiError(400, "the request body must be a JSON object");
   for (const auto& item : body.items()) {
     const std::string& key = item.key();  // (clang 14 cannot capture structured bindings)
-    const bool known = std::any_of(allowed.begin(), allowed.end(),
-                                   [&](const char* a) { return key == a; });
+    const bool known =
+        std::any_of(allowed.begin(), allowed.end(), [&](const char* a) { return key == a; });
     if (!known) {
       std::string list;
       for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
@@ -69,15 +69,16 @@ json parse_body_object(const httplib::Request& req, std::initializer_list<const 
 httplib::Params url_query(const httplib::Request& req) {
   httplib::Params query;
   const auto mark = req.target.find('?');
-  if (mark != std::string::npos) httplib::detail::parse_query_text(req.target.substr(mark + 1), query);
+  if (mark != std::string::npos)
+    httplib::detail::parse_query_text(req.target.substr(mark + 1), query);
   return query;
 }
 
 void check_query_params(const httplib::Request& req, std::initializer_list<const char*> allowed) {
   for (const auto& param : url_query(req)) {
     const std::string& key = param.first;
-    const bool known = std::any_of(allowed.begin(), allowed.end(),
-                                   [&](const char* a) { return key == a; });
+    const bool known =
+        std::any_of(allowed.begin(), allowed.end(), [&](const char* a) { return key == a; });
     if (!known) throw ApiError(400, "unknown query parameter '" + key + "'", key);
   }
 }
@@ -93,8 +94,10 @@ int64_t query_int(const httplib::Request& req, const std::string& name, int64_t 
   if (ec != std::errc() || end != text.data() + text.size())
     throw ApiError(400, "'" + name + "' must be an integer, got '" + text + "'", name);
   if (value < lo || value > hi)
-    throw ApiError(400, "'" + name + "' must be in [" + std::to_string(lo) + ", " +
-                            std::to_string(hi) + "], got " + text, name);
+    throw ApiError(400,
+                   "'" + name + "' must be in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                       "], got " + text,
+                   name);
   return value;
 }
 
@@ -108,15 +111,15 @@ std::optional<std::string> query_string(const httplib::Request& req, const std::
 namespace {
 
 bool id_char(char c, bool allow_slash) {
-  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-         c == '-' || c == '_' || c == '.' || (allow_slash && c == '/');
+  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' ||
+         c == '_' || c == '.' || (allow_slash && c == '/');
 }
 
 void check_name(const std::string& name, const std::string& what, bool allow_slash) {
-  const bool ok = !name.empty() && name.size() <= 200 && name.front() != '/' &&
-                  name.front() != '.' && name.find("..") == std::string::npos &&
-                  std::all_of(name.begin(), name.end(),
-                              [&](char c) { return id_char(c, allow_slash); });
+  const bool ok =
+      !name.empty() && name.size() <= 200 && name.front() != '/' && name.front() != '.' &&
+      name.find("..") == std::string::npos &&
+      std::all_of(name.begin(), name.end(), [&](char c) { return id_char(c, allow_slash); });
   if (!ok) throw ApiError(400, "invalid " + what + " '" + name + "'", what);
 }
 

@@ -21,7 +21,8 @@ void send_error(httplib::Response& res, int status, const std::string& message,
 
 // Runs `handler`, turning ApiError into its status, bad JSON and std::invalid_argument
 // into 400 and anything else into 500, each with a JSON {"error", "field"?} body.
-httplib::Server::Handler guarded(std::function<void(const httplib::Request&, httplib::Response&)> handler);
+httplib::Server::Handler guarded(
+    std::function<void(const httplib::Request&, httplib::Response&)> handler);
 
 // The request body as a JSON object whose keys are all in `allowed` (400 otherwise).
 json parse_body_object(const httplib::Request& req, std::initializer_list<const char*> allowed);

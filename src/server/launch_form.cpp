@@ -29,16 +29,18 @@ json canonical(const json& config) { return experiment::parse_config(config).to_
 // The pipeline's defaults of every family, for fields a preset leaves out.
 const json& default_env() {
   static const json d = canonical(
-      {{"environments", {{"simple-shapes", {{"algorithms", {"ppo", "a2c"}}}}}}})["environments"]["simple-shapes"];
+      {{"environments",
+        {{"simple-shapes", {{"algorithms", {"ppo", "a2c"}}}}}}})["environments"]["simple-shapes"];
   return d;
 }
 
 // A family's setting as a form field: its range and help from the family's settings table.
-NumberField setting_field(const std::string& family, const std::string& name, const std::string& label,
-                          const std::string& hint) {
+NumberField setting_field(const std::string& family, const std::string& name,
+                          const std::string& label, const std::string& hint) {
   const Setting* s = experiment::family_settings(family).find(name);
   if (!s) throw std::logic_error("launch form: no setting " + family + "." + name);
-  return {family + "." + name, label, s->min, s->max, hint.empty() ? s->help : hint + ": " + s->help};
+  return {family + "." + name, label, s->min, s->max,
+          hint.empty() ? s->help : hint + ": " + s->help};
 }
 
 // Seeds, evaluation episodes, dataset size and each family's training budget, under the
@@ -72,10 +74,16 @@ json settings_tables() {
 }
 
 const std::map<std::string, std::string>& labels() {
-  static const std::map<std::string, std::string> l = {
-      {"attr", "attr (unimodal)"}, {"v", "v (unimodal)"}, {"gw", "GW"},
-      {"gw_nocycle", "GW w/o cycles"}, {"clip", "CLIP-like"}, {"avae", "AVAE"},
-      {"full", "full"}, {"low", "low"}, {"ppo", "PPO"}, {"a2c", "A2C"}};
+  static const std::map<std::string, std::string> l = {{"attr", "attr (unimodal)"},
+                                                       {"v", "v (unimodal)"},
+                                                       {"gw", "GW"},
+                                                       {"gw_nocycle", "GW w/o cycles"},
+                                                       {"clip", "CLIP-like"},
+                                                       {"avae", "AVAE"},
+                                                       {"full", "full"},
+                                                       {"low", "low"},
+                                                       {"ppo", "PPO"},
+                                                       {"a2c", "A2C"}};
   return l;
 }
 
@@ -83,10 +91,15 @@ const std::map<std::string, std::string>& labels() {
 json environments() {
   json out = json::array();
   for (const auto& s : envs::env_specs())
-    out.push_back({{"id", s.name}, {"label", s.label}, {"image_size", s.image_size},
-                   {"attributes", s.attr_names}, {"attr_classes", s.attr_classes},
-                   {"discrete_actions", s.discrete_actions}, {"actions", s.action_labels},
-                   {"max_steps", s.max_steps}, {"low_paired_fraction", s.low_paired_fraction}});
+    out.push_back({{"id", s.name},
+                   {"label", s.label},
+                   {"image_size", s.image_size},
+                   {"attributes", s.attr_names},
+                   {"attr_classes", s.attr_classes},
+                   {"discrete_actions", s.discrete_actions},
+                   {"actions", s.action_labels},
+                   {"max_steps", s.max_steps},
+                   {"low_paired_fraction", s.low_paired_fraction}});
   return out;
 }
 
@@ -95,7 +108,8 @@ std::string low_regime_hint() {
   std::string hint;
   for (const auto& s : envs::env_specs()) {
     const std::string share = "1/" + std::to_string(std::lround(1.0 / s.low_paired_fraction));
-    hint += hint.empty() ? "low: " + s.label + " " + share + " paired" : ", " + s.label + " " + share;
+    hint +=
+        hint.empty() ? "low: " + s.label + " " + share + " paired" : ", " + s.label + " " + share;
   }
   return hint;
 }
@@ -127,7 +141,8 @@ json form_values(const json& preset) {
   for (const auto& [name, env] : c["environments"].items()) {
     v["environments"].push_back(name);
     for (const auto& a : env["algorithms"])
-      if (std::find(algorithms.begin(), algorithms.end(), a) == algorithms.end()) algorithms.push_back(a);
+      if (std::find(algorithms.begin(), algorithms.end(), a) == algorithms.end())
+        algorithms.push_back(a);
   }
   v["algorithms"] = algorithms;
   for (const char* key : {"regimes", "representations", "train_modalities"}) v[key] = c[key];
@@ -150,7 +165,8 @@ json form_values(const json& preset) {
 }
 
 bool is_string_list(const json& j) {
-  return j.is_array() && std::all_of(j.begin(), j.end(), [](const json& x) { return x.is_string(); });
+  return j.is_array() &&
+         std::all_of(j.begin(), j.end(), [](const json& x) { return x.is_string(); });
 }
 
 bool same_names(json a, json b) {
@@ -165,22 +181,31 @@ json launch_form_options() {
   json presets = json::array();
   for (const auto& name : experiment::preset_names()) {
     const auto d = descriptions().find(name);
-    presets.push_back({{"name", name}, {"description", d == descriptions().end() ? "" : d->second},
+    presets.push_back({{"name", name},
+                       {"description", d == descriptions().end() ? "" : d->second},
                        {"config", form_values(experiment::preset_config(name))}});
   }
   json numbers = json::array();
   for (const auto& f : number_fields())
-    numbers.push_back({{"key", f.key}, {"label", f.label}, {"min", f.min}, {"max", f.max}, {"hint", f.hint}});
+    numbers.push_back(
+        {{"key", f.key}, {"label", f.label}, {"min", f.min}, {"max", f.max}, {"hint", f.hint}});
   json choices = {
       {{"key", "environments"}, {"label", "Environments"}, {"values", environments()}},
-      {{"key", "regimes"}, {"label", "Data regimes"}, {"values", labelled(experiment::known_regimes())},
+      {{"key", "regimes"},
+       {"label", "Data regimes"},
+       {"values", labelled(experiment::known_regimes())},
        {"hint", low_regime_hint()}},
-      {{"key", "representations"}, {"label", "Representations"},
+      {{"key", "representations"},
+       {"label", "Representations"},
        {"values", labelled(experiment::known_representations())}},
-      {{"key", "train_modalities"}, {"label", "Policies trained on"},
-       {"values", {{{"id", "attr"}, {"label", "attributes (attr)"}}, {{"id", "v"}, {"label", "images (v)"}}}},
+      {{"key", "train_modalities"},
+       {"label", "Policies trained on"},
+       {"values",
+        {{{"id", "attr"}, {"label", "attributes (attr)"}}, {{"id", "v"}, {"label", "images (v)"}}}},
        {"hint", "multimodal representations; each is tested on both modalities"}},
-      {{"key", "algorithms"}, {"label", "Algorithms"}, {"values", labelled(experiment::known_algorithms())}}};
+      {{"key", "algorithms"},
+       {"label", "Algorithms"},
+       {"values", labelled(experiment::known_algorithms())}}};
   return {{"environments", environments()},
           {"representations", labelled(experiment::known_representations())},
           {"unimodal_representations", {"attr", "v"}},
@@ -193,7 +218,8 @@ json launch_form_options() {
 json build_config(const json& request) {
   const std::string name = request.value("name", "");
   if (!request.contains("preset")) {
-    if (!request.contains("config")) throw ApiError(400, "give a preset, a config, or both", "preset");
+    if (!request.contains("config"))
+      throw ApiError(400, "give a preset, a config, or both", "preset");
     json config = request["config"];
     if (!name.empty()) config["name"] = name;
     return config;
@@ -214,7 +240,8 @@ json build_config(const json& request) {
     if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
       std::string list;
       for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      throw ApiError(400, "config." + key + ": unknown field (expected one of " + list + ")", "config." + key);
+      throw ApiError(400, "config." + key + ": unknown field (expected one of " + list + ")",
+                     "config." + key);
     }
     const bool is_list = std::find(list_keys.begin(), list_keys.end(), key) != list_keys.end();
     if (is_list && !is_string_list(value))
@@ -229,7 +256,8 @@ json build_config(const json& request) {
   json envs = config["environments"];
   if (overrides.contains("environments")) {
     if (overrides["environments"].empty())
-      throw ApiError(400, "config.environments: choose at least one environment", "config.environments");
+      throw ApiError(400, "config.environments: choose at least one environment",
+                     "config.environments");
     json chosen = json::object();
     for (const auto& n : overrides["environments"]) {
       const std::string env = n;
@@ -242,10 +270,12 @@ json build_config(const json& request) {
     envs = as_object;
   }
   for (auto& [env, settings] : envs.items()) {
-    if (overrides.contains("algorithms") && !same_names(overrides["algorithms"], shown["algorithms"])) {
+    if (overrides.contains("algorithms") &&
+        !same_names(overrides["algorithms"], shown["algorithms"])) {
       settings["algorithms"] = overrides["algorithms"];
       for (const auto& a : experiment::known_algorithms())
-        if (!std::count(overrides["algorithms"].begin(), overrides["algorithms"].end(), a)) settings.erase(a);
+        if (!std::count(overrides["algorithms"].begin(), overrides["algorithms"].end(), a))
+          settings.erase(a);
     }
     const json algos = settings.value("algorithms", json::array({"ppo"}));
     for (const auto& family : families) {
@@ -253,13 +283,15 @@ json build_config(const json& request) {
       const bool algorithm = family == "ppo" || family == "a2c";
       if (algorithm && !std::count(algos.begin(), algos.end(), family)) continue;  // not run here
       for (const auto& [param, value] : overrides[family].items()) {
-        const bool unchanged = shown.contains(family) && shown[family].contains(param) && shown[family][param] == value;
+        const bool unchanged = shown.contains(family) && shown[family].contains(param) &&
+                               shown[family][param] == value;
         if (!unchanged) settings[family][param] = value;
       }
     }
   }
   config["environments"] = envs;
-  for (const char* key : {"regimes", "representations", "train_modalities", "seeds", "eval_episodes", "seed"})
+  for (const char* key :
+       {"regimes", "representations", "train_modalities", "seeds", "eval_episodes", "seed"})
     if (overrides.contains(key)) config[key] = overrides[key];
   return config;
 }

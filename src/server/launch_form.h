@@ -3,9 +3,8 @@
 // become a pipeline config, and how a config error's field path maps back to a field.
 #pragma once
 
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 namespace gwrl::server {
 

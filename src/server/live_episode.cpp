@@ -40,7 +40,8 @@ rl::PolicyCheckpoint load_checkpoint(const fs::path& dir) {
   if (fs::is_directory(dir))
     for (const auto& e : fs::directory_iterator(dir)) {
       const auto ext = e.path().extension();
-      if (e.is_regular_file() && ext != ".json" && ext != ".png" && ext != ".svg") candidates.push_back(e.path());
+      if (e.is_regular_file() && ext != ".json" && ext != ".png" && ext != ".svg")
+        candidates.push_back(e.path());
     }
   std::sort(candidates.begin(), candidates.end(), [](const fs::path& a, const fs::path& b) {
     const bool pa = a.filename().string().find("policy") != std::string::npos;
@@ -83,9 +84,13 @@ class PolicyEpisode final : public EpisodeSession {
 
   json info() const override {
     const rl::PolicyCheckpoint& p = player_.policy();
-    return {{"policy", spec_.policy_id}, {"environment", p.env}, {"trained_on", p.repr},
-            {"acting_through", player_.acting_through()}, {"modality", spec_.modality},
-            {"seed", spec_.seed}, {"max_steps", player_.env().max_steps()},
+    return {{"policy", spec_.policy_id},
+            {"environment", p.env},
+            {"trained_on", p.repr},
+            {"acting_through", player_.acting_through()},
+            {"modality", spec_.modality},
+            {"seed", spec_.seed},
+            {"max_steps", player_.env().max_steps()},
             {"timesteps_trained", p.num_timesteps}};
   }
   json frame() const override { return current_; }
@@ -99,9 +104,14 @@ class PolicyEpisode final : public EpisodeSession {
  private:
   json make_frame(const rl::EpisodeFrame& f) const {
     const envs::EnvSpec& env = player_.env().spec();
-    json frame = {{"step", f.step}, {"done", f.terminated || f.truncated}, {"terminated", f.terminated},
-                  {"truncated", f.truncated}, {"modality", spec_.modality}, {"action", f.action},
-                  {"action_label", env.action_label(f.action)}, {"reward", f.reward},
+    json frame = {{"step", f.step},
+                  {"done", f.terminated || f.truncated},
+                  {"terminated", f.terminated},
+                  {"truncated", f.truncated},
+                  {"modality", spec_.modality},
+                  {"action", f.action},
+                  {"action_label", env.action_label(f.action)},
+                  {"reward", f.reward},
                   {"return", f.episode_return},
                   {"attributes", {{"names", env.attr_names}, {"values", f.attr}}},
                   {"state", {{"names", player_.env().state_names()}, {"values", f.state}}},
@@ -114,8 +124,11 @@ class PolicyEpisode final : public EpisodeSession {
     const auto r = player_.reconstruction();
     if (!r) return nullptr;
     if (r->from == "attr")
-      return {{"from", "attr"}, {"image", png_data_url(r->image)}, {"caption", "imagined from the attributes"}};
-    return {{"from", "v"}, {"image", png_data_url(r->image)},
+      return {{"from", "attr"},
+              {"image", png_data_url(r->image)},
+              {"caption", "imagined from the attributes"}};
+    return {{"from", "v"},
+            {"image", png_data_url(r->image)},
             {"attributes", {{"names", player_.env().spec().attr_names}, {"values", r->attr}}},
             {"caption", "the attributes read from the image, drawn"}};
   }

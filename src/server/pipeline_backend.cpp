@@ -44,11 +44,17 @@ json stage_json(const store::StageRecord& s, const std::map<std::string, int64_t
     const auto it = id_of_key.find(key.get<std::string>());
     if (it != id_of_key.end()) deps.push_back(std::to_string(it->second));
   }
-  return {{"id", std::to_string(s.id)}, {"key", s.key}, {"kind", s.kind}, {"label", s.key},
-          {"status", s.status}, {"progress", s.status == "done" ? 1.0 : s.progress},
-          {"deps", deps}, {"started_at", time_or_null(s.started_at)},
+  return {{"id", std::to_string(s.id)},
+          {"key", s.key},
+          {"kind", s.kind},
+          {"label", s.key},
+          {"status", s.status},
+          {"progress", s.status == "done" ? 1.0 : s.progress},
+          {"deps", deps},
+          {"started_at", time_or_null(s.started_at)},
           {"finished_at", time_or_null(s.finished_at)},
-          {"error", s.error.empty() ? json(nullptr) : json(s.error)}, {"cached", s.cached}};
+          {"error", s.error.empty() ? json(nullptr) : json(s.error)},
+          {"cached", s.cached}};
 }
 
 std::string artifact_kind(const std::string& name) {
@@ -56,7 +62,8 @@ std::string artifact_kind(const std::string& name) {
   if (name.find("reconstruct") != std::string::npos) return "reconstruction";
   if (name.find("translat") != std::string::npos) return "translation";
   if (name.find("fig") != std::string::npos) return "figure";
-  if (name.find("contact") != std::string::npos || name.find("sample") != std::string::npos) return "dataset";
+  if (name.find("contact") != std::string::npos || name.find("sample") != std::string::npos)
+    return "dataset";
   return "other";
 }
 
@@ -151,7 +158,8 @@ class PipelineBackend : public ApiBackend {
 
   json evaluation(const std::string& id, const std::string& stage) override {
     const int64_t eid = experiment_id(id);
-    const auto missing = ApiError(404, "experiment " + id + " has no stage '" + stage + "'", "stage");
+    const auto missing =
+        ApiError(404, "experiment " + id + " has no stage '" + stage + "'", "stage");
     int64_t sid = 0;
     try {
       sid = parse_int_id(stage, "stage");
@@ -181,9 +189,12 @@ class PipelineBackend : public ApiBackend {
     json out = json::array();
     for (const auto& a : service_->experiment_artifacts(eid)) {
       if (!is_picture(a.name)) continue;
-      out.push_back({{"name", std::to_string(a.id) + "/" + a.name}, {"stage", stage_key[a.stage_id]},
-                     {"stage_id", std::to_string(a.stage_id)}, {"kind", artifact_kind(a.name)},
-                     {"caption", a.name}, {"size", a.size}});
+      out.push_back({{"name", std::to_string(a.id) + "/" + a.name},
+                     {"stage", stage_key[a.stage_id]},
+                     {"stage_id", std::to_string(a.stage_id)},
+                     {"kind", artifact_kind(a.name)},
+                     {"caption", a.name},
+                     {"size", a.size}});
     }
     return out;
   }
@@ -191,7 +202,8 @@ class PipelineBackend : public ApiBackend {
   Blob artifact(const std::string& id, const std::string& name) override {
     const int64_t eid = experiment_id(id);
     const auto slash = name.find('/');
-    const auto missing = ApiError(404, "experiment " + id + " has no artifact '" + name + "'", "artifact");
+    const auto missing =
+        ApiError(404, "experiment " + id + " has no artifact '" + name + "'", "artifact");
     if (slash == std::string::npos) throw missing;
     int64_t aid = 0;
     try {
@@ -219,19 +231,28 @@ class PipelineBackend : public ApiBackend {
     const auto e = service_->get(eid);
     json rows = json::array();
     for (const auto& a : experiment::aggregate_results(service_->results(eid)))
-      rows.push_back({{"environment", a.env}, {"regime", a.regime}, {"representation", a.model},
-                      {"algorithm", a.algorithm}, {"train_modality", a.train_modality},
-                      {"test_modality", a.test_modality}, {"setting", a.setting}, {"seeds", a.n},
-                      {"mean", a.mean}, {"ci_low", a.ci_low}, {"ci_high", a.ci_high},
-                      {"mean_return", a.mean_return}, {"random_return", a.random_return}});
+      rows.push_back({{"environment", a.env},
+                      {"regime", a.regime},
+                      {"representation", a.model},
+                      {"algorithm", a.algorithm},
+                      {"train_modality", a.train_modality},
+                      {"test_modality", a.test_modality},
+                      {"setting", a.setting},
+                      {"seeds", a.n},
+                      {"mean", a.mean},
+                      {"ci_low", a.ci_low},
+                      {"ci_high", a.ci_high},
+                      {"mean_return", a.mean_return},
+                      {"random_return", a.random_return}});
     return {{"experiment", id}, {"complete", e->status == "done"}, {"rows", rows}};
   }
 
   std::string results_csv(const std::string& id) override {
     const json r = results(id);
-    static const char* columns[] = {"environment", "regime", "representation", "algorithm",
-                                    "train_modality", "test_modality", "setting", "seeds",
-                                    "mean", "ci_low", "ci_high", "mean_return", "random_return"};
+    static const char* columns[] = {
+        "environment",   "regime",      "representation", "algorithm", "train_modality",
+        "test_modality", "setting",     "seeds",          "mean",      "ci_low",
+        "ci_high",       "mean_return", "random_return"};
     std::ostringstream os;
     for (size_t i = 0; i < std::size(columns); ++i) os << (i ? "," : "") << columns[i];
     os << "\n";
@@ -239,9 +260,12 @@ class PipelineBackend : public ApiBackend {
       for (size_t i = 0; i < std::size(columns); ++i) {
         const json& v = row[columns[i]];
         os << (i ? "," : "");
-        if (v.is_string()) os << csv_field(v.get<std::string>());
-        else if (v.is_number_integer()) os << v.get<int64_t>();
-        else os << v.get<double>();
+        if (v.is_string())
+          os << csv_field(v.get<std::string>());
+        else if (v.is_number_integer())
+          os << v.get<int64_t>();
+        else
+          os << v.get<double>();
       }
       os << "\n";
     }
@@ -262,7 +286,8 @@ class PipelineBackend : public ApiBackend {
     const std::string policy = request["policy"];
     const std::string modality = request["modality"];
     if (modality != "attr" && modality != "v")
-      throw ApiError(400, "modality must be \"attr\" or \"v\", got \"" + modality + "\"", "modality");
+      throw ApiError(400, "modality must be \"attr\" or \"v\", got \"" + modality + "\"",
+                     "modality");
     const auto missing = ApiError(404, "no trained policy '" + policy + "'", "policy");
     int64_t sid = 0;
     try {
@@ -307,13 +332,21 @@ class PipelineBackend : public ApiBackend {
     const auto s = service_->summary(id);
     const auto& e = s.experiment;
     const json config = json::parse(e.config);
-    return {{"id", std::to_string(e.id)}, {"name", e.name}, {"preset", matching_preset(config)},
-            {"status", e.status}, {"progress", e.status == "done" ? 1.0 : s.progress},
-            {"created_at", time_or_null(e.created_at)}, {"started_at", time_or_null(e.started_at)},
+    return {{"id", std::to_string(e.id)},
+            {"name", e.name},
+            {"preset", matching_preset(config)},
+            {"status", e.status},
+            {"progress", e.status == "done" ? 1.0 : s.progress},
+            {"created_at", time_or_null(e.created_at)},
+            {"started_at", time_or_null(e.started_at)},
             {"finished_at", time_or_null(e.finished_at)},
             {"error", e.error.empty() ? json(nullptr) : json(e.error)},
-            {"stages", {{"total", s.total}, {"done", s.done}, {"running", s.running},
-                        {"failed", s.failed}, {"cached", s.cached}}},
+            {"stages",
+             {{"total", s.total},
+              {"done", s.done},
+              {"running", s.running},
+              {"failed", s.failed},
+              {"cached", s.cached}}},
             {"config", config}};
   }
 
@@ -336,21 +369,27 @@ class PipelineBackend : public ApiBackend {
   json policy_json(const store::ExperimentRecord& e, const store::StageRecord& s) {
     const json c = json::parse(s.config);
     const std::string rep = c.value("representation", "?"), train = c.value("train_modality", "?");
-    const std::string label = e.name + " #" + std::to_string(e.id) + ": " + c.value("algorithm", "?") + " on " + rep +
-                              (rep == train ? "" : " (" + train + ")") + ", " + c.value("env", "?") +
-                              (c.value("regime", "all") == "all" ? "" : ", " + c.value("regime", "")) +
-                              ", seed " + std::to_string(c.value("seed", 0));
-    return {{"id", std::to_string(s.id)}, {"experiment", std::to_string(e.id)},
-            {"environment", c.value("env", "")}, {"representation", rep},
-            {"algorithm", c.value("algorithm", "")}, {"regime", c.value("regime", "")},
-            {"train_modality", train}, {"seed", c.value("seed", 0)}, {"label", label}};
+    const std::string label =
+        e.name + " #" + std::to_string(e.id) + ": " + c.value("algorithm", "?") + " on " + rep +
+        (rep == train ? "" : " (" + train + ")") + ", " + c.value("env", "?") +
+        (c.value("regime", "all") == "all" ? "" : ", " + c.value("regime", "")) + ", seed " +
+        std::to_string(c.value("seed", 0));
+    return {{"id", std::to_string(s.id)},
+            {"experiment", std::to_string(e.id)},
+            {"environment", c.value("env", "")},
+            {"representation", rep},
+            {"algorithm", c.value("algorithm", "")},
+            {"regime", c.value("regime", "")},
+            {"train_modality", train},
+            {"seed", c.value("seed", 0)},
+            {"label", label}};
   }
 
   // Publishes what changed since the last look whenever the store's version moves.
   void watch() {
     uint64_t version = 0;
-    std::map<int64_t, std::string> seen_experiments;            // id -> status|progress
-    std::map<int64_t, std::string> seen_stages;                 // stage id -> status|progress
+    std::map<int64_t, std::string> seen_experiments;  // id -> status|progress
+    std::map<int64_t, std::string> seen_stages;       // stage id -> status|progress
     while (!stop_) {
       const uint64_t now = service_->wait_for_change(version, 300);
       if (now == version) continue;
@@ -368,7 +407,8 @@ class PipelineBackend : public ApiBackend {
     std::map<int64_t, std::string> current;
     for (const auto& e : service_->list()) {
       const json view = experiment_view(e.id);
-      const std::string state = e.status + "|" + std::to_string(int(view["progress"].get<double>() * 1000));
+      const std::string state =
+          e.status + "|" + std::to_string(int(view["progress"].get<double>() * 1000));
       current[e.id] = state;
       const bool changed = seen_experiments[e.id] != state;
       if (!changed && e.status != "running") continue;
@@ -379,7 +419,10 @@ class PipelineBackend : public ApiBackend {
         const std::string before = seen_stages[s.id];
         if (before != st) {
           seen_stages[s.id] = st;
-          publish("stage", {{"experiment", eid}, {"stage", sid}, {"status", s.status}, {"progress", s.progress}});
+          publish("stage", {{"experiment", eid},
+                            {"stage", sid},
+                            {"status", s.status},
+                            {"progress", s.progress}});
           if (s.status == "done") publish("artifact", {{"experiment", eid}, {"stage", sid}});
         }
         if (s.status == "running") publish("metric", {{"experiment", eid}, {"stage", sid}});

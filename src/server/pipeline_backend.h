@@ -11,7 +11,7 @@ namespace gwrl::server {
 
 struct BackendOptions {
   std::string data_dir = "gwrl-data";
-  int jobs = 1;  // stages run at once
+  int jobs = 1;                 // stages run at once
   bool run_experiments = true;  // false: created experiments are stored, never run (fuzzing)
 };
 

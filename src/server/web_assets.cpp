@@ -11,11 +11,17 @@ namespace gwrl::server {
 
 std::string mime_for_path(const std::string& path) {
   static const std::map<std::string, std::string> types = {
-      {"html", "text/html; charset=utf-8"}, {"js", "text/javascript; charset=utf-8"},
-      {"mjs", "text/javascript; charset=utf-8"}, {"css", "text/css; charset=utf-8"},
-      {"json", "application/json"}, {"svg", "image/svg+xml"}, {"png", "image/png"},
-      {"ico", "image/x-icon"}, {"txt", "text/plain; charset=utf-8"},
-      {"md", "text/markdown; charset=utf-8"}, {"csv", "text/csv; charset=utf-8"}};
+      {"html", "text/html; charset=utf-8"},
+      {"js", "text/javascript; charset=utf-8"},
+      {"mjs", "text/javascript; charset=utf-8"},
+      {"css", "text/css; charset=utf-8"},
+      {"json", "application/json"},
+      {"svg", "image/svg+xml"},
+      {"png", "image/png"},
+      {"ico", "image/x-icon"},
+      {"txt", "text/plain; charset=utf-8"},
+      {"md", "text/markdown; charset=utf-8"},
+      {"csv", "text/csv; charset=utf-8"}};
   const auto dot = path.rfind('.');
   if (dot == std::string::npos) return "application/octet-stream";
   std::string ext = path.substr(dot + 1);

@@ -67,7 +67,8 @@ const std::vector<const char*>& steps() {
 int latest_schema_version() { return int(steps().size()); }
 
 int schema_version(Database& db) {
-  auto t = db.prepare("SELECT count(*) FROM sqlite_master WHERE type='table' AND name='schema_version'");
+  auto t =
+      db.prepare("SELECT count(*) FROM sqlite_master WHERE type='table' AND name='schema_version'");
   t.step();
   if (t.column_int(0) == 0) return 0;
   auto s = db.prepare("SELECT max(version) FROM schema_version");
@@ -76,7 +77,8 @@ int schema_version(Database& db) {
 
 void migrate(Database& db, int target) {
   if (target < 0) target = latest_schema_version();
-  db.exec("CREATE TABLE IF NOT EXISTS schema_version(version INTEGER PRIMARY KEY, applied_at REAL)");
+  db.exec(
+      "CREATE TABLE IF NOT EXISTS schema_version(version INTEGER PRIMARY KEY, applied_at REAL)");
   const int current = schema_version(db);
   if (current > latest_schema_version())
     throw StoreError("run store " + db.path() + " has schema version " + std::to_string(current) +
@@ -85,7 +87,9 @@ void migrate(Database& db, int target) {
   for (int v = current + 1; v <= target; ++v) {
     Transaction tx(db);
     db.exec(steps()[v - 1]);
-    db.prepare("INSERT INTO schema_version(version, applied_at) VALUES(?, (julianday('now') - 2440587.5) * 86400.0)")
+    db.prepare(
+          "INSERT INTO schema_version(version, applied_at) VALUES(?, (julianday('now') - "
+          "2440587.5) * 86400.0)")
         .bind(1, v)
         .run();
     tx.commit();

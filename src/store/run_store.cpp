@@ -174,7 +174,8 @@ int RunStore::schema_version() {
 
 // ---------------------------------------------------------------- experiments
 
-int64_t RunStore::create_experiment(const ExperimentRecord& e, const std::vector<StageRecord>& stages) {
+int64_t RunStore::create_experiment(const ExperimentRecord& e,
+                                    const std::vector<StageRecord>& stages) {
   int64_t id;
   {
     std::lock_guard lk(mu_);
@@ -212,12 +213,14 @@ std::vector<ExperimentRecord> RunStore::experiments() {
 
 std::optional<ExperimentRecord> RunStore::find_unfinished(const std::string& config_hash) {
   std::lock_guard lk(mu_);
-  auto& s = stmt(std::string("SELECT ") + kExperimentCols +
-                 " FROM experiments WHERE config_hash=? AND status!='done' ORDER BY id DESC LIMIT 1");
+  auto& s =
+      stmt(std::string("SELECT ") + kExperimentCols +
+           " FROM experiments WHERE config_hash=? AND status!='done' ORDER BY id DESC LIMIT 1");
   return first_row(s.bind(1, config_hash), read_experiment);
 }
 
-void RunStore::set_experiment_status(int64_t id, const std::string& status, const std::string& error) {
+void RunStore::set_experiment_status(int64_t id, const std::string& status,
+                                     const std::string& error) {
   {
     std::lock_guard lk(mu_);
     const double t = now_seconds();
@@ -262,7 +265,8 @@ void RunStore::delete_experiment(int64_t id) {
 
 std::vector<StageRecord> RunStore::stages(int64_t experiment_id) {
   std::lock_guard lk(mu_);
-  auto& s = stmt(std::string("SELECT ") + kStageCols + " FROM stages WHERE experiment_id=? ORDER BY id");
+  auto& s =
+      stmt(std::string("SELECT ") + kStageCols + " FROM stages WHERE experiment_id=? ORDER BY id");
   return all_rows(s.bind(1, experiment_id), read_stage);
 }
 
@@ -313,7 +317,8 @@ void RunStore::finish_stage(int64_t stage_id, int64_t run_id, const Completion& 
           .run();
     if (done) {
       stmt("DELETE FROM artifacts WHERE stage_id=?").bind(1, stage_id).run();
-      auto& ins = stmt("INSERT INTO artifacts(stage_id, name, path, size, sha256) VALUES(?,?,?,?,?)");
+      auto& ins =
+          stmt("INSERT INTO artifacts(stage_id, name, path, size, sha256) VALUES(?,?,?,?,?)");
       for (const auto& a : c.artifacts) {
         ins.reset();
         ins.bind_all(stage_id, a.name, a.path, a.size, a.sha256).run();
@@ -372,8 +377,9 @@ int RunStore::reset_unfinished_stages(int64_t experiment_id, bool include_failed
 
 std::vector<StageRun> RunStore::stage_runs(int64_t stage_id) {
   std::lock_guard lk(mu_);
-  auto& s = stmt("SELECT id, stage_id, pid, started_at, finished_at, outcome FROM stage_runs "
-                 "WHERE stage_id=? ORDER BY id");
+  auto& s = stmt(
+      "SELECT id, stage_id, pid, started_at, finished_at, outcome FROM stage_runs "
+      "WHERE stage_id=? ORDER BY id");
   return all_rows(s.bind(1, stage_id), read_stage_run);
 }
 
@@ -392,7 +398,8 @@ void RunStore::cache_remove(const std::string& hash) {
 
 std::vector<CacheEntry> RunStore::cache_entries() {
   std::lock_guard lk(mu_);
-  return all_rows(stmt("SELECT hash, kind, dir, created_at FROM cache ORDER BY dir"), read_cache_entry);
+  return all_rows(stmt("SELECT hash, kind, dir, created_at FROM cache ORDER BY dir"),
+                  read_cache_entry);
 }
 
 // ---------------------------------------------------------------- metrics
@@ -446,8 +453,9 @@ void RunStore::flusher_loop() {
 
 std::vector<MetricPoint> RunStore::metrics(int64_t stage_id, int64_t since, int64_t limit) {
   std::lock_guard lk(mu_);
-  auto& s = stmt("SELECT id, stage_id, step, name, value, time FROM metrics WHERE stage_id=? AND id>? "
-                 "ORDER BY id LIMIT ?");
+  auto& s = stmt(
+      "SELECT id, stage_id, step, name, value, time FROM metrics WHERE stage_id=? AND id>? "
+      "ORDER BY id LIMIT ?");
   return all_rows(s.bind_all(stage_id, since, limit), read_metric);
 }
 
@@ -461,14 +469,17 @@ std::vector<std::string> RunStore::metric_names(int64_t stage_id) {
 
 std::vector<ArtifactRecord> RunStore::artifacts(int64_t stage_id) {
   std::lock_guard lk(mu_);
-  auto& s = stmt("SELECT id, stage_id, name, path, size, sha256 FROM artifacts WHERE stage_id=? ORDER BY name");
+  auto& s = stmt(
+      "SELECT id, stage_id, name, path, size, sha256 FROM artifacts WHERE stage_id=? ORDER BY "
+      "name");
   return all_rows(s.bind(1, stage_id), read_artifact);
 }
 
 std::vector<ArtifactRecord> RunStore::experiment_artifacts(int64_t experiment_id) {
   std::lock_guard lk(mu_);
-  auto& s = stmt("SELECT a.id, a.stage_id, a.name, a.path, a.size, a.sha256 FROM artifacts a "
-                 "JOIN stages s ON s.id=a.stage_id WHERE s.experiment_id=? ORDER BY a.stage_id, a.name");
+  auto& s = stmt(
+      "SELECT a.id, a.stage_id, a.name, a.path, a.size, a.sha256 FROM artifacts a "
+      "JOIN stages s ON s.id=a.stage_id WHERE s.experiment_id=? ORDER BY a.stage_id, a.name");
   return all_rows(s.bind(1, experiment_id), read_artifact);
 }
 
@@ -483,7 +494,8 @@ std::vector<ResultRow> RunStore::results(int64_t experiment_id) {
   auto& s = stmt(
       "SELECT id, experiment_id, stage_id, env, regime, model, algorithm, seed, train_modality, "
       "test_modality, episodes, mean_return, random_return, normalised_return FROM results "
-      "WHERE experiment_id=? ORDER BY env, regime, model, algorithm, train_modality, test_modality, seed");
+      "WHERE experiment_id=? ORDER BY env, regime, model, algorithm, train_modality, "
+      "test_modality, seed");
   return all_rows(s.bind(1, experiment_id), read_result);
 }
 

@@ -12,7 +12,8 @@ namespace {
   std::string msg = "sqlite: " + what + ": " + sqlite3_errstr(rc);
   if (db) {
     const char* detail = sqlite3_errmsg(db);
-    if (detail && std::string(detail) != sqlite3_errstr(rc)) msg += " (" + std::string(detail) + ")";
+    if (detail && std::string(detail) != sqlite3_errstr(rc))
+      msg += " (" + std::string(detail) + ")";
   }
   if (rc == SQLITE_FULL) msg += " - the disk is full; committed data is intact";
   if (rc == SQLITE_CORRUPT || rc == SQLITE_NOTADB) msg += " - the database file is damaged";

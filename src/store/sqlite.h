@@ -55,7 +55,9 @@ class Statement {
   Statement& bind(int index, double value);
   Statement& bind(int index, std::string_view value);
   Statement& bind(int index, const char* value) { return bind(index, std::string_view(value)); }
-  Statement& bind(int index, const std::string& value) { return bind(index, std::string_view(value)); }
+  Statement& bind(int index, const std::string& value) {
+    return bind(index, std::string_view(value));
+  }
   // Binds the values to positions 1..N in order, so a call site cannot skip or repeat one.
   template <class... Values>
   Statement& bind_all(const Values&... values) {

@@ -28,7 +28,8 @@ bool ArgParser::parse(const std::vector<std::string>& args) {
       std::fputs(help().c_str(), stdout);
       return false;
     }
-    if (a.rfind("--", 0) != 0) throw UsageError(program_ + ": unexpected argument '" + a + "' (see --help)");
+    if (a.rfind("--", 0) != 0)
+      throw UsageError(program_ + ": unexpected argument '" + a + "' (see --help)");
     std::string name = a.substr(2), value;
     const auto eq = name.find('=');
     const bool inline_value = eq != std::string::npos;
@@ -37,7 +38,8 @@ bool ArgParser::parse(const std::vector<std::string>& args) {
       name = name.substr(0, eq);
     }
     const auto it = specs_.find(name);
-    if (it == specs_.end()) throw UsageError(program_ + ": unknown flag '--" + name + "' (see --help)");
+    if (it == specs_.end())
+      throw UsageError(program_ + ": unknown flag '--" + name + "' (see --help)");
     if (it->second.is_flag) {
       if (inline_value) throw UsageError(program_ + ": --" + name + " takes no value");
       value.assign(1, '1');  // not = "1": g++ 12 -O3 warns falsely (-Wrestrict, GCC PR105329)
@@ -55,7 +57,8 @@ bool ArgParser::parse(const std::vector<std::string>& args) {
 
 const ArgParser::Spec& ArgParser::spec(const std::string& name) const {
   const auto it = specs_.find(name);
-  if (it == specs_.end()) throw std::logic_error(program_ + ": flag --" + name + " was never declared");
+  if (it == specs_.end())
+    throw std::logic_error(program_ + ": flag --" + name + " was never declared");
   return it->second;
 }
 
@@ -104,8 +107,10 @@ std::string ArgParser::help() const {
     std::string left = "  --" + name + (s.is_flag ? "" : " VALUE");
     if (left.size() < 28) left.resize(28, ' ');
     out << left << " " << s.help;
-    if (s.required) out << " (required)";
-    else if (!s.is_flag && !s.default_value.empty()) out << " [default: " << s.default_value << "]";
+    if (s.required)
+      out << " (required)";
+    else if (!s.is_flag && !s.default_value.empty())
+      out << " [default: " << s.default_value << "]";
     out << "\n";
   }
   out << "  --help                     show this help\n";

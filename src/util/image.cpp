@@ -9,7 +9,8 @@
 namespace gwrl {
 
 void write_png(const std::string& path, const Image& image) {
-  if (!stbi_write_png(path.c_str(), image.width, image.height, 3, image.rgb.data(), image.width * 3))
+  if (!stbi_write_png(path.c_str(), image.width, image.height, 3, image.rgb.data(),
+                      image.width * 3))
     throw std::runtime_error("cannot write PNG " + path);
 }
 

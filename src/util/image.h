@@ -25,7 +25,8 @@ void write_png(const std::string& path, const Image& image);
 std::vector<uint8_t> encode_png(const Image& image);
 
 // Lays `tiles` (all the same size) out in a grid of `columns`, `pad` pixels apart.
-Image tile_images(const std::vector<Image>& tiles, int columns, int pad = 1, uint8_t pad_value = 64);
+Image tile_images(const std::vector<Image>& tiles, int columns, int pad = 1,
+                  uint8_t pad_value = 64);
 // Nearest-neighbour upscaling by an integer factor, so small images stay readable.
 Image upscale(const Image& image, int factor);
 

@@ -61,10 +61,11 @@ void ProgressBar::draw(bool final_line) {
   const int filled = int(frac * kWidth);
   std::string bar(size_t(filled), '#');
   bar.resize(kWidth, '.');
-  std::fprintf(stderr, "%s%s [%s] %3d%% %lld/%lld %.0f/s %s %s%s", tty_ ? "\r\033[K" : "",
-               label_.c_str(), bar.c_str(), int(frac * 100), (long long)done_, (long long)total_,
-               rate, final_line ? format_duration(elapsed).c_str() : ("eta " + format_duration(eta)).c_str(),
-               status_.c_str(), (final_line || !tty_) ? "\n" : "");
+  std::fprintf(
+      stderr, "%s%s [%s] %3d%% %lld/%lld %.0f/s %s %s%s", tty_ ? "\r\033[K" : "", label_.c_str(),
+      bar.c_str(), int(frac * 100), (long long)done_, (long long)total_, rate,
+      final_line ? format_duration(elapsed).c_str() : ("eta " + format_duration(eta)).c_str(),
+      status_.c_str(), (final_line || !tty_) ? "\n" : "");
   std::fflush(stderr);
 }
 

@@ -3,10 +3,10 @@
 // exit with code 2.
 #include <gtest/gtest.h>
 
-#include "common/run_binary.h"
-
 #include <nlohmann/json.hpp>
 #include <string>
+
+#include "common/run_binary.h"
 
 namespace {
 
@@ -15,14 +15,16 @@ using gwrl::test::run_gwrl;
 TEST(BenchNn, ListsTheCases) {
   auto r = run_gwrl("bench nn --list");
   EXPECT_EQ(r.code, 0);
-  for (const char* name : {"gemm", "vae_ss_w64", "vae_ss_w256", "vae_ss_w1024", "vae_factory", "vae_factory_layers"})
+  for (const char* name :
+       {"gemm", "vae_ss_w64", "vae_ss_w256", "vae_ss_w1024", "vae_factory", "vae_factory_layers"})
     EXPECT_NE(r.out.find(name), std::string::npos) << name;
 }
 
 TEST(BenchNn, TinyRunPrintsTheJsonKeys) {
-  auto r = run_gwrl("bench nn --json --only gemm,vae_ss_w64 --batch 4 --threads 1 --min-seconds 0 "
-               "--max-steps 1",
-               false);
+  auto r = run_gwrl(
+      "bench nn --json --only gemm,vae_ss_w64 --batch 4 --threads 1 --min-seconds 0 "
+      "--max-steps 1",
+      false);
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j.at("threads").get<int>(), 1);
@@ -34,8 +36,7 @@ TEST(BenchNn, TinyRunPrintsTheJsonKeys) {
   // 6 x multiply-adds of the width-64 models VAE, batch 4, as traced from its layers: by
   // hand, encoder 98 304 + 3 x 131 072, heads 6 144, conv-transposes 49 152 + 2 x 2 097 152,
   // RGB conv 786 432.
-  EXPECT_NEAR(j.at("vae_ss_w64_train_gflop_per_step").get<double>(), 6.0 * 5527552 * 4 / 1e9,
-              1e-9);
+  EXPECT_NEAR(j.at("vae_ss_w64_train_gflop_per_step").get<double>(), 6.0 * 5527552 * 4 / 1e9, 1e-9);
   EXPECT_FALSE(j.contains("vae_ss_w256_train_samples_per_s"));
 }
 

@@ -1,9 +1,9 @@
 // Runs the built gwrl binary as a user would.
 #include <gtest/gtest.h>
 
-#include "common/run_binary.h"
-
 #include <string>
+
+#include "common/run_binary.h"
 
 namespace {
 

@@ -1,13 +1,13 @@
 // `gwrl dataset`, `gwrl render` and `gwrl bench env` run as a user would run them.
 #include <gtest/gtest.h>
 
-#include "common/run_binary.h"
-#include "common/temp_dir.h"
-
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
+
+#include "common/run_binary.h"
+#include "common/temp_dir.h"
 
 namespace {
 
@@ -18,13 +18,15 @@ using gwrl::test::run_gwrl;
 TEST(EnvsCli, DatasetWritesFilesAndIsDeterministic) {
   const gwrl::test::TempDir dir_a("cli_ds_a"), dir_b("cli_ds_b");
   const fs::path &a = dir_a.path, &b = dir_b.path;
-  const std::string flags = " --env simple-shapes --size 300 --held-out 10 --paired-fraction 0.01 "
-                            "--seed 4 --no-progress --out ";
+  const std::string flags =
+      " --env simple-shapes --size 300 --held-out 10 --paired-fraction 0.01 "
+      "--seed 4 --no-progress --out ";
   gwrl::test::RunResult r = run_gwrl("dataset" + flags + a.string());
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("|M| = 3"), std::string::npos) << r.out;
   ASSERT_EQ(run_gwrl("dataset" + flags + b.string() + " --threads 2").code, 0);
-  for (const char* f : {"data.gwds", "meta.json", "contact_sheet.png"}) EXPECT_TRUE(fs::exists(a / f)) << f;
+  for (const char* f : {"data.gwds", "meta.json", "contact_sheet.png"})
+    EXPECT_TRUE(fs::exists(a / f)) << f;
   std::ifstream fa(a / "data.gwds", std::ios::binary), fb(b / "data.gwds", std::ios::binary);
   EXPECT_EQ(std::string(std::istreambuf_iterator<char>(fa), {}),
             std::string(std::istreambuf_iterator<char>(fb), {}));
@@ -38,7 +40,8 @@ TEST(EnvsCli, DatasetWritesFilesAndIsDeterministic) {
 TEST(EnvsCli, RenderWritesPngsAndStates) {
   const gwrl::test::TempDir dir("cli_render");
   const fs::path& d = dir.path;
-  gwrl::test::RunResult r = run_gwrl("render --env simple-shapes --seed 2 --count 5 --out " + d.string());
+  gwrl::test::RunResult r =
+      run_gwrl("render --env simple-shapes --seed 2 --count 5 --out " + d.string());
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(std::ifstream(d / "states.json"));
   ASSERT_EQ(j.at("states").size(), 5u);

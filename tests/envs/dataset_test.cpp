@@ -1,5 +1,7 @@
 // The dataset file: generation, index sets for the full and low regimes, reading back
 // through mmap, determinism, and refusal of damaged files.
+#include "envs/dataset.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -11,7 +13,6 @@
 #include <utility>
 
 #include "common/temp_dir.h"
-#include "envs/dataset.h"
 #include "envs/simple_shapes.h"
 
 namespace gwrl::envs {
@@ -63,8 +64,8 @@ TEST(Dataset, WriteAndReadBack) {
   EXPECT_TRUE(std::equal(ds.u_v().begin(), ds.u_v().end(), s.u_v.begin(), s.u_v.end()));
   EXPECT_TRUE(std::equal(ds.u_attr().begin(), ds.u_attr().end(), s.u_attr.begin(), s.u_attr.end()));
   EXPECT_TRUE(std::equal(ds.paired().begin(), ds.paired().end(), s.paired.begin(), s.paired.end()));
-  EXPECT_TRUE(std::equal(ds.held_out().begin(), ds.held_out().end(), s.held_out.begin(),
-                         s.held_out.end()));
+  EXPECT_TRUE(
+      std::equal(ds.held_out().begin(), ds.held_out().end(), s.held_out.begin(), s.held_out.end()));
   EXPECT_EQ(ds.paired().size(), 20u);
   // Item i is what sample_dataset_item draws from Rng(mix_seed(seed, i)).
   for (int64_t i : {int64_t(0), int64_t(57), int64_t(219)}) {

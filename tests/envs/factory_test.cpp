@@ -14,7 +14,8 @@ namespace {
 using factory::State;
 constexpr float kPi = std::numbers::pi_v<float>;
 
-State make_state(float rx, float ry, float heading, float tx, float ty, float rot, float hue = 0.3f) {
+State make_state(float rx, float ry, float heading, float tx, float ty, float rot,
+                 float hue = 0.3f) {
   State s;
   s.robot_x = rx, s.robot_y = ry, s.robot_heading = heading;
   s.table_x = tx, s.table_y = ty, s.table_rotation = rot, s.table_hue = hue;
@@ -22,8 +23,8 @@ State make_state(float rx, float ry, float heading, float tx, float ty, float ro
 }
 
 struct TableView {
-  int samples = 0;         // samples (of the 256x256 supersampled frame) showing the table
-  double column = 0;       // centroid, in output pixel units (image centre = 64)
+  int samples = 0;    // samples (of the 256x256 supersampled frame) showing the table
+  double column = 0;  // centroid, in output pixel units (image centre = 64)
   double row = 0;
 };
 
@@ -105,11 +106,11 @@ TEST(FactoryEnv, CloneStepsIndependently) {
 
 TEST(FactoryGeometry, TableStraightAheadIsCentred) {
   // Facing the table square on (rotation = heading mod pi), the view is mirror-symmetric.
-  const State cases[] = {make_state(0, 0, 0, 2.5f, 0, 0),
-                         make_state(1, -1, 2.0f, 1 + 2.5f * std::cos(2.0f), -1 + 2.5f * std::sin(2.0f),
-                                    2.0f),
-                         make_state(-0.5f, 0.5f, 4.0f, -0.5f + 2 * std::cos(4.0f),
-                                    0.5f + 2 * std::sin(4.0f), 4.0f - kPi + kPi / 2)};
+  const State cases[] = {
+      make_state(0, 0, 0, 2.5f, 0, 0),
+      make_state(1, -1, 2.0f, 1 + 2.5f * std::cos(2.0f), -1 + 2.5f * std::sin(2.0f), 2.0f),
+      make_state(-0.5f, 0.5f, 4.0f, -0.5f + 2 * std::cos(4.0f), 0.5f + 2 * std::sin(4.0f),
+                 4.0f - kPi + kPi / 2)};
   for (const State& s : cases) {
     const TableView v = view_table(s);
     EXPECT_GT(v.samples, 400);
@@ -139,8 +140,8 @@ TEST(FactoryGeometry, TurningByPiOver16MovesTheTableByTheExpectedPixels) {
     turned.robot_heading = sign * kPi / 16;
     if (turned.robot_heading < 0) turned.robot_heading += 2 * kPi;
     const TableView v1 = view_table(turned);
-    const double expected =
-        projected_column(rho, -sign * kPi / 16, factory::kTableHeight) - projected_column(rho, 0, 0);
+    const double expected = projected_column(rho, -sign * kPi / 16, factory::kTableHeight) -
+                            projected_column(rho, 0, 0);
     ASSERT_GT(v1.samples, 0);
     EXPECT_GT(std::abs(expected), 20.0);
     EXPECT_NEAR(v1.column - v0.column, expected, 1.0) << "sign " << sign;
@@ -326,11 +327,11 @@ TEST(FactoryReset, FollowsTheResetDistribution) {
 
 TEST(FactoryGeometry, TablePlacementKeepsClearOfWallsAndProps) {
   EXPECT_TRUE(factory::table_placement_valid(0, 0, 0.3f));
-  EXPECT_FALSE(factory::table_placement_valid(3.3f, 1.5f, 0));   // 0.1 m from the east wall
-  EXPECT_TRUE(factory::table_placement_valid(3.0f, 1.5f, 0));    // 0.4 m
-  EXPECT_FALSE(factory::table_placement_valid(3.2f, 1.5f, 0));   // 0.2 m
+  EXPECT_FALSE(factory::table_placement_valid(3.3f, 1.5f, 0));       // 0.1 m from the east wall
+  EXPECT_TRUE(factory::table_placement_valid(3.0f, 1.5f, 0));        // 0.4 m
+  EXPECT_FALSE(factory::table_placement_valid(3.2f, 1.5f, 0));       // 0.2 m
   EXPECT_TRUE(factory::table_placement_valid(3.2f, 1.5f, kPi / 2));  // turned: 0.45 m
-  EXPECT_FALSE(factory::table_placement_valid(2.3f, -3.0f, 0));  // 0.15 m from the cabinet
+  EXPECT_FALSE(factory::table_placement_valid(2.3f, -3.0f, 0));      // 0.15 m from the cabinet
   EXPECT_FALSE(factory::table_placement_valid(-2.5f, -1.8f, 0.2f));  // 0.04 m from the machine
 }
 
@@ -390,12 +391,13 @@ TEST(FactoryDataset, SamplesAlwaysShowTheTable) {
 TEST(FactoryDataset, ObjectVisibleReadsTheRawStateAndRefusesBadOnes) {
   FactoryEnv env;
   auto raw = [](const State& s) {
-    return std::vector<float>{s.robot_x, s.robot_y, s.robot_heading, s.table_x, s.table_y,
-                              s.table_rotation, s.table_hue};
+    return std::vector<float>{s.robot_x, s.robot_y,        s.robot_heading, s.table_x,
+                              s.table_y, s.table_rotation, s.table_hue};
   };
   EXPECT_TRUE(env.object_visible(raw(make_state(0, 0, 0, 2.5f, 0, 0))));
   EXPECT_FALSE(env.object_visible(raw(make_state(0, 0, 0, -2.5f, 0, 0.4f))));  // behind
-  EXPECT_EQ(FactoryEnv::from_raw_state(raw(make_state(1, 2, 3, -1, -2, 0.5f, 0.25f))).table_hue, 0.25f);
+  EXPECT_EQ(FactoryEnv::from_raw_state(raw(make_state(1, 2, 3, -1, -2, 0.5f, 0.25f))).table_hue,
+            0.25f);
   EXPECT_THROW(env.object_visible(std::vector<float>(6, 0.0f)), std::invalid_argument);
   std::vector<float> nan_state = raw(make_state(0, 0, 0, 2.5f, 0, 0));
   nan_state[3] = std::nanf("");

@@ -1,13 +1,13 @@
 // Tests of the software rasteriser behind the Factory environment: perspective-correct
 // texturing against analytic ray casting, depth test, near-plane clipping, back-face culling
 // and the supersampled edge coverage.
+#include "envs/raster_renderer.h"
+
 #include <gtest/gtest.h>
 
 #include <array>
 #include <cmath>
 #include <numbers>
-
-#include "envs/raster_renderer.h"
 
 namespace gwrl::envs {
 namespace {
@@ -112,7 +112,8 @@ TEST(RasterRenderer, ClipsGeometryBehindTheCamera) {
   r.resolve(front.data());
   EXPECT_EQ(objects_behind, r.count_object(1));
   int differing = 0;
-  for (size_t i = 0; i < front.size(); ++i) differing += std::abs(int(front[i]) - int(behind[i])) > 1;
+  for (size_t i = 0; i < front.size(); ++i)
+    differing += std::abs(int(front[i]) - int(behind[i])) > 1;
   EXPECT_LT(differing, int(front.size() / 100));
 }
 
@@ -149,7 +150,8 @@ TEST(RasterRenderer, SupersamplingGivesPartialCoverageAtEdges) {
   for (const auto& t : {std::array<int, 3>{0, 1, 2}, std::array<int, 3>{0, 2, 3}}) {
     RasterTriangle tri;
     for (int k = 0; k < 3; ++k) tri.p[k] = q[t[size_t(k)]];
-    if (dot(cross(tri.p[1] - tri.p[0], tri.p[2] - tri.p[0]), Vec3{-1, 0, 0}) < 0) std::swap(tri.p[1], tri.p[2]);
+    if (dot(cross(tri.p[1] - tri.p[0], tri.p[2] - tri.p[0]), Vec3{-1, 0, 0}) < 0)
+      std::swap(tri.p[1], tri.p[2]);
     tri.object = 3;
     tris.push_back(tri);
   }
@@ -165,7 +167,7 @@ TEST(RasterRenderer, SupersamplingGivesPartialCoverageAtEdges) {
   EXPECT_EQ(red(11), 255);
   int lit = 0;
   for (size_t i = 0; i < rgb.size(); i += 3) lit += rgb[i] > 0;
-  EXPECT_EQ(r.count_object_pixels(3), lit);  // a pixel shows the quad iff some sample does
+  EXPECT_EQ(r.count_object_pixels(3), lit);        // a pixel shows the quad iff some sample does
   EXPECT_EQ(r.count_object(3), 4 * lit - 2 * 16);  // the 16 half-covered pixels of column 10
 }
 

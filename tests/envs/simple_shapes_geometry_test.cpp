@@ -100,8 +100,8 @@ TEST(SimpleShapesGeometry, OutlinesHaveTheUnitShapeAreas) {
   EXPECT_EQ(o.size(), 3u);
   EXPECT_NEAR(shoelace(o), 0.3 * 100, 1e-9);
   // Egg: the area enclosed by its four Beziers, by Green's theorem on the exact curves.
-  const double ctrl[13][2] = {{0.5, 0}, {0.8, 0}, {0.9, 0.1}, {0.9, 0.3}, {0.9, 0.5},
-                              {0.7, 1}, {0.5, 1}, {0.3, 1},   {0.1, 0.5}, {0.1, 0.3},
+  const double ctrl[13][2] = {{0.5, 0},   {0.8, 0}, {0.9, 0.1}, {0.9, 0.3}, {0.9, 0.5},
+                              {0.7, 1},   {0.5, 1}, {0.3, 1},   {0.1, 0.5}, {0.1, 0.3},
                               {0.1, 0.1}, {0.2, 0}, {0.5, 0}};
   double area = 0;
   for (int seg = 0; seg < 4; ++seg) {

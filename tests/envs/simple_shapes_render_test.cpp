@@ -1,5 +1,7 @@
 // The Simple Shapes renderer against matplotlib reference images (tests/golden/simple_shapes,
 // drawn by make_golden.py with Debian's matplotlib), and its geometry conventions.
+#include "envs/simple_shapes_render.h"
+
 #include <gtest/gtest.h>
 #include <stb_image.h>
 
@@ -10,8 +12,6 @@
 #include <numbers>
 #include <string>
 #include <vector>
-
-#include "envs/simple_shapes_render.h"
 
 namespace gwrl::envs::shapes {
 namespace {

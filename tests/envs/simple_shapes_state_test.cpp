@@ -118,7 +118,8 @@ TEST(SimpleShapesState, DecodesAnyModelOutput) {
   env.render_attributes(enc, from_attr.data());
   render_shape(t, 32, direct.data());
   int diff = 0;
-  for (size_t i = 0; i < direct.size(); ++i) diff = std::max(diff, std::abs(from_attr[i] - direct[i]));
+  for (size_t i = 0; i < direct.size(); ++i)
+    diff = std::max(diff, std::abs(from_attr[i] - direct[i]));
   EXPECT_LE(diff, 1);  // float round trip of x, y, size, theta
   EXPECT_THROW(decode_attributes(std::span<const float>(a, 10)), std::invalid_argument);
 }

@@ -1,12 +1,13 @@
 // Stage-cache garbage collection: after an experiment is removed, exactly the outputs no
 // other experiment refers to are deleted (with their cache rows), a dry run deletes
 // nothing, unreferenced checkpoint directories go too, and a running experiment blocks it.
+#include "experiment/cache_gc.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <set>
 
-#include "experiment/cache_gc.h"
 #include "experiment/service.h"
 #include "stage_fixtures.h"
 
@@ -57,7 +58,8 @@ TEST(CacheGc, RemovesOnlyWhatNoExperimentRefersTo) {
   // A stray checkpoint directory of a stage no experiment has.
   fs::create_directories(fs::path(dir.str()) / "cache" / "policy-0123456789abcdef0123.partial");
 
-  EXPECT_EQ(collect_garbage(s, dir.str(), false).removed.size(), 1u);  // only the stray one: a still refers
+  EXPECT_EQ(collect_garbage(s, dir.str(), false).removed.size(),
+            1u);  // only the stray one: a still refers
   s.remove(a);
   const GcReport dry = collect_garbage(s, dir.str(), true);
   EXPECT_EQ(std::set<std::string>(dry.removed.begin(), dry.removed.end()), only_a);
@@ -68,7 +70,8 @@ TEST(CacheGc, RemovesOnlyWhatNoExperimentRefersTo) {
   EXPECT_EQ(done.removed, dry.removed);
   EXPECT_EQ(done.kept, int(dirs_of(s, b).size()));
   for (const auto& d : only_a) EXPECT_FALSE(fs::exists(fs::path(dir.str()) / d)) << d;
-  for (const auto& d : dirs_of(s, b)) EXPECT_TRUE(fs::exists(fs::path(dir.str()) / d / "manifest.json")) << d;
+  for (const auto& d : dirs_of(s, b))
+    EXPECT_TRUE(fs::exists(fs::path(dir.str()) / d / "manifest.json")) << d;
   for (const auto& c : s.store().cache_entries()) EXPECT_FALSE(only_a.count(c.dir)) << c.dir;
   EXPECT_TRUE(collect_garbage(s, dir.str(), false).removed.empty());
 

@@ -56,8 +56,8 @@ std::map<std::string, double> results_of(const std::string& data) {
   store::RunStore s(data + "/gwrl.db");
   std::map<std::string, double> m;
   for (const auto& r : s.results(s.experiments().at(0).id))
-    m[r.model + "/" + r.regime + "/" + r.train_modality + "/" + r.test_modality + "/" + std::to_string(r.seed)] =
-        r.mean_return;
+    m[r.model + "/" + r.regime + "/" + r.train_modality + "/" + r.test_modality + "/" +
+      std::to_string(r.seed)] = r.mean_return;
   return m;
 }
 
@@ -69,14 +69,17 @@ TEST(CliRun, InvalidConfigNamesTheFieldAndRunsNothing) {
   std::ofstream(config) << R"({"environments": ["simple-shapes"], "regimes": ["full", "mid"]})";
   auto r = run_gwrl("run --config " + config + " --data " + dir.str() + "/data");
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.text.find("config.regimes[1]: unknown regime 'mid' (expected full, low)"), std::string::npos) << r.text;
+  EXPECT_NE(r.text.find("config.regimes[1]: unknown regime 'mid' (expected full, low)"),
+            std::string::npos)
+      << r.text;
   EXPECT_FALSE(std::filesystem::exists(dir.str() + "/data/gwrl.db"));
 }
 
 TEST(CliRun, KillNineAndRestartFinishesTheSmokeExperiment) {
   test::TempDir dir("cli");
   const std::string data = dir.str() + "/data";
-  const std::vector<std::string> args = {"run", "--preset", "smoke", "--data", data, "--quiet", "--concurrency", "2"};
+  const std::vector<std::string> args = {"run", "--preset", "smoke",         "--data",
+                                         data,  "--quiet",  "--concurrency", "2"};
   const pid_t pid = spawn_gwrl(args, dir.str() + "/first.log");
   ASSERT_GT(pid, 0);
   // Wait until some stages are done and others are running, then kill -9.

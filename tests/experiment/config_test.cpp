@@ -1,11 +1,12 @@
 // Config validation names the offending field; defaults and presets are valid; the
 // canonical form round-trips.
+#include "experiment/config.h"
+
 #include <gtest/gtest.h>
 
-#include "experiment/config.h"
+#include "experiment/presets.h"
 #include "models/model_settings.h"
 #include "rl/rl_settings.h"
-#include "experiment/presets.h"
 
 using namespace gwrl::experiment;
 using nlohmann::json;
@@ -58,9 +59,11 @@ TEST(Config, DefaultsAreTheLibrariesDefaults) {
       for (const auto regime : {gwrl::models::Regime::kFull, gwrl::models::Regime::kLow})
         EXPECT_EQ(gwrl::models::to_json(gwrl::models::gw_config(env, variant, regime, e.gw)),
                   gwrl::models::to_json(gwrl::models::gw_preset(env, "cpu", variant, regime)));
-    EXPECT_EQ(gwrl::rl::algo_config_to_json(gwrl::rl::algo_config(gwrl::rl::Algo::ppo, e.algorithm_params.at("ppo"))),
+    EXPECT_EQ(gwrl::rl::algo_config_to_json(
+                  gwrl::rl::algo_config(gwrl::rl::Algo::ppo, e.algorithm_params.at("ppo"))),
               gwrl::rl::algo_config_to_json(gwrl::rl::ppo_defaults()));
-    EXPECT_EQ(gwrl::rl::algo_config_to_json(gwrl::rl::algo_config(gwrl::rl::Algo::a2c, e.algorithm_params.at("a2c"))),
+    EXPECT_EQ(gwrl::rl::algo_config_to_json(
+                  gwrl::rl::algo_config(gwrl::rl::Algo::a2c, e.algorithm_params.at("a2c"))),
               gwrl::rl::algo_config_to_json(gwrl::rl::a2c_defaults()));
   }
 }
@@ -79,10 +82,12 @@ TEST(Config, ErrorsNameTheField) {
       << error_of(j);
 
   j = json{{"environments", {{"simple-shapes", {{"vae", {{"width", 3.5}}}}}}}};
-  EXPECT_EQ(error_of(j), "config.environments.simple-shapes.vae.width: must be an integer (got 3.5)");
+  EXPECT_EQ(error_of(j),
+            "config.environments.simple-shapes.vae.width: must be an integer (got 3.5)");
 
   j = json{{"environments", {{"simple-shapes", {{"ppo", {{"gamma", 2}}}}}}}};
-  EXPECT_EQ(error_of(j).rfind("config.environments.simple-shapes.ppo.gamma: must be in [0, 1]", 0), 0u)
+  EXPECT_EQ(error_of(j).rfind("config.environments.simple-shapes.ppo.gamma: must be in [0, 1]", 0),
+            0u)
       << error_of(j);
 
   j = json{{"environments", {{"simple-shapes", {{"a2c", {{"timesteps", 10}}}}}}}};
@@ -91,9 +96,12 @@ TEST(Config, ErrorsNameTheField) {
       << error_of(j);
 
   j = json{{"environments", {{"atari", json::object()}}}};
-  EXPECT_EQ(error_of(j), "config.environments.atari: unknown environment 'atari' (expected simple-shapes, factory)");
+  EXPECT_EQ(
+      error_of(j),
+      "config.environments.atari: unknown environment 'atari' (expected simple-shapes, factory)");
 
-  EXPECT_EQ(error_of(json::object()), "config.environments: missing (name at least one environment)");
+  EXPECT_EQ(error_of(json::object()),
+            "config.environments: missing (name at least one environment)");
 
   j = minimal();
   j["seeds"] = {0, 1, 1};

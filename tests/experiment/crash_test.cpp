@@ -33,8 +33,8 @@ json tiny() {
 std::map<std::string, double> result_map(ExperimentService& s, int64_t id) {
   std::map<std::string, double> m;
   for (const auto& r : s.results(id))
-    m[r.model + "/" + r.regime + "/" + r.train_modality + "/" + r.test_modality + "/" + std::to_string(r.seed)] =
-        r.normalised_return;
+    m[r.model + "/" + r.regime + "/" + r.train_modality + "/" + r.test_modality + "/" +
+      std::to_string(r.seed)] = r.normalised_return;
   return m;
 }
 
@@ -67,7 +67,8 @@ TEST(CrashRecovery, KillNineThenResume) {
       bool partial = false;
       for (const auto& st : watch.stages(id)) {
         done += st.status == "done";
-        partial |= st.status == "running" && st.progress > 0 && st.progress < 0.7 && st.kind == "policy";
+        partial |=
+            st.status == "running" && st.progress > 0 && st.progress < 0.7 && st.kind == "policy";
       }
       ready = done >= 8 && partial;
     }
@@ -110,7 +111,8 @@ TEST(CrashRecovery, KillNineThenResume) {
   }
   EXPECT_GE(resumed_from_checkpoint, 1);
   // No stray partial directories.
-  for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(dir.str()) / "cache"))
+  for (const auto& e :
+       std::filesystem::directory_iterator(std::filesystem::path(dir.str()) / "cache"))
     EXPECT_EQ(e.path().string().find(".partial"), std::string::npos) << e.path();
 
   // The results equal those of an uninterrupted run in a fresh data directory.

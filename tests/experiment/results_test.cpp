@@ -1,11 +1,12 @@
 // Result aggregation (bootstrap intervals over seeds) and the CSV, JSON, Markdown and
 // SVG outputs.
+#include "experiment/results.h"
+
 #include <gtest/gtest.h>
 
 #include <sstream>
 
 #include "experiment/figures.h"
-#include "experiment/results.h"
 
 using namespace gwrl;
 using namespace gwrl::experiment;
@@ -79,14 +80,16 @@ TEST(Results, CsvHasOneLinePerRow) {
   std::istringstream in(csv);
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line,
-            "env,regime,model,algorithm,seed,train_modality,test_modality,setting,episodes,mean_return,"
-            "random_return,normalised_return");
+  EXPECT_EQ(
+      line,
+      "env,regime,model,algorithm,seed,train_modality,test_modality,setting,episodes,mean_return,"
+      "random_return,normalised_return");
   int n = 0;
   while (std::getline(in, line)) ++n;
   EXPECT_EQ(n, int(rows.size()));
-  EXPECT_NE(csv.find("simple-shapes,low,gw,ppo,0,attr,v,cross-modal,10,-544.000,-2244.000,1700.000"),
-            std::string::npos);
+  EXPECT_NE(
+      csv.find("simple-shapes,low,gw,ppo,0,attr,v,cross-modal,10,-544.000,-2244.000,1700.000"),
+      std::string::npos);
 }
 
 TEST(Results, JsonCarriesRowsAndAggregates) {
@@ -112,7 +115,8 @@ TEST(Results, MarkdownTableHasHeaderAndOneLinePerBar) {
     ++n;
   }
   EXPECT_EQ(n, 2 + 4);
-  EXPECT_NE(md.find("| simple-shapes | ppo | low | cross-modal | gw | attr | v | 5 | 1710.0 |"), std::string::npos)
+  EXPECT_NE(md.find("| simple-shapes | ppo | low | cross-modal | gw | attr | v | 5 | 1710.0 |"),
+            std::string::npos)
       << md;
 }
 
@@ -121,7 +125,8 @@ TEST(Figures, SvgHasABarPerAggregateInEachRegimePanel) {
   const std::string svg = figure_svg(aggs, "simple-shapes", "ppo");
   EXPECT_EQ(svg.rfind("<svg", 0), 0u);
   size_t bars = 0;
-  for (size_t p = svg.find("<rect x="); p != std::string::npos; p = svg.find("<rect x=", p + 1)) ++bars;
+  for (size_t p = svg.find("<rect x="); p != std::string::npos; p = svg.find("<rect x=", p + 1))
+    ++bars;
   EXPECT_EQ(bars, 4u);  // one regime panel: attr (unimodal, shown in every panel), 3 GW/CLIP bars
   EXPECT_NE(svg.find("unimodal"), std::string::npos);
   EXPECT_NE(svg.find("cross-modal"), std::string::npos);
@@ -158,9 +163,14 @@ TEST(Results, StageRowsJsonMissingFieldThrows) {
 }
 
 TEST(Results, EvalResultRowFromStageConfig) {
-  const nlohmann::json c = {{"env", "factory"},       {"regime", "low"},       {"representation", "gw"},
-                            {"algorithm", "a2c"},     {"seed", 3},             {"train_modality", "attr"},
-                            {"episodes", 20},         {"test_modalities", {"v"}}};
+  const nlohmann::json c = {{"env", "factory"},
+                            {"regime", "low"},
+                            {"representation", "gw"},
+                            {"algorithm", "a2c"},
+                            {"seed", 3},
+                            {"train_modality", "attr"},
+                            {"episodes", 20},
+                            {"test_modalities", {"v"}}};
   const store::ResultRow r = eval_result_row(c, "v", -150.5, -2000);
   EXPECT_EQ(r.env, "factory");
   EXPECT_EQ(r.regime, "low");

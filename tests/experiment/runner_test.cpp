@@ -10,8 +10,8 @@
 
 #include "experiment/results.h"
 #include "experiment/service.h"
-#include "store/sqlite.h"
 #include "stage_fixtures.h"
+#include "store/sqlite.h"
 
 using namespace gwrl;
 using namespace gwrl::experiment;
@@ -59,7 +59,9 @@ TEST(Runner, RunsATinyExperimentToTheEnd) {
   const auto rows = s.results(id);
   EXPECT_EQ(rows.size(), 1u + 2 * 2 * 2 * 2);
   for (const auto& st : s.stages(id)) {
-    EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(dir.str()) / st.dir / "manifest.json")) << st.key;
+    EXPECT_TRUE(
+        std::filesystem::exists(std::filesystem::path(dir.str()) / st.dir / "manifest.json"))
+        << st.key;
     EXPECT_FALSE(s.artifacts(st.id).empty()) << st.key;
   }
   // Metrics and artifacts of a training stage are recorded.
@@ -143,7 +145,8 @@ TEST(Runner, CreateOrResumeFindsTheUnfinishedExperiment) {
     int done = 0;
     for (const auto& r : runs) done += r.outcome == "done";
     EXPECT_EQ(done, 1) << st.key;  // finished once; an interrupted run may precede it
-    for (size_t i = 0; i + 1 < runs.size(); ++i) EXPECT_EQ(runs[i].outcome, "interrupted") << st.key;
+    for (size_t i = 0; i + 1 < runs.size(); ++i)
+      EXPECT_EQ(runs[i].outcome, "interrupted") << st.key;
   }
 }
 
@@ -155,7 +158,8 @@ TEST(Runner, CancelStopsAndStartResumesFromCheckpoints) {
   int64_t partial_stage = 0;
   for (int i = 0; i < 2000 && !partial_stage; ++i) {
     for (const auto& st : s.stages(id))
-      if (st.kind != "dataset" && st.status == "running" && st.progress > 0 && st.progress < 0.5) partial_stage = st.id;
+      if (st.kind != "dataset" && st.status == "running" && st.progress > 0 && st.progress < 0.5)
+        partial_stage = st.id;
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   ASSERT_NE(partial_stage, 0);
@@ -222,9 +226,12 @@ TEST(Runner, FailureBlocksDependentsAndKeepsOthersRunning) {
   EXPECT_EQ(e.status, "failed");
   EXPECT_NE(e.error.find("avae/simple-shapes/low: diverged"), std::string::npos) << e.error;
   for (const auto& st : s.stages(id)) {
-    if (st.key == "avae/simple-shapes/low") EXPECT_EQ(st.status, "failed");
-    else if (st.key.find("/avae/low/") != std::string::npos || st.kind == "report") EXPECT_EQ(st.status, "blocked") << st.key;
-    else EXPECT_EQ(st.status, "done") << st.key;
+    if (st.key == "avae/simple-shapes/low")
+      EXPECT_EQ(st.status, "failed");
+    else if (st.key.find("/avae/low/") != std::string::npos || st.kind == "report")
+      EXPECT_EQ(st.status, "blocked") << st.key;
+    else
+      EXPECT_EQ(st.status, "done") << st.key;
   }
   // A fixed executor and a restart retry only what did not finish.
   s.runner().shutdown();

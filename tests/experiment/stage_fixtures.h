@@ -5,7 +5,6 @@
 // stage_runs table, so it also works across processes.
 #pragma once
 
-
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -63,7 +62,8 @@ inline void eval_executor(experiment::StageContext& ctx) {
   const auto& c = ctx.config;
   for (const auto& test : c.at("test_modalities")) {
     const std::string modality = test;
-    const double mean = -double(std::stoul(store::sha256_hex(policy + modality).substr(0, 6), nullptr, 16) % 1000);
+    const double mean =
+        -double(std::stoul(store::sha256_hex(policy + modality).substr(0, 6), nullptr, 16) % 1000);
     ctx.results.push_back(experiment::eval_result_row(c, modality, mean, -2000));
   }
   std::ofstream(fs::path(ctx.out_dir) / "output.txt") << policy;
@@ -80,12 +80,14 @@ inline experiment::ExecutorMap fixture_executors(int step_ms = 2) {
   auto dataset = m["dataset"];
   m["dataset"] = [dataset](experiment::StageContext& ctx) {
     dataset(ctx);
-    std::ofstream(fs::path(ctx.out_dir) / "output.txt") << store::sha256_file(ctx.out_dir + "/data.gwds");
+    std::ofstream(fs::path(ctx.out_dir) / "output.txt")
+        << store::sha256_file(ctx.out_dir + "/data.gwds");
   };
   auto random = m["random"];
   m["random"] = [random](experiment::StageContext& ctx) {
     random(ctx);
-    std::ofstream(fs::path(ctx.out_dir) / "output.txt") << read_file(fs::path(ctx.out_dir) / "random.json");
+    std::ofstream(fs::path(ctx.out_dir) / "output.txt")
+        << read_file(fs::path(ctx.out_dir) / "random.json");
   };
   return m;
 }

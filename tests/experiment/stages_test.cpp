@@ -1,6 +1,8 @@
 // Stage expansion of a small config: the expected stages, inputs before their users,
 // stable hashes, and a changed setting re-hashing exactly the stages downstream of it;
 // and the presets' one planned overlap (quick inside standard).
+#include "experiment/stages.h"
+
 #include <gtest/gtest.h>
 
 #include <map>
@@ -8,7 +10,6 @@
 
 #include "experiment/config.h"
 #include "experiment/presets.h"
-#include "experiment/stages.h"
 
 using namespace gwrl::experiment;
 using nlohmann::json;
@@ -56,7 +57,8 @@ TEST(Stages, ExpandsTheExpectedDag) {
   EXPECT_EQ(m.at("vae/simple-shapes").deps.at("dataset"), "dataset/simple-shapes");
   EXPECT_EQ(m.at("gw/simple-shapes/gw/full").config.at("coefficients"), json({1.0, 0.1, 5.0, 5.0}));
   EXPECT_EQ(m.at("gw/simple-shapes/gw/low").config.at("coefficients"), json({1.0, 0.1, 5.0, 5.0}));
-  EXPECT_DOUBLE_EQ(m.at("gw/simple-shapes/gw/low").config.at("paired_fraction").get<double>(), 0.01);
+  EXPECT_DOUBLE_EQ(m.at("gw/simple-shapes/gw/low").config.at("paired_fraction").get<double>(),
+                   0.01);
   const auto& e = m.at("eval/simple-shapes/avae/full/attr/ppo/s0");
   EXPECT_EQ(e.config.at("test_modalities"), json({"attr", "v"}));
   EXPECT_EQ(e.deps.at("policy"), "policy/simple-shapes/avae/full/attr/ppo/s0");
@@ -67,7 +69,8 @@ TEST(Stages, ExpandsTheExpectedDag) {
   // Every stage comes after its inputs; keys and hashes are unique.
   std::set<std::string> seen, hashes;
   for (const auto& s : stages) {
-    for (const auto& [role, dep] : s.deps) EXPECT_TRUE(seen.count(dep)) << s.key << " before " << dep;
+    for (const auto& [role, dep] : s.deps)
+      EXPECT_TRUE(seen.count(dep)) << s.key << " before " << dep;
     seen.insert(s.key);
     hashes.insert(s.hash);
   }
@@ -85,9 +88,12 @@ TEST(Stages, HashesAreStableAndPropagate) {
   EXPECT_EQ(a.at("vae/simple-shapes").hash, c.at("vae/simple-shapes").hash);
   EXPECT_EQ(a.at("avae/simple-shapes/low").hash, c.at("avae/simple-shapes/low").hash);
   EXPECT_NE(a.at("gw/simple-shapes/gw/low").hash, c.at("gw/simple-shapes/gw/low").hash);
-  EXPECT_NE(a.at("policy/simple-shapes/gw/low/v/ppo/s1").hash, c.at("policy/simple-shapes/gw/low/v/ppo/s1").hash);
-  EXPECT_NE(a.at("eval/simple-shapes/gw/low/v/ppo/s1").hash, c.at("eval/simple-shapes/gw/low/v/ppo/s1").hash);
-  EXPECT_EQ(a.at("policy/simple-shapes/avae/low/v/ppo/s1").hash, c.at("policy/simple-shapes/avae/low/v/ppo/s1").hash);
+  EXPECT_NE(a.at("policy/simple-shapes/gw/low/v/ppo/s1").hash,
+            c.at("policy/simple-shapes/gw/low/v/ppo/s1").hash);
+  EXPECT_NE(a.at("eval/simple-shapes/gw/low/v/ppo/s1").hash,
+            c.at("eval/simple-shapes/gw/low/v/ppo/s1").hash);
+  EXPECT_EQ(a.at("policy/simple-shapes/avae/low/v/ppo/s1").hash,
+            c.at("policy/simple-shapes/avae/low/v/ppo/s1").hash);
   EXPECT_EQ(a.at("policy/simple-shapes/attr/all/attr/ppo/s0").hash,
             c.at("policy/simple-shapes/attr/all/attr/ppo/s0").hash);
   EXPECT_NE(a.at("report").hash, c.at("report").hash);
@@ -106,13 +112,15 @@ TEST(Stages, CycleWeightsReachOnlyTheFullGwOfTheirRegime) {
   changed["environments"]["simple-shapes"]["gw"] = {{"cycles_low", 10}};
   const auto a = by_key(expand_stages(parse_config(base)));
   const auto c = by_key(expand_stages(parse_config(changed)));
-  EXPECT_EQ(c.at("gw/simple-shapes/gw/low").config.at("coefficients"), json({1.0, 0.1, 10.0, 10.0}));
+  EXPECT_EQ(c.at("gw/simple-shapes/gw/low").config.at("coefficients"),
+            json({1.0, 0.1, 10.0, 10.0}));
   EXPECT_EQ(c.at("gw/simple-shapes/gw/low").config.count("cycles_low"), 0u);
   EXPECT_NE(a.at("gw/simple-shapes/gw/low").hash, c.at("gw/simple-shapes/gw/low").hash);
   for (const char* key : {"gw/simple-shapes/gw/full", "gw/simple-shapes/gw_nocycle/low",
                           "gw/simple-shapes/clip/low", "avae/simple-shapes/low"})
     EXPECT_EQ(a.at(key).hash, c.at(key).hash) << key;
-  EXPECT_EQ(c.at("gw/simple-shapes/gw_nocycle/low").config.at("coefficients"), json({1.0, 0.1, 0.0, 0.0}));
+  EXPECT_EQ(c.at("gw/simple-shapes/gw_nocycle/low").config.at("coefficients"),
+            json({1.0, 0.1, 0.0, 0.0}));
 
   auto factory = base;
   factory["environments"] = {{"factory", json::object()}};
@@ -135,7 +143,8 @@ TEST(Stages, AttrOnlyNeedsNoVae) {
 // only its cheaper AVAEs (and what reads them) and its report differ.
 TEST(Stages, QuickIsStandardsSimpleShapesPpoButTheAvae) {
   std::set<std::string> standard_hashes;
-  for (const auto& s : expand_stages(parse_config(preset_config("standard")))) standard_hashes.insert(s.hash);
+  for (const auto& s : expand_stages(parse_config(preset_config("standard"))))
+    standard_hashes.insert(s.hash);
   int shared = 0;
   for (const auto& s : expand_stages(parse_config(preset_config("quick")))) {
     const bool avae_side = s.kind == "avae" || s.key.find("/avae/") != std::string::npos;

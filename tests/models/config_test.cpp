@@ -38,7 +38,8 @@ TEST(ModelConfig, PresetsApplyTheTable) {
     // The cpu preset's one departure from the table: 5 on the cycles in Simple Shapes' low regime.
     const float cycles = preset == "cpu" ? 5 : 10;
     expect_coefficients(c.coefficients, 1, 0.1f, cycles, cycles);
-    expect_coefficients(gw_preset("factory", preset, GwVariant::kGw, Regime::kLow).coefficients, 1, 0.1f, 5, 5);
+    expect_coefficients(gw_preset("factory", preset, GwVariant::kGw, Regime::kLow).coefficients, 1,
+                        0.1f, 5, 5);
     EXPECT_EQ(c.gw_dim, 12);
     const GwConfig clip = gw_preset("factory", preset, GwVariant::kClip, Regime::kFull);
     expect_coefficients(clip.coefficients, 0, 1, 0, 0);
@@ -83,12 +84,12 @@ TEST(ModelConfig, JsonHasEveryField) {
   using V = std::vector<std::string>;
   EXPECT_EQ(keys(to_json(VaeConfig{})),
             (V{"batch_size", "beta", "env", "latent", "lr", "steps", "width"}));
-  EXPECT_EQ(keys(to_json(AvaeConfig{})),
-            (V{"attr_recon_weight", "batch_size", "beta", "env", "hidden", "lambda", "latent", "lr", "steps",
-               "width"}));
+  EXPECT_EQ(keys(to_json(AvaeConfig{})), (V{"attr_recon_weight", "batch_size", "beta", "env",
+                                            "hidden", "lambda", "latent", "lr", "steps", "width"}));
   const auto gw = to_json(GwConfig{});
-  EXPECT_EQ(keys(gw), (V{"batch_size", "coefficients", "contrastive_scale", "cosine_lr", "cycle_warmup", "env",
-                         "hidden", "layers", "lr", "regime", "size", "steps", "variant"}));
+  EXPECT_EQ(keys(gw),
+            (V{"batch_size", "coefficients", "contrastive_scale", "cosine_lr", "cycle_warmup",
+               "env", "hidden", "layers", "lr", "regime", "size", "steps", "variant"}));
   EXPECT_EQ(keys(gw["coefficients"]), (V{"contrastive", "cycle", "demi_cycle", "translation"}));
   EXPECT_EQ(gw["variant"], "gw");
   EXPECT_EQ(gw["regime"], "full");

@@ -97,8 +97,7 @@ TEST(GwLosses, TermsFollowTheFormulas) {
                             attr_loss(gw.decode_raw(A, gw.encode(A, a)), a, lay).item());
   const Var v_cycle = gw.decode_raw(V, gw.encode(A, gw.decode(A, gw.encode(V, v))));
   const Var a_cycle = gw.decode_raw(A, gw.encode(V, gw.decode(V, gw.encode(A, a))));
-  const double cy =
-      0.5 * (latent_loss(v_cycle, v).item() + attr_loss(a_cycle, a, lay).item());
+  const double cy = 0.5 * (latent_loss(v_cycle, v).item() + attr_loss(a_cycle, a, lay).item());
   EXPECT_NEAR(l.translation.item(), tr, 1e-6);
   EXPECT_NEAR(l.contrastive.item(), cont, 1e-6);
   EXPECT_NEAR(l.demi_cycle.item(), dcy, 1e-6);

@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
-#include "models/evaluation.h"
 #include "common/temp_dir.h"
+#include "models/evaluation.h"
 #include "models/image_batch.h"
 #include "models/model_config.h"
 #include "models/model_report.h"
@@ -152,9 +152,8 @@ TEST(Evaluation, GwAndVaeMetricsOnHeldOut) {
   Tensor latents({data.size(), 12}, 0.1f);
   const Metrics mg = evaluate_gw(gw, vae, latents, data, items);
   for (const char* name : {"tr_v_to_attr/class_accuracy", "tr_v_to_attr/x_px",
-                           "tr_attr_to_v/latent_mse", "tr_attr_to_v/image_mse",
-                           "dcy_v/latent_mse", "cy_attr/class_accuracy", "align/cosine",
-                           "align/top1_retrieval"}) {
+                           "tr_attr_to_v/latent_mse", "tr_attr_to_v/image_mse", "dcy_v/latent_mse",
+                           "cy_attr/class_accuracy", "align/cosine", "align/top1_retrieval"}) {
     EXPECT_TRUE(std::isfinite(metric(mg, name))) << name;
   }
 }

@@ -173,7 +173,8 @@ TEST(Training, ThreadCountDoesNotChangeTheModel) {
     nn::set_num_threads(t);
     std::vector<uint64_t> got;
     got.push_back(module_fingerprint(train_vae(data, vc, quiet_options(1)).module()));
-    got.push_back(module_fingerprint(train_gw(tiny_latents(), data, gc, quiet_options(2)).module()));
+    got.push_back(
+        module_fingerprint(train_gw(tiny_latents(), data, gc, quiet_options(2)).module()));
     const VaeModel factory(fc, 5);
     nn::Adam adam(factory.module().parameters(), nn::AdamOptions{});
     Rng noise(6);
@@ -184,7 +185,8 @@ TEST(Training, ThreadCountDoesNotChangeTheModel) {
     }
     got.push_back(module_fingerprint(factory.module()));
     if (first.empty()) first = got;
-    for (size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i], first[i]) << "threads " << t << ", model " << i;
+    for (size_t i = 0; i < got.size(); ++i)
+      EXPECT_EQ(got[i], first[i]) << "threads " << t << ", model " << i;
   }
   nn::set_num_threads(threads);
 }
@@ -259,7 +261,8 @@ TEST(Training, ResumeExtendsAConstantRateRun) {
     }
   }
   {
-    const GwModel straight = train_gw(tiny_latents(), data, tiny_gw(GwVariant::kGw, Regime::kFull, 12), quiet_options(5));
+    const GwModel straight = train_gw(tiny_latents(), data,
+                                      tiny_gw(GwVariant::kGw, Regime::kFull, 12), quiet_options(5));
     gwrl::test::TempDir dir("models_extend_gw");
     TrainOptions o = quiet_options(5);
     o.checkpoint_dir = dir.str();
@@ -267,7 +270,8 @@ TEST(Training, ResumeExtendsAConstantRateRun) {
     o.resume = true;
     LossLog log;
     o.metrics = log.sink("gw/loss");
-    const GwModel extended = train_gw(tiny_latents(), data, tiny_gw(GwVariant::kGw, Regime::kFull, 12), o);
+    const GwModel extended =
+        train_gw(tiny_latents(), data, tiny_gw(GwVariant::kGw, Regime::kFull, 12), o);
     EXPECT_EQ(log.loss.size(), 5u);
     EXPECT_EQ(module_fingerprint(straight.module()), module_fingerprint(extended.module()));
     o.metrics = nullptr;
@@ -307,8 +311,8 @@ TEST(Training, NanLossStopsTheRun) {
 TEST(Training, ModelFilesRoundTrip) {
   const auto& data = testing::tiny_shapes_dataset();
   gwrl::test::TempDir dir("models_files");
-  const GwModel gw = train_gw(tiny_latents(), data, tiny_gw(GwVariant::kGw, Regime::kFull, 3),
-                              quiet_options(1));
+  const GwModel gw =
+      train_gw(tiny_latents(), data, tiny_gw(GwVariant::kGw, Regime::kFull, 3), quiet_options(1));
   gw.save(dir.str() + "/gw.gwck");
   const GwModel back = GwModel::load(dir.str() + "/gw.gwck");
   EXPECT_EQ(module_fingerprint(gw.module()), module_fingerprint(back.module()));

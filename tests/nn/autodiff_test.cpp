@@ -17,9 +17,7 @@ TEST(Autodiff, NoGradGuardRecordsNothing) {
     EXPECT_FALSE(y.requires_grad());
     EXPECT_TRUE(y.node()->parents.empty());
     EXPECT_TRUE(y.node()->is_leaf());
-    {
-      NoGradGuard nested;
-    }
+    { NoGradGuard nested; }
     EXPECT_FALSE(grad_enabled());
   }
   EXPECT_TRUE(grad_enabled());

@@ -1,12 +1,13 @@
 // Checkpoint round trip (parameters, buffers, optimiser state, metadata) and refusal of
 // damaged or mismatched files with a message saying what is wrong.
+#include "nn/checkpoint.h"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 
-#include "nn/checkpoint.h"
 #include "nn/layers.h"
 #include "nn/losses.h"
 
@@ -14,7 +15,8 @@ namespace gwrl::nn {
 namespace {
 
 struct TinyNet : Module {
-  TinyNet(int64_t hidden, Rng& rng) : fc(4, hidden, true, rng), bn(hidden), head(hidden, 2, false, rng) {}
+  TinyNet(int64_t hidden, Rng& rng)
+      : fc(4, hidden, true, rng), bn(hidden), head(hidden, 2, false, rng) {}
   Var forward(const Var& x) { return head.forward(relu(bn.forward(fc.forward(x)))); }
   void children(ChildList& out) override {
     out.emplace_back("fc", &fc);
@@ -86,7 +88,8 @@ TEST_F(CheckpointTest, RoundTripRestoresEverything) {
   EXPECT_NE(net.bn.running_mean[0], 0.0f);
   auto sa = opt.state(), sb = copy_opt.state();
   ASSERT_EQ(sa.size(), sb.size());
-  for (size_t i = 0; i < sa.size(); ++i) EXPECT_EQ(max_abs_diff(*sa[i].second, *sb[i].second), 0.0f) << sa[i].first;
+  for (size_t i = 0; i < sa.size(); ++i)
+    EXPECT_EQ(max_abs_diff(*sa[i].second, *sb[i].second), 0.0f) << sa[i].first;
   EXPECT_EQ(copy_opt.steps(), 1);
 
   const Checkpoint ck = load_checkpoint(path_);
@@ -147,7 +150,8 @@ TEST_F(CheckpointTest, RefusesShapeMismatchAndMissingTensor) {
   save_trained(net, opt);
   TinyNet wider(6, rng);
   const Tensor before = wider.fc.weight.value();
-  EXPECT_EQ(load_error(wider), "checkpoint " + path_ + ": tensor 'fc.weight' has shape [5, 4], model expects [6, 4]");
+  EXPECT_EQ(load_error(wider),
+            "checkpoint " + path_ + ": tensor 'fc.weight' has shape [5, 4], model expects [6, 4]");
   EXPECT_EQ(max_abs_diff(before, wider.fc.weight.value()), 0.0f);  // nothing half-loaded
 
   Checkpoint partial = load_checkpoint(path_);

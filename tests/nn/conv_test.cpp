@@ -40,10 +40,12 @@ std::vector<ConvShape> random_shapes(Rng& rng, int count, bool transpose) {
     s.padding = static_cast<int>(rng.randint(0, 2));
     s.output_padding = static_cast<int>(rng.randint(0, s.stride - 1));
     s.bias = rng.randint(0, 1) == 1;
-    const bool valid = transpose ? conv_transpose_output_size(s.h, s.k, s.stride, s.padding, s.output_padding) > 0 &&
-                                       conv_transpose_output_size(s.w, s.k, s.stride, s.padding, s.output_padding) > 0
-                                 : conv_output_size(s.h, s.k, s.stride, s.padding) > 0 &&
-                                       conv_output_size(s.w, s.k, s.stride, s.padding) > 0;
+    const bool valid =
+        transpose
+            ? conv_transpose_output_size(s.h, s.k, s.stride, s.padding, s.output_padding) > 0 &&
+                  conv_transpose_output_size(s.w, s.k, s.stride, s.padding, s.output_padding) > 0
+            : conv_output_size(s.h, s.k, s.stride, s.padding) > 0 &&
+                  conv_output_size(s.w, s.k, s.stride, s.padding) > 0;
     if (valid) out.push_back(s);
   }
   // The Simple Shapes VAE's own geometries (scaled-down channels).
@@ -59,12 +61,15 @@ std::vector<ConvShape> random_shapes(Rng& rng, int count, bool transpose) {
 
 std::string describe(const ConvShape& s) {
   std::ostringstream out;
-  out << 'n' << s.n << " c" << s.c << ' ' << s.h << 'x' << s.w << " o" << s.o << " k" << s.k << " s" << s.stride
-      << " p" << s.padding << " op" << s.output_padding << (s.bias ? " bias" : " nobias");
+  out << 'n' << s.n << " c" << s.c << ' ' << s.h << 'x' << s.w << " o" << s.o << " k" << s.k << " s"
+      << s.stride << " p" << s.padding << " op" << s.output_padding
+      << (s.bias ? " bias" : " nobias");
   return out.str();
 }
 
-const char* path_name(ConvPath p) { return p == ConvPath::kGemm ? "gemm" : p == ConvPath::kDirect ? "direct" : "auto"; }
+const char* path_name(ConvPath p) {
+  return p == ConvPath::kGemm ? "gemm" : p == ConvPath::kDirect ? "direct" : "auto";
+}
 
 // Runs body under every kernel configuration: GEMM everywhere / direct kernels wherever
 // they apply / the automatic choice, and whole-batch / few-sample / one-sample column chunks.
@@ -85,43 +90,49 @@ void for_each_kernel_config(F body) {
 
 TEST(Conv, Conv2dFastMatchesReference) {
   for_each_kernel_config([] {
-  Rng rng(7);
-  for (const ConvShape& s : random_shapes(rng, 40, false)) {
-    SCOPED_TRACE(describe(s));
-    Tensor x = Tensor::randn({s.n, s.c, s.h, s.w}, rng), w = Tensor::randn({s.o, s.c, s.k, s.k}, rng);
-    Tensor b = Tensor::randn({s.o}, rng);
-    const Tensor* bp = s.bias ? &b : nullptr;
-    Tensor y = conv2d_forward(x, w, bp, s.stride, s.padding);
-    expect_close(y, conv2d_reference(x, w, bp, s.stride, s.padding), 1e-5f, "forward");
-    Tensor gy = Tensor::randn(y.shape(), rng);
-    Tensor gx(x.shape()), gw(w.shape()), gb(b.shape()), rx(x.shape()), rw(w.shape()), rb(b.shape());
-    conv2d_backward(x, w, gy, s.stride, s.padding, {&gx, &gw, s.bias ? &gb : nullptr});
-    conv2d_backward_reference(x, w, gy, s.stride, s.padding, {&rx, &rw, s.bias ? &rb : nullptr});
-    expect_close(gx, rx, 1e-5f, "grad x");
-    expect_close(gw, rw, 1e-5f, "grad w");
-    expect_close(gb, rb, 1e-5f, "grad b");
-  }
+    Rng rng(7);
+    for (const ConvShape& s : random_shapes(rng, 40, false)) {
+      SCOPED_TRACE(describe(s));
+      Tensor x = Tensor::randn({s.n, s.c, s.h, s.w}, rng),
+             w = Tensor::randn({s.o, s.c, s.k, s.k}, rng);
+      Tensor b = Tensor::randn({s.o}, rng);
+      const Tensor* bp = s.bias ? &b : nullptr;
+      Tensor y = conv2d_forward(x, w, bp, s.stride, s.padding);
+      expect_close(y, conv2d_reference(x, w, bp, s.stride, s.padding), 1e-5f, "forward");
+      Tensor gy = Tensor::randn(y.shape(), rng);
+      Tensor gx(x.shape()), gw(w.shape()), gb(b.shape()), rx(x.shape()), rw(w.shape()),
+          rb(b.shape());
+      conv2d_backward(x, w, gy, s.stride, s.padding, {&gx, &gw, s.bias ? &gb : nullptr});
+      conv2d_backward_reference(x, w, gy, s.stride, s.padding, {&rx, &rw, s.bias ? &rb : nullptr});
+      expect_close(gx, rx, 1e-5f, "grad x");
+      expect_close(gw, rw, 1e-5f, "grad w");
+      expect_close(gb, rb, 1e-5f, "grad b");
+    }
   });
 }
 
 TEST(Conv, ConvTranspose2dFastMatchesReference) {
   for_each_kernel_config([] {
-  Rng rng(8);
-  for (const ConvShape& s : random_shapes(rng, 40, true)) {
-    SCOPED_TRACE(describe(s));
-    Tensor x = Tensor::randn({s.n, s.c, s.h, s.w}, rng), w = Tensor::randn({s.c, s.o, s.k, s.k}, rng);
-    Tensor b = Tensor::randn({s.o}, rng);
-    const Tensor* bp = s.bias ? &b : nullptr;
-    Tensor y = conv_transpose2d_forward(x, w, bp, s.stride, s.padding, s.output_padding);
-    expect_close(y, conv_transpose2d_reference(x, w, bp, s.stride, s.padding, s.output_padding), 1e-5f, "forward");
-    Tensor gy = Tensor::randn(y.shape(), rng);
-    Tensor gx(x.shape()), gw(w.shape()), gb(b.shape()), rx(x.shape()), rw(w.shape()), rb(b.shape());
-    conv_transpose2d_backward(x, w, gy, s.stride, s.padding, {&gx, &gw, s.bias ? &gb : nullptr});
-    conv_transpose2d_backward_reference(x, w, gy, s.stride, s.padding, {&rx, &rw, s.bias ? &rb : nullptr});
-    expect_close(gx, rx, 1e-5f, "grad x");
-    expect_close(gw, rw, 1e-5f, "grad w");
-    expect_close(gb, rb, 1e-5f, "grad b");
-  }
+    Rng rng(8);
+    for (const ConvShape& s : random_shapes(rng, 40, true)) {
+      SCOPED_TRACE(describe(s));
+      Tensor x = Tensor::randn({s.n, s.c, s.h, s.w}, rng),
+             w = Tensor::randn({s.c, s.o, s.k, s.k}, rng);
+      Tensor b = Tensor::randn({s.o}, rng);
+      const Tensor* bp = s.bias ? &b : nullptr;
+      Tensor y = conv_transpose2d_forward(x, w, bp, s.stride, s.padding, s.output_padding);
+      expect_close(y, conv_transpose2d_reference(x, w, bp, s.stride, s.padding, s.output_padding),
+                   1e-5f, "forward");
+      Tensor gy = Tensor::randn(y.shape(), rng);
+      Tensor gx(x.shape()), gw(w.shape()), gb(b.shape()), rx(x.shape()), rw(w.shape()),
+          rb(b.shape());
+      conv_transpose2d_backward(x, w, gy, s.stride, s.padding, {&gx, &gw, s.bias ? &gb : nullptr});
+      conv_transpose2d_backward_reference(x, w, gy, s.stride, s.padding,
+                                          {&rx, &rw, s.bias ? &rb : nullptr});
+      expect_close(gx, rx, 1e-5f, "grad x");
+      expect_close(gw, rw, 1e-5f, "grad w");
+      expect_close(gb, rb, 1e-5f, "grad b");
+    }
   });
 }
 
@@ -147,7 +158,8 @@ TEST(Conv, Conv2dGeometryTableMatchesReference) {
     Rng rng(17);
     for (const ConvShape& s : kConvTable) {
       SCOPED_TRACE(describe(s));
-      Tensor x = Tensor::randn({s.n, s.c, s.h, s.w}, rng), w = Tensor::randn({s.o, s.c, s.k, s.k}, rng);
+      Tensor x = Tensor::randn({s.n, s.c, s.h, s.w}, rng),
+             w = Tensor::randn({s.o, s.c, s.k, s.k}, rng);
       Tensor b = Tensor::randn({s.o}, rng);
       const Tensor* bp = s.bias ? &b : nullptr;
       Tensor y = conv2d_forward(x, w, bp, s.stride, s.padding);
@@ -170,16 +182,19 @@ TEST(Conv, ConvTranspose2dGeometryTableMatchesReference) {
     Rng rng(18);
     for (const ConvShape& s : kConvTransposeTable) {
       SCOPED_TRACE(describe(s));
-      Tensor x = Tensor::randn({s.n, s.c, s.h, s.w}, rng), w = Tensor::randn({s.c, s.o, s.k, s.k}, rng);
+      Tensor x = Tensor::randn({s.n, s.c, s.h, s.w}, rng),
+             w = Tensor::randn({s.c, s.o, s.k, s.k}, rng);
       Tensor b = Tensor::randn({s.o}, rng);
       const Tensor* bp = s.bias ? &b : nullptr;
       Tensor y = conv_transpose2d_forward(x, w, bp, s.stride, s.padding, s.output_padding);
-      expect_close(y, conv_transpose2d_reference(x, w, bp, s.stride, s.padding, s.output_padding), 1e-5f, "forward");
+      expect_close(y, conv_transpose2d_reference(x, w, bp, s.stride, s.padding, s.output_padding),
+                   1e-5f, "forward");
       Tensor gy = Tensor::randn(y.shape(), rng);
       Tensor gx = Tensor::randn(x.shape(), rng), gw = Tensor::randn(w.shape(), rng), gb(b.shape());
       Tensor rx = gx, rw = gw, rb(b.shape());
       conv_transpose2d_backward(x, w, gy, s.stride, s.padding, {&gx, &gw, s.bias ? &gb : nullptr});
-      conv_transpose2d_backward_reference(x, w, gy, s.stride, s.padding, {&rx, &rw, s.bias ? &rb : nullptr});
+      conv_transpose2d_backward_reference(x, w, gy, s.stride, s.padding,
+                                          {&rx, &rw, s.bias ? &rb : nullptr});
       expect_close(gx, rx, 1e-5f, "grad x");
       expect_close(gw, rw, 1e-5f, "grad w");
       expect_close(gb, rb, 1e-5f, "grad b");
@@ -188,7 +203,8 @@ TEST(Conv, ConvTranspose2dGeometryTableMatchesReference) {
 }
 
 bool same_bits(const Tensor& a, const Tensor& b) {
-  return a.shape() == b.shape() && std::memcmp(a.data(), b.data(), size_t(a.numel()) * sizeof(float)) == 0;
+  return a.shape() == b.shape() &&
+         std::memcmp(a.data(), b.data(), size_t(a.numel()) * sizeof(float)) == 0;
 }
 
 // Every kernel path gives the same bits with 1, 2 and 3 threads (fixed partitions and sums).
@@ -202,18 +218,23 @@ TEST(Conv, ResultsDoNotDependOnTheThreadCount) {
       const ConvShape s = transpose ? kConvTransposeTable[1] : kConvTable[6];
       Rng rng(19);
       Tensor x = Tensor::randn({8, s.c, s.h, s.w}, rng);
-      Tensor w = transpose ? Tensor::randn({s.c, s.o, s.k, s.k}, rng) : Tensor::randn({s.o, s.c, s.k, s.k}, rng);
+      Tensor w = transpose ? Tensor::randn({s.c, s.o, s.k, s.k}, rng)
+                           : Tensor::randn({s.o, s.c, s.k, s.k}, rng);
       std::vector<Tensor> first;
       for (int t : {1, 2, 3}) {
         set_num_threads(t);
-        Tensor y = transpose ? conv_transpose2d_forward(x, w, nullptr, s.stride, s.padding, s.output_padding)
+        Tensor y = transpose ? conv_transpose2d_forward(x, w, nullptr, s.stride, s.padding,
+                                                        s.output_padding)
                              : conv2d_forward(x, w, nullptr, s.stride, s.padding);
         Tensor gx(x.shape()), gw(w.shape());
-        if (transpose) conv_transpose2d_backward(x, w, y, s.stride, s.padding, {&gx, &gw, nullptr});
-        else conv2d_backward(x, w, y, s.stride, s.padding, {&gx, &gw, nullptr});
+        if (transpose)
+          conv_transpose2d_backward(x, w, y, s.stride, s.padding, {&gx, &gw, nullptr});
+        else
+          conv2d_backward(x, w, y, s.stride, s.padding, {&gx, &gw, nullptr});
         std::vector<Tensor> got = {y, gx, gw};
         if (first.empty()) first = got;
-        for (size_t i = 0; i < got.size(); ++i) EXPECT_TRUE(same_bits(got[i], first[i])) << "threads " << t << " output " << i;
+        for (size_t i = 0; i < got.size(); ++i)
+          EXPECT_TRUE(same_bits(got[i], first[i])) << "threads " << t << " output " << i;
       }
     }
   }
@@ -246,7 +267,9 @@ TEST(Conv, ShapeErrorsNameTheOp) {
     EXPECT_NE(std::string(e.what()).find("conv2d"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("[1, 3, 8, 8]"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(conv_transpose2d(Var(Tensor({1, 3, 4, 4})), Var(Tensor({3, 2, 3, 3})), Var(), 2, 0, 2), std::invalid_argument);
+  EXPECT_THROW(
+      conv_transpose2d(Var(Tensor({1, 3, 4, 4})), Var(Tensor({3, 2, 3, 3})), Var(), 2, 0, 2),
+      std::invalid_argument);
 }
 
 // A kernel wider than the padded input has no position; with stride > 1 integer division
@@ -254,7 +277,8 @@ TEST(Conv, ShapeErrorsNameTheOp) {
 TEST(Conv, KernelWiderThanPaddedInputIsRefused) {
   EXPECT_EQ(conv_output_size(2, 5, 3, 1), 0);
   EXPECT_EQ(conv_output_size(3, 5, 2, 1), 1);
-  EXPECT_THROW(conv2d(Var(Tensor({1, 1, 2, 2})), Var(Tensor({1, 1, 5, 5})), Var(), 3, 1), std::invalid_argument);
+  EXPECT_THROW(conv2d(Var(Tensor({1, 1, 2, 2})), Var(Tensor({1, 1, 5, 5})), Var(), 3, 1),
+               std::invalid_argument);
 }
 
 }  // namespace

@@ -60,8 +60,8 @@ Var leaf(const std::string& name) { return Var(g(name), true); }
 // the tensor's own scale as the floor for elements that are near zero by cancellation.
 void expect_close(const Tensor& actual, const Tensor& expected, const std::string& what,
                   float rtol = 1e-4f) {
-  ASSERT_EQ(actual.shape(), expected.shape()) << what << ": shape " << actual.shape_string()
-                                              << " vs " << expected.shape_string();
+  ASSERT_EQ(actual.shape(), expected.shape())
+      << what << ": shape " << actual.shape_string() << " vs " << expected.shape_string();
   double sq = 0.0;
   for (int64_t i = 0; i < expected.numel(); ++i) sq += double(expected[i]) * expected[i];
   const double rms = expected.numel() ? std::sqrt(sq / double(expected.numel())) : 0.0;

@@ -4,12 +4,13 @@
 // GCC 12 reports false -Wmaybe-uninitialized inside Eigen's AVX-512 GEMM kernels.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
+#include "nn/layers.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "nn/init.h"
-#include "nn/layers.h"
 
 namespace gwrl::nn {
 namespace {
@@ -44,10 +45,12 @@ TEST(Init, OrthogonalRowsOrColumnsAreOrthonormal) {
     Tensor w(s);
     orthogonal(w, 2.0f, rng);
     const RowMatrix m = w.matrix().cast<float>();
-    const RowMatrix gram = s[0] <= s[1] ? RowMatrix(m * m.transpose()) : RowMatrix(m.transpose() * m);
+    const RowMatrix gram =
+        s[0] <= s[1] ? RowMatrix(m * m.transpose()) : RowMatrix(m.transpose() * m);
     const int64_t k = std::min(s[0], s[1]);
     for (int64_t i = 0; i < k; ++i)
-      for (int64_t j = 0; j < k; ++j) EXPECT_NEAR(gram(i, j), i == j ? 4.0f : 0.0f, 1e-4) << shape_string(s);
+      for (int64_t j = 0; j < k; ++j)
+        EXPECT_NEAR(gram(i, j), i == j ? 4.0f : 0.0f, 1e-4) << shape_string(s);
   }
 }
 

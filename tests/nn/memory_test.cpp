@@ -1,11 +1,11 @@
 // The storage recycling cache (nn/memory.h): blocks are reused by size, the cache stays
 // under its limit, and it evicts the least recently parked block, so a stage's working set
 // survives beside stale blocks left by earlier stages of the same process.
+#include "nn/memory.h"
+
 #include <gtest/gtest.h>
 
 #include <vector>
-
-#include "nn/memory.h"
 
 namespace gwrl::nn {
 namespace {

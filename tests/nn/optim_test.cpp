@@ -1,10 +1,10 @@
 // Adam / AdamW / RMSprop steps against values computed by hand from the torch.optim update
 // rules; gradient clipping; learning-rate schedules.
+#include "nn/optim.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
-
-#include "nn/optim.h"
 
 namespace gwrl::nn {
 namespace {
@@ -28,8 +28,10 @@ double adam_two_steps(double p, double g1, double g2, double lr, double wd, bool
   const double gs[2] = {g1, g2};
   for (int t = 1; t <= 2; ++t) {
     double g = gs[t - 1];
-    if (decoupled) p *= 1 - lr * wd;
-    else g += wd * p;
+    if (decoupled)
+      p *= 1 - lr * wd;
+    else
+      g += wd * p;
     m = b1 * m + (1 - b1) * g;
     v = b2 * v + (1 - b2) * g * g;
     const double bc1 = 1 - std::pow(b1, t), bc2 = 1 - std::pow(b2, t);
@@ -46,7 +48,8 @@ TEST(Adam, TwoStepsWithWeightDecayMatchHandComputation) {
     opt.step();
     set_grad(p, -1.2f);
     opt.step();
-    EXPECT_NEAR(p.value()[0], adam_two_steps(2.0, 0.3, -1.2, 0.05, 0.1, decoupled), 1e-5) << decoupled;
+    EXPECT_NEAR(p.value()[0], adam_two_steps(2.0, 0.3, -1.2, 0.05, 0.1, decoupled), 1e-5)
+        << decoupled;
     EXPECT_EQ(opt.steps(), 2);
   }
 }

@@ -1,12 +1,12 @@
 // `gwrl train policy`, `gwrl eval` and `gwrl bench rl` as a user runs them.
 #include <gtest/gtest.h>
 
-#include "common/run_binary.h"
-#include "common/temp_dir.h"
-
 #include <filesystem>
 #include <memory>
 #include <string>
+
+#include "common/run_binary.h"
+#include "common/temp_dir.h"
 
 namespace {
 

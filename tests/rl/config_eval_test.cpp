@@ -2,13 +2,11 @@
 // checkpoints, and resuming train_policy from its checkpoint file.
 #include <gtest/gtest.h>
 
-#include "common/temp_dir.h"
-
 #include <cmath>
 #include <filesystem>
-
 #include <nlohmann/json.hpp>
 
+#include "common/temp_dir.h"
 #include "envs/simple_shapes.h"
 #include "rl/bootstrap.h"
 #include "rl/evaluation.h"

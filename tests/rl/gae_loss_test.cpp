@@ -21,8 +21,8 @@ TEST(Gae, TerminatedTruncatedAndOngoingEpisodes) {
   const std::vector<float> last_values{10.0f, 5.0f};
   const std::vector<uint8_t> dones{1, 0};
   std::vector<float> adv(8), ret(8);
-  compute_gae(4, 2, rewards.data(), values.data(), starts.data(), last_values.data(),
-              dones.data(), gamma, lambda, adv.data(), ret.data());
+  compute_gae(4, 2, rewards.data(), values.data(), starts.data(), last_values.data(), dones.data(),
+              gamma, lambda, adv.data(), ret.data());
   // Env 0 by hand:
   //  t=3: done, delta = 4 - 2 = 2, A = 2
   //  t=2: delta = 3 + 0.9*2 - 1.5 = 3.3, A = 3.3 + 0.72*2 = 4.74
@@ -84,8 +84,8 @@ TEST(PpoLoss, ClippedSurrogateByHand) {
   const float values[4] = {1, 2, 3, 4}, returns[4] = {1.5f, 2, 2, 5}, entropy[4] = {1, 1, 2, 2};
   LossCoefficients c{0.2f, 0.01f, 0.5f};
   float d_lp[4], d_ent[4], d_v[4];
-  const LossTerms t = ppo_loss(4, 0.25f, lp, old_lp, adv, values, returns, entropy, c, d_lp,
-                               d_ent, d_v);
+  const LossTerms t =
+      ppo_loss(4, 0.25f, lp, old_lp, adv, values, returns, entropy, c, d_lp, d_ent, d_v);
   // min terms: 2.2, 1.2, 0.5, -1.5 -> policy loss -(2.4)/4
   EXPECT_NEAR(t.policy_loss, -0.6, 1e-6);
   EXPECT_NEAR(t.clip_fraction, 0.75, 1e-12);

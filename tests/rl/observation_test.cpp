@@ -1,5 +1,7 @@
 // Observation encoders: names, compatibility of representations, and the model-based
 // encoders against direct calls of the models.
+#include "rl/observation.h"
+
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -8,7 +10,6 @@
 #include "models/gw.h"
 #include "models/image_batch.h"
 #include "models/vae.h"
-#include "rl/observation.h"
 
 namespace gwrl::rl {
 namespace {
@@ -63,7 +64,8 @@ TEST(ObservationEncoder, GwEncodersMatchTheModels) {
       models::gw_preset("simple-shapes", "cpu", models::GwVariant::kGw, models::Regime::kFull),
       vae.latent_dim());
   nn::Tensor attrs({3, 11});
-  for (int i = 0; i < 3; ++i) std::memcpy(attrs.data() + i * 11, obs[i].attr.data(), 11 * sizeof(float));
+  for (int i = 0; i < 3; ++i)
+    std::memcpy(attrs.data() + i * 11, obs[i].attr.data(), 11 * sizeof(float));
   const nn::Tensor za = gw.encode(models::Modality::kAttr, attrs);
   std::vector<const uint8_t*> imgs{obs[0].image.data(), obs[1].image.data(), obs[2].image.data()};
   const nn::Tensor mean = vae.encode_mean(models::images_to_tensor(imgs, 32));

@@ -1,5 +1,7 @@
 // The actor-critic policy: SB3 layout and init, distributions, and the hand-written
 // backward pass checked against finite differences of the PPO loss.
+#include "rl/policy.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,7 +10,6 @@
 #include "rl/distributions.h"
 #include "rl/flat_optimizer.h"
 #include "rl/losses.h"
-#include "rl/policy.h"
 
 namespace gwrl::rl {
 namespace {
@@ -24,7 +25,8 @@ TEST(OrthogonalInit, RowsOrColumnsAreOrthonormalTimesGain) {
       for (int b = 0; b < k; ++b) {
         double dot = 0;
         for (int i = 0; i < len; ++i)
-          dot += tall ? double(w[i * cols + a]) * w[i * cols + b] : double(w[a * cols + i]) * w[b * cols + i];
+          dot += tall ? double(w[i * cols + a]) * w[i * cols + b]
+                      : double(w[a * cols + i]) * w[b * cols + i];
         EXPECT_NEAR(dot, a == b ? 4.0 : 0.0, 1e-4) << rows << "x" << cols;
       }
   }
@@ -87,9 +89,9 @@ double ppo_total(const ActorCriticPolicy& p, const std::vector<float>& obs,
   PolicyWorkspace ws;
   p.evaluate_actions(obs.data(), actions.data(), n, ws);
   std::vector<float> d_lp(n), d_h(n), d_v(n);
-  const LossTerms t = ppo_loss(n, 1.0f / n, ws.log_prob.data(), old_lp.data(), adv.data(),
-                               ws.value.data(), ret.data(), ws.entropy.data(), c, d_lp.data(),
-                               d_h.data(), d_v.data());
+  const LossTerms t =
+      ppo_loss(n, 1.0f / n, ws.log_prob.data(), old_lp.data(), adv.data(), ws.value.data(),
+               ret.data(), ws.entropy.data(), c, d_lp.data(), d_h.data(), d_v.data());
   if (grad) {
     grad->assign(p.num_params(), 0.0f);
     p.backward(obs.data(), actions.data(), n, ws, d_lp.data(), d_h.data(), d_v.data(),
@@ -104,8 +106,8 @@ void check_gradient(bool discrete) {
   pc.pi_hidden = {8, 6};
   pc.vf_hidden = {5};
   const int obs_dim = 3, n = 6;
-  const envs::ActionSpace space = discrete ? envs::ActionSpace{true, 4}
-                                           : envs::ActionSpace{false, 2, -1, 1};
+  const envs::ActionSpace space =
+      discrete ? envs::ActionSpace{true, 4} : envs::ActionSpace{false, 2, -1, 1};
   ActorCriticPolicy p(obs_dim, space, pc, rng);
   // A larger action head than SB3's 0.01 gain, so the policy part is not negligible.
   for (auto& v : p.params()) v += 0.3f * rng.normal();

@@ -34,20 +34,23 @@ TEST(ExperimentsApi, HealthAndOptions) {
       json v = preset["config"];
       std::stringstream path(number["key"].get<std::string>());
       std::string part;
-      while (std::getline(path, part, '.')) v = v.is_object() && v.contains(part) ? v[part] : json();
+      while (std::getline(path, part, '.'))
+        v = v.is_object() && v.contains(part) ? v[part] : json();
       EXPECT_TRUE(v.is_number_integer()) << preset["name"] << " lacks " << number["key"];
     }
 }
 
 TEST(ExperimentsApi, CreateListGetStagesCancelDelete) {
   auto c = shared_server().client();
-  auto created = c.Post("/api/experiments", tiny_experiment_request("lifecycle").dump(), "application/json");
+  auto created =
+      c.Post("/api/experiments", tiny_experiment_request("lifecycle").dump(), "application/json");
   ASSERT_TRUE(created);
   ASSERT_EQ(created->status, 201) << created->body;
   const json e = json::parse(created->body);
   const std::string id = e["id"];
   EXPECT_EQ(e["name"], "lifecycle");
-  for (const char* key : {"status", "progress", "created_at", "preset"}) EXPECT_TRUE(e.contains(key)) << key;
+  for (const char* key : {"status", "progress", "created_at", "preset"})
+    EXPECT_TRUE(e.contains(key)) << key;
 
   bool listed = false;
   for (const auto& x : experiment_list(c)) listed |= x["id"] == id;
@@ -59,8 +62,10 @@ TEST(ExperimentsApi, CreateListGetStagesCancelDelete) {
   std::set<std::string> ids;
   for (const auto& s : stages) ids.insert(s["id"].get<std::string>());
   for (const auto& s : stages) {
-    for (const char* key : {"id", "status", "progress", "deps"}) EXPECT_TRUE(s.contains(key)) << key;
-    for (const auto& d : s["deps"]) EXPECT_TRUE(ids.count(d.get<std::string>())) << "dangling dep " << d;
+    for (const char* key : {"id", "status", "progress", "deps"})
+      EXPECT_TRUE(s.contains(key)) << key;
+    for (const auto& d : s["deps"])
+      EXPECT_TRUE(ids.count(d.get<std::string>())) << "dangling dep " << d;
   }
 
   // Cancel: 200 and the experiment ends "cancelled", or 409 if it had already ended
@@ -90,13 +95,15 @@ TEST(ExperimentsApi, CreateListGetStagesCancelDelete) {
 TEST(ExperimentsApi, BadCreateRequestsAre400AndChangeNothing) {
   auto c = shared_server().client();
   const size_t before = experiment_list(c).size();
-  auto post = [&](const std::string& body) { return c.Post("/api/experiments", body, "application/json"); };
+  auto post = [&](const std::string& body) {
+    return c.Post("/api/experiments", body, "application/json");
+  };
   json request = tiny_experiment_request();
 
-  expect_json_error(post("{\"preset\": \"quick\""), 400);      // malformed JSON
-  expect_json_error(post(""), 400);                             // no body
-  expect_json_error(post("[1, 2]"), 400);                       // not an object
-  expect_json_error(post("{\"preset\": 3}"), 400, "preset");    // wrong type
+  expect_json_error(post("{\"preset\": \"quick\""), 400);               // malformed JSON
+  expect_json_error(post(""), 400);                                     // no body
+  expect_json_error(post("[1, 2]"), 400);                               // not an object
+  expect_json_error(post("{\"preset\": 3}"), 400, "preset");            // wrong type
   expect_json_error(post("{\"presett\": \"quick\"}"), 400, "presett");  // unknown field
   expect_json_error(post("{\"preset\": \"quick\", \"config\": []}"), 400, "config");
   expect_json_error(post(json{{"preset", "no-such-preset"}}.dump()), 400, "preset");
@@ -118,8 +125,10 @@ TEST(ExperimentsApi, BadCreateRequestsAre400AndChangeNothing) {
   EXPECT_EQ(json::parse(r->body).value("field", "").rfind("config.environments", 0), 0u) << r->body;
 
   // Form-encoded bodies are not JSON either (and a cross-site form could send them: 403).
-  expect_json_error(c.Post("/api/experiments", "preset=quick", "application/x-www-form-urlencoded"), 403);
-  expect_json_error(c.Post("/api/experiments?dry=1", request.dump(), "application/json"), 400, "dry");
+  expect_json_error(c.Post("/api/experiments", "preset=quick", "application/x-www-form-urlencoded"),
+                    403);
+  expect_json_error(c.Post("/api/experiments?dry=1", request.dump(), "application/json"), 400,
+                    "dry");
 
   EXPECT_EQ(experiment_list(c).size(), before);
   EXPECT_TRUE(parse(c.Get("/api/health"))["ok"].get<bool>());
@@ -128,10 +137,11 @@ TEST(ExperimentsApi, BadCreateRequestsAre400AndChangeNothing) {
 TEST(ExperimentsApi, UnknownIdsAre404AndBadIdsAre400) {
   auto c = shared_server().client();
   const size_t before = experiment_list(c).size();
-  for (const std::string suffix : {"", "/stages", "/metrics", "/artifacts", "/results", "/results.csv",
-                                   "/artifacts/vae/traversal.png"})
+  for (const std::string suffix : {"", "/stages", "/metrics", "/artifacts", "/results",
+                                   "/results.csv", "/artifacts/vae/traversal.png"})
     expect_json_error(c.Get("/api/experiments/nosuchexperiment" + suffix), 404);
-  expect_json_error(c.Post("/api/experiments/nosuchexperiment/cancel", "", "application/json"), 404);
+  expect_json_error(c.Post("/api/experiments/nosuchexperiment/cancel", "", "application/json"),
+                    404);
   expect_json_error(c.Delete("/api/experiments/nosuchexperiment", "", "application/json"), 404);
   expect_json_error(c.Get("/api/policies?experiment=nosuchexperiment"), 404);
   expect_json_error(c.Get("/api/experiments/bad%20id"), 400, "experiment");

@@ -1,11 +1,12 @@
 // The launch form's mapping onto pipeline configs: every preset's form values, overrides
 // applied to every environment, field paths of errors mapped back to form fields.
+#include "server/launch_form.h"
+
 #include <gtest/gtest.h>
 
 #include "experiment/config.h"
 #include "experiment/presets.h"
 #include "server/api_backend.h"
-#include "server/launch_form.h"
 
 namespace gwrl::server {
 namespace {
@@ -22,8 +23,9 @@ TEST(LaunchForm, OptionsCoverEveryPresetAndField) {
     for (const auto& number : options["numbers"]) {
       const std::string key = number["key"];
       const auto dot = key.find('.');
-      const json v = dot == std::string::npos ? preset["config"][key]
-                                              : preset["config"][key.substr(0, dot)][key.substr(dot + 1)];
+      const json v = dot == std::string::npos
+                         ? preset["config"][key]
+                         : preset["config"][key.substr(0, dot)][key.substr(dot + 1)];
       EXPECT_TRUE(v.is_number()) << preset["name"] << " " << key;
     }
   }
@@ -40,7 +42,8 @@ TEST(LaunchForm, OptionsCarryEnvironmentFactsAndSettingsTables) {
   EXPECT_EQ(factory["image_size"], 128);
   EXPECT_EQ(factory["attributes"].size(), 10u);
   EXPECT_EQ(factory["low_paired_fraction"], 0.25);
-  for (const auto& family : experiment::families()) EXPECT_TRUE(options["settings"].contains(family)) << family;
+  for (const auto& family : experiment::families())
+    EXPECT_TRUE(options["settings"].contains(family)) << family;
   const json& width = options["settings"]["vae"][0];
   EXPECT_EQ(width["name"], "width");
   EXPECT_EQ(width["defaults"]["factory"], 32);
@@ -52,16 +55,15 @@ TEST(LaunchForm, OptionsCarryEnvironmentFactsAndSettingsTables) {
 }
 
 TEST(LaunchForm, OverridesApplyToEveryEnvironment) {
-  const json config = build_config(
-      {{"preset", "standard"},
-       {"name", "mine"},
-       {"config",
-        {{"environments", {"factory", "simple-shapes"}},
-         {"algorithms", {"ppo"}},
-         {"regimes", {"low"}},
-         {"seeds", 3},
-         {"gw", {{"steps", 123}}},
-         {"a2c", {{"timesteps", 5}}}}}});
+  const json config = build_config({{"preset", "standard"},
+                                    {"name", "mine"},
+                                    {"config",
+                                     {{"environments", {"factory", "simple-shapes"}},
+                                      {"algorithms", {"ppo"}},
+                                      {"regimes", {"low"}},
+                                      {"seeds", 3},
+                                      {"gw", {{"steps", 123}}},
+                                      {"a2c", {{"timesteps", 5}}}}}});
   const auto c = experiment::parse_config(config);
   EXPECT_EQ(c.name, "mine");
   EXPECT_EQ(c.regimes, std::vector<std::string>{"low"});
@@ -88,15 +90,22 @@ TEST(LaunchForm, BadOverridesNameTheFormField) {
   };
   EXPECT_EQ(field_of({{"preset", "nope"}}), "api:preset");
   EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"colour", 1}}}}), "api:config.colour");
-  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"regimes", "full"}}}}), "api:config.regimes");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"regimes", "full"}}}}),
+            "api:config.regimes");
   EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"gw", 5}}}}), "api:config.gw");
-  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"environments", json::array()}}}}), "api:config.environments");
-  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"gw", {{"steps", -1}}}}}}), "config:config.gw.steps");
-  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"gw", {{"stepz", 1}}}}}}), "config:config.gw.stepz");
-  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"algorithms", {"sac"}}}}}), "config:config.algorithms");
-  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"environments", {"mars"}}}}}), "config:config.environments");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"environments", json::array()}}}}),
+            "api:config.environments");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"gw", {{"steps", -1}}}}}}),
+            "config:config.gw.steps");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"gw", {{"stepz", 1}}}}}}),
+            "config:config.gw.stepz");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"algorithms", {"sac"}}}}}),
+            "config:config.algorithms");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"environments", {"mars"}}}}}),
+            "config:config.environments");
   EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"seeds", 0}}}}), "config:config.seeds");
-  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"regimes", {"full", "full"}}}}}), "config:config.regimes[1]");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"regimes", {"full", "full"}}}}}),
+            "config:config.regimes[1]");
   EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"seeds", 1}}}}), "accepted");
   // A complete config (no preset) keeps the pipeline's own paths.
   EXPECT_EQ(field_of({{"config", {{"environments", {{"factory", {{"gw", {{"steps", 0}}}}}}}}}}),

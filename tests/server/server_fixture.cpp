@@ -11,8 +11,9 @@
 namespace gwrl::server::testing {
 
 LiveServer::LiveServer(const std::string& web_root, ServerOptions server_options) {
-  data_dir = std::filesystem::temp_directory_path() /
-             ("gwrl-api-test-" + std::to_string(::getpid()) + "-" + std::to_string(std::random_device{}()));
+  data_dir =
+      std::filesystem::temp_directory_path() / ("gwrl-api-test-" + std::to_string(::getpid()) +
+                                                "-" + std::to_string(std::random_device{}()));
   std::filesystem::create_directories(data_dir);
   BackendOptions options;
   options.data_dir = data_dir.string();
@@ -74,9 +75,11 @@ json tiny_experiment_request(const std::string& name) {
 }
 
 std::string run_tiny_experiment(httplib::Client& client, double timeout_s) {
-  auto created = client.Post("/api/experiments", tiny_experiment_request().dump(), "application/json");
+  auto created =
+      client.Post("/api/experiments", tiny_experiment_request().dump(), "application/json");
   if (!created || created->status != 201)
-    throw std::runtime_error("cannot create the tiny experiment: " + (created ? created->body : "no response"));
+    throw std::runtime_error("cannot create the tiny experiment: " +
+                             (created ? created->body : "no response"));
   const std::string id = json::parse(created->body)["id"];
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
   while (std::chrono::steady_clock::now() < deadline) {

@@ -45,7 +45,8 @@ TEST(StaticFiles, ServedWithMimeTypesAndNoTraversal) {
   EXPECT_EQ(index->status, 200);
   EXPECT_EQ(index->get_header_value("Content-Type"), "text/html; charset=utf-8");
   EXPECT_EQ(index->body, read_file(web_dir / "index.html"));
-  EXPECT_EQ(c.Get("/js/app.js")->get_header_value("Content-Type"), "text/javascript; charset=utf-8");
+  EXPECT_EQ(c.Get("/js/app.js")->get_header_value("Content-Type"),
+            "text/javascript; charset=utf-8");
   EXPECT_EQ(c.Get("/style.css")->get_header_value("Content-Type"), "text/css; charset=utf-8");
   for (const char* bad : {"/no-such-file.js", "/../CMakeLists.txt", "/js/../../CMakeLists.txt",
                           "/%2e%2e/CMakeLists.txt", "/js//app.js", "/.hidden"}) {
@@ -57,7 +58,8 @@ TEST(StaticFiles, ServedWithMimeTypesAndNoTraversal) {
 }
 
 TEST(StaticFiles, WebRootServesFromDiskAndStaysInside) {
-  const auto root = std::filesystem::temp_directory_path() / ("gwrl-webroot-" + std::to_string(::getpid()));
+  const auto root =
+      std::filesystem::temp_directory_path() / ("gwrl-webroot-" + std::to_string(::getpid()));
   std::filesystem::create_directories(root / "js");
   std::ofstream(root / "index.html") << "<p>dev copy</p>";
   std::ofstream(root / "js" / "x.js") << "let x = 1;";

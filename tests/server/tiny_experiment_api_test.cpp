@@ -13,7 +13,8 @@ namespace gwrl::server::testing {
 namespace {
 
 void expect_frame(const json& f) {
-  for (const char* key : {"step", "done", "reward", "action", "attributes", "image", "reconstruction"})
+  for (const char* key :
+       {"step", "done", "reward", "action", "attributes", "image", "reconstruction"})
     EXPECT_TRUE(f.contains(key)) << key << " missing in frame";
   EXPECT_EQ(f["image"].get<std::string>().rfind("data:image/png;base64,", 0), 0u);
   const json& a = f["attributes"];
@@ -56,7 +57,8 @@ void check_finished_experiment(httplib::Client& c, const std::string& id) {
                         "probe/x_px", "probe_constant/x_px", "probe_items/test"})
     EXPECT_TRUE(ev["evaluation"].contains(k)) << k << " in " << ev.dump();
   if (!dataset_stage.empty())
-    expect_json_error(c.Get("/api/experiments/" + id + "/stages/" + dataset_stage + "/evaluation"), 404, "stage");
+    expect_json_error(c.Get("/api/experiments/" + id + "/stages/" + dataset_stage + "/evaluation"),
+                      404, "stage");
   expect_json_error(c.Get("/api/experiments/" + id + "/stages/999999/evaluation"), 404, "stage");
   expect_json_error(c.Get("/api/experiments/" + id + "/stages/x.y/evaluation"), 404, "stage");
 
@@ -64,8 +66,10 @@ void check_finished_experiment(httplib::Client& c, const std::string& id) {
   ASSERT_FALSE(artifacts.empty());
   std::set<std::string> kinds;
   for (const auto& a : artifacts) kinds.insert(a.value("kind", ""));
-  for (const char* kind : {"traversal", "reconstruction", "translation"}) EXPECT_TRUE(kinds.count(kind)) << kind;
-  auto png = c.Get("/api/experiments/" + id + "/artifacts/" + artifacts[0]["name"].get<std::string>());
+  for (const char* kind : {"traversal", "reconstruction", "translation"})
+    EXPECT_TRUE(kinds.count(kind)) << kind;
+  auto png =
+      c.Get("/api/experiments/" + id + "/artifacts/" + artifacts[0]["name"].get<std::string>());
   ASSERT_TRUE(png);
   EXPECT_EQ(png->status, 200);
   EXPECT_EQ(png->get_header_value("Content-Type"), "image/png");
@@ -80,7 +84,8 @@ void check_finished_experiment(httplib::Client& c, const std::string& id) {
     EXPECT_LE(r["ci_low"].get<double>(), r["mean"].get<double>() + 1e-9) << r.dump();
     EXPECT_GE(r["ci_high"].get<double>(), r["mean"].get<double>() - 1e-9) << r.dump();
   }
-  for (const char* s : {"unimodal", "multimodal", "cross-modal"}) EXPECT_TRUE(settings.count(s)) << s;
+  for (const char* s : {"unimodal", "multimodal", "cross-modal"})
+    EXPECT_TRUE(settings.count(s)) << s;
 
   auto csv = c.Get("/api/experiments/" + id + "/results.csv");
   ASSERT_TRUE(csv);
@@ -90,7 +95,8 @@ void check_finished_experiment(httplib::Client& c, const std::string& id) {
   std::stringstream lines(csv->body);
   std::string header, line;
   std::getline(lines, header);
-  for (const char* col : {"environment", "regime", "representation", "train_modality", "test_modality", "mean", "ci_low", "ci_high"})
+  for (const char* col : {"environment", "regime", "representation", "train_modality",
+                          "test_modality", "mean", "ci_low", "ci_high"})
     EXPECT_NE(header.find(col), std::string::npos) << col;
   size_t n = 0;
   while (std::getline(lines, line))
@@ -114,7 +120,8 @@ void check_bad_queries(httplib::Client& c, const std::string& id) {
   expect_json_error(c.Get(base + "/artifacts/%2e%2e/%2e%2e/etc/passwd"), 400, "artifact");
   expect_json_error(c.Get(base + "/artifacts/no-such-artifact.png"), 404);
   expect_json_error(c.Post(base + "/cancel", "{bad", "application/json"), 400);
-  expect_json_error(c.Post(base + "/cancel", "{\"force\": true}", "application/json"), 400, "force");
+  expect_json_error(c.Post(base + "/cancel", "{\"force\": true}", "application/json"), 400,
+                    "force");
   // Deleting or cancelling a finished experiment is fine to refuse, never a crash.
   auto again = c.Post(base + "/cancel", "", "application/json");
   ASSERT_TRUE(again);
@@ -124,7 +131,8 @@ void check_bad_queries(httplib::Client& c, const std::string& id) {
 
 void check_episodes(httplib::Client& c, const std::string& policy) {
   for (const std::string modality : {"attr", "v"}) {
-    auto r = c.Post("/api/episodes", json{{"policy", policy}, {"modality", modality}, {"seed", 7}}.dump(),
+    auto r = c.Post("/api/episodes",
+                    json{{"policy", policy}, {"modality", modality}, {"seed", 7}}.dump(),
                     "application/json");
     ASSERT_TRUE(r);
     ASSERT_EQ(r->status, 201) << r->body;
@@ -136,15 +144,19 @@ void check_episodes(httplib::Client& c, const std::string& policy) {
     // The reconstruction comes from the modality the policy is not acting from.
     EXPECT_NE(created["frame"]["reconstruction"]["from"], modality);
 
-    const json stepped = parse(c.Post("/api/episodes/" + id + "/step", "", "application/json"))["frame"];
+    const json stepped =
+        parse(c.Post("/api/episodes/" + id + "/step", "", "application/json"))["frame"];
     expect_frame(stepped);
     EXPECT_EQ(stepped["step"], 1);
     EXPECT_EQ(parse(c.Get("/api/episodes/" + id))["frame"]["step"], 1);
 
     // Streaming continues from step 1 and ends with an "end" event.
     std::string stream;
-    auto s = c.Get("/api/episodes/" + id + "/stream?interval_ms=0",
-                   [&](const char* data, size_t n) { stream.append(data, n); return true; });
+    auto s =
+        c.Get("/api/episodes/" + id + "/stream?interval_ms=0", [&](const char* data, size_t n) {
+          stream.append(data, n);
+          return true;
+        });
     ASSERT_TRUE(s);
     EXPECT_EQ(s->status, 200);
     EXPECT_NE(stream.find("event: frame\ndata: {"), std::string::npos);
@@ -159,14 +171,19 @@ void check_episodes(httplib::Client& c, const std::string& policy) {
 }
 
 void check_bad_episode_requests(httplib::Client& c, const std::string& policy) {
-  auto post = [&](const std::string& body) { return c.Post("/api/episodes", body, "application/json"); };
+  auto post = [&](const std::string& body) {
+    return c.Post("/api/episodes", body, "application/json");
+  };
   expect_json_error(post("{not json"), 400);
   expect_json_error(post(json{{"modality", "v"}}.dump()), 400, "policy");
   expect_json_error(post(json{{"policy", policy}}.dump()), 400, "modality");
   expect_json_error(post(json{{"policy", policy}, {"modality", "sound"}}.dump()), 400, "modality");
-  expect_json_error(post(json{{"policy", policy}, {"modality", "v"}, {"seed", -1}}.dump()), 400, "seed");
-  expect_json_error(post(json{{"policy", policy}, {"modality", "v"}, {"speed", 2}}.dump()), 400, "speed");
-  expect_json_error(post(json{{"policy", "no-such-policy"}, {"modality", "v"}}.dump()), 404, "policy");
+  expect_json_error(post(json{{"policy", policy}, {"modality", "v"}, {"seed", -1}}.dump()), 400,
+                    "seed");
+  expect_json_error(post(json{{"policy", policy}, {"modality", "v"}, {"speed", 2}}.dump()), 400,
+                    "speed");
+  expect_json_error(post(json{{"policy", "no-such-policy"}, {"modality", "v"}}.dump()), 404,
+                    "policy");
   expect_json_error(post(json{{"policy", "../x"}, {"modality", "v"}}.dump()), 400, "policy");
   expect_json_error(c.Get("/api/episodes/ep999999"), 404);
   expect_json_error(c.Post("/api/episodes/ep999999/step", "", "application/json"), 404);
@@ -208,9 +225,12 @@ TEST(TinyExperimentApi, ResultsPoliciesAndLiveEpisodes) {
     SCOPED_TRACE("bad episode requests");
     check_bad_episode_requests(c, gw_policy);
     // A unimodal attribute policy has no image pathway.
-    expect_json_error(c.Post("/api/episodes", json{{"policy", attr_policy}, {"modality", "v"}}.dump(),
-                             "application/json"), 400, "modality");
-    auto ok = c.Post("/api/episodes", json{{"policy", attr_policy}, {"modality", "attr"}}.dump(), "application/json");
+    expect_json_error(
+        c.Post("/api/episodes", json{{"policy", attr_policy}, {"modality", "v"}}.dump(),
+               "application/json"),
+        400, "modality");
+    auto ok = c.Post("/api/episodes", json{{"policy", attr_policy}, {"modality", "attr"}}.dump(),
+                     "application/json");
     ASSERT_TRUE(ok);
     EXPECT_EQ(ok->status, 201) << ok->body;
     EXPECT_TRUE(json::parse(ok->body)["frame"]["reconstruction"].is_null());

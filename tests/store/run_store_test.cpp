@@ -1,5 +1,7 @@
 // The run store: schema migrations from an older version, experiments with stages,
 // stage runs, atomic completion, metrics batching, cache entries and error reporting.
+#include "store/run_store.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -9,7 +11,6 @@
 
 #include "common/temp_dir.h"
 #include "store/migrations.h"
-#include "store/run_store.h"
 #include "store/sha256.h"
 #include "store/sqlite.h"
 
@@ -56,7 +57,9 @@ TEST(Sqlite, BindAllBindsInOrder) {
   StoreDir t;
   Database db(t.db());
   db.exec("CREATE TABLE t(i INTEGER, d REAL, s TEXT, c TEXT)");
-  db.prepare("INSERT INTO t VALUES(?,?,?,?)").bind_all(int64_t(7), 2.5, std::string("str"), "lit").run();
+  db.prepare("INSERT INTO t VALUES(?,?,?,?)")
+      .bind_all(int64_t(7), 2.5, std::string("str"), "lit")
+      .run();
   auto s = db.prepare("SELECT i, d, s, c FROM t");
   ASSERT_TRUE(s.step());
   EXPECT_EQ(s.column_int(0), 7);
@@ -79,10 +82,12 @@ TEST(RunStore, MigratesAnOlderSchemaKeepingRows) {
     Database db(t.db());
     migrate(db, 1);
     ASSERT_EQ(schema_version(db), 1);
-    db.exec("INSERT INTO experiments(name, config, config_hash, status, created_at) "
-            "VALUES('old', '{}', 'x', 'done', 1.0)");
-    db.exec("INSERT INTO stages(experiment_id, key, kind, hash, config, deps, status) "
-            "VALUES(1, 'dataset/a', 'dataset', 'h1', '{}', '{}', 'done')");
+    db.exec(
+        "INSERT INTO experiments(name, config, config_hash, status, created_at) "
+        "VALUES('old', '{}', 'x', 'done', 1.0)");
+    db.exec(
+        "INSERT INTO stages(experiment_id, key, kind, hash, config, deps, status) "
+        "VALUES(1, 'dataset/a', 'dataset', 'h1', '{}', '{}', 'done')");
   }
   RunStore store(t.db());
   EXPECT_EQ(store.schema_version(), latest_schema_version());

@@ -6,7 +6,9 @@ namespace gwrl {
 
 ArgParser make_parser() {
   ArgParser p("gwrl test", "a test command");
-  p.option("steps", "100", "number of steps").option("out", "", "output", true).flag("json", "json");
+  p.option("steps", "100", "number of steps")
+      .option("out", "", "output", true)
+      .flag("json", "json");
   return p;
 }
 
