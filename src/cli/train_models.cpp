@@ -154,11 +154,11 @@ void print_probe(const Metrics& m) {
     return 0.0;
   };
   std::printf("linear probe of the latent (ridge; held-out items where the object is visible):\n");
-  std::printf("  %-28s %12s %12s\n", "", "probe", "constant");
+  std::printf("  %-28s %12s %12s %12s\n", "", "probe", "constant", "ideal code");
   for (const auto& [k, v] : m)
     if (k.rfind("probe/", 0) == 0)
-      std::printf("  %-28s %12.4g %12.4g\n", k.substr(6).c_str(), v,
-                  get("probe_constant/" + k.substr(6)));
+      std::printf("  %-28s %12.4g %12.4g %12.4g\n", k.substr(6).c_str(), v,
+                  get("probe_constant/" + k.substr(6)), get("probe_reference/" + k.substr(6)));
   std::printf("  items: %g training, %g held-out (%g without the object in view)\n",
               get("probe_items/train"), get("probe_items/test"),
               get("probe_items/test_not_visible"));

@@ -306,6 +306,32 @@ Metrics linear_probe(EnvKind kind, const nn::Tensor& train_z, const nn::Tensor& 
   return m;
 }
 
+nn::Tensor view_factors(EnvKind kind, const nn::Tensor& attrs) {
+  const int attr_dim = attr_layout(kind).dim();
+  if (attrs.rank() != 2 || attrs.dim(1) != attr_dim)
+    throw std::invalid_argument("view_factors: expected attributes [N, " +
+                                std::to_string(attr_dim) + "]");
+  if (kind != EnvKind::kFactory) return attrs;
+  constexpr int kFactors = 10;
+  const int64_t n = attrs.dim(0);
+  nn::Tensor out({n, kFactors});  // [N, 10]
+  for (int64_t i = 0; i < n; ++i) {
+    const float* a =
+        attrs.data() + i * attr_dim;  // robot x, y, cos, sin; table x, y, cos, sin; hue
+    float* f = out.data() + i * kFactors;
+    const double c = a[2], s = a[3];
+    const double dx = double(a[4]) - a[0], dy = double(a[5]) - a[1];
+    // The table's rotation t relative to the heading h: cos(t - h), sin(t - h), doubled
+    // since the table is symmetric under a half turn.
+    const double rc = a[6] * c + a[7] * s, rs = a[7] * c - a[6] * s;
+    const double v[kFactors] = {
+        a[0],        a[1], c,   s, c * dx + s * dy, -s * dx + c * dy, rc * rc - rs * rs,
+        2 * rc * rs, a[8], a[9]};
+    for (int k = 0; k < kFactors; ++k) f[k] = float(v[k]);
+  }
+  return out;
+}
+
 namespace {
 
 nn::Tensor encode_items(const VaeModel& vae, const envs::Dataset& data,
@@ -347,8 +373,12 @@ Metrics probe_vae(const VaeModel& vae, const envs::Dataset& data,
   auto z = [&](const std::vector<int64_t>& items) {
     return latents ? gather_rows(*latents, items) : encode_items(vae, data, items);
   };
-  Metrics m = linear_probe(vae.env(), z(train), gather_attrs(data, train), z(test),
-                           gather_attrs(data, test));
+  const nn::Tensor train_attrs = gather_attrs(data, train), test_attrs = gather_attrs(data, test);
+  Metrics m = linear_probe(vae.env(), z(train), train_attrs, z(test), test_attrs);
+  for (const auto& [name, value] :
+       linear_probe(vae.env(), view_factors(vae.env(), train_attrs), train_attrs,
+                    view_factors(vae.env(), test_attrs), test_attrs))
+    if (name.rfind("probe/", 0) == 0) m.emplace_back("probe_reference/" + name.substr(6), value);
   m.emplace_back("probe_items/test_not_visible", double(test_items.size() - test.size()));
   return m;
 }

@@ -60,6 +60,15 @@ Metrics linear_probe(EnvKind kind, const nn::Tensor& train_z, const nn::Tensor& 
                      const nn::Tensor& test_z, const nn::Tensor& test_attrs,
                      const ProbeOptions& options = {});
 
+// The ideal code the probe is measured against: the scene's factors as the camera shows
+// them, one column each (Factory: robot x, y, cos and sin of its heading, the table ahead
+// and to the left of the robot, the table's rotation relative to the heading as cos 2t and
+// sin 2t, the hue as cos and sin; Simple Shapes: the attribute vector itself), from
+// attributes [n, attr_dim] -> [n, k]. A linear probe of it bounds what a linear probe of
+// any view-based latent can reach: e.g. the table's world position needs the products of
+// heading and view offset that no linear map forms (docs/models.md, "What the latent holds").
+nn::Tensor view_factors(EnvKind kind, const nn::Tensor& attrs);
+
 // At most this many training items (the first ones) fit the probe.
 inline constexpr int64_t kProbeTrainItems = 20000;
 
@@ -67,7 +76,8 @@ inline constexpr int64_t kProbeTrainItems = 20000;
 // scored on `test_items`, both kept only where Env::object_visible holds. `latents`
 // ([data.size(), latent], as cached_latents gives them) saves encoding; null encodes the
 // items' posterior means here. With fewer than 2 * validation_every training items it
-// reports only the item counts.
+// reports only the item counts. Adds probe_reference/<metric>: the same probe of
+// view_factors on the same items.
 Metrics probe_vae(const VaeModel& vae, const envs::Dataset& data,
                   std::span<const int64_t> test_items, const nn::Tensor* latents = nullptr);
 

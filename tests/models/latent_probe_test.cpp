@@ -116,6 +116,28 @@ TEST(LinearProbe, FactoryLinearLatentGivesNearZeroError) {
   EXPECT_EQ(metric(m, "probe_items/test"), 500.0);
 }
 
+// The ideal view-based code reads everything the camera shows (robot pose, the table in the
+// robot's frame, its relative rotation, hue) but not the table's world position, which
+// needs products of heading and offset.
+TEST(LinearProbe, ViewFactorsBoundTheWorldPositionOfTheTable) {
+  Rng rng(5);
+  const FactoryRows train = factory_rows(rng, 3000), test = factory_rows(rng, 500);
+  const Tensor train_attrs = to_tensor(train.attrs), test_attrs = to_tensor(test.attrs);
+  const Tensor train_f = view_factors(EnvKind::kFactory, train_attrs);  // [3000, 10]
+  ASSERT_EQ(train_f.dim(1), 10);
+  const Metrics m = linear_probe(EnvKind::kFactory, train_f, train_attrs,
+                                 view_factors(EnvKind::kFactory, test_attrs), test_attrs);
+  for (const char* k : {"robot_pos_m", "table_view_pos_m"})
+    EXPECT_LT(metric(m, std::string("probe/") + k), 1e-3) << k;
+  for (const char* k : {"hue_deg", "robot_heading_deg"})
+    EXPECT_LT(metric(m, std::string("probe/") + k), 0.05) << k;
+  EXPECT_GT(metric(m, "probe/table_pos_m"), 0.5 * metric(m, "probe_constant/table_pos_m"));
+  // Simple Shapes' attribute vector is its own ideal code.
+  const Tensor shapes({2, 11}, 0.5f);
+  EXPECT_EQ(view_factors(EnvKind::kSimpleShapes, shapes).dim(1), 11);
+  EXPECT_THROW(view_factors(EnvKind::kFactory, shapes), std::invalid_argument);
+}
+
 TEST(LinearProbe, NoiseLatentGivesTheConstantBaseline) {
   Rng rng(4);
   const FactoryRows train = factory_rows(rng, 3000), test = factory_rows(rng, 1000);

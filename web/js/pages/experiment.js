@@ -29,14 +29,17 @@ function evaluationView(data) {
     const rows = probe.map((m) => {
       const [label, unit] = metricLabel(m);
       return el("tr", { "data-metric": m }, el("td", {}, label), el("td", { class: "num" }, formatValue(data[`probe/${m}`])),
-                el("td", { class: "num" }, formatValue(data[`probe_constant/${m}`])), el("td", {}, unit));
+                el("td", { class: "num" }, formatValue(data[`probe_constant/${m}`])),
+                el("td", { class: "num" }, formatValue(data[`probe_reference/${m}`])), el("td", {}, unit));
     });
     out.push(el("h3", {}, "Linear probe of the latent"),
              el("p", { class: "muted" }, `Ridge regression from the posterior mean, fitted on ${formatValue(data["probe_items/train"])} training items, ` +
-                `scored on ${formatValue(data["probe_items/test"])} held-out items with the object in view; "constant" predicts the training mean.`),
+                `scored on ${formatValue(data["probe_items/test"])} held-out items with the object in view; "constant" predicts the training mean; ` +
+                `"ideal code" is the same probe of the scene's factors as the camera shows them, the best any view-based latent can do linearly.`),
              el("table", { class: "data compact", id: "probe-table", style: "width: auto" },
                 el("thead", {}, el("tr", {}, el("th", {}, "attribute"), el("th", { class: "num" }, "probe"),
-                                   el("th", { class: "num" }, "constant"), el("th", {}, "unit"))),
+                                   el("th", { class: "num" }, "constant"),
+                                   el("th", { class: "num" }, "ideal code"), el("th", {}, "unit"))),
                 el("tbody", {}, rows)));
   }
   if (others.length)
