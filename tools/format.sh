@@ -17,15 +17,17 @@ else
   mapfile -t files < <(git ls-files '*.cpp' '*.h')
 fi
 if [ $check -eq 1 ]; then
-  bad=()
-  for f in "${files[@]}"; do
-    "$clang_format" --style=file "$f" | cmp -s - "$f" || bad+=("$f")
-  done
-  if [ ${#bad[@]} -gt 0 ]; then
-    printf 'format.sh: not formatted with .clang-format (run tools/format.sh):\n' >&2
-    printf '  %s\n' "${bad[@]}" >&2
+  # One clang-format per core, each over a share of the files; --dry-run -Werror names the
+  # files (and lines) that differ and fails.
+  if ! printf '%s\0' "${files[@]}" |
+    xargs -0 -n 16 -P "$(nproc 2>/dev/null || echo 2)" "$clang_format" --style=file --dry-run -Werror \
+      2>/tmp/gwrl-format-check.$$; then
+    grep -o '^[^:]*:' /tmp/gwrl-format-check.$$ | sort -u | sed 's/:$//; s/^/  /' >&2
+    rm -f /tmp/gwrl-format-check.$$
+    echo 'format.sh: the files above are not formatted with .clang-format (run tools/format.sh)' >&2
     exit 1
   fi
+  rm -f /tmp/gwrl-format-check.$$
   echo "format.sh: ${#files[@]} files formatted"
 else
   "$clang_format" --style=file -i "${files[@]}"
