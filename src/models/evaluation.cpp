@@ -17,11 +17,12 @@ namespace {
 
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
-// Absolute difference of two angles given as (cos, sin) pairs, in degrees within [0, 180].
-double angle_error_deg(double c1, double s1, double c2, double s2, double period_factor = 1.0) {
-  double d = std::atan2(s1, c1) - std::atan2(s2, c2);
-  d = std::remainder(d, 2.0 * std::numbers::pi);
-  return std::abs(d) * kRadToDeg / period_factor;
+// Absolute difference of two angles given as (cos, sin) pairs, in degrees within
+// [0, period / 2]: the period is 2 pi for a heading, pi for an orientation that a half turn
+// leaves unchanged (the Factory table).
+double angle_error_deg(double c1, double s1, double c2, double s2, double period) {
+  const double d = std::remainder(std::atan2(s1, c1) - std::atan2(s2, c2), period);
+  return std::abs(d) * kRadToDeg;
 }
 
 double mean_sq_diff(const nn::Tensor& a, const nn::Tensor& b) {
@@ -75,10 +76,11 @@ void add_attribute_errors(Metrics& out, const std::string& prefix, EnvKind kind,
     return mean_over(
         [&](int64_t i) { return std::abs(at(predicted, i, k) - at(target, i, k)) * scale; });
   };
-  auto angle_err = [&](int64_t kc, int64_t ks, double period_factor) {
+  constexpr double kTurn = 2.0 * std::numbers::pi, kHalfTurn = std::numbers::pi;
+  auto angle_err = [&](int64_t kc, int64_t ks, double period) {
     return mean_over([&](int64_t i) {
       return angle_error_deg(at(predicted, i, kc), at(predicted, i, ks), at(target, i, kc),
-                             at(target, i, ks), period_factor);
+                             at(target, i, ks), period);
     });
   };
   auto dist_err = [&](int64_t kx, int64_t ky, double scale) {
@@ -92,17 +94,17 @@ void add_attribute_errors(Metrics& out, const std::string& prefix, EnvKind kind,
     out.emplace_back(p + "x_px", abs_err(0, kShapesPositionPx));
     out.emplace_back(p + "y_px", abs_err(1, kShapesPositionPx));
     out.emplace_back(p + "size_px", abs_err(2, kShapesSizePx));
-    out.emplace_back(p + "rotation_deg", angle_err(3, 4, 1.0));
+    out.emplace_back(p + "rotation_deg", angle_err(3, 4, kTurn));
     out.emplace_back(
         p + "colour_255",
         (abs_err(5, kColour255) + abs_err(6, kColour255) + abs_err(7, kColour255)) / 3.0);
   } else {
     // The hue angle is 2 pi h, so 360 degrees = the hue circle.
     out.emplace_back(p + "robot_pos_m", dist_err(0, 1, kFactoryMetres));
-    out.emplace_back(p + "robot_heading_deg", angle_err(2, 3, 1.0));
+    out.emplace_back(p + "robot_heading_deg", angle_err(2, 3, kTurn));
     out.emplace_back(p + "table_pos_m", dist_err(4, 5, kFactoryMetres));
-    out.emplace_back(p + "table_rotation_deg", angle_err(6, 7, 1.0));
-    out.emplace_back(p + "hue_deg", angle_err(8, 9, 1.0));
+    out.emplace_back(p + "table_rotation_deg", angle_err(6, 7, kHalfTurn));  // in [0, 90]
+    out.emplace_back(p + "hue_deg", angle_err(8, 9, kTurn));
   }
   double mse = 0;
   for (int64_t i = 0; i < n; ++i)

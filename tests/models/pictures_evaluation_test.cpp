@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <numbers>
 
 #include "common/temp_dir.h"
 #include "models/evaluation.h"
@@ -121,6 +122,25 @@ TEST(Evaluation, FactoryPositionsInMetres) {
   EXPECT_NEAR(metric(m, "f/robot_pos_m"), 2.0, 1e-5);
   EXPECT_NEAR(metric(m, "f/table_pos_m"), 0.0, 1e-6);
   EXPECT_NEAR(metric(m, "f/hue_deg"), 0.0, 1e-4);
+}
+
+// The table looks the same after a half turn, so its rotation error folds at 90 degrees;
+// the robot's heading and the hue do not.
+TEST(Evaluation, FactoryTableRotationErrorIsModuloHalfTurn) {
+  constexpr double kDeg = std::numbers::pi / 180.0;
+  Tensor target({1, 10}, 0.0f), pred({1, 10}, 0.0f);
+  auto set_angle = [](Tensor& t, int k, double deg) {
+    t[k] = float(std::cos(deg * kDeg));
+    t[k + 1] = float(std::sin(deg * kDeg));
+  };
+  set_angle(target, 2, 5), set_angle(pred, 2, 175);  // heading: 170 deg apart
+  set_angle(target, 6, 5), set_angle(pred, 6, 175);  // table: 10 deg apart modulo 180
+  set_angle(target, 8, 5), set_angle(pred, 8, 175);  // hue: 170 deg apart
+  Metrics m;
+  add_attribute_errors(m, "f", EnvKind::kFactory, pred, target);
+  EXPECT_NEAR(metric(m, "f/robot_heading_deg"), 170.0, 1e-3);
+  EXPECT_NEAR(metric(m, "f/table_rotation_deg"), 10.0, 1e-3);
+  EXPECT_NEAR(metric(m, "f/hue_deg"), 170.0, 1e-3);
 }
 
 TEST(Evaluation, AlignmentCosineAndRetrieval) {
