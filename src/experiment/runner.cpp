@@ -11,6 +11,7 @@
 #include <fstream>
 
 #include "experiment/results.h"
+#include "experiment/stage_files.h"
 #include "experiment/stages.h"
 #include "store/sha256.h"
 
@@ -25,50 +26,6 @@ constexpr double kStaleHeartbeat = 10.0;  // seconds without a heartbeat = owner
 bool finished_ok(const std::string& status) { return status == "done"; }
 bool finished_bad(const std::string& status) {
   return status == "failed" || status == "blocked" || status == "cancelled";
-}
-
-json read_json(const fs::path& p) {
-  std::ifstream in(p);
-  if (!in) throw std::runtime_error("cannot read " + p.string());
-  return json::parse(in);
-}
-
-void write_json_atomic(const fs::path& p, const json& j) {
-  const fs::path tmp = p.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << j.dump(2) << "\n";
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, p);
-}
-
-// Every file of a finished stage directory (except the manifest) with size and checksum.
-json scan_files(const fs::path& dir) {
-  json files = json::array();
-  std::vector<fs::path> paths;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file() && e.path().filename() != "manifest.json") paths.push_back(e.path());
-  std::sort(paths.begin(), paths.end());
-  for (const auto& p : paths)
-    files.push_back({{"name", fs::relative(p, dir).string()},
-                     {"size", int64_t(fs::file_size(p))},
-                     {"sha256", store::sha256_file(p.string())}});
-  return files;
-}
-
-// Whether every file the manifest lists is there with its size and sha256. A cache
-// directory changed after its manifest was written (a truncated checkpoint, a file edited
-// or lost) is recomputed, never used.
-bool manifest_intact(const fs::path& dir, const json& m) {
-  for (const auto& f : m.at("files")) {
-    const fs::path p = dir / f.at("name").get<std::string>();
-    std::error_code ec;
-    const auto size = fs::file_size(p, ec);
-    if (ec || int64_t(size) != f.at("size").get<int64_t>()) return false;
-    if (store::sha256_file(p.string()) != f.at("sha256").get<std::string>()) return false;
-  }
-  return true;
 }
 
 std::vector<store::ArtifactRecord> artifacts_from_manifest(const json& m,
@@ -353,7 +310,7 @@ bool Runner::try_reuse(const store::StageRecord& s, store::RunStore::Completion&
     if (from_cache) store_.cache_remove(s.hash);
     return false;
   }
-  const json m = read_json(manifest);
+  const json m = read_json_file(manifest);
   if (m.value("hash", "") != s.hash) return false;
   if (!manifest_intact(dir, m)) {
     std::fprintf(stderr,
@@ -367,9 +324,31 @@ bool Runner::try_reuse(const store::StageRecord& s, store::RunStore::Completion&
   c.dir = rel;
   c.artifacts = artifacts_from_manifest(m, rel);
   if (fs::exists(dir / "results.json"))
-    c.results = result_rows_from_json(read_json(dir / "results.json"));
+    c.results = result_rows_from_json(read_json_file(dir / "results.json"));
   c.cache_entry = store::CacheEntry{s.hash, s.kind, rel, 0};
   return true;
+}
+
+StageOutput Runner::run_here(StageContext& ctx) {
+  auto ex = options_.executors.find(ctx.kind);
+  if (ex == options_.executors.end())
+    throw std::runtime_error("no executor for stage kind '" + ctx.kind + "'");
+  ex->second(ctx);
+  ctx.check_cancelled();
+  return {seal_stage_dir(ctx.out_dir, ctx.key, ctx.kind, ctx.hash, ctx.results), ctx.results};
+}
+
+StageOutput Runner::launch(const Pick& p, StageContext& ctx) {
+  const int64_t stage_id = p.exp->stages[p.stage].id;  // never changes: read without mu_
+  auto job_state = [this, stage_id](const std::string& job) {
+    try {
+      store_.set_stage_job(stage_id, job);
+    } catch (const std::exception&) {
+      // a state shown in the dashboard: the next change writes it again
+    }
+  };
+  return options_.launcher->run(
+      ctx, [exp = p.exp] { return exp->cancel.load(); }, job_state);
 }
 
 void Runner::execute(const Pick& p) {
@@ -419,9 +398,6 @@ void Runner::execute(const Pick& p) {
   const int64_t run_id = store_.start_stage(s.id, getpid());
   c = {};
   try {
-    auto ex = options_.executors.find(s.kind);
-    if (ex == options_.executors.end())
-      throw std::runtime_error("no executor for stage kind '" + s.kind + "'");
     fs::create_directories(partial);
     StageContext ctx;
     ctx.key = s.key;
@@ -443,19 +419,13 @@ void Runner::execute(const Pick& p) {
       store_.set_stage_progress(id, std::clamp(f, 0.0, 1.0));
     };
     ctx.cancelled = [this, exp = p.exp] { return exp->cancel.load() || stopping_flag(); };
-    ex->second(ctx);
-    ctx.check_cancelled();
-
-    write_json_atomic(partial / "results.json", result_rows_to_json(ctx.results));
-    json manifest = {
-        {"hash", s.hash}, {"kind", s.kind}, {"key", s.key}, {"files", scan_files(partial)}};
-    write_json_atomic(partial / "manifest.json", manifest);
+    const StageOutput out = options_.launcher ? launch(p, ctx) : run_here(ctx);
     if (fs::exists(final_dir)) fs::remove_all(final_dir);
     fs::rename(partial, final_dir);
     c.status = "done";
     c.dir = rel;
-    c.artifacts = artifacts_from_manifest(manifest, rel);
-    c.results = ctx.results;
+    c.artifacts = artifacts_from_manifest(out.manifest, rel);
+    c.results = out.results;
     c.cache_entry = store::CacheEntry{s.hash, s.kind, rel, 0};
   } catch (const StageCancelled&) {
     c.status = p.exp->cancel ? "cancelled" : "pending";

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "experiment/stage_context.h"
+#include "experiment/stage_launcher.h"
 #include "store/run_store.h"
 
 namespace gwrl::experiment {
@@ -28,6 +29,8 @@ struct RunnerOptions {
   int concurrency = 0;  // stages at once; 0 = the number of cores
   int cores = 0;        // threads shared by the running stages; 0 = the number of cores
   ExecutorMap executors;
+  // Where stages' work is done; null: on this process's threads, by `executors`.
+  std::shared_ptr<StageLauncher> launcher;
 };
 
 class Runner {
@@ -75,6 +78,8 @@ class Runner {
   void maybe_finish(const std::shared_ptr<Active>& exp);  // hold mu_
   void execute(const Pick& p);
   bool try_reuse(const store::StageRecord& s, store::RunStore::Completion& c);
+  StageOutput run_here(StageContext& ctx);               // by options_.executors
+  StageOutput launch(const Pick& p, StageContext& ctx);  // by options_.launcher
   void fill_inputs(const Active& exp, const store::StageRecord& s, StageContext& ctx);
 
   store::RunStore& store_;

@@ -22,6 +22,7 @@ ExperimentService::ExperimentService(ServiceOptions options) : options_(std::mov
   ro.concurrency = options_.concurrency;
   ro.cores = options_.cores;
   ro.executors = options_.executors ? *options_.executors : default_executors();
+  ro.launcher = options_.launcher;
   runner_ = std::make_unique<Runner>(*store_, std::move(ro));
   if (options_.resume_interrupted)
     for (const auto& e : store_->experiments())

@@ -36,7 +36,8 @@ struct ServiceOptions {
   int concurrency = 0;              // stages at once (0 = the number of cores)
   int cores = 0;                    // threads shared by running stages (0 = the number of cores)
   bool resume_interrupted = false;  // on construction, resume experiments a dead process left
-  std::optional<ExecutorMap> executors;  // default: default_executors()
+  std::optional<ExecutorMap> executors;     // default: default_executors()
+  std::shared_ptr<StageLauncher> launcher;  // null: stages run in this process
 };
 
 // Counts of an experiment's stages by status, and overall progress in [0, 1].

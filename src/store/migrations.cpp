@@ -57,8 +57,14 @@ CREATE TABLE stage_runs(
 CREATE INDEX stage_runs_stage ON stage_runs(stage_id);
 )sql";
 
+// Step 3: where a stage runs when not in the controller's process ("slurm 123 RUNNING"),
+// for the dashboard; the controller updates it as the batch scheduler reports.
+const char* kStep3 = R"sql(
+ALTER TABLE stages ADD COLUMN job TEXT NOT NULL DEFAULT '';
+)sql";
+
 const std::vector<const char*>& steps() {
-  static const std::vector<const char*> s = {kStep1, kStep2};
+  static const std::vector<const char*> s = {kStep1, kStep2, kStep3};
   return s;
 }
 

@@ -37,6 +37,7 @@ struct StageRecord {
   int64_t attempts = 0;  // how many times it started executing
   bool cached = false;   // finished by reusing an earlier stage's output
   std::string dir;       // output directory, relative to the data directory
+  std::string job;       // its batch job when not run by the controller: "slurm 123 RUNNING"
 };
 
 struct MetricPoint {

@@ -31,7 +31,7 @@ ExperimentRecord read_experiment(Statement& s) {
 
 const char* kStageCols =
     "id, experiment_id, key, kind, hash, config, deps, status, progress, started_at, finished_at, "
-    "error, attempts, cached, dir";
+    "error, attempts, cached, dir, job";
 
 StageRecord read_stage(Statement& s) {
   StageRecord r;
@@ -50,6 +50,7 @@ StageRecord read_stage(Statement& s) {
   r.attempts = s.column_int(12);
   r.cached = s.column_int(13) != 0;
   r.dir = s.column_text(14);
+  r.job = s.column_text(15);
   return r;
 }
 
@@ -349,6 +350,14 @@ void RunStore::set_stage_progress(int64_t stage_id, double progress) {
   {
     std::lock_guard lk(mu_);
     stmt("UPDATE stages SET progress=? WHERE id=?").bind_all(progress, stage_id).run();
+  }
+  bump();
+}
+
+void RunStore::set_stage_job(int64_t stage_id, const std::string& job) {
+  {
+    std::lock_guard lk(mu_);
+    stmt("UPDATE stages SET job=? WHERE id=?").bind_all(job, stage_id).run();
   }
   bump();
 }

@@ -64,6 +64,8 @@ class RunStore {
   };
   void finish_stage(int64_t stage_id, int64_t run_id, const Completion& c);
   void set_stage_progress(int64_t stage_id, double progress);
+  // Where the stage runs when not in this process, e.g. "slurm 123 RUNNING" (records.h).
+  void set_stage_job(int64_t stage_id, const std::string& job);
   // Crash recovery: stages left running or cancelled go back to pending, blocked ones
   // too (their inputs get another chance), open stage_runs are closed as "interrupted".
   // Returns how many stages were reset.
