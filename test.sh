@@ -4,7 +4,8 @@
 # of the dashboard, bounded fuzzing and fault injection.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/tools/setup.sh"
-gwrl_install_packages "${GWRL_BUILD_PACKAGES[@]}" chromium clang clang-format libclang-rt-14-dev
+gwrl_install_packages "${GWRL_BUILD_PACKAGES[@]}" chromium clang clang-format libclang-rt-14-dev \
+  slurm-wlm munge
 gwrl_enable_deb_src
 gwrl_build -DGWRL_BUILD_TESTS=ON
 # The fuzz targets are built here, not inside ctest, so the tests alone stay bounded.

@@ -29,6 +29,12 @@ add_test(NAME faults_disk
 set_tests_properties(faults_disk PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 LABELS faults)
 add_subdirectory(static)
 
+# The Slurm executor against a one-node cluster the test starts in a temporary directory
+# (munged, slurmctld, slurmd as root; skipped, exit 77, when they are not installed).
+add_test(NAME slurm COMMAND ${GWRL_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/slurm/slurm_test.py
+                            --gwrl $<TARGET_FILE:gwrl>)
+set_tests_properties(slurm PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 LABELS slurm)
+
 # Every tracked .cpp/.h as .clang-format lays it out (Debian's clang-format 14).
 add_test(NAME format COMMAND ${CMAKE_SOURCE_DIR}/tools/format.sh --check)
 set_tests_properties(format PROPERTIES SKIP_RETURN_CODE 77 LABELS style)

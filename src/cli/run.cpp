@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "cli/command.h"
+#include "cli/executor_flags.h"
 #include "experiment/config.h"
 #include "experiment/presets.h"
 #include "experiment/results.h"
@@ -17,6 +18,7 @@ namespace gwrl::cli {
 namespace {
 
 volatile std::sig_atomic_t g_interrupted = 0;
+constexpr int kSlurmJobsInFlight = 256;
 void on_signal(int) { g_interrupted = 1; }
 
 nlohmann::json load_config(const ArgParser& args) {
@@ -60,6 +62,7 @@ int run(const std::vector<std::string>& argv) {
       .option("resume", "", "resume experiment ID instead of starting one")
       .flag("new", "start a new experiment even if an unfinished one has the same config")
       .flag("quiet", "no progress bar");
+  add_executor_flags(args);
   if (!args.parse(argv)) return 0;
 
   experiment::ServiceOptions opts;
@@ -69,13 +72,16 @@ int run(const std::vector<std::string>& argv) {
   bool resumed = false;
   std::unique_ptr<experiment::ExperimentService> service;
   try {
+    const nlohmann::json config = args.given("resume") ? nlohmann::json() : load_config(args);
+    opts.launcher = stage_launcher(args, config, opts.data_dir);
+    // Jobs in flight; each is watched by a thread that mostly sleeps.
+    if (opts.launcher && opts.concurrency <= 0) opts.concurrency = kSlurmJobsInFlight;
     if (args.given("resume")) {
       service = std::make_unique<experiment::ExperimentService>(opts);
       id = args.get_int("resume");
       service->start(id);
       resumed = true;
     } else {
-      const auto config = load_config(args);
       experiment::parse_config(config);  // refuse a bad config before opening anything
       service = std::make_unique<experiment::ExperimentService>(opts);
       id = args.get_flag("new") ? service->create(config)

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "cli/command.h"
+#include "cli/executor_flags.h"
 #include "server/access_policy.h"
 #include "server/http_server.h"
 #include "server/pipeline_backend.h"
@@ -77,11 +78,12 @@ int serve(const std::vector<std::string>& args) {
               "comma-separated Host names to serve besides localhost and IP addresses "
               "('*': any)")
       .flag("log", "print one line per request");
+  add_executor_flags(p);
   if (!p.parse(args)) return 0;
   const int64_t port = p.get_int("port");
   if (port < 0 || port > 65535) throw UsageError("--port must be in 0..65535");
   const int64_t jobs = p.get_int("jobs");
-  if (jobs < 1 || jobs > 64) throw UsageError("--jobs must be in 1..64");
+  if (jobs < 1 || jobs > 1024) throw UsageError("--jobs must be in 1..1024");
 
   // Block SIGINT/SIGTERM in every thread; one thread waits for them and stops the server.
   sigset_t signals;
@@ -93,6 +95,10 @@ int serve(const std::vector<std::string>& args) {
   server::BackendOptions backend_options;
   backend_options.data_dir = p.get("data");
   backend_options.jobs = int(jobs);
+  // --executor slurm: the launched experiments' stages become batch jobs; --jobs then
+  // bounds the jobs in flight (256 unless given).
+  backend_options.launcher = stage_launcher(p, nlohmann::json(), backend_options.data_dir);
+  if (backend_options.launcher && !p.given("jobs")) backend_options.jobs = 256;
   auto backend = server::make_pipeline_backend(backend_options);
   server::ServerOptions options;
   options.web_root = p.get("web-root");

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "envs/dataset_settings.h"
+#include "experiment/executor_options.h"
 #include "models/model_settings.h"
 #include "rl/rl_settings.h"
 
@@ -140,7 +141,10 @@ ExperimentConfig parse_config(const nlohmann::json& j) {
   require_object(j, "config");
   check_keys(j, "config",
              {"name", "seed", "environments", "regimes", "representations", "train_modalities",
-              "seeds", "eval_episodes"});
+              "seeds", "eval_episodes", "executor"});
+  // Where the stages run is checked here but is no part of what they compute, so it
+  // stays out of the canonical config and its hash (the front end reads it).
+  if (j.contains("executor")) read_executor(j["executor"], "config.executor");
   ExperimentConfig c;
   c.name = "experiment";
   if (j.contains("name")) {

@@ -54,7 +54,8 @@ json stage_json(const store::StageRecord& s, const std::map<std::string, int64_t
           {"started_at", time_or_null(s.started_at)},
           {"finished_at", time_or_null(s.finished_at)},
           {"error", s.error.empty() ? json(nullptr) : json(s.error)},
-          {"cached", s.cached}};
+          {"cached", s.cached},
+          {"job", s.job.empty() ? json(nullptr) : json(s.job)}};
 }
 
 std::string artifact_kind(const std::string& name) {
@@ -85,6 +86,7 @@ class PipelineBackend : public ApiBackend {
     experiment::ServiceOptions so;
     so.data_dir = options.data_dir;
     so.concurrency = options.jobs;
+    so.launcher = options.launcher;
     so.resume_interrupted = true;
     service_ = std::make_unique<ExperimentService>(so);
     data_dir_ = fs::weakly_canonical(fs::absolute(options.data_dir));

@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 
+#include "experiment/stage_launcher.h"
 #include "server/api_backend.h"
 
 namespace gwrl::server {
@@ -13,6 +14,7 @@ struct BackendOptions {
   std::string data_dir = "gwrl-data";
   int jobs = 1;                 // stages run at once
   bool run_experiments = true;  // false: created experiments are stored, never run (fuzzing)
+  std::shared_ptr<experiment::StageLauncher> launcher;  // null: stages run in this process
 };
 
 std::unique_ptr<ApiBackend> make_pipeline_backend(const BackendOptions& options);

@@ -1,0 +1,24 @@
+// The --executor and --slurm-* flags of `gwrl run` and `gwrl serve`: they build the
+// executor block of experiment/executor_options.h (over a config's "executor" field),
+// which one reader validates.
+#pragma once
+
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "experiment/executor_options.h"
+#include "experiment/stage_launcher.h"
+#include "util/args.h"
+
+namespace gwrl::cli {
+
+void add_executor_flags(ArgParser& args);
+// The config's "executor" block (if any) with the flags over it; throws SettingError.
+experiment::ExecutorChoice executor_choice(const ArgParser& args, const nlohmann::json& config);
+// The launcher they choose for `data_dir` (null: stages run in this process).
+std::shared_ptr<experiment::StageLauncher> stage_launcher(const ArgParser& args,
+                                                          const nlohmann::json& config,
+                                                          const std::string& data_dir);
+
+}  // namespace gwrl::cli

@@ -1,0 +1,51 @@
+// Stages as Slurm batch jobs. The controller (gwrl run or gwrl serve) keeps scheduling;
+// for each ready stage it writes the stage's spec into <stage>.partial/.job/ and submits
+// a job that runs `gwrl stage exec` on the shared data directory (stage_job.h). The job
+// writes outputs, metrics, progress and a final status there (stage_files.h); the
+// controller polls squeue and those files, imports the metrics and progress into the run
+// store and hands the sealed directory back to the runner, which adopts it.
+// Faults: a job that fails, is cancelled (scancel) or hits its time limit fails its stage
+// with Slurm's state; a controller that restarts finds its jobs by name and comment
+// (gwrl-<kind>-<hash>, "gwrl <data dir>") and waits for them instead of submitting again,
+// and adopts what finished while no controller was watching.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "experiment/stage_launcher.h"
+
+namespace gwrl::experiment {
+
+// What a stage kind's jobs ask for; empty or 0 fields take the general ones.
+struct SlurmResources {
+  int cpus = 0;           // --cpus-per-task (the stage's threads)
+  std::string mem;        // --mem, e.g. "4G"
+  std::string time;       // --time, e.g. "2:00:00"
+  std::string partition;  // --partition
+};
+
+struct SlurmOptions {
+  std::string data_dir;     // shared by the nodes; made absolute
+  std::string gwrl_binary;  // what the jobs run; default: this executable
+  SlurmResources defaults{1, "", "", ""};
+  std::map<std::string, SlurmResources> per_kind;  // stage kind -> overrides
+  std::string account;                             // --account
+  std::vector<std::string> extra_args;             // passed to sbatch as they are
+  // Seconds before the time limit at which a job is signalled to checkpoint and requeue
+  // itself (--signal=B:USR1@N); 0: no requeue, the limit fails the stage.
+  int requeue_before_limit = 120;
+  double poll_seconds = 2;    // squeue and status-file polling interval
+  double grace_seconds = 10;  // wait for a status file after Slurm says a job ended (NFS)
+};
+
+// The sbatch arguments of one stage's job (without the script), for tests and docs.
+std::vector<std::string> sbatch_arguments(const SlurmOptions& o, const std::string& kind,
+                                          const std::string& hash, const std::string& job_dir);
+
+// Throws std::runtime_error if sbatch or squeue is not in PATH.
+std::shared_ptr<StageLauncher> make_slurm_launcher(SlurmOptions options);
+
+}  // namespace gwrl::experiment
