@@ -48,6 +48,7 @@ std::string running_status(experiment::ExperimentService& service, int64_t id) {
     if (st.status == "running") {
       if (!s.empty()) s += " | ";
       s += st.key + " " + std::to_string(int(st.progress * 100)) + "%";
+      if (!st.job.empty()) s += " (" + st.job + ")";
     }
   return s;
 }
@@ -106,9 +107,9 @@ int run(const std::vector<std::string>& argv) {
   }
   if (g_interrupted) {
     service.reset();  // interrupts running stages; they resume from their checkpoints
-    std::fprintf(stderr,
-                 "\ninterrupted: run the same command again (or --resume %lld) to continue\n",
-                 (long long)id);
+    std::fprintf(
+        stderr, "\ninterrupted: run the same command again (or --resume %lld) to continue%s\n",
+        (long long)id, opts.launcher ? "; the Slurm jobs run on, and it re-attaches to them" : "");
     return 130;
   }
   sum = service->summary(id);

@@ -60,6 +60,16 @@ def submissions(data):
     return out
 
 
+def progress(data, job_name):
+    """The progress a stage's job last reported (0 before its first report)."""
+    p = os.path.join(data, "cache", job_name[len("gwrl-"):] + ".partial", ".job", "progress")
+    try:
+        with open(p) as f:
+            return float(f.read() or 0)
+    except (OSError, ValueError):
+        return 0.0
+
+
 def wait_until(cond, what, timeout, proc=None):
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
@@ -141,14 +151,14 @@ def check_kill_and_resume(gwrl, env, work):
           f"slurm {slurm_s:.1f} s")
 
 
-def small_config(path):
+def small_config(path, seed, seeds, timesteps):
     cfg = {
-        "name": "slurm-cancel", "seed": 1,
+        "name": "slurm-small", "seed": seed,
         "environments": {"simple-shapes": {
             "algorithms": ["ppo"], "dataset": {"size": 256, "held_out": 64},
-            "ppo": {"timesteps": 40960, "n_steps": 256, "batch_size": 64, "epochs": 2}}},
+            "ppo": {"timesteps": timesteps, "n_steps": 256, "batch_size": 64, "epochs": 2}}},
         "regimes": ["full"], "representations": ["attr"], "train_modalities": ["attr"],
-        "seeds": 3, "eval_episodes": 3}
+        "seeds": seeds, "eval_episodes": 3}
     with open(path, "w") as f:
         json.dump(cfg, f)
 
@@ -156,7 +166,7 @@ def small_config(path):
 def check_scancel(gwrl, env, work):
     data = os.path.join(work, "cancel")
     config = os.path.join(work, "cancel.json")
-    small_config(config)
+    small_config(config, seed=1, seeds=3, timesteps=163840)
     log = open(os.path.join(work, "controller3.log"), "w")
     p = subprocess.Popen([gwrl, "run", "--config", config, "--data", data, "--quiet",
                           "--executor", "slurm", "--slurm-poll", "0.5"],
@@ -166,7 +176,9 @@ def check_scancel(gwrl, env, work):
         deadline = time.monotonic() + 300
         while cancelled is None and time.monotonic() < deadline and p.poll() is None:
             for jid, name, state in our_jobs(env, data):
-                if name.startswith("gwrl-policy-") and state == "RUNNING":
+                # Early in its run, so that it cannot end before the signal reaches it.
+                if name.startswith("gwrl-policy-") and state == "RUNNING" and \
+                        progress(data, name) < 0.5:
                     r = subprocess.run(["scancel", jid], env=env, capture_output=True, text=True)
                     if r.returncode == 0:
                         cancelled = (jid, name)
@@ -181,7 +193,11 @@ def check_scancel(gwrl, env, work):
             p.wait()
     text = open(os.path.join(work, "controller3.log")).read()
     if code != 1:
-        fail(f"the controller exited {code}, not 1 (a failed experiment):\n{text[-3000:]}")
+        jd = os.path.join(data, "cache", cancelled[1][len("gwrl-"):], ".job")
+        job_files = {f: open(os.path.join(jd, f)).read()[-500:] for f in os.listdir(jd)
+                     if f in ("status.json", "submissions") or f.startswith("slurm-")}
+        fail(f"the controller exited {code}, not 1 (a failed experiment), after scancel of job "
+             f"{cancelled}:\n{text[-3000:]}\n{job_files}")
     stages = db_rows(data, "SELECT key, kind, hash, status, error FROM stages")
     by_hash = {h: (k, s, e) for k, kind, h, s, e in stages}
     key, status, error = by_hash[cancelled[1][len("gwrl-policy-"):]]
@@ -194,6 +210,52 @@ def check_scancel(gwrl, env, work):
             fail(f"{k}: {s} ({e}), expected {want}")
     print(f"scancel: job {cancelled[0]} ({key}) failed with \"{error}\"; "
           f"{sum(1 for s in stages if s[3] == 'done')} other stages done, its eval and the report blocked")
+
+
+def check_requeue(gwrl, env, work):
+    """What Slurm does before a time limit given --signal=B:USR1@N, sent by hand (the limit
+    itself is only checked every 30 s or so): the policy stops at its next check, keeps its
+    checkpoint, requeues its own job, and the job's next run resumes from the checkpoint."""
+    data = os.path.join(work, "requeue")
+    config = os.path.join(work, "requeue.json")
+    small_config(config, seed=2, seeds=1, timesteps=491520)
+    log_path = os.path.join(work, "controller4.log")
+    log = open(log_path, "w")
+    p = subprocess.Popen([gwrl, "run", "--config", config, "--data", data, "--quiet",
+                          "--executor", "slurm", "--slurm-poll", "0.5"],
+                         env=env, stdout=log, stderr=subprocess.STDOUT)
+    try:
+        job = None
+        deadline = time.monotonic() + 300
+        while job is None and time.monotonic() < deadline and p.poll() is None:
+            for jid, name, state in our_jobs(env, data):
+                # past a checkpoint (every 10%), far from the end
+                if name.startswith("gwrl-policy-") and state == "RUNNING" and \
+                        0.15 <= progress(data, name) < 0.8:
+                    job = (jid, name)
+            time.sleep(0.1)
+        if job is None:
+            fail("the policy job never got past its first checkpoint")
+        subprocess.run(["scancel", "--batch", "--signal=USR1", job[0]], env=env, check=True)
+        code = p.wait(timeout=300)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    text = open(log_path).read()
+    if code != 0:
+        fail(f"the controller exited {code} after the requeue:\n{text[-3000:]}")
+    stage_dir = os.path.join(data, "cache", job[1][len("gwrl-"):])
+    with open(os.path.join(stage_dir, "train.json")) as f:
+        train = json.load(f)
+    with open(os.path.join(stage_dir, ".job", "submissions")) as f:
+        subs = f.read().split()
+    if not train.get("resumed"):
+        fail(f"the requeued policy did not resume from its checkpoint: {train}")
+    if len(subs) != 2 or subs[0] != job[0]:
+        fail(f"expected the one submission of job {job[0]}, got {subs}")
+    print(f"requeue: job {job[0]} got USR1, requeued itself and resumed from its checkpoint "
+          f"(train.json: resumed, {train.get('timesteps')} timesteps), one submission")
 
 
 def main():
@@ -214,6 +276,7 @@ def main():
             try:
                 check_kill_and_resume(gwrl, env, work)
                 check_scancel(gwrl, env, work)
+                check_requeue(gwrl, env, work)
             except AssertionError as e:
                 print("FAIL:", e)
                 print(c.logs()[-4000:])
