@@ -164,7 +164,7 @@ function fullGraph(stages, columns, selected, onSelect, singleEnv, rows) {
     const g = svg("g", { class: `node${s.id === selected ? " selected" : ""}`, transform: `translate(${p.x},${p.y})`,
                          tabindex: 0, role: "button", "data-stage": s.id, "data-status": status,
                          "aria-label": `${s.label || s.id}: ${status} ${pct}%` },
-                  svg("title", {}, `${s.label || s.id} \u2014 ${status}, ${pct}%${s.cached ? " (cached)" : ""}${s.error ? `\n${s.error}` : ""}`),
+                  svg("title", {}, `${s.label || s.id} \u2014 ${status}, ${pct}%${s.cached ? " (cached)" : ""}${s.job ? `\n${s.job}` : ""}${s.error ? `\n${s.error}` : ""}`),
                   svg("rect", { class: "box", width: nodeW, height: nodeH, rx: 5, fill: STAGE_FILL[status] || "#fff",
                                 stroke: STAGE_STROKE[status] || "#8a93a3", "stroke-width": 1.4,
                                 "stroke-dasharray": status === "pending" || status === "queued" ? "4 3" : null }),
@@ -202,7 +202,7 @@ function compactGraph(groups, selected, onSelect) {
       const cx = x + Math.floor(j / perColumn) * cell, cy = head + (j % perColumn) * cell, status = s.status || "pending";
       const g = svg("g", { class: `node${s.id === selected ? " selected" : ""}`, tabindex: 0, role: "button",
                            "data-stage": s.id, "data-status": status, "aria-label": `${s.label || s.id}: ${status}` },
-                    svg("title", {}, `${s.label || s.id} \u2014 ${status}, ${Math.round((s.progress || 0) * 100)}%${s.error ? `\n${s.error}` : ""}`),
+                    svg("title", {}, `${s.label || s.id} \u2014 ${status}, ${Math.round((s.progress || 0) * 100)}%${s.job ? `\n${s.job}` : ""}${s.error ? `\n${s.error}` : ""}`),
                     svg("rect", { class: "box", x: cx, y: cy, width: cell - 2, height: cell - 2, rx: 2, fill: STAGE_FILL[status] || "#fff",
                                   stroke: STAGE_STROKE[status] || "#8a93a3", "stroke-width": s.id === selected ? 2.5 : 1 }),
                     svg("text", { x: cx + (cell - 2) / 2, y: cy + 11.5, "text-anchor": "middle", "font-size": 10, fill: STAGE_STROKE[status] || "#333" },
