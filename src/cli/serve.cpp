@@ -69,7 +69,7 @@ int serve(const std::vector<std::string>& args) {
       .option("port", "8080", "port to listen on (0: any free port)")
       .option("data", "gwrl-data", "directory of the run store and the experiments' files")
       .option("web-root", "", "serve the pages from this directory instead of the built-in copy")
-      .option("jobs", "1", "stages run at the same time")
+      .option("jobs", "0", "stages run at the same time (0: one per core, as gwrl run does)")
       .option("token", "",
               "token every request needs (default: $GWRL_TOKEN; generated when listening "
               "beyond loopback)")
@@ -83,7 +83,7 @@ int serve(const std::vector<std::string>& args) {
   const int64_t port = p.get_int("port");
   if (port < 0 || port > 65535) throw UsageError("--port must be in 0..65535");
   const int64_t jobs = p.get_int("jobs");
-  if (jobs < 1 || jobs > 1024) throw UsageError("--jobs must be in 1..1024");
+  if (jobs < 0 || jobs > 1024) throw UsageError("--jobs must be in 0..1024 (0: one per core)");
 
   // Block SIGINT/SIGTERM in every thread; one thread waits for them and stops the server.
   sigset_t signals;

@@ -12,7 +12,7 @@ namespace gwrl::server {
 
 struct BackendOptions {
   std::string data_dir = "gwrl-data";
-  int jobs = 1;                 // stages run at once
+  int jobs = 0;                 // stages run at once; 0: one per core, as `gwrl run`
   bool run_experiments = true;  // false: created experiments are stored, never run (fuzzing)
   std::shared_ptr<experiment::StageLauncher> launcher;  // null: stages run in this process
 };
