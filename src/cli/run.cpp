@@ -11,6 +11,7 @@
 #include "experiment/presets.h"
 #include "experiment/results.h"
 #include "experiment/service.h"
+#include "experiment/time_left.h"
 #include "util/args.h"
 #include "util/progress.h"
 
@@ -42,13 +43,41 @@ nlohmann::json load_config(const ArgParser& args) {
   }
 }
 
-std::string running_status(experiment::ExperimentService& service, int64_t id) {
+// The store's measured stage times, re-read every 30 s (they change as stages finish).
+class CostCache {
+ public:
+  const experiment::StageCosts& get(experiment::ExperimentService& service) {
+    const double now = store::now_seconds();
+    if (now - read_at_ > 30) {
+      costs_ = {};
+      for (const auto& e : service.list())
+        for (const auto& s : service.stages(e.id)) costs_.add(s);
+      read_at_ = now;
+    }
+    return costs_;
+  }
+
+ private:
+  experiment::StageCosts costs_;
+  double read_at_ = -1e9;
+};
+
+// "vae/simple-shapes 42% (3m10s left) | ...", and the bar's time left for the experiment.
+std::string running_status(experiment::ExperimentService& service, int64_t id, CostCache& costs,
+                           ProgressBar& bar) {
+  const auto stages = service.stages(id);
+  const auto left = experiment::experiment_time_left(
+      stages, costs.get(service), service.runner().concurrency(), store::now_seconds());
+  bar.set_eta(left.seconds, left.unknown > 0);
   std::string s;
-  for (const auto& st : service.stages(id))
+  for (const auto& st : stages)
     if (st.status == "running") {
       if (!s.empty()) s += " | ";
       s += st.key + " " + std::to_string(int(st.progress * 100)) + "%";
       if (!st.job.empty()) s += " (" + st.job + ")";
+      const auto it = left.stages.find(st.id);
+      if (it != left.stages.end() && it->second.seconds)
+        s += " (" + format_duration(*it->second.seconds) + " left)";
     }
   return s;
 }
@@ -100,10 +129,11 @@ int run(const std::vector<std::string>& argv) {
                (long long)id, sum.experiment.name.c_str(), resumed ? "resumed" : "new", sum.total,
                sum.done, opts.data_dir.c_str());
   ProgressBar bar("stages", sum.total, !args.get_flag("quiet"));
+  CostCache costs;
   while (!service->wait_for(id, 500)) {
     if (g_interrupted) break;
     sum = service->summary(id);
-    bar.update(sum.done, running_status(*service, id));
+    bar.update(sum.done, running_status(*service, id, costs, bar));
   }
   if (g_interrupted) {
     service.reset();  // interrupts running stages; they resume from their checkpoints

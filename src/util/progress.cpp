@@ -50,22 +50,28 @@ void ProgressBar::finish(const std::string& status) {
   draw(true);
 }
 
+void ProgressBar::set_eta(double seconds, bool at_least) {
+  eta_ = seconds;
+  eta_at_least_ = at_least;
+}
+
 void ProgressBar::draw(bool final_line) {
   if (!enabled_) return;
   const double elapsed =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   const double frac = double(done_) / double(total_);
   const double rate = elapsed > 0 ? double(done_) / elapsed : 0.0;
-  const double eta = rate > 0 ? double(total_ - done_) / rate : -1.0;
+  const double eta = eta_ >= 0 ? eta_ : rate > 0 ? double(total_ - done_) / rate : -1.0;
+  const std::string eta_text =
+      (eta_ >= 0 && eta_at_least_ ? "eta >" : "eta ") + format_duration(eta);
   constexpr int kWidth = 24;
   const int filled = int(frac * kWidth);
   std::string bar(size_t(filled), '#');
   bar.resize(kWidth, '.');
-  std::fprintf(
-      stderr, "%s%s [%s] %3d%% %lld/%lld %.0f/s %s %s%s", tty_ ? "\r\033[K" : "", label_.c_str(),
-      bar.c_str(), int(frac * 100), (long long)done_, (long long)total_, rate,
-      final_line ? format_duration(elapsed).c_str() : ("eta " + format_duration(eta)).c_str(),
-      status_.c_str(), (final_line || !tty_) ? "\n" : "");
+  std::fprintf(stderr, "%s%s [%s] %3d%% %lld/%lld %.0f/s %s %s%s", tty_ ? "\r\033[K" : "",
+               label_.c_str(), bar.c_str(), int(frac * 100), (long long)done_, (long long)total_,
+               rate, final_line ? format_duration(elapsed).c_str() : eta_text.c_str(),
+               status_.c_str(), (final_line || !tty_) ? "\n" : "");
   std::fflush(stderr);
 }
 

@@ -16,6 +16,9 @@ class ProgressBar {
   // Sets the absolute position and an optional status text.
   void update(int64_t done, const std::string& status = "");
   void finish(const std::string& status = "");
+  // The time left, when the caller knows better than the count's rate (stages of very
+  // different sizes); `at_least`: a floor, shown as ">". Negative: back to the rate.
+  void set_eta(double seconds, bool at_least = false);
 
  private:
   void draw(bool final_line);
@@ -27,6 +30,8 @@ class ProgressBar {
   bool tty_;
   bool finished_ = false;
   std::string status_;
+  double eta_ = -1;
+  bool eta_at_least_ = false;
   std::chrono::steady_clock::time_point start_, last_draw_;
 };
 
