@@ -57,19 +57,34 @@ class ApiBackend {
   virtual json list_experiments() = 0;
   // request: {"name"?, "preset", "config"?: {overrides}}; returns the new experiment.
   virtual json create_experiment(const json& request) = 0;
+  // What create_experiment(request) would run, timed from this store's measurements:
+  // {"seconds", "unknown_stages", "stages", "timed_stages" (measurements used), "reused"}.
+  virtual json estimate(const json& request) = 0;
   virtual json get_experiment(const std::string& id) = 0;
   virtual json cancel_experiment(const std::string& id) = 0;
   virtual void remove_experiment(const std::string& id) = 0;
 
   virtual json stages(const std::string& id) = 0;
-  // {stage: {metric: [[step, value], ...]}} for one stage, or every stage when empty.
-  virtual json metrics(const std::string& id, const std::string& stage) = 0;
+  // {stage: {metric: [[step, value], ...]}} for one stage, or every stage when empty;
+  // long series thinned to about 2000 points unless `full`.
+  virtual json metrics(const std::string& id, const std::string& stage, bool full) = 0;
+  // Every point of those series as CSV: stage, stage_key, metric, step, value.
+  virtual std::string metrics_csv(const std::string& id, const std::string& stage) = 0;
   // A finished model stage's held-out evaluation (its eval.json); 404 when it has none.
   virtual json evaluation(const std::string& id, const std::string& stage) = 0;
   virtual json artifacts(const std::string& id) = 0;
   virtual Blob artifact(const std::string& id, const std::string& name) = 0;
   virtual json results(const std::string& id) = 0;
   virtual std::string results_csv(const std::string& id) = 0;
+  // The rows behind the aggregates: one per policy seed and test modality.
+  virtual json seed_results(const std::string& id) = 0;
+  virtual std::string seed_results_csv(const std::string& id) = 0;
+
+  // A finished vae, gw or avae stage's latent spaces: dataset item `item` encoded into
+  // each (latent_explorer.h), and any point of one decoded; 404 for another kind of stage.
+  virtual json latent_item(const std::string& id, const std::string& stage, int64_t item) = 0;
+  virtual json latent_decode(const std::string& id, const std::string& stage,
+                             const json& request) = 0;
 
   virtual json policies() = 0;
   // request: {"policy", "modality", "seed"?}

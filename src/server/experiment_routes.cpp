@@ -5,6 +5,7 @@
 #include "server/http_server.h"
 #include "server/http_util.h"
 #include "server/httpd.h"
+#include "server/rate_limit.h"
 
 namespace gwrl::server {
 
@@ -16,6 +17,30 @@ std::string experiment_id(const Req& req) {
   const std::string id = req.matches[1];
   check_id(id, "experiment");
   return id;
+}
+
+// A file to save rather than show: `name` is the suggested file name.
+void send_download(Res& res, const std::string& body, const std::string& mime,
+                   const std::string& name) {
+  res.set_header("Content-Disposition", "attachment; filename=\"" + name + "\"");
+  res.set_header("Cache-Control", "no-store");
+  res.set_content(body, mime);
+}
+
+const char* kCsv = "text/csv; charset=utf-8";
+
+// ?stage=ID, checked; empty when absent.
+std::string stage_param(const Req& req) {
+  const auto stage = query_string(req, "stage");
+  if (stage) check_id(*stage, "stage");
+  return stage.value_or("");
+}
+
+bool flag_param(const Req& req, const std::string& name) {
+  const auto v = query_string(req, name);
+  if (!v || *v == "false" || *v == "0") return false;
+  if (*v == "true" || *v == "1" || v->empty()) return true;
+  throw ApiError(400, "'" + name + "' must be true or false, got '" + *v + "'", name);
 }
 }  // namespace
 
@@ -40,6 +65,15 @@ void HttpServer::add_experiment_routes() {
                   throw ApiError(400, "'config' must be an object", "config");
                 send_json(res, b.create_experiment(body), 201);
               }));
+  http_->Post("/api/estimate", guarded([&b](const Req& req, Res& res) {
+                check_query_params(req, {});
+                const json body = parse_body_object(req, {"name", "preset", "config"});
+                if (body.contains("preset") && !body["preset"].is_string())
+                  throw ApiError(400, "'preset' must be a string", "preset");
+                if (body.contains("config") && !body["config"].is_object())
+                  throw ApiError(400, "'config' must be an object", "config");
+                send_json(res, b.estimate(body));
+              }));
   http_->Get(R"(/api/experiments/([^/]+))", guarded([&b](const Req& req, Res& res) {
                check_query_params(req, {});
                send_json(res, b.get_experiment(experiment_id(req)));
@@ -59,12 +93,18 @@ void HttpServer::add_experiment_routes() {
                check_query_params(req, {});
                send_json(res, {{"stages", b.stages(experiment_id(req))}});
              }));
-  http_->Get(R"(/api/experiments/([^/]+)/metrics)", guarded([&b](const Req& req, Res& res) {
+  http_->Get(
+      R"(/api/experiments/([^/]+)/metrics)", guarded([&b](const Req& req, Res& res) {
+        check_query_params(req, {"stage", "full"});
+        const std::string id = experiment_id(req);
+        send_json(res, {{"metrics", b.metrics(id, stage_param(req), flag_param(req, "full"))}});
+      }));
+  http_->Get(R"(/api/experiments/([^/]+)/metrics\.csv)", guarded([&b](const Req& req, Res& res) {
                check_query_params(req, {"stage"});
-               const std::string id = experiment_id(req);
-               const auto stage = query_string(req, "stage");
-               if (stage) check_id(*stage, "stage");
-               send_json(res, {{"metrics", b.metrics(id, stage.value_or(""))}});
+               const std::string id = experiment_id(req), stage = stage_param(req);
+               send_download(
+                   res, b.metrics_csv(id, stage), kCsv,
+                   "gwrl-" + id + (stage.empty() ? "" : "-stage" + stage) + "-metrics.csv");
              }));
   http_->Get(R"(/api/experiments/([^/]+)/stages/([^/]+)/evaluation)",
              guarded([&b](const Req& req, Res& res) {
@@ -74,6 +114,32 @@ void HttpServer::add_experiment_routes() {
                check_id(stage, "stage");
                send_json(res, {{"stage", stage}, {"evaluation", b.evaluation(id, stage)}});
              }));
+  // Latent traversals: each slider move is one decode, so they share a rate limit
+  // (a page sends at most one per frame and one at a time; a script gets 429s).
+  auto limit = std::make_shared<RateLimit>(120, 40);
+  auto take = [limit](Res& res) {
+    if (limit->take()) return;
+    res.set_header("Retry-After", "1");
+    throw ApiError(429, "too many latent requests: at most 120 a second");
+  };
+  http_->Get(R"(/api/experiments/([^/]+)/stages/([^/]+)/latents)",
+             guarded([&b, take](const Req& req, Res& res) {
+               check_query_params(req, {"item"});
+               const std::string id = experiment_id(req), stage = req.matches[2];
+               check_id(stage, "stage");
+               const int64_t item = query_int(req, "item", 0, 0, int64_t(1) << 40);
+               take(res);
+               send_json(res, b.latent_item(id, stage, item));
+             }));
+  http_->Post(R"(/api/experiments/([^/]+)/stages/([^/]+)/decode)",
+              guarded([&b, take](const Req& req, Res& res) {
+                check_query_params(req, {});
+                const std::string id = experiment_id(req), stage = req.matches[2];
+                check_id(stage, "stage");
+                const json body = parse_body_object(req, {"space", "latent"});
+                take(res);
+                send_json(res, b.latent_decode(id, stage, body));
+              }));
   http_->Get(R"(/api/experiments/([^/]+)/artifacts)", guarded([&b](const Req& req, Res& res) {
                check_query_params(req, {});
                send_json(res, {{"artifacts", b.artifacts(experiment_id(req))}});
@@ -94,11 +160,17 @@ void HttpServer::add_experiment_routes() {
   http_->Get(R"(/api/experiments/([^/]+)/results\.csv)", guarded([&b](const Req& req, Res& res) {
                check_query_params(req, {});
                const std::string id = experiment_id(req);
-               const std::string csv = b.results_csv(id);
-               res.set_header("Content-Disposition",
-                              "attachment; filename=\"gwrl-" + id + "-results.csv\"");
-               res.set_header("Cache-Control", "no-store");
-               res.set_content(csv, "text/csv; charset=utf-8");
+               send_download(res, b.results_csv(id), kCsv, "gwrl-" + id + "-results.csv");
+             }));
+  http_->Get(R"(/api/experiments/([^/]+)/results/seeds)", guarded([&b](const Req& req, Res& res) {
+               check_query_params(req, {});
+               send_json(res, b.seed_results(experiment_id(req)));
+             }));
+  http_->Get(R"(/api/experiments/([^/]+)/results/seeds\.csv)",
+             guarded([&b](const Req& req, Res& res) {
+               check_query_params(req, {});
+               const std::string id = experiment_id(req);
+               send_download(res, b.seed_results_csv(id), kCsv, "gwrl-" + id + "-seeds.csv");
              }));
   http_->Get("/api/policies", guarded([&b](const Req& req, Res& res) {
                check_query_params(req, {"experiment"});

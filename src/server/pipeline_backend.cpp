@@ -16,8 +16,12 @@
 #include "experiment/presets.h"
 #include "experiment/results.h"
 #include "experiment/service.h"
+#include "experiment/stages.h"
+#include "experiment/time_left.h"
+#include "server/latent_explorer.h"
 #include "server/launch_form.h"
 #include "server/live_episode.h"
+#include "server/table_export.h"
 #include "server/web_assets.h"
 
 namespace gwrl::server {
@@ -37,7 +41,10 @@ int64_t parse_int_id(const std::string& text, const std::string& what) {
   return v;
 }
 
-json stage_json(const store::StageRecord& s, const std::map<std::string, int64_t>& id_of_key) {
+json seconds_or_null(const std::optional<double>& s) { return s ? json(*s) : json(nullptr); }
+
+json stage_json(const store::StageRecord& s, const std::map<std::string, int64_t>& id_of_key,
+                const experiment::ExperimentTimeLeft& left) {
   json deps = json::array();
   const json roles = json::parse(s.deps);  // a named object: items() of a temporary would dangle
   for (const auto& [role, key] : roles.items()) {
@@ -55,7 +62,9 @@ json stage_json(const store::StageRecord& s, const std::map<std::string, int64_t
           {"finished_at", time_or_null(s.finished_at)},
           {"error", s.error.empty() ? json(nullptr) : json(s.error)},
           {"cached", s.cached},
-          {"job", s.job.empty() ? json(nullptr) : json(s.job)}};
+          {"job", s.job.empty() ? json(nullptr) : json(s.job)},
+          {"time_left",
+           left.stages.count(s.id) ? seconds_or_null(left.stages.at(s.id).seconds) : json(0.0)}};
 }
 
 std::string artifact_kind(const std::string& name) {
@@ -71,13 +80,6 @@ std::string artifact_kind(const std::string& name) {
 bool is_picture(const std::string& name) {
   const auto ext = fs::path(name).extension().string();
   return ext == ".png" || ext == ".svg";
-}
-
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
 }
 
 class PipelineBackend : public ApiBackend {
@@ -117,6 +119,35 @@ class PipelineBackend : public ApiBackend {
     }
   }
 
+  json estimate(const json& request) override {
+    const json config = build_config(request);  // ApiError on bad overrides
+    std::vector<experiment::StageSpec> specs;
+    try {
+      specs = experiment::expand_stages(experiment::parse_config(config));
+    } catch (const experiment::ConfigError& e) {
+      throw ApiError(400, e.field + ": " + e.message, form_field(e.field, request));
+    }
+    std::vector<store::StageRecord> records;
+    for (const auto& s : specs) {
+      store::StageRecord r;
+      r.id = int64_t(records.size()) + 1;
+      r.key = s.key;
+      r.kind = s.kind;
+      r.hash = s.hash;
+      r.config = s.config.dump();
+      r.deps = json(s.deps).dump();
+      records.push_back(r);
+    }
+    const auto costs = stage_costs();
+    const auto t = experiment::experiment_time_left(
+        records, costs, service_->runner().concurrency(), store::now_seconds());
+    int reused = 0;
+    for (const auto& r : records) reused += costs.estimate(r) == std::optional<double>(0.0);
+    return {{"seconds", t.seconds},         {"unknown_stages", t.unknown},
+            {"stages", records.size()},     {"reused", reused},
+            {"timed_stages", costs.size()}, {"concurrency", service_->runner().concurrency()}};
+  }
+
   json get_experiment(const std::string& id) override { return experiment_view(experiment_id(id)); }
 
   json cancel_experiment(const std::string& id) override {
@@ -141,21 +172,24 @@ class PipelineBackend : public ApiBackend {
     const auto records = service_->stages(experiment_id(id));
     std::map<std::string, int64_t> id_of_key;
     for (const auto& s : records) id_of_key[s.key] = s.id;
+    const auto left = time_left(records);
     json out = json::array();
-    for (const auto& s : records) out.push_back(stage_json(s, id_of_key));
+    for (const auto& s : records) out.push_back(stage_json(s, id_of_key, left));
     return out;
   }
 
-  json metrics(const std::string& id, const std::string& stage) override {
-    const int64_t eid = experiment_id(id);
+  json metrics(const std::string& id, const std::string& stage, bool full) override {
     json out = json::object();
-    for (const auto& s : service_->stages(eid)) {
-      if (!stage.empty() && std::to_string(s.id) != stage) continue;
-      out[std::to_string(s.id)] = stage_metrics(s.id);
-    }
-    if (!stage.empty() && out.empty())
-      throw ApiError(404, "experiment " + id + " has no stage '" + stage + "'", "stage");
+    for (const auto& s : chosen_stages(id, stage))
+      out[std::to_string(s.id)] = stage_metrics(s.id, full);
     return out;
+  }
+
+  std::string metrics_csv(const std::string& id, const std::string& stage) override {
+    json stages = json::object();
+    for (const auto& s : chosen_stages(id, stage))
+      stages[std::to_string(s.id)] = {{"key", s.key}, {"metrics", stage_metrics(s.id, true)}};
+    return server::metrics_csv(stages);
   }
 
   json evaluation(const std::string& id, const std::string& stage) override {
@@ -250,28 +284,31 @@ class PipelineBackend : public ApiBackend {
   }
 
   std::string results_csv(const std::string& id) override {
-    const json r = results(id);
-    static const char* columns[] = {
-        "environment",   "regime",      "representation", "algorithm", "train_modality",
-        "test_modality", "setting",     "seeds",          "mean",      "ci_low",
-        "ci_high",       "mean_return", "random_return"};
-    std::ostringstream os;
-    for (size_t i = 0; i < std::size(columns); ++i) os << (i ? "," : "") << columns[i];
-    os << "\n";
-    for (const auto& row : r["rows"]) {
-      for (size_t i = 0; i < std::size(columns); ++i) {
-        const json& v = row[columns[i]];
-        os << (i ? "," : "");
-        if (v.is_string())
-          os << csv_field(v.get<std::string>());
-        else if (v.is_number_integer())
-          os << v.get<int64_t>();
-        else
-          os << v.get<double>();
-      }
-      os << "\n";
-    }
-    return os.str();
+    return json_rows_csv(
+        results(id)["rows"],
+        {"environment", "regime", "representation", "algorithm", "train_modality", "test_modality",
+         "setting", "seeds", "mean", "ci_low", "ci_high", "mean_return", "random_return"});
+  }
+
+  json seed_results(const std::string& id) override {
+    const int64_t eid = experiment_id(id);
+    const auto e = service_->get(eid);
+    json rows = json::array();
+    for (const auto& r : service_->results(eid)) rows.push_back(seed_row_json(r));
+    return {{"experiment", id}, {"complete", e->status == "done"}, {"rows", rows}};
+  }
+
+  std::string seed_results_csv(const std::string& id) override {
+    return json_rows_csv(seed_results(id)["rows"], seed_row_columns());
+  }
+
+  json latent_item(const std::string& id, const std::string& stage, int64_t item) override {
+    return explorer_.encode_item(model_stage(id, stage), item);
+  }
+
+  json latent_decode(const std::string& id, const std::string& stage,
+                     const json& request) override {
+    return explorer_.decode(model_stage(id, stage), request);
   }
 
   json policies() override {
@@ -330,10 +367,35 @@ class PipelineBackend : public ApiBackend {
     return id;
   }
 
+  // The store's measured stage times, re-read every few seconds (they change only when a
+  // stage finishes; the store's version moves with every progress report).
+  experiment::StageCosts stage_costs() {
+    std::lock_guard lock(costs_mutex_);
+    const double now = store::now_seconds();
+    if (now - costs_read_at_ > 5) {
+      experiment::StageCosts fresh;
+      for (const auto& e : service_->list())
+        for (const auto& s : service_->stages(e.id)) fresh.add(s);
+      costs_ = std::move(fresh);
+      costs_read_at_ = now;
+    }
+    return costs_;
+  }
+
+  experiment::ExperimentTimeLeft time_left(const std::vector<store::StageRecord>& stages) {
+    return experiment::experiment_time_left(stages, stage_costs(), service_->runner().concurrency(),
+                                            store::now_seconds());
+  }
+
   json experiment_view(int64_t id) {
     const auto s = service_->summary(id);
     const auto& e = s.experiment;
     const json config = json::parse(e.config);
+    json left = nullptr;
+    if (e.status == "running" || e.status == "pending") {
+      const auto t = time_left(service_->stages(id));
+      left = {{"seconds", t.seconds}, {"unknown_stages", t.unknown}};
+    }
     return {{"id", std::to_string(e.id)},
             {"name", e.name},
             {"preset", matching_preset(config)},
@@ -349,17 +411,56 @@ class PipelineBackend : public ApiBackend {
               {"running", s.running},
               {"failed", s.failed},
               {"cached", s.cached}}},
+            {"time_left", left},
             {"config", config}};
   }
 
-  json stage_metrics(int64_t stage_id) {
+  // A finished model stage of experiment `id` and the directories of its inputs.
+  ModelStage model_stage(const std::string& id, const std::string& stage) {
+    const int64_t eid = experiment_id(id);
+    const auto missing = ApiError(
+        404, "experiment " + id + " has no vae, gw or avae stage '" + stage + "'", "stage");
+    int64_t sid = 0;
+    try {
+      sid = parse_int_id(stage, "stage");
+    } catch (const ApiError&) {
+      throw missing;
+    }
+    const auto s = service_->stage(sid);
+    if (!s || s->experiment_id != eid || (s->kind != "vae" && s->kind != "gw" && s->kind != "avae"))
+      throw missing;
+    if (s->status != "done")
+      throw ApiError(409, "stage " + stage + " has not finished (" + s->status + ")", "stage");
+    ModelStage m{stage, s->kind, data_dir_ / s->dir, {}, {}};
+    std::map<std::string, std::string> dir_of_key;
+    for (const auto& other : service_->stages(eid)) dir_of_key[other.key] = other.dir;
+    const json roles = json::parse(s->deps);
+    for (const auto& [role, key] : roles.items()) {
+      const fs::path dir = data_dir_ / dir_of_key[key.get<std::string>()];
+      if (role == "dataset") m.dataset_dir = dir;
+      if (role == "vae") m.vae_dir = dir;
+    }
+    return m;
+  }
+
+  // The experiment's stages, or only `stage` (404 when it is not one of them).
+  std::vector<store::StageRecord> chosen_stages(const std::string& id, const std::string& stage) {
+    std::vector<store::StageRecord> out;
+    for (const auto& s : service_->stages(experiment_id(id)))
+      if (stage.empty() || std::to_string(s.id) == stage) out.push_back(s);
+    if (!stage.empty() && out.empty())
+      throw ApiError(404, "experiment " + id + " has no stage '" + stage + "'", "stage");
+    return out;
+  }
+
+  json stage_metrics(int64_t stage_id, bool full) {
     std::map<std::string, json> series;
-    for (const auto& m : service_->metrics(stage_id, 0, 200000))
+    for (const auto& m : service_->metrics(stage_id, 0, 10000000))
       series[m.name].push_back({m.step, m.value});
     json out = json::object();
     // Long series are thinned to about 2000 points (keeping the last) for the charts.
     for (auto& [name, points] : series) {
-      const size_t n = points.size(), stride = n > 2000 ? (n + 1999) / 2000 : 1;
+      const size_t n = points.size(), stride = !full && n > 2000 ? (n + 1999) / 2000 : 1;
       json kept = json::array();
       for (size_t i = 0; i < n; ++i)
         if (i % stride == 0 || i + 1 == n) kept.push_back(points[i]);
@@ -441,6 +542,10 @@ class PipelineBackend : public ApiBackend {
   }
 
   bool run_ = true;
+  LatentExplorer explorer_;
+  std::mutex costs_mutex_;
+  experiment::StageCosts costs_;
+  double costs_read_at_ = -1e9;
   std::unique_ptr<ExperimentService> service_;
   fs::path data_dir_;
   std::mutex sink_mutex_;

@@ -6,6 +6,7 @@
 
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "server/server_fixture.h"
 
@@ -198,6 +199,137 @@ void check_bad_episode_requests(httplib::Client& c, const std::string& policy) {
   c.Delete("/api/episodes/" + id, "", "application/json");
 }
 
+size_t csv_lines(const std::string& body, std::string* header = nullptr) {
+  std::stringstream lines(body);
+  std::string line;
+  size_t n = 0;
+  while (std::getline(lines, line))
+    if (!line.empty() && n++ == 0 && header) *header = line;
+  return n ? n - 1 : 0;
+}
+
+// Per-seed rows and every metric point, as JSON and CSV.
+void check_exports(httplib::Client& c, const std::string& id) {
+  const std::string base = "/api/experiments/" + id;
+  const json seeds = parse(c.Get(base + "/results/seeds"));
+  const json bars = parse(c.Get(base + "/results"))["rows"];
+  ASSERT_FALSE(seeds["rows"].empty());
+  // Two seeds behind every bar.
+  size_t behind = 0;
+  for (const auto& b : bars) behind += b["seeds"].get<size_t>();
+  EXPECT_EQ(seeds["rows"].size(), behind);
+  for (const auto& r : seeds["rows"])
+    for (const char* k : {"environment", "representation", "train_modality", "test_modality",
+                          "seed", "normalised_return", "mean_return", "random_return", "stage"})
+      EXPECT_TRUE(r.contains(k)) << k << " in " << r.dump();
+  auto csv = c.Get(base + "/results/seeds.csv");
+  ASSERT_TRUE(csv);
+  EXPECT_EQ(csv->status, 200);
+  EXPECT_NE(csv->get_header_value("Content-Disposition").find("-seeds.csv"), std::string::npos);
+  std::string header;
+  EXPECT_EQ(csv_lines(csv->body, &header), seeds["rows"].size());
+  EXPECT_EQ(header.rfind("environment,regime,representation", 0), 0u) << header;
+
+  // Full series: nothing thinned, and the CSV has one line per point.
+  const json full = parse(c.Get(base + "/metrics?full=true"))["metrics"];
+  size_t points = 0;
+  for (const auto& [stage, series] : full.items())
+    for (const auto& [name, p] : series.items()) points += p.size();
+  auto mcsv = c.Get(base + "/metrics.csv");
+  ASSERT_TRUE(mcsv);
+  EXPECT_EQ(mcsv->status, 200);
+  EXPECT_NE(mcsv->get_header_value("Content-Type").find("text/csv"), std::string::npos);
+  EXPECT_EQ(csv_lines(mcsv->body, &header), points);
+  EXPECT_EQ(header, "stage,stage_key,metric,step,value");
+  const std::string one = full.begin().key();
+  auto stage_csv = c.Get(base + "/metrics.csv?stage=" + one);
+  ASSERT_TRUE(stage_csv);
+  EXPECT_EQ(stage_csv->status, 200);
+  EXPECT_EQ(stage_csv->body.find("\n" + one + ",") != std::string::npos, true);
+  expect_json_error(c.Get(base + "/metrics?full=maybe"), 400, "full");
+  expect_json_error(c.Get(base + "/metrics.csv?stage=999999"), 404, "stage");
+  expect_json_error(c.Get("/api/experiments/999999/results/seeds"), 404);
+}
+
+// Interactive traversals: an item's latents, decodes of every space, and bad requests.
+void check_latents(httplib::Client& c, const std::string& id) {
+  const std::string base = "/api/experiments/" + id + "/stages/";
+  std::string vae, gw, dataset;
+  for (const auto& s : parse(c.Get("/api/experiments/" + id + "/stages"))["stages"]) {
+    if (s["kind"] == "vae") vae = s["id"];
+    if (s["kind"] == "gw") gw = s["id"];
+    if (s["kind"] == "dataset") dataset = s["id"];
+  }
+  ASSERT_FALSE(vae.empty() || gw.empty());
+  const json item = parse(c.Get(base + gw + "/latents?item=3"));
+  EXPECT_EQ(item["item"], 3);
+  EXPECT_EQ(item["image"].get<std::string>().rfind("data:image/png;base64,", 0), 0u);
+  std::set<std::string> names;
+  for (const auto& sp : item["spaces"]) {
+    names.insert(sp["name"]);
+    EXPECT_EQ(sp["values"].size(), sp["dim"].get<size_t>()) << sp.dump();
+    auto r =
+        c.Post(base + gw + "/decode", json{{"space", sp["name"]}, {"latent", sp["values"]}}.dump(),
+               "application/json");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << r->body;
+    const json out = json::parse(r->body);
+    EXPECT_EQ(out["image"].get<std::string>().rfind("data:image/png;base64,", 0), 0u);
+    // Through the GW every space shows both domains: an image and attributes.
+    EXPECT_EQ(out["attributes"]["values"].size(), item["attributes"]["names"].size()) << sp["name"];
+  }
+  EXPECT_EQ(names, (std::set<std::string>{"gw", "attr", "vae"}));
+  const json vitem = parse(c.Get(base + vae + "/latents"));
+  ASSERT_EQ(vitem["spaces"].size(), 1u);
+  const json z = vitem["spaces"][0]["values"];
+  auto decode = [&](const std::string& stage, const json& body) {
+    return c.Post(base + stage + "/decode", body.dump(), "application/json");
+  };
+  auto ok = decode(vae, {{"space", "vae"}, {"latent", z}});
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(ok->status, 200) << ok->body;
+  // Moving one dimension changes the picture.
+  json moved = z;
+  moved[0] = moved[0].get<double>() > 0 ? -3.5 : 3.5;
+  EXPECT_NE(json::parse(decode(vae, {{"space", "vae"}, {"latent", moved}})->body)["image"],
+            json::parse(ok->body)["image"]);
+
+  json shorter = z;
+  shorter.erase(shorter.size() - 1);
+  expect_json_error(decode(vae, {{"space", "vae"}, {"latent", shorter}}), 400, "latent");
+  json far = z;
+  far[1] = 1e6;
+  expect_json_error(decode(vae, {{"space", "vae"}, {"latent", far}}), 400, "latent[1]");
+  json text = z;
+  text[0] = "x";
+  expect_json_error(decode(vae, {{"space", "vae"}, {"latent", text}}), 400, "latent[0]");
+  auto nan =
+      c.Post(base + vae + "/decode", "{\"space\": \"vae\", \"latent\": [NaN]}", "application/json");
+  expect_json_error(nan, 400);
+  expect_json_error(decode(vae, {{"space", "gw"}, {"latent", z}}), 400, "space");
+  expect_json_error(decode(vae, {{"latent", z}}), 400, "space");
+  expect_json_error(decode(vae, {{"space", "vae"}, {"latent", z}, {"extra", 1}}), 400, "extra");
+  expect_json_error(c.Get(base + vae + "/latents?item=99999999"), 400, "item");
+  expect_json_error(c.Get(base + vae + "/latents?item=-1"), 400, "item");
+  expect_json_error(decode(dataset, {{"space", "vae"}, {"latent", z}}), 404, "stage");
+  expect_json_error(decode("999999", {{"space", "vae"}, {"latent", z}}), 404, "stage");
+  // Not JSON: refused before any decoding.
+  auto plain =
+      c.Post(base + vae + "/decode", json{{"space", "vae"}, {"latent", z}}.dump(), "text/plain");
+  ASSERT_TRUE(plain);
+  EXPECT_EQ(plain->status, 403);
+  // A burst past the rate limit (rate_limit_test.cpp checks the bucket itself) is answered
+  // 200 or 429, and the server keeps serving.
+  for (int i = 0; i < 60; ++i) {
+    auto r = decode(vae, {{"space", "vae"}, {"latent", z}});
+    ASSERT_TRUE(r);
+    EXPECT_TRUE(r->status == 200 || r->status == 429) << r->status << " " << r->body;
+    if (r->status == 429) EXPECT_EQ(r->get_header_value("Retry-After"), "1");
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  EXPECT_EQ(decode(vae, {{"space", "vae"}, {"latent", z}})->status, 200);
+}
+
 TEST(TinyExperimentApi, ResultsPoliciesAndLiveEpisodes) {
   auto c = shared_server().client();
   const std::string id = run_tiny_experiment(c);
@@ -208,6 +340,14 @@ TEST(TinyExperimentApi, ResultsPoliciesAndLiveEpisodes) {
   {
     SCOPED_TRACE("bad queries");
     check_bad_queries(c, id);
+  }
+  {
+    SCOPED_TRACE("exports");
+    check_exports(c, id);
+  }
+  {
+    SCOPED_TRACE("latents");
+    check_latents(c, id);
   }
   const json policies = parse(c.Get("/api/policies?experiment=" + id))["policies"];
   std::string gw_policy, attr_policy;
