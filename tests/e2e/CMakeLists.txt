@@ -7,7 +7,7 @@ if(GWRL_NODE AND GWRL_CHROMIUM)
   add_test(NAME e2e_dashboard
            COMMAND ${GWRL_NODE} --experimental-websocket ${CMAKE_CURRENT_SOURCE_DIR}/dashboard_test.mjs
                    $<TARGET_FILE:gwrl> ${CMAKE_CURRENT_BINARY_DIR}/screenshots)
-  set_tests_properties(e2e_dashboard PROPERTIES TIMEOUT 240 LABELS e2e
+  set_tests_properties(e2e_dashboard PROPERTIES TIMEOUT 480 LABELS e2e
                        ENVIRONMENT "CHROMIUM=${GWRL_CHROMIUM}")
 else()
   message(WARNING "the browser test needs node (Debian nodejs) and chromium; it will fail")

@@ -26,8 +26,71 @@ function freePort() {
 
 function check(condition, message) { if (!condition) throw new Error(`check failed: ${message}`); }
 
+// Pairs of text labels of each chart matching `selector` whose boxes intersect (by more
+// than half a pixel), and labels that stick out of their chart.
+const LABEL_CLASHES = (selector) => `(() => {
+  const out = [];
+  for (const chart of document.querySelectorAll(${JSON.stringify(selector)})) {
+    const frame = chart.getBoundingClientRect();
+    const boxes = [...chart.querySelectorAll("text")].map((t) => ({ text: t.textContent, b: t.getBoundingClientRect() }))
+                                                      .filter((x) => x.b.width > 0 && x.b.height > 0);
+    const e = 0.5;
+    for (const { text, b } of boxes)
+      if (b.left < frame.left - e || b.right > frame.right + e || b.top < frame.top - e || b.bottom > frame.bottom + e)
+        out.push(text + " outside the chart");
+    for (let i = 0; i < boxes.length; ++i) for (let j = i + 1; j < boxes.length; ++j) {
+      const a = boxes[i].b, b = boxes[j].b;
+      if (a.left < b.right - e && b.left < a.right - e && a.top < b.bottom - e && b.top < a.bottom - e)
+        out.push(JSON.stringify(boxes[i].text) + " overlaps " + JSON.stringify(boxes[j].text));
+    }
+  }
+  return out;
+})()`;
+
+// For each numeric column of a table: the set of decimal counts its numbers use.
+const COLUMN_DECIMALS = (selector) => `(() => {
+  const rows = [...document.querySelectorAll(${JSON.stringify(selector)} + " tbody tr")];
+  const heads = [...document.querySelectorAll(${JSON.stringify(selector)} + " thead th")];
+  const out = {};
+  heads.forEach((h, c) => {
+    if (!h.classList.contains("num")) return;
+    const used = new Set(rows.map((r) => r.children[c].textContent.trim()).filter((t) => /^[-\u2212]?\\d/.test(t))
+                             .map((t) => (t.split(".")[1] || "").length));
+    out[h.textContent] = [...used];
+  });
+  return out;
+})()`;
+
+// A PNG's signature and a non-empty IHDR; returns the bytes with width and height set.
+function checkPng(bytes, what) {
+  check(bytes.subarray(0, 8).equals(Buffer.from([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a])), `${what}: not a PNG`);
+  bytes.width = bytes.readUInt32BE(16);
+  bytes.height = bytes.readUInt32BE(20);
+  check(bytes.width > 50 && bytes.height > 50, `${what}: PNG ${bytes.width}x${bytes.height}`);
+}
+
+// Fills the launch form with the tiny experiment (its preset already chosen).
+async function fillLaunchForm(page, name, numbers) {
+  await page.eval(`document.querySelector("#name").value = ${JSON.stringify(name)}; true`);
+  for (const [key, values] of Object.entries(TINY_EXPERIMENT.choices))
+    await page.eval(`(() => { const want = ${JSON.stringify(values)};
+      const boxes = [...document.querySelectorAll('input[type=checkbox][name="${key}"]')];
+      if (!boxes.length) throw new Error("no choices for ${key}");
+      for (const b of boxes) b.checked = want.includes(b.value); return true; })()`);
+  for (const [key, value] of Object.entries(numbers))
+    await page.eval(`(() => { const i = document.querySelector('[data-field="config.${key}"]');
+      if (!i) throw new Error("no field ${key}"); i.value = ${JSON.stringify(String(value))};
+      i.dispatchEvent(new Event("change", { bubbles: true })); return true; })()`);
+}
+
+async function setWidth(page, width) {
+  await page.send("Emulation.setDeviceMetricsOverride", { width, height: 900, deviceScaleFactor: 1, mobile: false });
+  await new Promise((r) => setTimeout(r, 150));
+}
+
 async function main() {
   const data = mkdtempSync(join(tmpdir(), "gwrl-e2e-data-"));
+  const downloads = mkdtempSync(join(tmpdir(), "gwrl-e2e-downloads-"));
   const port = await freePort();
   const server = spawn(binary, ["serve", "--host", "127.0.0.1", "--port", String(port), "--data", data, "--jobs", "2"],
                        { stdio: ["ignore", "pipe", "pipe"] });
@@ -49,9 +112,29 @@ async function main() {
     }
     log("server up on", base);
     chromium = await launchChromium();
-    const downloads = mkdtempSync(join(tmpdir(), "gwrl-e2e-downloads-"));
     await chromium.browser.send("Browser.setDownloadBehavior", { behavior: "allow", downloadPath: downloads, eventsEnabled: true });
     const page = await Page.open(chromium.browser, `${base}/#/launch`);
+    // Clicks `selector` and returns the downloaded file's text (or PNG size) once Chromium
+    // has written it; `suffix` must end its name.
+    let seen = new Set();
+    const download = async (selector, ext, suffix = null, png = false) => {
+      const finished = new Promise((resolve, reject) => {
+        const timer = setTimeout(() => reject(new Error(`the download from ${selector} did not finish`)), 20000);
+        const off = chromium.browser.on((msg) => {
+          if (msg.method !== "Browser.downloadProgress") return;
+          if (msg.params.state === "completed") { clearTimeout(timer); off(); resolve(); }
+          if (msg.params.state === "canceled") { clearTimeout(timer); off(); reject(new Error(`download from ${selector} canceled`)); }
+        });
+      });
+      await page.click(selector);
+      await finished;
+      const fresh = readdirSync(downloads).filter((f) => !seen.has(f) && f.endsWith(ext));
+      check(fresh.length === 1, `one new ${ext} download from ${selector}: ${fresh}`);
+      seen.add(fresh[0]);
+      if (suffix) check(fresh[0].endsWith(suffix), `download name ${fresh[0]}`);
+      const bytes = readFileSync(join(downloads, fresh[0]));
+      return png ? bytes : bytes.toString("utf8");
+    };
 
     // 1. Launch a tiny experiment from the form.
     await page.waitFor(`document.querySelector("#launch-form input[type=number]")`, { what: "the launch form" });
@@ -64,15 +147,7 @@ async function main() {
                                           { what: "a validation message next to the field" });
     log("validation message:", fieldError);
     await shot(page, "launch-invalid");
-    await page.eval(`document.querySelector("#name").value = "e2e tiny"; true`);
-    for (const [key, values] of Object.entries(TINY_EXPERIMENT.choices))
-      await page.eval(`(() => { const want = ${JSON.stringify(values)};
-        const boxes = [...document.querySelectorAll('input[type=checkbox][name="${key}"]')];
-        if (!boxes.length) throw new Error("no choices for ${key}");
-        for (const b of boxes) b.checked = want.includes(b.value); return true; })()`);
-    for (const [key, value] of Object.entries(TINY_EXPERIMENT.numbers))
-      await page.eval(`(() => { const i = document.querySelector('[data-field="config.${key}"]');
-        if (!i) throw new Error("no field ${key}"); i.value = ${JSON.stringify(String(value))}; return true; })()`);
+    await fillLaunchForm(page, "e2e tiny", TINY_EXPERIMENT.numbers);
     await shot(page, "launch");
     await page.click("#launch");
     const id = await page.waitFor(`(location.hash.match(/^#\\/experiment\\/(.+)$/) || [])[1]`, { what: "the experiment page" });
@@ -81,9 +156,20 @@ async function main() {
     // 2. Watch its progress reach done on the experiment page.
     await page.waitFor(`document.querySelector("#stage-graph svg g.node")`, { what: "the stage graph" });
     await shot(page, "experiment-running");
+    // While it runs, the header shows an estimate of the time left (from progress rates and,
+    // for pending stages, stages of the same kind this store has timed).
+    const estimates = new Set();
     const status = await page.waitFor(`(() => { const b = document.querySelector("#experiment-header .badge");
-        const t = b ? b.textContent : ""; return /done|failed|cancelled/.test(t) ? t : ""; })()`,
+        const t = b ? b.textContent : ""; if (/done|failed|cancelled/.test(t)) return t;
+        const left = document.querySelector("#time-left"), stage = document.querySelector("#running-stages li");
+        window.__estimates = [...(window.__estimates || []), (left ? left.textContent : "") + " | " + (stage ? stage.textContent : "")];
+        return ""; })()`,
         { timeout: TINY_EXPERIMENT.timeoutMs, interval: 500, what: "the experiment to finish" });
+    for (const e of await page.eval(`window.__estimates || []`)) estimates.add(e);
+    const timed = [...estimates].filter((e) => /[\u2248\u2265] \d/.test(e.split(" | ")[0]));
+    const stageTimed = [...estimates].filter((e) => /time left [\u2248\u2265] \d/.test(e.split(" | ")[1] || ""));
+    log(`time left seen ${timed.length} times, e.g.`, JSON.stringify(timed.slice(-3)));
+    check(timed.length > 0 && stageTimed.length > 0, `no time-left estimate shown: ${[...estimates].slice(0, 8).join("; ")}`);
     await shot(page, "experiment-ended");
     if (!/done/.test(status)) {
       const errors = await page.eval(`[...document.querySelectorAll("#stage-graph g.node title")].map((t) => t.textContent).filter((t) => /failed|blocked/.test(t)).slice(0, 5)`);
@@ -108,6 +194,12 @@ async function main() {
         return rows.length ? rows.map((r) => r.dataset.metric) : null; })()`, { what: "the VAE's probe table" });
     check(probeRows.includes("class_accuracy") && probeRows.includes("x_px"), `probe rows: ${probeRows}`);
     await shot(page, "experiment-vae-evaluation");
+    const metricsCsv = (await download("#metrics-all-csv", ".csv", "-metrics.csv")).trim().split(/\r?\n/);
+    check(metricsCsv[0] === "stage,stage_key,metric,step,value" && metricsCsv.length > 10, `metrics CSV: ${metricsCsv.slice(0, 3)}`);
+    const curveSvg = await download("#curves .chart-tools [data-download=svg]", ".svg");
+    check(curveSvg.includes("<path"), "a curve as SVG");
+    const vaeStage = await page.eval(`document.querySelector("#stage-picker").value`);
+    log("metrics CSV:", metricsCsv.length - 1, "points");
     log("experiment done:", stageStates.length, "stages");
     await shot(page, "experiment-done");
 
@@ -125,6 +217,18 @@ async function main() {
     log("figure 3:", bars, "bars in sections", sections.join(", "));
     check(sections.includes("cross-modal"), `no cross-modal bars (${sections})`);
     const tableRows = await page.eval(`document.querySelectorAll("#results-table tbody tr").length`);
+    // Figure 3's labels never overlap nor leave their chart, at any page width.
+    for (const width of [1366, 1000, 760, 420]) {
+      await setWidth(page, width);
+      const clashes = await page.eval(LABEL_CLASHES("#figure3 svg"));
+      check(clashes.length === 0, `Figure 3 labels at ${width} px: ${clashes.slice(0, 6).join("; ")}`);
+    }
+    await setWidth(page, 1366);
+    // One precision per column of the results table.
+    const decimals = await page.eval(COLUMN_DECIMALS("#results-table"));
+    for (const [column, used] of Object.entries(decimals)) check(used.length <= 1, `column ${column} mixes ${used} decimals`);
+    check(decimals["Return \u2212 random"].length === 1, `no returns read from the table: ${JSON.stringify(decimals)}`);
+    log("figure 3 labels clear at 4 widths; table decimals", JSON.stringify(decimals));
     await shot(page, "results");
     await shot(page, "results-figure", "#figure3 .chart");
     const done = new Promise((resolve, reject) => {
@@ -136,8 +240,9 @@ async function main() {
     });
     await page.click("#csv-download");
     await done;
-    const files = readdirSync(downloads).filter((f) => f.endsWith(".csv"));
+    const files = readdirSync(downloads).filter((f) => f.endsWith(".csv") && !seen.has(f));
     check(files.length === 1, `downloads: ${readdirSync(downloads)}`);
+    seen.add(files[0]);
     const lines = readFileSync(join(downloads, files[0]), "utf8").trim().split(/\r?\n/);
     const header = lines[0].split(",");
     for (const col of ["environment", "regime", "representation", "train_modality", "test_modality", "mean", "ci_low", "ci_high"])
@@ -150,6 +255,21 @@ async function main() {
       check(Number.isFinite(mean) && lo <= mean + 1e-6 && mean <= hi + 1e-6, `CI does not bracket the mean: ${line}`);
     }
     log("CSV:", files[0], lines.length - 1, "rows");
+
+    // 4b. Every number exported: per-seed rows, bars as JSON, Figure 3 as SVG and PNG.
+    const seedsCsv = await download(`#seeds-csv-download`, ".csv", "-seeds.csv");
+    const seedLines = seedsCsv.trim().split(/\r?\n/);
+    const seedsJson = JSON.parse(await download(`#seeds-json-download`, ".json"));
+    check(seedLines.length - 1 === seedsJson.rows.length && seedsJson.rows.length > tableRows,
+          `per-seed rows: CSV ${seedLines.length - 1}, JSON ${seedsJson.rows.length}, bars ${tableRows}`);
+    check(seedLines[0].startsWith("environment,regime,representation") && seedLines[0].includes("seed"), `seed CSV header ${seedLines[0]}`);
+    const barsJson = JSON.parse(await download(`#json-download`, ".json"));
+    check(barsJson.rows.length === tableRows, `bars JSON ${barsJson.rows.length} rows`);
+    const figSvg = await download(`#figure3 .chart-tools [data-download=svg]`, ".svg");
+    check(figSvg.includes("<svg") && (figSvg.match(/class="bar"/g) || []).length === bars, `Figure 3 SVG: ${figSvg.slice(0, 200)}`);
+    const figPng = await download(`#figure3 .chart-tools [data-download=png]`, ".png", null, true);
+    checkPng(figPng, "Figure 3");
+    log("exports: per-seed", seedsJson.rows.length, "rows; Figure 3 SVG", figSvg.length, "bytes, PNG", figPng.width, "x", figPng.height);
 
     // 5. A live episode: start, see a frame, step, play to a few frames.
     await page.eval(`location.hash = "#/episode"; true`);
@@ -172,6 +292,100 @@ async function main() {
     await page.waitFor(`parseInt(document.querySelector('[data-fact="step"]').textContent) >= 4`, { what: "frames streaming" });
     await shot(page, "episode");
     log("live episode at step", await page.eval(`document.querySelector('[data-fact="step"]').textContent`));
+
+    // 6. Curves: the policy seeds of each setting together, mean and band; smoothing in steps.
+    await page.eval(`location.hash = "#/curves?experiments=${id}"; true`);
+    const curveLabels = await page.waitFor(`(() => { const s = [...document.querySelectorAll("#curves-chart svg g.series")];
+        return s.length ? s.map((g) => g.dataset.series) : null; })()`, { what: "the grouped curves" });
+    const settings = TINY_EXPERIMENT.policySettings;
+    check(curveLabels.length === settings && curveLabels.every((l) => l.includes(`(${TINY_EXPERIMENT.numbers.seeds} seeds)`)),
+          `curves: ${curveLabels.join("; ")}`);
+    const bands = await page.eval(`document.querySelectorAll("#curves-chart svg path.band").length`);
+    check(bands === settings, `${bands} bands for ${settings} settings`);
+    const rawPath = await page.eval(`document.querySelector("#curves-chart svg path.line").getAttribute("d")`);
+    await page.eval(`(() => { const w = document.querySelector("#curves-window"); w.value = "20000"; w.dispatchEvent(new Event("change")); return true; })()`);
+    await page.waitFor(`document.querySelector("#curves-chart svg path.line").getAttribute("d") !== ${JSON.stringify(rawPath)}`, { what: "the smoothed curve" });
+    await page.eval(`(() => { const g = document.querySelector("#curves-group"); g.value = "stage"; g.dispatchEvent(new Event("change")); return true; })()`);
+    const alone = await page.waitFor(`(() => { const n = document.querySelectorAll("#curves-chart svg g.series").length; return n > ${settings} ? n : 0; })()`,
+                                     { what: "one curve per stage" });
+    check(alone === settings * TINY_EXPERIMENT.numbers.seeds, `${alone} stage curves`);
+    const curvesPng = await download("#curves-png", ".png", null, true);
+    checkPng(curvesPng, "curves");
+    const curveRows = JSON.parse(await download("#curves-data-json", ".json"));
+    check(curveRows.length > 0 && "mean" in curveRows[0], "curves data JSON");
+    const curveClashes = await page.eval(LABEL_CLASHES("#curves-chart svg"));
+    check(curveClashes.length === 0, `curve labels: ${curveClashes.slice(0, 4).join("; ")}`);
+    await shot(page, "curves");
+    log("curves:", settings, "settings with bands,", alone, "stages alone");
+
+    // 7. Latent traversals: a GW's three spaces decoded; a slider move redraws within frames.
+    const gwStage = await page.eval(`fetch("/api/experiments/${id}/stages").then((r) => r.json())
+        .then((j) => j.stages.find((s) => s.kind === "gw").id)`);
+    await page.eval(`location.hash = "#/latents/${id}/${gwStage}"; true`);
+    await page.waitFor(`(() => { const p = [...document.querySelectorAll(".latent-space")];
+        return p.length === 3 && p.every((x) => +x.querySelector(".decoded").dataset.decoded >= 1 && x.querySelector("img.image").naturalWidth > 0); })()`,
+        { what: "the three latent spaces decoded" });
+    const spaces = await page.eval(`[...document.querySelectorAll(".latent-space")].map((p) => p.dataset.space + ":" + p.querySelectorAll("input[type=range]").length)`);
+    check(spaces.some((x) => x.startsWith("gw:")) && spaces.some((x) => x.startsWith("attr:")) && spaces.some((x) => x.startsWith("vae:")), `spaces ${spaces}`);
+    for (const space of ["gw", "attr", "vae"]) {
+      const ms = await page.eval(`new Promise((resolve) => {
+        const panel = document.querySelector('.latent-space[data-space="${space}"]');
+        const before = +panel.querySelector(".decoded").dataset.decoded, src = panel.querySelector("img.image").src;
+        const input = panel.querySelector("input[type=range]");
+        input.value = String(input.value > 0 ? input.min : input.max);
+        const t0 = performance.now();
+        input.dispatchEvent(new Event("input"));
+        const poll = () => { if (+panel.querySelector(".decoded").dataset.decoded > before) resolve([performance.now() - t0, panel.querySelector("img.image").src !== src]); else setTimeout(poll, 5); };
+        poll(); })`);
+      check(ms[1], `moving a ${space} slider changed no picture`);
+      log(`latents: ${space} slider -> new picture in ${ms[0].toFixed(0)} ms`);
+    }
+    const attrImage = await page.eval(`(() => { const i = document.querySelector("#decoded-gw-attr"); return i && i.naturalWidth > 0; })()`);
+    check(attrImage, "the GW state's attributes drawn beside its image");
+    const itemBefore = await page.eval(`document.querySelector("#latent-item").value`);
+    await page.click("#latent-random");
+    await page.waitFor(`document.querySelector("#latent-item").value !== ${JSON.stringify(itemBefore)} && document.querySelector("#latent-original").complete`,
+                       { what: "a random item" });
+    await shot(page, "latents");
+    await page.eval(`location.hash = "#/latents/${id}/${vaeStage}"; true`);
+    await page.waitFor(`(() => { const p = [...document.querySelectorAll(".latent-space")]; return p.length === 1 && +p[0].querySelector(".decoded").dataset.decoded >= 1; })()`,
+                       { what: "the VAE's latent decoded" });
+
+    // 8. Compare: a second experiment, the same but for the evaluation episodes (so its
+    // models and policies come from the cache), side by side with the first.
+    // Launched from the form, which now times it from what this store measured.
+    await page.eval(`location.hash = "#/launch"; true`);
+    await page.waitFor(`document.querySelector("#launch-form input[type=number]")`, { what: "the launch form" });
+    await page.eval(`document.querySelector("#preset").value = ${JSON.stringify(TINY_EXPERIMENT.preset)};
+                     document.querySelector("#preset").dispatchEvent(new Event("change")); true`);
+    await fillLaunchForm(page, "e2e tiny bis", { ...TINY_EXPERIMENT.numbers, eval_episodes: 4 });
+    const estimate = await page.waitFor(`(() => { const e = document.querySelector("#launch-estimate");
+        return e && /^On this machine: about/.test(e.textContent) && e.dataset.unknown === "0" ? [Number(e.dataset.seconds), e.textContent] : null; })()`,
+        { what: "the measured estimate on the launch form" });
+    log("launch form estimate:", estimate[1]);
+    await page.click("#launch");
+    const second = await page.waitFor(`(() => { const m = location.hash.match(/^#\\/experiment\\/(.+)$/); return m && m[1] !== ${JSON.stringify(id)} ? m[1] : null; })()`,
+                                      { what: "the second experiment's page" });
+    const ran = await page.waitFor(`fetch("/api/experiments/${second}").then((r) => r.json()).then((e) => e.status === "done" ? e.finished_at - e.started_at : 0)`,
+                                   { timeout: TINY_EXPERIMENT.timeoutMs, interval: 500, what: "the second experiment" });
+    log(`second experiment: estimated ${estimate[0].toFixed(1)} s, took ${ran.toFixed(1)} s`);
+    await page.eval(`location.hash = "#/compare/${id}/${second}"; true`);
+    const compared = await page.waitFor(`(() => { const r = document.querySelectorAll("#compare-table tbody tr"); return r.length ? r.length : 0; })()`,
+                                        { what: "the comparison table" });
+    check(compared === tableRows, `compare rows ${compared}, bars ${tableRows}`);
+    const diffs = await page.eval(`[...document.querySelectorAll("#compare-table [data-difference]")].map((c) => c.dataset.difference)`);
+    check(diffs.every((d) => d !== "" && Number.isFinite(Number(d))), `differences: ${diffs}`);
+    const changed = await page.eval(`[...document.querySelectorAll("#config-diff tr[data-path]")].map((r) => r.dataset.path)`);
+    check(changed.includes("eval_episodes") && changed.every((p) => p === "eval_episodes" || p === "name"), `config differences: ${changed}`);
+    const figs = await page.eval(`[...document.querySelectorAll("#compare-figures > div")].map((d) => d.querySelectorAll("g.bar").length)`);
+    check(figs.length === 2 && figs.every((n) => n === bars), `compare figures ${figs}`);
+    const compareClashes = await page.eval(LABEL_CLASHES("#compare-figures svg"));
+    check(compareClashes.length === 0, `compare figure labels: ${compareClashes.slice(0, 4).join("; ")}`);
+    const compareCsv = (await download("#compare-csv", ".csv")).trim().split(/\r?\n/);
+    check(compareCsv.length - 1 === tableRows && compareCsv[0].includes("difference"), `compare CSV ${compareCsv[0]}`);
+    await shot(page, "compare");
+    log("compare:", compared, "rows,", changed.join(","), "differs");
+
     check(page.errors.length === 0, `page errors: ${page.errors.join("\n")}`);
     log("PASS");
   } finally {
@@ -179,6 +393,7 @@ async function main() {
     server.kill("SIGTERM");
     await new Promise((r) => { if (server.exitCode !== null) r(); else { server.once("exit", r); setTimeout(() => { server.kill("SIGKILL"); r(); }, 10000); } });
     rmSync(data, { recursive: true, force: true });
+    rmSync(downloads, { recursive: true, force: true });
   }
 }
 

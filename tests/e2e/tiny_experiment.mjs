@@ -8,5 +8,7 @@ export const TINY_EXPERIMENT = {
   badField: "seeds",
   episodePolicy: { representation: "gw", train: "attr" },
   episodeModality: "v",
+  // Policy settings (seeds apart): attr, v, and GW trained on attr and on v.
+  policySettings: 4,
   timeoutMs: 150000,
 };

@@ -6,6 +6,9 @@ import { launchView } from "./pages/launch.js";
 import { experimentView } from "./pages/experiment.js";
 import { resultsView } from "./pages/results.js";
 import { episodeView } from "./pages/episode.js";
+import { latentsView } from "./pages/latents.js";
+import { curvesView } from "./pages/curves.js";
+import { compareView } from "./pages/compare.js";
 
 const listeners = new Set();
 
@@ -35,6 +38,12 @@ const routes = [
   [/^#\/experiment\/([^/]+)$/, "experiments", (m) => experimentView(decodeURIComponent(m[1]))],
   [/^#\/results$/, "results", () => resultsView(null)],
   [/^#\/results\/([^/]+)$/, "results", (m) => resultsView(decodeURIComponent(m[1]))],
+  [/^#\/latents$/, "latents", () => latentsView(null, null)],
+  [/^#\/latents\/([^/]+)$/, "latents", (m) => latentsView(decodeURIComponent(m[1]), null)],
+  [/^#\/latents\/([^/]+)\/([^/]+)$/, "latents", (m) => latentsView(decodeURIComponent(m[1]), decodeURIComponent(m[2]))],
+  [/^#\/curves(\?.*)?$/, "curves", () => curvesView()],
+  [/^#\/compare$/, "compare", () => compareView(null, null)],
+  [/^#\/compare\/([^/]+)\/([^/]+)$/, "compare", (m) => compareView(decodeURIComponent(m[1]), decodeURIComponent(m[2]))],
   [/^#\/episode$/, "episode", () => episodeView(null)],
   [/^#\/episode\/([^/]+)$/, "episode", (m) => episodeView(decodeURIComponent(m[1]))],
 ];

@@ -11,6 +11,16 @@ export function svg(tag, attrs = {}, ...children) {
   return node;
 }
 
+// The width in pixels of `text` in the page's font at `size` px (canvas text metrics, so
+// labels can be laid out before the chart is in the document).
+let measureContext = null;
+export function textWidth(text, size, weight = 400) {
+  measureContext ||= document.createElement("canvas").getContext("2d");
+  const family = getComputedStyle(document.body).fontFamily || "sans-serif";
+  measureContext.font = `${weight} ${size}px ${family}`;
+  return measureContext.measureText(String(text)).width;
+}
+
 // About `count` round tick values covering [lo, hi].
 export function niceTicks(lo, hi, count = 5) {
   if (!(hi > lo)) { const d = Math.abs(lo) || 1; lo -= d / 2; hi += d / 2; }
@@ -210,6 +220,98 @@ function compactGraph(groups, selected, onSelect) {
       root.append(pickable(g, s.id, onSelect));
     });
     x += b.w + gapX;
+  });
+  return root;
+}
+
+// A chart as a standalone SVG document: the page's CSS (text colour, font) written into it.
+export function svgMarkup(node) {
+  const copy = node.cloneNode(true);
+  copy.setAttribute("xmlns", NS);
+  const family = getComputedStyle(document.body).fontFamily || "sans-serif";
+  copy.setAttribute("font-family", family);
+  const ink = getComputedStyle(document.documentElement).getPropertyValue("--ink").trim() || "#1d2330";
+  for (const t of copy.querySelectorAll("text")) if (!t.getAttribute("fill")) t.setAttribute("fill", ink);
+  const vb = (node.getAttribute("viewBox") || "").split(/\s+/).map(Number);
+  if (vb.length === 4) { copy.setAttribute("width", vb[2]); copy.setAttribute("height", vb[3]); }
+  copy.insertBefore(svg("rect", { width: "100%", height: "100%", fill: "#ffffff" }), copy.firstChild);
+  return `<?xml version="1.0" encoding="UTF-8"?>\n${new XMLSerializer().serializeToString(copy)}`;
+}
+
+export function svgBlob(node) { return new Blob([svgMarkup(node)], { type: "image/svg+xml" }); }
+
+// The chart rasterised at `scale` times its size (a data: image, which the CSP allows).
+export async function pngBlob(node, scale = 2) {
+  const markup = svgMarkup(node);
+  const img = new Image();
+  img.src = `data:image/svg+xml;base64,${btoa(unescape(encodeURIComponent(markup)))}`;
+  await img.decode();
+  const vb = (node.getAttribute("viewBox") || "").split(/\s+/).map(Number);
+  const w = vb[2] || img.width, h = vb[3] || img.height;
+  const canvas = document.createElement("canvas");
+  canvas.width = Math.round(w * scale);
+  canvas.height = Math.round(h * scale);
+  const g = canvas.getContext("2d");
+  g.fillStyle = "#ffffff";
+  g.fillRect(0, 0, canvas.width, canvas.height);
+  g.drawImage(img, 0, 0, canvas.width, canvas.height);
+  return new Promise((resolve, reject) => canvas.toBlob((b) => (b ? resolve(b) : reject(new Error("PNG encoding failed"))), "image/png"));
+}
+
+// Lines are told apart by colour and by dash pattern (never colour alone).
+export const SERIES_STYLES = [["#2357c6", ""], ["#c62828", "6 3"], ["#1b7f3b", "2 2"], ["#e65100", "8 3 2 3"],
+                              ["#6a1b9a", "1 3"], ["#00695c", "10 4"], ["#5b6475", "4 2 1 2"], ["#ad1457", "12 2 2 2"]];
+
+// Several series over steps, each a line (its mean) and, where given, a shaded band.
+// series: [{label, points: [[step, value, low?, high?], ...]}]. The legend is the
+// figure's own text, so an exported file keeps it.
+export function multiLineChart(title, series, { width = 640, height = 300, xLabel = "step" } = {}) {
+  const legendRows = Math.ceil(series.length / 2);
+  const m = { left: 56, right: 14, top: 26, bottom: 38 + legendRows * 15 };
+  const w = width - m.left - m.right, h = height - m.top - m.bottom;
+  const root = svg("svg", { viewBox: `0 0 ${width} ${height}`, width, height, role: "img", class: "curves-chart",
+                            "aria-label": `${title}: ${series.length} series` });
+  root.append(svg("text", { x: m.left, y: 16, "font-size": 13, "font-weight": 600 }, title));
+  const all = series.flatMap((s) => s.points).filter((p) => Number.isFinite(p[1]));
+  if (!all.length) {
+    root.append(svg("text", { x: width / 2, y: height / 2, "text-anchor": "middle", "font-size": 12, fill: "#5b6475" }, "no data"));
+    return root;
+  }
+  const xs = all.map((p) => p[0]);
+  const ys = all.flatMap((p) => [p[1], p[2], p[3]]).filter(Number.isFinite);
+  const xt = niceTicks(Math.min(...xs), Math.max(...xs), 5), yt = niceTicks(Math.min(...ys), Math.max(...ys), 5);
+  const x0 = Math.min(xt[0], ...xs), x1 = Math.max(xt[xt.length - 1], ...xs);
+  const y0 = Math.min(yt[0], ...ys), y1 = Math.max(yt[yt.length - 1], ...ys);
+  const X = (x) => m.left + (x1 > x0 ? (x - x0) / (x1 - x0) : 0.5) * w;
+  const Y = (y) => m.top + h - (y1 > y0 ? (y - y0) / (y1 - y0) : 0.5) * h;
+  const axis = svg("g", { "font-size": 11 });
+  for (const t of yt) {
+    axis.append(svg("line", { x1: m.left, x2: m.left + w, y1: Y(t), y2: Y(t), stroke: "#e3e6ec" }));
+    axis.append(svg("text", { x: m.left - 5, y: Y(t) + 4, "text-anchor": "end" }, formatTick(t)));
+  }
+  for (const t of xt) axis.append(svg("text", { x: X(t), y: m.top + h + 15, "text-anchor": "middle" }, formatTick(t)));
+  axis.append(svg("text", { x: m.left + w, y: m.top + h + 28, "text-anchor": "end", "font-size": 10, fill: "#5b6475" }, xLabel));
+  axis.append(svg("line", { x1: m.left, x2: m.left + w, y1: m.top + h, y2: m.top + h, stroke: "#5b6475" }));
+  axis.append(svg("line", { x1: m.left, x2: m.left, y1: m.top, y2: m.top + h, stroke: "#5b6475" }));
+  root.append(axis);
+  series.forEach((s, i) => {
+    const [colour, dash] = SERIES_STYLES[i % SERIES_STYLES.length];
+    const pts = s.points.filter((p) => Number.isFinite(p[1]));
+    const banded = pts.filter((p) => Number.isFinite(p[2]) && Number.isFinite(p[3]));
+    const g = svg("g", { class: "series", "data-series": s.label, "data-points": pts.length });
+    if (banded.length > 1) {
+      const upper = banded.map((p) => `${X(p[0]).toFixed(1)},${Y(p[3]).toFixed(1)}`);
+      const lower = banded.map((p) => `${X(p[0]).toFixed(1)},${Y(p[2]).toFixed(1)}`).reverse();
+      g.append(svg("path", { class: "band", d: `M${upper.join("L")}L${lower.join("L")}Z`, fill: colour, "fill-opacity": 0.16, stroke: "none" }));
+    }
+    const d = pts.map((p, j) => `${j ? "L" : "M"}${X(p[0]).toFixed(1)},${Y(p[1]).toFixed(1)}`).join("");
+    g.append(svg("path", { class: "line", d, fill: "none", stroke: colour, "stroke-width": 1.8, "stroke-dasharray": dash || null }));
+    root.append(g);
+    const lx = m.left + (i % 2) * (w / 2), ly = m.top + h + 44 + Math.floor(i / 2) * 15;
+    root.append(svg("line", { x1: lx, x2: lx + 22, y1: ly - 4, y2: ly - 4, stroke: colour, "stroke-width": 2.2, "stroke-dasharray": dash || null }));
+    let text = s.label;  // cut to its half of the legend
+    while (text.length > 4 && textWidth(text, 10.5) > w / 2 - 34) text = `${text.slice(0, -2)}\u2026`;
+    root.append(svg("text", { x: lx + 27, y: ly, "font-size": 10.5, class: "legend-label" }, text));
   });
   return root;
 }

@@ -4,7 +4,7 @@
 // transfer. A bar's colour is the trained model (representation and training modality),
 // as in the paper; the training modality is also told by a pattern (hatched = images)
 // and every bar has a text label.
-import { svg, niceTicks } from "./charts.js";
+import { svg, niceTicks, textWidth } from "./charts.js";
 
 const PALETTE = [["#7a7a7a", "#3f3f3f"], ["#4caf50", "#c62828"], ["#64b5f6", "#1565c0"],
                  ["#ffb74d", "#e65100"], ["#ba68c8", "#6a1b9a"], ["#4db6ac", "#00695c"]];
@@ -52,22 +52,55 @@ function wrapWords(text, width) {
   return lines;
 }
 
+// Every label gets the room it needs: a representation's group is at least as wide as its
+// name, a section at least as wide as its heading, the bottom margin as tall as the
+// longest rotated bar label, so no two labels overlap at any scale (the SVG scales as one).
 export function figure3Chart(title, rows, { representations, labels = {}, unimodalReps = [] }) {
   const bars = figureBars(rows, representations, unimodalReps);
   const colours = modelColours(representations, unimodalReps);
-  const barW = 18, pairGap = 3, repGap = 14, sectionGap = 30;
-  const m = { left: 62, right: 12, top: 46, bottom: 84 };
-  // x layout
-  let x = 0, prev = null;
-  const placed = [];
+  const barW = 18, pairGap = 3, groupGap = 10, sectionGap = 30, pad = 6;
+  const repFont = 10.5, repLine = 12, modalFont = 10, headFont = 12;
+  const modalOf = (b) => (b.train === b.test ? b.train : `${b.train}\u2192${b.test}`);
+  // Groups (one representation within a section) and sections, with their label widths.
+  const sections = [];
   for (const b of bars) {
-    if (prev) x += prev.section !== b.section ? sectionGap : prev.rep !== b.rep ? repGap : pairGap;
-    placed.push({ ...b, x });
-    x += barW;
-    prev = b;
+    let s = sections[sections.length - 1];
+    if (!s || s.name !== b.section) sections.push((s = { name: b.section, groups: [] }));
+    let g = s.groups[s.groups.length - 1];
+    if (!g || g.rep !== b.rep) s.groups.push((g = { rep: b.rep, bars: [] }));
+    g.bars.push(b);
   }
-  const plotW = Math.max(x, 200), plotH = 200;
-  const width = m.left + plotW + m.right, height = m.top + plotH + m.bottom;
+  for (const s of sections) {
+    for (const g of s.groups) {
+      g.lines = wrapWords(labels[g.rep] || g.rep, 10);
+      const barsW = g.bars.length * barW + (g.bars.length - 1) * pairGap;
+      g.w = Math.max(barsW, ...g.lines.map((l) => textWidth(l, repFont, 600) + pad));
+      g.barsW = barsW;
+    }
+    const groupsW = s.groups.reduce((a, g) => a + g.w, 0) + (s.groups.length - 1) * groupGap;
+    s.w = Math.max(groupsW, textWidth(s.name, headFont, 600) + 2 * pad);
+    s.groupsW = groupsW;
+  }
+  // x layout: sections left to right, groups centred in their section, bars in their group.
+  const placed = [];
+  let x = 0;
+  for (const s of sections) {
+    s.x = x;
+    let gx = x + (s.w - s.groupsW) / 2;
+    for (const g of s.groups) {
+      g.x = gx;
+      let bx = gx + (g.w - g.barsW) / 2;
+      for (const b of g.bars) { placed.push({ ...b, x: bx }); bx += barW + pairGap; }
+      gx += g.w + groupGap;
+    }
+    x += s.w + sectionGap;
+  }
+  const plotW = Math.max(x - sectionGap, 200), plotH = 200;
+  const modalH = Math.max(0, ...placed.map((b) => textWidth(modalOf(b), modalFont)));
+  const maxLines = Math.max(1, ...sections.flatMap((s) => s.groups.map((g) => g.lines.length)));
+  const m = { left: 62, right: 12, top: 46, bottom: 6 + modalH + 8 + maxLines * repLine + 6 };
+  const width = Math.max(m.left + plotW + m.right, textWidth(title, 14, 700) + m.left + 12);
+  const height = m.top + plotH + m.bottom;
   const root = svg("svg", { viewBox: `0 0 ${width} ${height}`, width, height, role: "img", class: "figure3-chart",
                             "aria-label": `${title}: ${bars.length} bars` });
   root.append(svg("defs", {}, svg("pattern", { id: "hatch", width: 5, height: 5, patternUnits: "userSpaceOnUse", patternTransform: "rotate(45)" },
@@ -84,26 +117,21 @@ export function figure3Chart(title, rows, { representations, labels = {}, unimod
   const X = (px) => m.left + px;
   for (const t of ticks) {
     root.append(svg("line", { x1: m.left, x2: m.left + plotW, y1: Y(t), y2: Y(t), stroke: "#e3e6ec" }));
-    root.append(svg("text", { x: m.left - 6, y: Y(t) + 4, "text-anchor": "end", "font-size": 11 }, String(+t.toPrecision(4))));
+    root.append(svg("text", { x: m.left - 6, y: Y(t) + 4, "text-anchor": "end", "font-size": 11, class: "tick" }, String(+t.toPrecision(4))));
   }
   root.append(svg("text", { transform: `translate(14 ${m.top + plotH / 2}) rotate(-90)`, "text-anchor": "middle", "font-size": 11 },
                   "return \u2212 random policy"));
-  // section headers and separators
-  const sections = [...new Set(placed.map((b) => b.section))];
-  for (const s of sections) {
-    const inS = placed.filter((b) => b.section === s);
-    const a = inS[0].x, z = inS[inS.length - 1].x + barW;
-    root.append(svg("text", { x: X((a + z) / 2), y: m.top - 10, "text-anchor": "middle", "font-size": 12, "font-weight": 600 }, s));
-    if (s !== sections[0])
-      root.append(svg("line", { x1: X(a - sectionGap / 2), x2: X(a - sectionGap / 2), y1: m.top - 24, y2: m.top + plotH + m.bottom - 4,
+  sections.forEach((s, i) => {
+    root.append(svg("text", { x: X(s.x + s.w / 2), y: m.top - 10, "text-anchor": "middle", "font-size": headFont, "font-weight": 600, class: "section" }, s.name));
+    if (i)
+      root.append(svg("line", { x1: X(s.x - sectionGap / 2), x2: X(s.x - sectionGap / 2), y1: m.top - 24, y2: height - 4,
                                 stroke: "#5b6475", "stroke-dasharray": "3 3" }));
-  }
+  });
   for (const b of placed) {
     const mean = b.row.mean, lo = b.row.ci_low ?? mean, hi = b.row.ci_high ?? mean;
     const top = Y(Math.max(mean, 0)), bottom = Y(Math.min(mean, 0));
     const colour = (colours[b.rep] || { attr: "#888", v: "#444" })[b.train];
     const name = labels[b.rep] || b.rep;
-    const modal = b.train === b.test ? b.train : `${b.train}\u2192${b.test}`;
     const g = svg("g", { class: "bar", "data-rep": b.rep, "data-train": b.train, "data-test": b.test, "data-section": b.section },
                   svg("title", {}, `${name}, trained on ${b.train}, tested on ${b.test}: ${mean.toFixed(1)} [${lo.toFixed(1)}, ${hi.toFixed(1)}]` +
                                    (b.row.seeds ? `, ${b.row.seeds} seeds` : "")));
@@ -113,22 +141,16 @@ export function figure3Chart(title, rows, { representations, labels = {}, unimod
     g.append(svg("line", { x1: cx, x2: cx, y1: Y(lo), y2: Y(hi), stroke: "#000", "stroke-width": 1.2 }));
     g.append(svg("line", { x1: cx - 4, x2: cx + 4, y1: Y(lo), y2: Y(lo), stroke: "#000", "stroke-width": 1.2 }));
     g.append(svg("line", { x1: cx - 4, x2: cx + 4, y1: Y(hi), y2: Y(hi), stroke: "#000", "stroke-width": 1.2 }));
-    g.append(svg("text", { transform: `translate(${cx + 4} ${m.top + plotH + 6}) rotate(-90)`, "text-anchor": "end", "font-size": 10 }, modal));
+    g.append(svg("text", { transform: `translate(${cx + 3.5} ${m.top + plotH + 6}) rotate(-90)`, "text-anchor": "end", "font-size": modalFont, class: "modal" },
+                 modalOf(b)));
     root.append(g);
   }
-  // representation names under each pair
-  const groups = new Map();
-  for (const b of placed) {
-    const key = `${b.section}|${b.rep}`;
-    if (!groups.has(key)) groups.set(key, []);
-    groups.get(key).push(b);
-  }
-  for (const [key, bs] of groups) {
-    const rep = key.split("|")[1];
-    const a = bs[0].x, z = bs[bs.length - 1].x + barW;
-    const lines = wrapWords(labels[rep] || rep, 8);
-    root.append(svg("text", { x: X((a + z) / 2), y: m.top + plotH + 60 - (lines.length - 1) * 6, "text-anchor": "middle", "font-size": 10.5, "font-weight": 600 },
-                    lines.map((line, i) => svg("tspan", { x: X((a + z) / 2), dy: i ? 12 : 0 }, line))));
+  // Representation names under their bars, below the longest rotated label.
+  const nameTop = m.top + plotH + 6 + modalH + 8;
+  for (const s of sections) for (const g of s.groups) {
+    const cx = X(g.x + g.w / 2);
+    root.append(svg("text", { x: cx, y: nameTop + repFont, "text-anchor": "middle", "font-size": repFont, "font-weight": 600, class: "rep" },
+                    g.lines.map((line, i) => svg("tspan", { x: cx, dy: i ? repLine : 0 }, line))));
   }
   root.append(svg("line", { x1: m.left, x2: m.left + plotW, y1: Y(0), y2: Y(0), stroke: "#000", "stroke-width": 1.2 }));
   return root;

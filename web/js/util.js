@@ -91,8 +91,56 @@ export function formatNumber(x, digits = 3) {
   return Number(x.toPrecision(digits + 1)).toString();
 }
 
+// The decimals that give the largest of `values` `significant` digits, so that every number
+// of one table column (or row) is written with the same precision.
+export function decimalsFor(values, significant = 3) {
+  const big = Math.max(0, ...values.filter(Number.isFinite).map(Math.abs));
+  if (!big) return 0;
+  return Math.max(0, Math.min(6, significant - 1 - Math.floor(Math.log10(big))));
+}
+
+export function formatFixed(x, decimals) {
+  if (typeof x !== "number" || !Number.isFinite(x)) return "\u2013";
+  return x.toFixed(decimals);
+}
+
 export function clear(node) { while (node.firstChild) node.removeChild(node.firstChild); return node; }
 
 export function errorBanner(error) {
   return el("div", { class: "banner error", role: "alert" }, String(error.message || error));
+}
+
+// Saves `blob` as a file named `filename` (through a temporary link; the page's
+// Content-Security-Policy allows it, as a download is not a fetch).
+export function saveBlob(blob, filename) {
+  const url = URL.createObjectURL(blob);
+  const a = el("a", { href: url, download: filename, class: "hidden-download" });
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 30000);
+}
+
+export function saveJson(data, filename) {
+  saveBlob(new Blob([JSON.stringify(data, null, 1)], { type: "application/json" }), filename);
+}
+
+// Rows of flat objects -> CSV text with `columns` as header.
+export function toCsv(rows, columns) {
+  const cell = (v) => {
+    if (v === null || v === undefined) return "";
+    const s = String(v);
+    return /[",\n\r]/.test(s) ? `"${s.replace(/"/g, '""')}"` : s;
+  };
+  return [columns.join(","), ...rows.map((r) => columns.map((c) => cell(r[c])).join(","))].join("\n") + "\n";
+}
+
+// "≈ 12 min" for an estimate of the time left: {seconds, unknown_stages} or a number.
+export function formatTimeLeft(left, sinceMs = 0) {
+  if (left === null || left === undefined) return "\u2013";
+  const seconds = typeof left === "number" ? left : left.seconds;
+  if (seconds === null || seconds === undefined) return "unknown";
+  const rest = Math.max(0, seconds - sinceMs / 1000);
+  const floor = typeof left === "object" && left.unknown_stages > 0;
+  return `${floor ? "\u2265 " : "\u2248 "}${formatDuration(rest)}`;
 }

@@ -2,8 +2,9 @@
 // held-out evaluation of the selected stage (for a VAE, the linear probe of its latent
 // beside a constant prediction), and the pictures the stages saved: VAE latent traversals
 // and reconstructions, GW translations (image imagined from attributes beside the real one).
-import { api, clear, el, elapsed, errorBanner, formatDuration, formatTime, isActive, progressBar, statusBadge } from "../util.js";
+import { api, clear, decimalsFor, el, elapsed, errorBanner, formatDuration, formatFixed, formatTime, formatTimeLeft, isActive, progressBar, statusBadge } from "../util.js";
 import { lineChart, stageGraph } from "../charts.js";
+import { chartDownloads } from "../export.js";
 import { onServerEvent } from "../app.js";
 
 const TRAINING_KINDS = new Set(["vae", "gw", "avae", "policy"]);
@@ -28,9 +29,12 @@ function evaluationView(data) {
   if (probe.length) {
     const rows = probe.map((m) => {
       const [label, unit] = metricLabel(m);
-      return el("tr", { "data-metric": m }, el("td", {}, label), el("td", { class: "num" }, formatValue(data[`probe/${m}`])),
-                el("td", { class: "num" }, formatValue(data[`probe_constant/${m}`])),
-                el("td", { class: "num" }, formatValue(data[`probe_reference/${m}`])), el("td", {}, unit));
+      // The probe, its constant baseline and the reference code with the same decimals,
+      // so they read side by side.
+      const values = [data[`probe/${m}`], data[`probe_constant/${m}`], data[`probe_reference/${m}`]];
+      const digits = decimalsFor(values, 3);
+      return el("tr", { "data-metric": m }, el("td", {}, label),
+                values.map((v) => el("td", { class: "num" }, formatFixed(v, digits))), el("td", {}, unit));
     });
     out.push(el("h3", {}, "Linear probe of the latent"),
              el("p", { class: "muted" }, `Ridge regression from the posterior mean, fitted on ${formatValue(data["probe_items/train"])} training items, ` +
@@ -60,12 +64,14 @@ export async function experimentView(id) {
   const evaluation = el("div", { class: "panel", id: "evaluation" });
   const gallery = el("div", { id: "artifacts" });
   const message = el("div");
+  const exports = el("span", { class: "downloads" });
   const node = el("section", {}, message, header, el("h2", {}, "Stages"), graph,
                   el("div", { class: "row" }, curvesTitle, el("span", { class: "spacer" }),
-                     el("label", {}, "stage ", stagePicker)), curves,
+                     el("label", {}, "stage ", stagePicker)), el("div", { class: "row" }, exports), curves,
                   el("h2", {}, "Held-out evaluation"), evaluation,
                   el("h2", {}, "Pictures"), gallery);
   let experiment = null, stages = [], selected = null, userPicked = false, artifactNames = "";
+  let fetchedAt = Date.now();  // when experiment and stages (and their time left) were read
 
   const renderHeader = () => {
     const e = experiment;
@@ -83,9 +89,22 @@ export async function experimentView(id) {
          el("div", { style: "flex: 1; min-width: 260px", id: "experiment-progress" }, progressBar(e.progress, e.status)),
          el("dl", { class: "kv" }, el("dt", {}, "preset"), el("dd", {}, e.preset || "\u2013"),
             el("dt", {}, "started"), el("dd", {}, formatTime(e.started_at)),
-            el("dt", {}, "duration"), el("dd", { "data-duration": "" }, formatDuration(elapsed(e))))),
+            el("dt", {}, "duration"), el("dd", { "data-duration": "" }, formatDuration(elapsed(e))),
+            el("dt", {}, "time left"), el("dd", { id: "time-left", "data-time-left": "" }, timeLeftText()))),
+      el("ul", { class: "running-stages", id: "running-stages" },
+         stages.filter((s) => s.status === "running").map((s) => el("li", { "data-stage": s.id },
+           `${s.label || s.id}: ${Math.round((s.progress || 0) * 100)}%, time left `, el("span", { "data-stage-left": s.id }, stageLeftText(s))))),
       ...(e.error ? [el("div", { class: "banner error" }, e.error)] : []));
   };
+  // Estimates from the server (progress rates, measured stage times), counted down here
+  // between updates.
+  const timeLeftText = () => {
+    if (!experiment || !isActive(experiment.status)) return "\u2013";
+    const t = formatTimeLeft(experiment.time_left, Date.now() - fetchedAt);
+    return experiment.time_left && experiment.time_left.unknown_stages > 0
+      ? `${t} (${experiment.time_left.unknown_stages} stages of kinds not yet timed here)` : t;
+  };
+  const stageLeftText = (s) => (s.time_left === null ? "unknown" : formatTimeLeft(s.time_left, Date.now() - fetchedAt));
   const renderGraph = () => {
     clear(graph).append(stages.length ? stageGraph(stages, selected, (s) => { selected = s; userPicked = true; renderGraph(); loadMetrics(); loadEvaluation(); })
                                       : el("p", { class: "muted" }, "No stages."));
@@ -114,8 +133,21 @@ export async function experimentView(id) {
     const label = (stages.find((s) => s.id === stage) || {}).label || stage;
     curvesTitle.textContent = `Training curves \u2014 ${label}`;
     const names = Object.keys(data).sort();
-    clear(curves).append(...(names.length ? names.map((n) => el("div", { class: "chart", "data-metric": n }, lineChart(n, data[n])))
-                                          : [el("p", { class: "muted" }, "This stage has recorded no metrics yet.")]));
+    const file = (n) => `gwrl-${id}-stage${stage}-${n.replace(/[^\w.-]+/g, "_")}`;
+    clear(curves).append(...(names.length ? names.map((n) => {
+      const box = el("div", { class: "chart", "data-metric": n });
+      box.append(el("div", { class: "chart-tools" }, chartDownloads(() => box.querySelector("svg"), file(n))), lineChart(n, data[n]));
+      return box;
+    }) : [el("p", { class: "muted" }, "This stage has recorded no metrics yet.")]));
+    const q = `?stage=${encodeURIComponent(stage)}`;
+    clear(exports).append("metrics of this stage: ",
+      el("a", { class: "button secondary small", id: "metrics-csv", href: `${base}/metrics.csv${q}`, download: `gwrl-${id}-stage${stage}-metrics.csv` }, "CSV"),
+      el("a", { class: "button secondary small", id: "metrics-json", href: `${base}/metrics${q}&full=true`, download: `gwrl-${id}-stage${stage}-metrics.json` }, "JSON"),
+      " of every stage: ",
+      el("a", { class: "button secondary small", id: "metrics-all-csv", href: `${base}/metrics.csv`, download: `gwrl-${id}-metrics.csv` }, "CSV"),
+      el("a", { class: "button secondary small", id: "metrics-all-json", href: `${base}/metrics?full=true`, download: `gwrl-${id}-metrics.json` }, "JSON"),
+      ...(EVALUATED_KINDS.has((stages.find((s) => s.id === stage) || {}).kind) ?
+        [" ", el("a", { class: "button small", id: "explore-latents", href: `#/latents/${encodeURIComponent(id)}/${encodeURIComponent(stage)}` }, "Explore its latents")] : []));
   };
   // The selected stage's eval.json, once it is done (kept while the selection stays).
   const loadEvaluation = async () => {
@@ -155,6 +187,7 @@ export async function experimentView(id) {
   const refresh = async () => {
     try {
       [experiment, stages] = await Promise.all([api(base), api(`${base}/stages`).then((r) => r.stages)]);
+      fetchedAt = Date.now();
       pickDefaultStage();
       renderHeader();
       renderGraph();
@@ -184,8 +217,17 @@ export async function experimentView(id) {
     if (experiment && isActive(experiment.status)) {
       refresh(); loadMetrics().catch(() => {}); loadArtifacts().catch(() => {});
     }
+  }, 3000);
+  // The clocks tick every second between updates.
+  const ticker = setInterval(() => {
     const cell = header.querySelector("[data-duration]");
     if (cell && experiment) cell.textContent = formatDuration(elapsed(experiment));
-  }, 3000);
-  return { node, teardown: () => { stop(); clearInterval(poll); Object.values(timers).forEach(clearTimeout); } };
+    const left = header.querySelector("[data-time-left]");
+    if (left) left.textContent = timeLeftText();
+    for (const span of header.querySelectorAll("[data-stage-left]")) {
+      const s = stages.find((x) => x.id === span.dataset.stageLeft);
+      if (s) span.textContent = stageLeftText(s);
+    }
+  }, 1000);
+  return { node, teardown: () => { stop(); clearInterval(poll); clearInterval(ticker); Object.values(timers).forEach(clearTimeout); } };
 }

@@ -2,7 +2,7 @@
 // representations, algorithms, seeds and step budgets it sets (all editable). Messages
 // appear next to the field they are about, from the checks here or from the server's
 // validation (its error names the field path, e.g. "config.seeds").
-import { api, clear, el, errorBanner } from "../util.js";
+import { api, clear, el, errorBanner, formatDuration } from "../util.js";
 
 const idOf = (v) => (typeof v === "object" ? v.id : v);
 const labelOf = (v) => (typeof v === "object" ? v.label || v.id : v);
@@ -31,9 +31,10 @@ export async function launchView() {
   const presetSelect = el("select", { id: "preset", name: "preset", "data-field": "preset" },
     options.presets.map((p) => el("option", { value: p.name }, p.name)));
   const presetHint = el("div", { class: "hint" });
+  const estimate = el("div", { class: "hint", id: "launch-estimate", "aria-live": "polite" });
   const nameInput = el("input", { type: "text", id: "name", name: "name", "data-field": "name", placeholder: "optional", maxlength: 80 });
   form.append(el("label", { for: "name" }, "Name"), el("div", { class: "field" }, nameInput, errorSlot("name")));
-  form.append(el("label", { for: "preset" }, "Preset"), el("div", { class: "field" }, presetSelect, presetHint, errorSlot("preset")));
+  form.append(el("label", { for: "preset" }, "Preset"), el("div", { class: "field" }, presetSelect, presetHint, estimate, errorSlot("preset")));
 
   const choiceInputs = new Map();  // key -> [checkbox]
   for (const choice of options.choices) {
@@ -72,13 +73,14 @@ export async function launchView() {
       input.value = v === undefined ? "" : v;
     }
     clearErrors();
+    updateEstimate();
   };
   const clearErrors = () => {
     for (const slot of errors.values()) slot.textContent = "";
     for (const n of form.querySelectorAll(".invalid")) n.classList.remove("invalid");
     clear(banner);
   };
-  const showError = (field, message) => {
+  const reportError = (field, message) => {
     // The closest field we have a slot for: "config.seeds[0]" -> "config.seeds".
     let path = field || "";
     while (path && !errors.has(path)) path = path.replace(/(\.[^.]*|\[[^\]]*\])$/, "");
@@ -90,13 +92,41 @@ export async function launchView() {
       banner.append(el("div", { class: "banner error", role: "alert" }, message));
     }
   };
+  // The time this config takes here: its stages replayed on the runner's slots with the
+  // times this data directory measured for stages like them (server side: /api/estimate).
+  let estimateTimer = null, estimateSeq = 0;
+  const updateEstimate = () => {
+    clearTimeout(estimateTimer);
+    estimateTimer = setTimeout(async () => {
+      const config = collect(true);
+      const mine = ++estimateSeq;
+      if (!config) { estimate.textContent = ""; return; }
+      try {
+        const e = await api("/api/estimate", { method: "POST", body: { preset: presetSelect.value, config } });
+        if (mine !== estimateSeq) return;
+        const timed = e.stages - e.unknown_stages;
+        estimate.dataset.seconds = e.seconds;
+        estimate.dataset.unknown = e.unknown_stages;
+        estimate.textContent = !timed
+          ? `No stage like these has run in this data directory yet, so there is no measured estimate (${e.stages} stages).`
+          : `On this machine: ${e.unknown_stages ? "at least " : "about "}${formatDuration(e.seconds)} for ${e.stages} stages at ${e.concurrency} at a time` +
+            `${e.reused ? `, ${e.reused} already done (reused)` : ""}, from the ${e.timed_stages} stage runs timed here` +
+            `${e.unknown_stages ? `; ${e.unknown_stages} stages of kinds never timed here count as 0` : ""}.`;
+      } catch (error) {
+        if (mine === estimateSeq) estimate.textContent = "";
+      }
+    }, 250);
+  };
+  form.addEventListener("change", updateEstimate);
+  form.addEventListener("input", updateEstimate);
   presetSelect.addEventListener("change", applyPreset);
   if (options.presets.length) presetSelect.value = (options.presets.find((p) => p.name === "quick") || options.presets[0]).name;
   applyPreset();
 
-  const collect = () => {
+  const collect = (quiet = false) => {
     const config = {};
     let ok = true;
+    const showError = quiet ? () => {} : reportError;
     for (const choice of options.choices) {
       const chosen = choiceInputs.get(choice.key).filter((b) => b.checked).map((b) => b.value);
       if (chosen.length < (choice.min ?? 1)) { showError(`config.${choice.key}`, `choose at least ${choice.min ?? 1}`); ok = false; }
@@ -125,7 +155,7 @@ export async function launchView() {
       const created = await api("/api/experiments", { method: "POST", body: request });
       location.hash = `#/experiment/${encodeURIComponent(created.id)}`;
     } catch (error) {
-      if (error.status && error.status < 500) showError(error.field, error.message);
+      if (error.status && error.status < 500) reportError(error.field, error.message);
       else banner.append(errorBanner(error));
     } finally {
       submit.disabled = false;

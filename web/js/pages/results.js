@@ -1,10 +1,13 @@
 // Results of one experiment: the paper's Figure 3 (one bar chart per environment and
 // regime: unimodal | multimodal | cross-modal, 95% bootstrap intervals) and the table of
 // every row, with its CSV download.
-import { api, clear, el, errorBanner, formatNumber } from "../util.js";
+import { api, clear, el, errorBanner, formatFixed } from "../util.js";
 import { figure3Chart, figure3Legend } from "../figure3.js";
 import { onServerEvent } from "../app.js";
+import { chartDownloads } from "../export.js";
 
+// Returns are sums of rewards over an episode: one decimal, the same in every row.
+const RETURN_DECIMALS = 1;
 const idOf = (v) => (typeof v === "object" ? v.id : v);
 const labelOf = (v) => (typeof v === "object" ? v.label || v.id : v);
 
@@ -28,12 +31,18 @@ export async function resultsView(id) {
   const envLabels = Object.fromEntries((options.environments || []).map((r) => [idOf(r), labelOf(r)]));
   const unimodalReps = options.unimodal_representations || [];
   const base = `/api/experiments/${encodeURIComponent(id)}`;
-  let results = null;
+  let results = null, seedRows = [];
 
   const render = () => {
     clear(content);
     const rows = results.rows || [];
-    const csv = el("a", { class: "button secondary", id: "csv-download", href: `${base}/results.csv`, download: `gwrl-${id}-results.csv` }, "Download CSV");
+    const link = (idAttr, href, file, text) => el("a", { class: "button secondary small", id: idAttr, href, download: file }, text);
+    const csv = el("span", { class: "downloads" }, "bars: ",
+      link("csv-download", `${base}/results.csv`, `gwrl-${id}-results.csv`, "CSV"),
+      link("json-download", `${base}/results`, `gwrl-${id}-results.json`, "JSON"), " per seed: ",
+      link("seeds-csv-download", `${base}/results/seeds.csv`, `gwrl-${id}-seeds.csv`, "CSV"),
+      link("seeds-json-download", `${base}/results/seeds`, `gwrl-${id}-seeds.json`, "JSON"), " ",
+      el("a", { class: "button secondary small", id: "compare-link", href: `#/compare/${encodeURIComponent(id)}/${encodeURIComponent((experiments.find((e) => e.id !== id) || { id }).id)}` }, "Compare\u2026"));
     if (!rows.length) {
       content.append(el("div", { class: "banner info" }, results.complete === false ? "No results yet: they appear as the evaluation stages finish."
                                                                                   : "This experiment has no results."), csv);
@@ -59,9 +68,12 @@ export async function resultsView(id) {
     for (const env of envs) for (const regime of regimes) {
       const panel = mine.filter((r) => r.environment === env && (r.regime === regime || r.regime === "all"));
       if (!panel.length) continue;
-      grid.append(el("div", { class: "chart", "data-env": env, "data-regime": regime },
+      const box = el("div", { class: "chart", "data-env": env, "data-regime": regime });
+      box.append(el("div", { class: "chart-tools" }, chartDownloads(() => box.querySelector("svg"), `gwrl-${id}-figure3-${env}-${regime}-${algo}`)));
+      grid.append(box);
+      box.append(
         figure3Chart(`${envLabels[env] || env} \u2014 ${regime === "all" ? "unimodal only" : `${regime} data regime`} (${algo.toUpperCase()})`, panel,
-                     { representations: usedReps, labels, unimodalReps })));
+                     { representations: usedReps, labels, unimodalReps }));
     }
     content.append(grid);
     content.append(el("div", { class: "row" }, el("h2", {}, "Table"), el("span", { class: "spacer" }), csv));
@@ -72,10 +84,21 @@ export async function resultsView(id) {
       el("thead", {}, el("tr", {}, cols.map(([, h]) => el("th", {}, h)), numCols.map(([, h]) => el("th", { class: "num" }, h)))),
       el("tbody", {}, rows.map((r) => el("tr", {},
         cols.map(([k]) => el("td", {}, k === "representation" ? labels[r[k]] || r[k] : k === "environment" ? envLabels[r[k]] || r[k] : r[k])),
-        numCols.map(([k]) => el("td", { class: "num" }, k === "seeds" ? r[k] ?? "\u2013" : formatNumber(r[k], 4)))))))));
+        numCols.map(([k]) => el("td", { class: "num" }, k === "seeds" ? r[k] ?? "\u2013" : formatFixed(r[k], RETURN_DECIMALS)))))))));
+    // The rows behind every bar: one per policy seed and test modality.
+    const seedCols = ["environment", "regime", "algorithm", "representation", "train_modality", "test_modality", "seed"];
+    content.append(el("details", { id: "seed-rows" }, el("summary", {}, `Per-seed rows (${seedRows.length})`),
+      el("div", { class: "table-scroll" }, el("table", { class: "data compact", id: "seed-table" },
+        el("thead", {}, el("tr", {}, seedCols.map((c) => el("th", {}, c.replace("_", " "))),
+                           ["return \u2212 random", "return", "random"].map((h) => el("th", { class: "num" }, h)))),
+        el("tbody", {}, seedRows.map((r) => el("tr", {}, seedCols.map((c) => el("td", {}, r[c])),
+          ["normalised_return", "mean_return", "random_return"].map((c) => el("td", { class: "num" }, formatFixed(r[c], RETURN_DECIMALS))))))))));
   };
   const load = async () => {
-    try { results = await api(`${base}/results`); render(); } catch (error) { clear(content).append(errorBanner(error)); }
+    try {
+      [results, seedRows] = await Promise.all([api(`${base}/results`), api(`${base}/results/seeds`).then((r) => r.rows)]);
+      render();
+    } catch (error) { clear(content).append(errorBanner(error)); }
   };
   algoPicker.addEventListener("change", render);
   await load();
