@@ -324,7 +324,9 @@ void check_latents(httplib::Client& c, const std::string& id) {
     auto r = decode(vae, {{"space", "vae"}, {"latent", z}});
     ASSERT_TRUE(r);
     EXPECT_TRUE(r->status == 200 || r->status == 429) << r->status << " " << r->body;
-    if (r->status == 429) EXPECT_EQ(r->get_header_value("Retry-After"), "1");
+    if (r->status == 429) {
+      EXPECT_EQ(r->get_header_value("Retry-After"), "1");
+    }
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(1100));
   EXPECT_EQ(decode(vae, {{"space", "vae"}, {"latent", z}})->status, 200);
