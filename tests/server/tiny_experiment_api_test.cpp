@@ -241,7 +241,10 @@ void check_exports(httplib::Client& c, const std::string& id) {
   EXPECT_NE(mcsv->get_header_value("Content-Type").find("text/csv"), std::string::npos);
   EXPECT_EQ(csv_lines(mcsv->body, &header), points);
   EXPECT_EQ(header, "stage,stage_key,metric,step,value");
-  const std::string one = full.begin().key();
+  std::string one;  // a stage that recorded points
+  for (const auto& [stage, series] : full.items())
+    if (one.empty() && !series.empty()) one = stage;
+  ASSERT_FALSE(one.empty());
   auto stage_csv = c.Get(base + "/metrics.csv?stage=" + one);
   ASSERT_TRUE(stage_csv);
   EXPECT_EQ(stage_csv->status, 200);
@@ -255,7 +258,8 @@ void check_exports(httplib::Client& c, const std::string& id) {
 void check_latents(httplib::Client& c, const std::string& id) {
   const std::string base = "/api/experiments/" + id + "/stages/";
   std::string vae, gw, dataset;
-  for (const auto& s : parse(c.Get("/api/experiments/" + id + "/stages"))["stages"]) {
+  const json stages = parse(c.Get("/api/experiments/" + id + "/stages"));  // named: see above
+  for (const auto& s : stages["stages"]) {
     if (s["kind"] == "vae") vae = s["id"];
     if (s["kind"] == "gw") gw = s["id"];
     if (s["kind"] == "dataset") dataset = s["id"];
