@@ -37,7 +37,8 @@ void check_options(const EvalOptions& o) {
     throw std::invalid_argument("evaluation: parallel_episodes must be >= 1");
 }
 
-// Runs episodes in parallel slots; `choose` fills the actions of the active slots.
+// Runs episodes in parallel slots; `choose(obs, steps, action_rngs, sensor_rngs, actions)`
+// fills the actions of the active slots (steps: actions taken so far in each episode).
 template <typename Choose>
 EvalResult run_episodes(const envs::Env& prototype, const EvalOptions& options, bool render,
                         Choose&& choose) {
@@ -48,7 +49,7 @@ EvalResult run_episodes(const envs::Env& prototype, const EvalOptions& options, 
   struct Slot {
     std::unique_ptr<envs::Env> env;
     envs::Observation obs;
-    Rng rng{0};
+    Rng rng{0}, sensor{0};
     int episode = -1;
     double ret = 0;
     int length = 0;
@@ -66,6 +67,7 @@ EvalResult run_episodes(const envs::Env& prototype, const EvalOptions& options, 
     slot.episode = next++;
     slot.obs = slot.env->reset(eval_episode_seed(options.seed, slot.episode));
     slot.rng = episode_action_rng(options.seed, slot.episode);
+    slot.sensor = sensor_rng(options.seed, slot.episode);
     slot.ret = 0;
     slot.length = 0;
   };
@@ -76,7 +78,8 @@ EvalResult run_episodes(const envs::Env& prototype, const EvalOptions& options, 
   }
   std::vector<Slot*> active;
   std::vector<const envs::Observation*> obs;
-  std::vector<Rng*> rngs;
+  std::vector<Rng*> rngs, sensors;
+  std::vector<int> steps;
   std::vector<float> actions, clipped(ad);
   for (;;) {
     active.clear();
@@ -85,12 +88,16 @@ EvalResult run_episodes(const envs::Env& prototype, const EvalOptions& options, 
     if (active.empty()) break;
     obs.clear();
     rngs.clear();
+    sensors.clear();
+    steps.clear();
     for (Slot* slot : active) {
       obs.push_back(&slot->obs);
       rngs.push_back(&slot->rng);
+      sensors.push_back(&slot->sensor);
+      steps.push_back(slot->length);
     }
     actions.resize(active.size() * ad);
-    choose(obs, rngs, actions.data());
+    choose(obs, steps, rngs, sensors, actions.data());
     for (size_t i = 0; i < active.size(); ++i) {
       Slot& slot = *active[i];
       const float* a = actions.data() + i * ad;
@@ -121,32 +128,39 @@ uint64_t eval_episode_seed(uint64_t seed, int episode) { return envs::episode_se
 
 EvalResult evaluate_policy(const ActorCriticPolicy& policy, const envs::Env& prototype,
                            ObservationEncoder& encoder, const EvalOptions& options) {
-  if (encoder.dim() != policy.obs_dim())
-    throw std::invalid_argument("evaluation: observation '" + encoder.spec().name + "' has " +
-                                std::to_string(encoder.dim()) + " features, the policy expects " +
+  SensorModel sensors(encoder, nullptr, {});
+  return evaluate_policy(policy, prototype, sensors, options);
+}
+
+EvalResult evaluate_policy(const ActorCriticPolicy& policy, const envs::Env& prototype,
+                           SensorModel& sensors, const EvalOptions& options) {
+  if (sensors.dim() != policy.obs_dim())
+    throw std::invalid_argument("evaluation: the observation has " + std::to_string(sensors.dim()) +
+                                " features, the policy expects " +
                                 std::to_string(policy.obs_dim()));
   PolicyWorkspace ws;
   AlignedFloats features;
   const int ad = policy.action_dim();
-  return run_episodes(prototype, options, encoder.needs_image(),
-                      [&](const std::vector<const envs::Observation*>& obs,
-                          const std::vector<Rng*>& rngs, float* actions) {
-                        const int n = static_cast<int>(obs.size());
-                        features.resize(static_cast<size_t>(n) * encoder.dim());
-                        encoder.encode(obs.data(), n, features.data());
-                        policy.forward(features.data(), n, ws);
-                        for (int i = 0; i < n; ++i)
-                          policy.select_action(ws, i, options.deterministic, *rngs[i],
-                                               actions + static_cast<size_t>(i) * ad);
-                      });
+  return run_episodes(
+      prototype, options, sensors.needs_image(),
+      [&](const std::vector<const envs::Observation*>& obs, const std::vector<int>& steps,
+          const std::vector<Rng*>& rngs, const std::vector<Rng*>& sensor_rngs, float* actions) {
+        const int n = static_cast<int>(obs.size());
+        features.resize(static_cast<size_t>(n) * sensors.dim());
+        sensors.features(obs.data(), steps.data(), sensor_rngs.data(), n, features.data());
+        policy.forward(features.data(), n, ws);
+        for (int i = 0; i < n; ++i)
+          policy.select_action(ws, i, options.deterministic, *rngs[i],
+                               actions + static_cast<size_t>(i) * ad);
+      });
 }
 
 EvalResult random_policy_return(const envs::Env& prototype, const EvalOptions& options) {
   const envs::ActionSpace space = prototype.action_space();
   const int ad = space.discrete ? 1 : space.n;
   return run_episodes(prototype, options, false,
-                      [&](const std::vector<const envs::Observation*>& obs,
-                          const std::vector<Rng*>& rngs, float* actions) {
+                      [&](const std::vector<const envs::Observation*>& obs, const std::vector<int>&,
+                          const std::vector<Rng*>& rngs, const std::vector<Rng*>&, float* actions) {
                         for (size_t i = 0; i < obs.size(); ++i)
                           envs::sample_uniform_action(space, *rngs[i], actions + i * ad);
                       });
@@ -159,8 +173,15 @@ double normalised_return(double mean_return, double random_mean_return) {
 NormalisedEval evaluate_normalised(const ActorCriticPolicy& policy, const envs::Env& prototype,
                                    ObservationEncoder& encoder, const EvalOptions& options,
                                    double random_mean_return) {
+  SensorModel sensors(encoder, nullptr, {});
+  return evaluate_normalised(policy, prototype, sensors, options, random_mean_return);
+}
+
+NormalisedEval evaluate_normalised(const ActorCriticPolicy& policy, const envs::Env& prototype,
+                                   SensorModel& sensors, const EvalOptions& options,
+                                   double random_mean_return) {
   NormalisedEval r;
-  r.eval = evaluate_policy(policy, prototype, encoder, options);
+  r.eval = evaluate_policy(policy, prototype, sensors, options);
   r.random_mean_return = random_mean_return;
   r.normalised_return = normalised_return(r.eval.mean_return, random_mean_return);
   return r;
@@ -168,13 +189,20 @@ NormalisedEval evaluate_normalised(const ActorCriticPolicy& policy, const envs::
 
 LiveEpisode::LiveEpisode(const ActorCriticPolicy& policy, const envs::Env& prototype,
                          ObservationEncoder& encoder, uint64_t seed, bool deterministic)
+    : LiveEpisode(policy, prototype,
+                  std::make_unique<SensorModel>(encoder, nullptr, SensorCondition{}), seed,
+                  deterministic) {}
+
+LiveEpisode::LiveEpisode(const ActorCriticPolicy& policy, const envs::Env& prototype,
+                         std::unique_ptr<SensorModel> sensors, uint64_t seed, bool deterministic)
     : policy_(policy),
-      encoder_(encoder),
+      sensors_(std::move(sensors)),
       env_(prototype.clone()),
       rng_(episode_action_rng(seed, 0)),
+      sensor_rng_(sensor_rng(seed, 0)),
       deterministic_(deterministic) {
-  if (encoder.dim() != policy.obs_dim())
-    throw std::invalid_argument("live episode: observation has " + std::to_string(encoder.dim()) +
+  if (sensors_->dim() != policy.obs_dim())
+    throw std::invalid_argument("live episode: observation has " + std::to_string(sensors_->dim()) +
                                 " features, the policy expects " +
                                 std::to_string(policy.obs_dim()));
   env_->set_render(true);
@@ -186,13 +214,27 @@ void LiveEpisode::capture(const envs::Observation& obs) {
   frame_.image = obs.image.empty() ? env_->observe().image : obs.image;
   frame_.attr = obs.attr;
   frame_.state = env_->state();
+  sense();
 }
+
+void LiveEpisode::set_sensors(const SensorCondition& c) {
+  sensors_->set_condition(c);
+  sense();
+}
+
+void LiveEpisode::sense() {
+  const envs::Observation* p = &obs_;
+  Rng* r = &sensor_rng_;
+  features_.resize(sensors_->dim());
+  sensors_->features(&p, &frame_.step, &r, 1, features_.data());
+  frame_.source = sensors_->source(0);
+  frame_.sensor_condition = sensors_->condition().label();
+}
+
+const envs::Observation& LiveEpisode::reading() const { return sensors_->reading(0); }
 
 const EpisodeFrame& LiveEpisode::step() {
   if (done()) throw std::logic_error("live episode: the episode is over");
-  const envs::Observation* p = &obs_;
-  features_.resize(encoder_.dim());
-  encoder_.encode(&p, 1, features_.data());
   policy_.forward(features_.data(), 1, ws_);
   std::vector<float> action(policy_.action_dim());
   policy_.select_action(ws_, 0, deterministic_, rng_, action.data());

@@ -11,6 +11,7 @@
 #include "envs/env.h"
 #include "rl/observation.h"
 #include "rl/policy.h"
+#include "rl/sensor.h"
 
 namespace gwrl::rl {
 
@@ -35,6 +36,10 @@ uint64_t eval_episode_seed(uint64_t seed, int episode);
 // through `encoder` (which must produce policy.obs_dim() features).
 EvalResult evaluate_policy(const ActorCriticPolicy& policy, const envs::Env& prototype,
                            ObservationEncoder& encoder, const EvalOptions& options);
+// The same episodes observed through failing sensors (rl/sensor.h); sensor draws come from
+// sensor_rng(options.seed, episode), so results are deterministic from the episode seed.
+EvalResult evaluate_policy(const ActorCriticPolicy& policy, const envs::Env& prototype,
+                           SensorModel& sensors, const EvalOptions& options);
 // The same episodes with uniformly random actions (Discrete: uniform index; Box: uniform
 // in the box, as gym's Space.sample()).
 EvalResult random_policy_return(const envs::Env& prototype, const EvalOptions& options);
@@ -50,6 +55,9 @@ double normalised_return(double mean_return, double random_mean_return);
 NormalisedEval evaluate_normalised(const ActorCriticPolicy& policy, const envs::Env& prototype,
                                    ObservationEncoder& encoder, const EvalOptions& options,
                                    double random_mean_return);
+NormalisedEval evaluate_normalised(const ActorCriticPolicy& policy, const envs::Env& prototype,
+                                   SensorModel& sensors, const EvalOptions& options,
+                                   double random_mean_return);
 
 // One frame of a live episode.
 struct EpisodeFrame {
@@ -61,25 +69,39 @@ struct EpisodeFrame {
   float reward = 0;            // its reward
   double episode_return = 0;   // the sum so far
   bool terminated = false, truncated = false;
+  // What the policy reads this frame: "attr" | "v" | "fused" | "none" (a dead sensor), under
+  // the sensor condition labelled `sensor_condition` ("in_modality", "noise 0.1"...).
+  std::string source, sensor_condition;
 };
 
-// Steps one episode of a policy frame by frame (for the dashboard's live view).
+// Steps one episode of a policy frame by frame (for the dashboard's live view). Each frame's
+// observation is read through the sensors when it is captured, so a sensor change applies
+// to the current frame at once and to the action taken from it.
 class LiveEpisode {
  public:
   LiveEpisode(const ActorCriticPolicy& policy, const envs::Env& prototype,
               ObservationEncoder& encoder, uint64_t seed, bool deterministic);
+  LiveEpisode(const ActorCriticPolicy& policy, const envs::Env& prototype,
+              std::unique_ptr<SensorModel> sensors, uint64_t seed, bool deterministic);
   const EpisodeFrame& frame() const { return frame_; }
   bool done() const { return frame_.terminated || frame_.truncated; }
   // Advances one step (throws std::logic_error once done) and returns the new frame.
   const EpisodeFrame& step();
+  // Changes the sensors (throws std::invalid_argument for a condition they cannot serve)
+  // and reads the current observation through them again.
+  void set_sensors(const SensorCondition& c);
+  const SensorCondition& sensors() const { return sensors_->condition(); }
+  // The current observation as the sensors delivered it (noisy, or a dead reading).
+  const envs::Observation& reading() const;
 
  private:
   void capture(const envs::Observation& obs);
+  void sense();
 
   const ActorCriticPolicy& policy_;
-  ObservationEncoder& encoder_;
+  std::unique_ptr<SensorModel> sensors_;
   std::unique_ptr<envs::Env> env_;
-  Rng rng_;
+  Rng rng_, sensor_rng_;
   bool deterministic_;
   envs::Observation obs_;
   PolicyWorkspace ws_;

@@ -27,6 +27,13 @@ struct Reconstruction {
   std::vector<float> attr;  // the attributes read from the image (from == "v" only)
 };
 
+// The live view's sensor controls: which sensors work and the noise on their readings.
+struct SensorSwitches {
+  bool camera = true, attributes = true;
+  double noise = 0;  // Gaussian, attribute units / image pixels in [0, 1]
+  bool operator==(const SensorSwitches&) const = default;
+};
+
 class LivePlayer {
  public:
   // `models` are the encoder's model files (the checkpoint's, or where they moved to).
@@ -43,15 +50,24 @@ class LivePlayer {
   const EpisodeFrame& frame() const { return live_->frame(); }
   bool done() const { return live_->done(); }
   const EpisodeFrame& step() { return live_->step(); }
-  // Of the current frame; none for a unimodal policy.
+  // Of the current frame; none for a unimodal policy or with no working sensor. With one
+  // sensor cut, what the model makes of the remaining one (its noisy reading, if noise).
   std::optional<Reconstruction> reconstruction() const;
+
+  // Cuts, restores or adds noise to the sensors from the current frame on: with its
+  // sensor cut, a multimodal policy acts from the other modality, a unimodal one from a
+  // dead reading (zeros / a black image). Throws std::invalid_argument for noise < 0.
+  void set_sensors(const SensorSwitches& s);
+  const SensorSwitches& sensors() const { return switches_; }
 
  private:
   PolicyCheckpoint policy_;
   std::string modality_;
   std::unique_ptr<envs::Env> env_;
   std::unique_ptr<ObservationEncoder> encoder_;
+  std::unique_ptr<ObservationEncoder> other_;  // the other modality (multimodal only)
   std::unique_ptr<LiveEpisode> live_;
+  SensorSwitches switches_;
 };
 
 }  // namespace gwrl::rl

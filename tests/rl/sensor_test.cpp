@@ -1,0 +1,215 @@
+// Failing-sensor evaluation (rl/sensor.h): the settings' limits equal the plain in-modality
+// and cross-modal evaluations exactly, draws are deterministic from the episode seed and
+// independent of batching, the fused state is the mean of the two encodings, and dead and
+// noisy readings are what they claim.
+#include "rl/sensor.h"
+
+#include <gtest/gtest.h>
+
+#include "rl/evaluation.h"
+
+namespace gwrl::rl {
+namespace {
+
+struct Fixture {
+  std::unique_ptr<envs::Env> env = envs::make_env("simple-shapes");
+  ModelPaths untrained{"", "", true};
+  std::unique_ptr<ObservationEncoder> attr = make_observation_encoder("gw_attr", *env, untrained);
+  std::unique_ptr<ObservationEncoder> v = make_observation_encoder("gw_v", *env, untrained);
+  Rng init{3};
+  // Large random weights, so that the fresh policy's actions follow its features closely.
+  ActorCriticPolicy policy = [&] {
+    ActorCriticPolicy p(12, env->action_space(), PolicyConfig{}, init);
+    for (float& w : p.params()) w = init.normal(0.0f, 1.0f);
+    return p;
+  }();
+  EvalOptions options = [] {
+    EvalOptions o;
+    o.episodes = 6;
+    o.seed = 11;
+    o.parallel_episodes = 4;  // two batches, the second of two episodes
+    o.deterministic = true;   // argmax: the fresh policy's actions follow its features
+    return o;
+  }();
+
+  std::vector<double> returns(ObservationEncoder& trained, ObservationEncoder* other,
+                              SensorSetting s, double level, const EvalOptions& o) {
+    SensorModel m(trained, other, {s, level});
+    return evaluate_policy(policy, *env, m, o).returns;
+  }
+  std::vector<double> returns(SensorSetting s, double level) {
+    return returns(*attr, v.get(), s, level, options);
+  }
+  std::vector<double> plain(ObservationEncoder& e) {
+    return evaluate_policy(policy, *env, e, options).returns;
+  }
+};
+
+TEST(Sensor, LimitsEqualInModalityAndCrossModalExactly) {
+  Fixture f;
+  const std::vector<double> in = f.plain(*f.attr), cross = f.plain(*f.v);
+  ASSERT_NE(in, cross);  // the two modalities do act differently
+  const int max = f.env->max_steps();
+  EXPECT_EQ(f.returns(SensorSetting::kInModality, 0), in);
+  EXPECT_EQ(f.returns(SensorSetting::kCrossModal, 0), cross);
+  EXPECT_EQ(f.returns(SensorSetting::kFlicker, 0), in);
+  EXPECT_EQ(f.returns(SensorSetting::kFlicker, 1), cross);
+  EXPECT_EQ(f.returns(SensorSetting::kSwitch, 0), cross);
+  EXPECT_EQ(f.returns(SensorSetting::kSwitch, max), in);
+  EXPECT_EQ(f.returns(SensorSetting::kSwitchBack, 0), in);
+  EXPECT_EQ(f.returns(SensorSetting::kSwitchBack, max), cross);
+  EXPECT_EQ(f.returns(SensorSetting::kNoise, 0), in);
+  EXPECT_EQ(f.returns(SensorSetting::kFusedCut, 0), cross);
+  EXPECT_EQ(f.returns(SensorSetting::kFusedCut, max), f.returns(SensorSetting::kFused, 0.5));
+  // The image-trained side too.
+  EXPECT_EQ(f.returns(*f.v, f.attr.get(), SensorSetting::kFlicker, 0, f.options), cross);
+  EXPECT_EQ(f.returns(*f.v, f.attr.get(), SensorSetting::kSwitch, 0, f.options), in);
+}
+
+TEST(Sensor, InBetweenSettingsDifferAndAreDeterministic) {
+  Fixture f;
+  const std::vector<double> in = f.plain(*f.attr);
+  for (auto [s, level] : {std::pair{SensorSetting::kFlicker, 0.5},
+                          {SensorSetting::kNoise, 0.3},
+                          {SensorSetting::kSwitch, 30.0},
+                          {SensorSetting::kFused, 0.5}}) {
+    SCOPED_TRACE((SensorCondition{s, level}.label()));
+    const std::vector<double> a = f.returns(s, level);
+    EXPECT_NE(a, in);
+    EXPECT_EQ(f.returns(s, level), a);
+    EvalOptions other_seed = f.options;
+    other_seed.seed = 12;
+    EXPECT_NE(f.returns(*f.attr, f.v.get(), s, level, other_seed), a);
+  }
+}
+
+TEST(Sensor, SourcesPerStepAndTheFusedState) {
+  Fixture f;
+  f.env->set_render(true);
+  std::vector<envs::Observation> obs;
+  for (int i = 0; i < 3; ++i) obs.push_back(f.env->reset(40 + i));
+  const std::vector<const envs::Observation*> p{&obs[0], &obs[1], &obs[2]};
+  std::vector<float> ea(36), ev(36), out(36);
+  f.attr->encode(p.data(), 3, ea.data());
+  f.v->encode(p.data(), 3, ev.data());
+  Rng r0(1), r1(2), r2(3);
+  std::vector<Rng*> rngs{&r0, &r1, &r2};
+
+  SensorModel fused(*f.attr, f.v.get(), {SensorSetting::kFused, 0.5});
+  const int steps0[3] = {0, 0, 0};
+  fused.features(p.data(), steps0, rngs.data(), 3, out.data());  // [3, 12]
+  for (int k = 0; k < 36; ++k) EXPECT_FLOAT_EQ(out[k], 0.5f * ea[k] + 0.5f * ev[k]);
+  EXPECT_EQ(fused.source(0), "fused");
+
+  // switch@5: steps 4, 5, 6 read attr, v, v.
+  SensorModel sw(*f.attr, f.v.get(), {SensorSetting::kSwitch, 5});
+  const int steps[3] = {4, 5, 6};
+  sw.features(p.data(), steps, rngs.data(), 3, out.data());
+  EXPECT_EQ(sw.source(0), "attr");
+  EXPECT_EQ(sw.source(1), "v");
+  EXPECT_EQ(sw.source(2), "v");
+  for (int k = 0; k < 12; ++k) {  // rows encoded in smaller batches: equal to rounding
+    EXPECT_NEAR(out[k], ea[k], 1e-5);
+    EXPECT_NEAR(out[12 + k], ev[12 + k], 1e-5);
+    EXPECT_NEAR(out[24 + k], ev[24 + k], 1e-5);
+  }
+
+  // Flicker p: the other modality on about p of the steps.
+  SensorModel fl(*f.attr, f.v.get(), {SensorSetting::kFlicker, 0.25});
+  int other = 0;
+  for (int t = 0; t < 400; ++t) {
+    fl.features(p.data(), steps0, rngs.data(), 1, out.data());
+    other += fl.source(0) == "v";
+  }
+  EXPECT_NEAR(other / 400.0, 0.25, 0.06);
+
+  // Fusing needs two modalities of one model.
+  auto unimodal = make_observation_encoder("attr", *f.env, {});
+  EXPECT_THROW(SensorModel(*unimodal, nullptr, {SensorSetting::kFused, 0.5}),
+               std::invalid_argument);
+  auto clip_v = make_observation_encoder("clip_v", *f.env, f.untrained);
+  EXPECT_THROW(SensorModel(*f.attr, clip_v.get(), {}), std::invalid_argument);
+}
+
+TEST(Sensor, DeadAndNoisyReadings) {
+  Fixture f;
+  f.env->set_render(true);
+  const envs::Observation o = f.env->reset(5);
+  const envs::Observation dead_attr = dead_sensor(o, "attr"), dead_v = dead_sensor(o, "v");
+  for (float a : dead_attr.attr) EXPECT_EQ(a, 0.0f);
+  EXPECT_EQ(dead_attr.image, o.image);
+  for (uint8_t px : dead_v.image) EXPECT_EQ(px, 0);
+  EXPECT_EQ(dead_v.attr, o.attr);
+
+  Rng rng(9);
+  const envs::Observation na = with_noise(o, "attr", 0.1, rng);
+  double sq = 0;
+  for (size_t i = 0; i < o.attr.size(); ++i) sq += std::pow(na.attr[i] - o.attr[i], 2);
+  EXPECT_GT(sq, 0);
+  EXPECT_LT(std::sqrt(sq / double(o.attr.size())), 0.3);
+  EXPECT_EQ(na.image, o.image);
+  const envs::Observation nv = with_noise(o, "v", 0.1, rng);
+  double diff = 0;
+  int mid = 0;  // pixels far from 0 and 255, where clipping is rare
+  for (size_t i = 0; i < o.image.size(); ++i)
+    if (o.image[i] >= 64 && o.image[i] <= 191) {
+      diff += std::abs(int(nv.image[i]) - int(o.image[i]));
+      ++mid;
+    }
+  ASSERT_GT(mid, 50);
+  EXPECT_NEAR(diff / mid, 255 * 0.1 * 0.8, 4);  // E|N(0, s)| = 0.8 s, in pixel units
+  EXPECT_EQ(nv.attr, o.attr);
+
+  // A unimodal policy's other modality is a dead sensor: zeros through its own encoder.
+  auto attr = make_observation_encoder("attr", *f.env, {});
+  SensorModel cut(*attr, nullptr, {SensorSetting::kCrossModal, 0});
+  const envs::Observation* p = &o;
+  const int step = 0;
+  Rng* r = &rng;
+  std::vector<float> out(size_t(attr->dim()), 1.0f);
+  cut.features(&p, &step, &r, 1, out.data());
+  for (float x : out) EXPECT_EQ(x, 0.0f);
+  EXPECT_EQ(cut.source(0), "none");
+}
+
+// A live episode is evaluation episode 0 of its seed; its sensors can change mid-episode.
+TEST(Sensor, LiveEpisodeSensorsChangeFromTheCurrentFrame) {
+  Fixture f;
+  EvalOptions one = f.options;
+  one.episodes = 1;
+  auto play = [&](int cut_at, SensorSetting after) {
+    LiveEpisode live(f.policy, *f.env,
+                     std::make_unique<SensorModel>(*f.attr, f.v.get(), SensorCondition{}), one.seed,
+                     one.deterministic);
+    EXPECT_EQ(live.frame().source, "attr");
+    while (!live.done()) {
+      if (live.frame().step == cut_at) {
+        live.set_sensors({after, 0});
+        EXPECT_EQ(live.frame().source, after == SensorSetting::kBlind ? "none" : "v");
+        EXPECT_EQ(live.frame().sensor_condition, sensor_setting_name(after));
+      }
+      live.step();
+    }
+    return live.frame().episode_return;
+  };
+  const double in = evaluate_policy(f.policy, *f.env, *f.attr, one).returns[0];
+  const double cross = evaluate_policy(f.policy, *f.env, *f.v, one).returns[0];
+  EXPECT_DOUBLE_EQ(play(-1, SensorSetting::kCrossModal), in);
+  EXPECT_DOUBLE_EQ(play(0, SensorSetting::kCrossModal), cross);
+  EXPECT_DOUBLE_EQ(play(30, SensorSetting::kCrossModal),
+                   f.returns(*f.attr, f.v.get(), SensorSetting::kSwitch, 30, one)[0]);
+  play(10, SensorSetting::kBlind);
+}
+
+TEST(Sensor, NamesAndLabels) {
+  EXPECT_EQ(sensor_setting_names().size(), 6u);
+  for (const auto& n : sensor_setting_names())
+    EXPECT_EQ(sensor_setting_name(parse_sensor_setting(n)), n);
+  EXPECT_THROW(parse_sensor_setting("swap"), std::invalid_argument);
+  EXPECT_EQ((SensorCondition{SensorSetting::kSwitch, 25}.label()), "switch@25");
+  EXPECT_EQ((SensorCondition{SensorSetting::kFlicker, 0.25}.label()), "flicker 0.25");
+  EXPECT_EQ((SensorCondition{SensorSetting::kFused, 0.5}.label()), "fused");
+}
+
+}  // namespace
+}  // namespace gwrl::rl
