@@ -14,13 +14,14 @@ namespace {
 struct Fixture {
   std::unique_ptr<envs::Env> env = envs::make_env("simple-shapes");
   ModelPaths untrained{"", "", true};
-  std::unique_ptr<ObservationEncoder> attr = make_observation_encoder("gw_attr", *env, untrained);
-  std::unique_ptr<ObservationEncoder> v = make_observation_encoder("gw_v", *env, untrained);
+  // The AVAE: a fresh GW's encoders end in zero-initialised layers, so its two codes agree.
+  std::unique_ptr<ObservationEncoder> attr = make_observation_encoder("avae_attr", *env, untrained);
+  std::unique_ptr<ObservationEncoder> v = make_observation_encoder("avae_v", *env, untrained);
   Rng init{3};
-  // Large random weights, so that the fresh policy's actions follow its features closely.
+  // Random weights (not saturating the box), so the fresh policy's actions follow its features.
   ActorCriticPolicy policy = [&] {
-    ActorCriticPolicy p(12, env->action_space(), PolicyConfig{}, init);
-    for (float& w : p.params()) w = init.normal(0.0f, 1.0f);
+    ActorCriticPolicy p(attr->dim(), env->action_space(), PolicyConfig{}, init);
+    for (float& w : p.params()) w = init.normal(0.0f, 0.2f);
     return p;
   }();
   EvalOptions options = [] {
@@ -32,23 +33,30 @@ struct Fixture {
     return o;
   }();
 
+  // Fresh models' codes hardly depend on their input, so the exact limits are checked on
+  // the raw attributes, whose other modality is a dead sensor (zeros).
+  std::unique_ptr<ObservationEncoder> raw = make_observation_encoder("attr", *env, {});
+  ActorCriticPolicy raw_policy{raw->dim(), env->action_space(), PolicyConfig{}, init};
+
   std::vector<double> returns(ObservationEncoder& trained, ObservationEncoder* other,
                               SensorSetting s, double level, const EvalOptions& o) {
     SensorModel m(trained, other, {s, level});
-    return evaluate_policy(policy, *env, m, o).returns;
+    return evaluate_policy(trained.dim() == raw->dim() ? raw_policy : policy, *env, m, o).returns;
   }
   std::vector<double> returns(SensorSetting s, double level) {
-    return returns(*attr, v.get(), s, level, options);
+    return returns(*raw, nullptr, s, level, options);
   }
   std::vector<double> plain(ObservationEncoder& e) {
-    return evaluate_policy(policy, *env, e, options).returns;
+    return evaluate_policy(e.dim() == raw->dim() ? raw_policy : policy, *env, e, options).returns;
   }
 };
 
 TEST(Sensor, LimitsEqualInModalityAndCrossModalExactly) {
   Fixture f;
-  const std::vector<double> in = f.plain(*f.attr), cross = f.plain(*f.v);
-  ASSERT_NE(in, cross);  // the two modalities do act differently
+  const std::vector<double> in = f.plain(*f.raw);
+  SensorModel dead(*f.raw, nullptr, {SensorSetting::kCrossModal, 0});
+  const std::vector<double> cross = evaluate_policy(f.raw_policy, *f.env, dead, f.options).returns;
+  ASSERT_NE(in, cross);  // the policy does act on what it reads
   const int max = f.env->max_steps();
   EXPECT_EQ(f.returns(SensorSetting::kInModality, 0), in);
   EXPECT_EQ(f.returns(SensorSetting::kCrossModal, 0), cross);
@@ -59,27 +67,26 @@ TEST(Sensor, LimitsEqualInModalityAndCrossModalExactly) {
   EXPECT_EQ(f.returns(SensorSetting::kSwitchBack, 0), in);
   EXPECT_EQ(f.returns(SensorSetting::kSwitchBack, max), cross);
   EXPECT_EQ(f.returns(SensorSetting::kNoise, 0), in);
-  EXPECT_EQ(f.returns(SensorSetting::kFusedCut, 0), cross);
-  EXPECT_EQ(f.returns(SensorSetting::kFusedCut, max), f.returns(SensorSetting::kFused, 0.5));
-  // The image-trained side too.
-  EXPECT_EQ(f.returns(*f.v, f.attr.get(), SensorSetting::kFlicker, 0, f.options), cross);
-  EXPECT_EQ(f.returns(*f.v, f.attr.get(), SensorSetting::kSwitch, 0, f.options), in);
+  // Two encoders: the fused limits, and a switch on the image-trained side.
+  const auto fused = f.returns(*f.attr, f.v.get(), SensorSetting::kFused, 0.5, f.options);
+  EXPECT_EQ(f.returns(*f.attr, f.v.get(), SensorSetting::kFusedCut, max, f.options), fused);
+  EXPECT_EQ(f.returns(*f.attr, f.v.get(), SensorSetting::kFusedCut, 0, f.options), f.plain(*f.v));
+  EXPECT_EQ(f.returns(*f.v, f.attr.get(), SensorSetting::kSwitch, 0, f.options), f.plain(*f.attr));
 }
 
 TEST(Sensor, InBetweenSettingsDifferAndAreDeterministic) {
   Fixture f;
-  const std::vector<double> in = f.plain(*f.attr);
+  const std::vector<double> in = f.plain(*f.raw);
   for (auto [s, level] : {std::pair{SensorSetting::kFlicker, 0.5},
                           {SensorSetting::kNoise, 0.3},
-                          {SensorSetting::kSwitch, 30.0},
-                          {SensorSetting::kFused, 0.5}}) {
+                          {SensorSetting::kSwitch, 3.0}}) {
     SCOPED_TRACE((SensorCondition{s, level}.label()));
     const std::vector<double> a = f.returns(s, level);
     EXPECT_NE(a, in);
     EXPECT_EQ(f.returns(s, level), a);
     EvalOptions other_seed = f.options;
     other_seed.seed = 12;
-    EXPECT_NE(f.returns(*f.attr, f.v.get(), s, level, other_seed), a);
+    EXPECT_NE(f.returns(*f.raw, nullptr, s, level, other_seed), a);
   }
 }
 
@@ -89,7 +96,8 @@ TEST(Sensor, SourcesPerStepAndTheFusedState) {
   std::vector<envs::Observation> obs;
   for (int i = 0; i < 3; ++i) obs.push_back(f.env->reset(40 + i));
   const std::vector<const envs::Observation*> p{&obs[0], &obs[1], &obs[2]};
-  std::vector<float> ea(36), ev(36), out(36);
+  const int d = f.attr->dim();
+  std::vector<float> ea(size_t(3 * d)), ev(size_t(3 * d)), out(size_t(3 * d));
   f.attr->encode(p.data(), 3, ea.data());
   f.v->encode(p.data(), 3, ev.data());
   Rng r0(1), r1(2), r2(3);
@@ -97,8 +105,8 @@ TEST(Sensor, SourcesPerStepAndTheFusedState) {
 
   SensorModel fused(*f.attr, f.v.get(), {SensorSetting::kFused, 0.5});
   const int steps0[3] = {0, 0, 0};
-  fused.features(p.data(), steps0, rngs.data(), 3, out.data());  // [3, 12]
-  for (int k = 0; k < 36; ++k) EXPECT_FLOAT_EQ(out[k], 0.5f * ea[k] + 0.5f * ev[k]);
+  fused.features(p.data(), steps0, rngs.data(), 3, out.data());  // [3, d]
+  for (int k = 0; k < 3 * d; ++k) EXPECT_FLOAT_EQ(out[k], 0.5f * ea[k] + 0.5f * ev[k]);
   EXPECT_EQ(fused.source(0), "fused");
 
   // switch@5: steps 4, 5, 6 read attr, v, v.
@@ -108,10 +116,10 @@ TEST(Sensor, SourcesPerStepAndTheFusedState) {
   EXPECT_EQ(sw.source(0), "attr");
   EXPECT_EQ(sw.source(1), "v");
   EXPECT_EQ(sw.source(2), "v");
-  for (int k = 0; k < 12; ++k) {  // rows encoded in smaller batches: equal to rounding
+  for (int k = 0; k < d; ++k) {  // rows encoded in smaller batches: equal to rounding
     EXPECT_NEAR(out[k], ea[k], 1e-5);
-    EXPECT_NEAR(out[12 + k], ev[12 + k], 1e-5);
-    EXPECT_NEAR(out[24 + k], ev[24 + k], 1e-5);
+    EXPECT_NEAR(out[d + k], ev[d + k], 1e-5);
+    EXPECT_NEAR(out[2 * d + k], ev[2 * d + k], 1e-5);
   }
 
   // Flicker p: the other modality on about p of the steps.
