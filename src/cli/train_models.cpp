@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "cli/command.h"
@@ -109,22 +110,42 @@ void setting_options(ArgParser& p, const SettingTable& table) {
   for (const auto& s : table.settings()) p.option(s.name, "", s.help + " (default: the preset's)");
 }
 
+// The setting flags given, read by the stage's table.
+nlohmann::json setting_flags(const ArgParser& p, const std::string& command,
+                             const SettingTable& table) {
+  nlohmann::json flags = nlohmann::json::object();
+  try {
+    for (const auto& setting : table.settings())
+      if (p.given(setting.name))
+        flags = table.read_override_json(setting.name + "=" + p.get(setting.name), "", flags);
+  } catch (const SettingError& e) {
+    throw UsageError(command + ": --" + e.field + ": " + e.message);
+  }
+  return flags;
+}
+
+// The full GW's cycle weights of its regime (--cycles_full, --cycles_low) as coefficients.
+void cycles_as_coefficients(nlohmann::json& flags, const GwConfig& c) {
+  const char* name = c.regime == Regime::kFull ? "cycles_full" : "cycles_low";
+  if (c.variant == GwVariant::kGw && flags.contains(name))
+    flags["coefficients"] = {{"demi_cycle", flags[name]}, {"cycle", flags[name]}};
+  flags.erase("cycles_full");
+  flags.erase("cycles_low");
+}
+
 // The preset with --config's fields and the setting flags over it, validated.
 template <class Config, class FromJson>
 Config final_config(const ArgParser& p, const std::string& command, Config config,
                     FromJson from_json, const SettingTable& table) {
-  if (p.given("config")) config = from_json(read_json_file(p.get("config")), config);
-  Settings s = settings_of(config);
+  if (p.given("config"))
+    config = from_json(read_json_file(p.get("config")), config, p.get("config"));
+  nlohmann::json flags = setting_flags(p, command, table);
+  if constexpr (std::is_same_v<Config, GwConfig>) cycles_as_coefficients(flags, config);
   try {
-    for (const auto& setting : table.settings())
-      if (p.given(setting.name))
-        s = table.read_override(setting.name + "=" + p.get(setting.name), "", s);
+    return from_json(flags, config, "");
   } catch (const SettingError& e) {
     throw UsageError(command + ": --" + e.field + ": " + e.message);
   }
-  apply_settings(config, s);
-  validate(config);
-  return config;
 }
 
 envs::Dataset open_dataset(const Common& c) {

@@ -12,13 +12,32 @@
 #include "envs/env.h"
 #include "nn/threads.h"
 #include "rl/observation.h"
+#include "rl/rl_settings.h"
 #include "rl/train.h"
 #include "util/args.h"
+#include "util/settings.h"
 
 namespace gwrl::cli {
 namespace {
 
-// The algorithm config: preset, then a JSON file, then --set overrides.
+// Flags of this command that are not settings of the table, or name one otherwise.
+bool own_flag(const std::string& name) { return name == "algo"; }
+
+// "a=1,b=64,64,c=x" as a=1, b=64,64 and c=x: a piece without '=' continues a list.
+std::vector<std::string> split_overrides(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  std::string piece;
+  while (std::getline(ss, piece, ','))
+    if (piece.find('=') == std::string::npos && !out.empty())
+      out.back() += "," + piece;
+    else if (!piece.empty())
+      out.push_back(piece);
+  return out;
+}
+
+// The algorithm config: preset, then a JSON file, then --set overrides, then the settings'
+// own flags (--lr 3e-4), each read by rl's settings table.
 rl::AlgoConfig build_config(const ArgParser& p) {
   const std::string algo = p.get("algo");
   rl::parse_algo(algo);  // names the known ones on a typo
@@ -33,17 +52,41 @@ rl::AlgoConfig build_config(const ArgParser& p) {
     const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
     if (j.is_discarded())
       throw std::runtime_error("config file " + p.get("config") + " is not JSON");
-    c = rl::algo_config_from_json(j, c);
+    c = rl::algo_config_from_json(j, c, p.get("config"));
   }
-  if (p.given("set")) {
-    std::stringstream ss(p.get("set"));
-    std::string kv;
-    while (std::getline(ss, kv, ','))
-      if (!kv.empty()) rl::apply_override(c, kv);
+  if (p.given("set"))
+    for (const auto& kv : split_overrides(p.get("set"))) rl::apply_override(c, kv);
+  for (const auto& s : rl::rl_settings().settings()) {
+    if (own_flag(s.name) || !p.given(s.name)) continue;
+    try {
+      rl::apply_override(c, s.name + "=" + p.get(s.name), "");
+    } catch (const SettingError& e) {
+      throw UsageError("gwrl train policy: --" + e.field + ": " + e.message);
+    }
   }
   if (p.given("n-envs")) c.n_envs = static_cast<int>(p.get_int("n-envs"));
   c.validate();
   return c;
+}
+
+// One flag per setting of rl's table, under the setting's name, with its help and range.
+void setting_options(ArgParser& p) {
+  for (const auto& s : rl::rl_settings().settings()) {
+    if (own_flag(s.name)) continue;
+    std::string range;
+    if (s.type == Setting::Type::kChoice)
+      range = join_names(s.choices);
+    else if (s.type == Setting::Type::kBool)
+      range = "true or false";
+    else if (s.type == Setting::Type::kIntList)
+      range = "sizes, e.g. 64,64";
+    else {
+      std::ostringstream os;
+      os << "[" << s.min << ", " << s.max << "]";
+      range = os.str();
+    }
+    p.option(s.name, "", s.help + "; " + range + " (default: the preset's)");
+  }
 }
 
 int run_train_policy(const std::vector<std::string>& args) {
@@ -55,8 +98,8 @@ int run_train_policy(const std::vector<std::string>& args) {
       .option("preset", "",
               "hyper-parameters: authors-ppo (default for ppo), ppo (SB3 defaults), a2c")
       .option("config", "", "JSON file of hyper-parameter overrides (fields of rl::AlgoConfig)")
-      .option("set", "", "overrides key=value[,key=value...], e.g. gamma=0.99,batch_size=64")
-      .option("n-envs", "", "parallel environment copies (n_steps is per copy)")
+      .option("set", "", "overrides name=value[,name=value...], e.g. gamma=0.99,pi_hidden=32,32")
+      .option("n-envs", "", "parallel environment copies (as --n_envs)")
       .option("steps", "200000", "environment steps (rounded up to whole rollouts)")
       .option("seed", "0", "seed of the policy init, actions and episodes")
       .option("threads", "1",
@@ -73,13 +116,19 @@ int run_train_policy(const std::vector<std::string>& args) {
       .option("log-interval", "", "print a line every N iterations (SB3: 1 for ppo, 100 for a2c)")
       .flag("resume", "continue from --out if it exists (same run settings required)")
       .flag("quiet", "no progress bar or per-iteration lines")
-      .flag("json", "print a JSON summary at the end");
+      .flag("json", "print a JSON summary at the end")
+      .flag("print-config", "print the resolved algorithm config as JSON and stop");
+  setting_options(p);
   if (!p.parse(args)) return 0;
   rl::AlgoConfig config;
   try {
     config = build_config(p);
   } catch (const std::invalid_argument& e) {
     throw UsageError(std::string("gwrl train policy: ") + e.what());
+  }
+  if (p.get_flag("print-config")) {
+    std::printf("%s\n", rl::algo_config_to_json(config).dump(2).c_str());
+    return 0;
   }
   const auto env = envs::make_env(p.get("env"));
   auto encoder = rl::make_observation_encoder(p.get("obs"), *env, {p.get("vae"), p.get("model")});

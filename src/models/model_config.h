@@ -95,22 +95,25 @@ GwConfig gw_preset(const std::string& env, const std::string& preset, GwVariant 
                    Regime regime);
 AvaeConfig avae_preset(const std::string& env, const std::string& preset);
 
-// JSON: to_json writes every field, the settings under their settings-table names
-// (model_settings.h: latent, size, hidden, lambda, cosine_lr); the *_from_json functions
-// start from `base` and override the fields present, reading the names files written
-// before took (latent_dim, gw_dim, attr_hidden, cross_kl, lr_schedule) as the current ones. Unknown
-// fields, wrong types and out-of-range values throw std::invalid_argument naming the field ("gw
-// config: 'hidden' must be > 0, got -3").
+// JSON (model_settings.cpp): to_json writes every field, under the names of the config's
+// settings table (vae_config_settings(), ...); the *_from_json functions start from `base`
+// and override the fields present, reading the names files written before took
+// (latent_dim, gw_dim, attr_hidden, cross_kl, lr_schedule) as the current ones. Unknown
+// fields, wrong types and out-of-range values throw SettingError (a std::invalid_argument)
+// naming the JSON path under `path` ("gw config.hidden: must be in [1, 65536] (got -3)").
 nlohmann::json to_json(const VaeConfig& c);
 nlohmann::json to_json(const GwConfig& c);
 nlohmann::json to_json(const AvaeConfig& c);
-VaeConfig vae_config_from_json(const nlohmann::json& j, VaeConfig base);
-GwConfig gw_config_from_json(const nlohmann::json& j, GwConfig base);
-AvaeConfig avae_config_from_json(const nlohmann::json& j, AvaeConfig base);
-// Throws std::invalid_argument naming the bad field.
-void validate(const VaeConfig& c);
-void validate(const GwConfig& c);
-void validate(const AvaeConfig& c);
+VaeConfig vae_config_from_json(const nlohmann::json& j, VaeConfig base,
+                               const std::string& path = "vae config");
+GwConfig gw_config_from_json(const nlohmann::json& j, GwConfig base,
+                             const std::string& path = "gw config");
+AvaeConfig avae_config_from_json(const nlohmann::json& j, AvaeConfig base,
+                                 const std::string& path = "avae config");
+// Throws SettingError naming the bad field.
+void validate(const VaeConfig& c, const std::string& path = "vae config");
+void validate(const GwConfig& c, const std::string& path = "gw config");
+void validate(const AvaeConfig& c, const std::string& path = "avae config");
 
 // A model config (or a checkpoint's metadata holding one under "config") with the former
 // field names replaced by the current ones, so checkpoints written before still load and

@@ -1,10 +1,12 @@
-// The model stages' settings tables and their translation (see model_settings.h). Defaults
-// are sized to train in minutes on two cores (docs/results.md says why each was chosen);
-// the paper's sizes are the `paper` presets.
+// The model stages' settings tables, the models' JSON configs read and written through them,
+// and the presets (see model_settings.h). Defaults are sized to train in minutes on two cores
+// (docs/results.md says why each was chosen); the paper's sizes are the `paper` overrides.
 #include "models/model_settings.h"
 
+#include <algorithm>
 #include <cmath>
-#include <type_traits>
+
+#include "envs/env_spec.h"
 
 namespace gwrl::models {
 namespace {
@@ -111,114 +113,270 @@ const SettingTable& avae_settings() {
 
 namespace {
 
-// One line per setting: its name and the config field it sets, for both directions.
+using nlohmann::json;
+
+Setting env_setting() {
+  std::vector<std::string> names;
+  for (const auto& s : envs::env_specs()) names.push_back(s.name);
+  return Setting::choice("env", names, "simple-shapes", "environment the model is for");
+}
+
+// `table`'s settings but `except`, after `first`.
+std::vector<Setting> config_settings(std::vector<Setting> first, const SettingTable& table,
+                                     const std::vector<std::string>& except = {}) {
+  for (const auto& s : table.settings())
+    if (std::find(except.begin(), except.end(), s.name) == except.end()) first.push_back(s);
+  return first;
+}
+
+const SettingTable& coefficient_settings() {
+  static const SettingTable t(
+      "coefficients",
+      {{"translation", kNumber, 0, 1e6, 1, {}, "alpha, weight of the translation loss"},
+       {"contrastive", kNumber, 0, 1e6, 0.1, {}, "beta, weight of the contrastive loss"},
+       {"demi_cycle", kNumber, 0, 1e6, 0, {}, "gamma, weight of the demi-cycle loss"},
+       {"cycle", kNumber, 0, 1e6, 0, {}, "theta, weight of the cycle loss"}});
+  return t;
+}
+
+}  // namespace
+
+const SettingTable& vae_config_settings() {
+  static const SettingTable t("vae config", config_settings({env_setting()}, vae_settings()));
+  return t;
+}
+
+const SettingTable& gw_config_settings() {
+  static const SettingTable t(
+      "gw config",
+      config_settings(
+          {env_setting(),
+           Setting::choice("variant", {"gw", "gw_nocycle", "clip"}, "gw",
+                           "full GW, GW without cycles, or CLIP-like"),
+           Setting::choice("regime", {"full", "low"}, "full",
+                           "data regime: all items paired, or few"),
+           Setting::nested("coefficients", coefficient_settings(),
+                           "loss weights; the paper's for (env, variant, regime) by default"),
+           {"contrastive_scale", kNumber, 1e-3, 1e4, 1 / 0.07, {}, "CLIP logit scale, fixed"}},
+          gw_settings(), {"cycles_full", "cycles_low"}));
+  return t;
+}
+
+const SettingTable& avae_config_settings() {
+  static const SettingTable t(
+      "avae config",
+      config_settings(
+          {env_setting(),
+           {"attr_recon_weight", kNumber, 0, 1e6, 1, {}, "scales the attribute reconstruction"}},
+          avae_settings()));
+  return t;
+}
+
+json preset_overrides(const std::string& family, const std::string& env,
+                      const std::string& preset) {
+  if (preset != "cpu" && preset != "paper")
+    throw std::invalid_argument("unknown preset '" + preset + "' (known: cpu, paper)");
+  const bool shapes = env_kind(env) == EnvKind::kSimpleShapes;
+  if (family != "vae" && family != "gw" && family != "avae")
+    throw std::invalid_argument("unknown model family '" + family + "'");
+  if (preset == "cpu") return json::object();
+  // The paper's appendix ("Model Parameters"): VAE width 1024, batches of 64 and 2056,
+  // 100 000 steps at a constant 1e-3, the paper's cycle weights (docs/design.md section 5).
+  json o = {{"steps", 100000}};
+  if (family == "gw") {
+    o.update({{"batch_size", 2056}, {"lr", 1e-3}, {"cosine_lr", 0}, {"cycle_warmup", 0}});
+    if (shapes)  // hidden 128, 3 layers: the defaults
+      o["cycles_low"] = 10;
+    else
+      o.update({{"hidden", 512}, {"layers", 5}});
+    return o;
+  }
+  o["width"] = 1024;
+  if (!shapes) o["batch_size"] = 64;  // Simple Shapes' default
+  if (family == "avae" && !shapes) o["hidden"] = 512;
+  return o;
+}
+
+// ---- The models' JSON configs: each field bound to its setting once. ----
+
+namespace {
+
+// Each config's plain fields by setting name, for to_json and the readers. `C` is the
+// config or a const one.
 template <class C, class Visit>
 void vae_fields(C& c, Visit&& visit) {
-  visit("width", c.width);
+  visit("env", c.env);
   visit("latent", c.latent_dim);
+  visit("width", c.width);
   visit("beta", c.beta);
-  visit("steps", c.steps);
-  visit("batch_size", c.batch_size);
   visit("lr", c.lr);
+  visit("batch_size", c.batch_size);
+  visit("steps", c.steps);
 }
 
 template <class C, class Visit>
 void gw_fields(C& c, Visit&& visit) {
+  visit("env", c.env);
+  visit("size", c.gw_dim);
   visit("hidden", c.hidden);
   visit("layers", c.layers);
-  visit("size", c.gw_dim);
-  visit("steps", c.steps);
-  visit("batch_size", c.batch_size);
+  visit("contrastive_scale", c.contrastive_scale);
   visit("lr", c.lr);
   visit("cycle_warmup", c.cycle_warmup);
+  visit("batch_size", c.batch_size);
+  visit("steps", c.steps);
+}
+
+template <class C, class Visit>
+void coefficient_fields(C& k, Visit&& visit) {
+  visit("translation", k.translation);
+  visit("contrastive", k.contrastive);
+  visit("demi_cycle", k.demi_cycle);
+  visit("cycle", k.cycle);
 }
 
 template <class C, class Visit>
 void avae_fields(C& c, Visit&& visit) {
-  visit("width", c.width);
+  visit("env", c.env);
   visit("latent", c.latent_dim);
+  visit("width", c.width);
   visit("hidden", c.attr_hidden);
   visit("beta", c.beta);
   visit("lambda", c.cross_kl);
-  visit("steps", c.steps);
-  visit("batch_size", c.batch_size);
+  visit("attr_recon_weight", c.attr_recon_weight);
   visit("lr", c.lr);
+  visit("batch_size", c.batch_size);
+  visit("steps", c.steps);
 }
 
-auto reader(Settings& out) {
-  return [&out](const char* name, const auto& field) { out[name] = double(field); };
+auto json_writer(json& j) {
+  return [&j](const char* name, const auto& value) { j[name] = value; };
 }
 
-auto writer(const Settings& s) {
-  return [&s](const char* name, auto& field) {
-    const auto it = s.find(name);
-    if (it == s.end()) return;
-    using Field = std::remove_reference_t<decltype(field)>;
-    if constexpr (std::is_integral_v<Field>)
-      field = Field(std::llround(it->second));
-    else
-      field = Field(it->second);
+// From values the table has checked.
+auto json_reader(const json& j) {
+  return [&j](const char* name, auto& value) {
+    value = j.at(name).get<std::remove_reference_t<decltype(value)>>();
   };
 }
 
-const char* cycles_name(Regime r) { return r == Regime::kFull ? "cycles_full" : "cycles_low"; }
+// The rules beyond a setting's range, as the table words its errors.
+void require(bool ok, const std::string& path, const std::string& name,
+             const std::string& message) {
+  if (!ok) throw SettingError(path.empty() ? name : path + "." + name, message);
+}
+
+template <class Config>
+void check_image_vae(const Config& c, const std::string& path) {
+  require(c.width % 8 == 0, path, "width",
+          "must be a multiple of 8 (got " + std::to_string(c.width) + ")");
+  require(c.batch_size >= 2, path, "batch_size",
+          "must be >= 2, for the batch norm (got " + std::to_string(c.batch_size) + ")");
+}
 
 }  // namespace
 
-Settings settings_of(const VaeConfig& c) {
-  Settings s;
-  vae_fields(c, reader(s));
-  return s;
+json to_json(const VaeConfig& c) {
+  json j = json::object();
+  vae_fields(c, json_writer(j));
+  return j;
 }
 
-Settings settings_of(const GwConfig& c) {
-  Settings s;
-  gw_fields(c, reader(s));
-  s["cosine_lr"] = c.lr_schedule == "cosine" ? 1 : 0;
-  s[cycles_name(c.regime)] = c.coefficients.cycle;
-  return s;
+json to_json(const GwConfig& c) {
+  json coefficients = json::object();
+  coefficient_fields(c.coefficients, json_writer(coefficients));
+  json j = {{"variant", gw_variant_name(c.variant)},
+            {"regime", regime_name(c.regime)},
+            {"coefficients", coefficients},
+            {"cosine_lr", c.lr_schedule == "cosine" ? 1 : 0}};
+  gw_fields(c, json_writer(j));
+  return j;
 }
 
-Settings settings_of(const AvaeConfig& c) {
-  Settings s;
-  avae_fields(c, reader(s));
-  return s;
+json to_json(const AvaeConfig& c) {
+  json j = json::object();
+  avae_fields(c, json_writer(j));
+  return j;
 }
 
-void apply_settings(VaeConfig& c, const Settings& s) { vae_fields(c, writer(s)); }
-
-void apply_settings(GwConfig& c, const Settings& s) {
-  gw_fields(c, writer(s));
-  if (s.count("cosine_lr")) c.lr_schedule = std::llround(s.at("cosine_lr")) ? "cosine" : "constant";
-  const auto cycles = s.find(cycles_name(c.regime));
-  if (c.variant == GwVariant::kGw && cycles != s.end())
-    c.coefficients.demi_cycle = c.coefficients.cycle = float(cycles->second);
+void validate(const VaeConfig& c, const std::string& path) {
+  vae_config_settings().read_json(to_json(c), path, json::object());
+  check_image_vae(c, path);
 }
 
-void apply_settings(AvaeConfig& c, const Settings& s) { avae_fields(c, writer(s)); }
+void validate(const GwConfig& c, const std::string& path) {
+  gw_config_settings().read_json(to_json(c), path, json::object());
+  require(c.lr_schedule == "constant" || c.lr_schedule == "cosine", path, "lr_schedule",
+          "must be constant or cosine (got " + c.lr_schedule + ")");
+  require(c.batch_size >= 2, path, "batch_size",
+          "must be >= 2 (got " + std::to_string(c.batch_size) + ")");
+}
+
+void validate(const AvaeConfig& c, const std::string& path) {
+  avae_config_settings().read_json(to_json(c), path, json::object());
+  check_image_vae(c, path);
+}
+
+VaeConfig vae_config_from_json(const json& j, VaeConfig c, const std::string& path) {
+  const json v = vae_config_settings().read_json(current_names(j), path, to_json(c));
+  vae_fields(c, json_reader(v));
+  validate(c, path);
+  return c;
+}
+
+GwConfig gw_config_from_json(const json& j, GwConfig c, const std::string& path) {
+  const json v = gw_config_settings().read_json(current_names(j), path, to_json(c));
+  gw_fields(c, json_reader(v));
+  coefficient_fields(c.coefficients, json_reader(v.at("coefficients")));
+  c.variant = gw_variant(v.at("variant"));
+  c.regime = regime(v.at("regime"));
+  c.lr_schedule = v.at("cosine_lr") == 1 ? "cosine" : "constant";
+  validate(c, path);
+  return c;
+}
+
+AvaeConfig avae_config_from_json(const json& j, AvaeConfig c, const std::string& path) {
+  const json v = avae_config_settings().read_json(current_names(j), path, to_json(c));
+  avae_fields(c, json_reader(v));
+  validate(c, path);
+  return c;
+}
+
+// ---- From a stage's settings ----
+
+namespace {
+
+// The settings (as numbers, from a stage's table) with `env`, over `base`'s JSON.
+json stage_json(const std::string& env, const Settings& s) {
+  json j = settings_json(s);
+  j["env"] = env;
+  return j;
+}
+
+}  // namespace
 
 VaeConfig vae_config(const std::string& env, const Settings& s) {
-  VaeConfig c;
-  c.env = env;
-  apply_settings(c, s);
-  return c;
+  return vae_config_from_json(stage_json(env, s), VaeConfig{});
 }
 
 GwConfig gw_config(const std::string& env, GwVariant variant, Regime regime, const Settings& s) {
-  GwConfig c;
-  c.env = env;
-  c.variant = variant;
-  c.regime = regime;
-  c.coefficients = paper_coefficients(env_kind(env), variant, regime);
-  apply_settings(c, s);
-  return c;
+  json j = stage_json(env, s);
+  j.erase("cycles_full");
+  j.erase("cycles_low");
+  j["variant"] = gw_variant_name(variant);
+  j["regime"] = regime_name(regime);
+  GwCoefficients k = paper_coefficients(env_kind(env), variant, regime);
+  const auto cycles = s.find(regime == Regime::kFull ? "cycles_full" : "cycles_low");
+  if (variant == GwVariant::kGw && cycles != s.end())
+    k.demi_cycle = k.cycle = float(cycles->second);
+  json coefficients = json::object();
+  coefficient_fields(k, json_writer(coefficients));
+  j["coefficients"] = coefficients;
+  return gw_config_from_json(j, GwConfig{});
 }
 
 AvaeConfig avae_config(const std::string& env, const Settings& s) {
-  AvaeConfig c;
-  c.env = env;
-  apply_settings(c, s);
-  return c;
+  return avae_config_from_json(stage_json(env, s), AvaeConfig{});
 }
 
 }  // namespace gwrl::models

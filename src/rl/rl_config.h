@@ -1,7 +1,7 @@
 // Hyper-parameters of the on-policy algorithms (PPO, A2C) and of the actor-critic policy,
 // with Stable-Baselines3 2.2 defaults (docs/design.md section 7) and the authors' PPO preset.
-// JSON parsing refuses unknown or ill-typed fields and names the bad one. The JSON names
-// of the settings the pipeline exposes are those of rl_settings.h (lr, epochs, clip).
+// Every field is a setting of rl_settings.h's table (lr, epochs, clip, ...), which reads the
+// JSON, refuses unknown or ill-typed fields and names the bad one.
 #pragma once
 
 #include <nlohmann/json_fwd.hpp>
@@ -48,21 +48,26 @@ struct AlgoConfig {
   int stats_window = 100;
   PolicyConfig policy;
 
-  // Throws std::invalid_argument naming the first bad field.
-  void validate() const;
+  // Throws SettingError (a std::invalid_argument) naming the first bad field under `path`.
+  void validate(const std::string& path = "rl config") const;
 };
 
+// The presets of rl_settings.h: the settings table's defaults with the preset's overrides.
 AlgoConfig ppo_defaults();  // SB3 PPO defaults
 AlgoConfig a2c_defaults();  // SB3 A2C defaults (n_steps 5, lr 7e-4, RMSprop, lambda 1)
 AlgoConfig authors_ppo();   // PPO with n_steps 4096, batch 128, gamma 0.9
 // "ppo" | "a2c" | "authors-ppo"
 AlgoConfig algo_preset(const std::string& name);
 
-// Applies the fields present in `j` (an object) on top of `base`; unknown fields, wrong
-// types and invalid values throw std::invalid_argument("rl config: field 'x': ...").
-AlgoConfig algo_config_from_json(const nlohmann::json& j, AlgoConfig base);
+// Applies the fields present in `j` (an object, names of rl_settings()) on top of `base`;
+// unknown fields, wrong types and invalid values throw SettingError naming the JSON path
+// ("rl config.gamma: must be in [0, 1] (got 1.5)").
+AlgoConfig algo_config_from_json(const nlohmann::json& j, AlgoConfig base,
+                                 const std::string& path = "rl config");
 nlohmann::json algo_config_to_json(const AlgoConfig& config);
-// Applies one "key=value" override (value parsed as JSON, else as a string).
-void apply_override(AlgoConfig& config, const std::string& key_value);
+// Applies one "name=value" override (the value as the setting's type is written on a
+// command line: 3e-4, linear, true, 64,64).
+void apply_override(AlgoConfig& config, const std::string& key_value,
+                    const std::string& path = "--set");
 
 }  // namespace gwrl::rl

@@ -1,28 +1,179 @@
 // The settings tables' reader and validator (see settings.h).
 #include "util/settings.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
 namespace gwrl {
 
+using nlohmann::json;
+
 SettingError::SettingError(std::string f, std::string m)
     : std::invalid_argument(f + ": " + m), field(std::move(f)), message(std::move(m)) {}
 
+namespace {
+
+std::string field_path(const std::string& path, const std::string& name) {
+  return path.empty() ? name : path + "." + name;
+}
+
+// Integral values as integers (so 64 is written 64, not 64.0).
+json number_json(double v) {
+  if (v == std::floor(v) && std::fabs(v) < 9e15) return int64_t(v);
+  return v;
+}
+
+}  // namespace
+
+Setting Setting::boolean(std::string name, bool default_value, std::string help) {
+  Setting s;
+  s.name = std::move(name);
+  s.type = Type::kBool;
+  s.max = 1;
+  s.default_value = default_value ? 1 : 0;
+  s.help = std::move(help);
+  return s;
+}
+
+Setting Setting::choice(std::string name, std::vector<std::string> choices,
+                        std::string default_value, std::string help) {
+  Setting s;
+  s.name = std::move(name);
+  s.type = Type::kChoice;
+  s.choices = std::move(choices);
+  s.value = std::move(default_value);
+  s.help = std::move(help);
+  return s;
+}
+
+Setting Setting::int_list(std::string name, double min, double max, std::vector<int> default_value,
+                          std::string help) {
+  Setting s;
+  s.name = std::move(name);
+  s.type = Type::kIntList;
+  s.min = min;
+  s.max = max;
+  s.value = default_value;
+  s.help = std::move(help);
+  return s;
+}
+
+Setting Setting::nested(std::string name, const SettingTable& table, std::string help) {
+  Setting s;
+  s.name = std::move(name);
+  s.type = Type::kTable;
+  s.table = &table;
+  s.help = std::move(help);
+  return s;
+}
+
 double Setting::default_for(const std::string& env) const {
+  if (!numeric()) throw std::logic_error(name + " is not a numeric setting");
   const auto it = env_defaults.find(env);
   return it == env_defaults.end() ? default_value : it->second;
+}
+
+json Setting::default_json(const std::string& env) const {
+  switch (type) {
+    case Type::kInt:
+    case Type::kNumber:
+      return number_json(default_for(env));
+    case Type::kBool:
+      return default_for(env) != 0;
+    case Type::kChoice:
+    case Type::kIntList:
+      return value;
+    case Type::kTable:
+      return table->defaults_json(env);
+  }
+  return nullptr;
+}
+
+json Setting::check(const json& j, const std::string& path) const {
+  switch (type) {
+    case Type::kInt:
+    case Type::kNumber:
+      return number_json(read_number(j, path, min, max, type == Type::kInt));
+    case Type::kBool:
+      if (!j.is_boolean())
+        throw SettingError(path, "must be true or false (got " + show_json(j) + ")");
+      return j;
+    case Type::kChoice:
+      if (!j.is_string() ||
+          std::find(choices.begin(), choices.end(), j.get<std::string>()) == choices.end())
+        throw SettingError(path,
+                           "must be one of " + join_names(choices) + " (got " + show_json(j) + ")");
+      return j;
+    case Type::kIntList: {
+      if (!j.is_array() || j.empty())
+        throw SettingError(path, "must be a non-empty list of integers (got " + show_json(j) + ")");
+      json out = json::array();
+      for (size_t i = 0; i < j.size(); ++i)
+        out.push_back(
+            number_json(read_number(j[i], path + "[" + std::to_string(i) + "]", min, max, true)));
+      return out;
+    }
+    case Type::kTable:
+      return table->read_json(j, path, table->defaults_json(""));
+  }
+  return j;
+}
+
+json Setting::parse_text(const std::string& text) const {
+  if (type == Type::kChoice) return text;
+  if (type == Type::kIntList && !text.empty() && text.front() != '[') {
+    json list = json::array();
+    std::stringstream ss(text);
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+      const json v = json::parse(item, nullptr, /*allow_exceptions=*/false);
+      list.push_back(v.is_discarded() ? json(item) : v);
+    }
+    return list;
+  }
+  json v = json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (v.is_discarded()) return text;
+  if (type == Type::kBool && v.is_number() && (v == 0 || v == 1)) return v == 1;
+  return v;
+}
+
+std::string Setting::type_name() const {
+  switch (type) {
+    case Type::kInt:
+      return "int";
+    case Type::kNumber:
+      return "number";
+    case Type::kBool:
+      return "bool";
+    case Type::kChoice:
+      return "choice";
+    case Type::kIntList:
+      return "int_list";
+    case Type::kTable:
+      return "table";
+  }
+  return "?";
 }
 
 SettingTable::SettingTable(std::string family, std::vector<Setting> settings)
     : family_(std::move(family)), settings_(std::move(settings)) {
   for (const auto& s : settings_) {
-    auto check = [&](double v) {
-      if (!(v >= s.min && v <= s.max) || (s.type == Setting::Type::kInt && v != std::floor(v)))
-        throw std::logic_error(family_ + "." + s.name + ": a default outside its own range");
-    };
-    check(s.default_value);
-    for (const auto& [env, v] : s.env_defaults) check(v);
+    if (s.type == Setting::Type::kTable) {
+      if (!s.table)
+        throw std::logic_error(family_ + "." + s.name + ": a table setting without a table");
+      continue;
+    }
+    try {
+      if (s.numeric()) {
+        s.check(s.default_json(""), s.name);
+        for (const auto& [env, v] : s.env_defaults) s.check(s.default_json(env), s.name);
+      } else {
+        s.check(s.value, s.name);
+      }
+    } catch (const SettingError&) {
+      throw std::logic_error(family_ + "." + s.name + ": a default outside its own range");
+    }
   }
 }
 
@@ -38,57 +189,104 @@ std::vector<std::string> SettingTable::names() const {
   return out;
 }
 
+json SettingTable::defaults_json(const std::string& env) const {
+  json out = json::object();
+  for (const auto& s : settings_) out[s.name] = s.default_json(env);
+  return out;
+}
+
+json SettingTable::read_json(const json& j, const std::string& path, json base) const {
+  if (!j.is_object()) throw SettingError(path, "must be an object (got " + show_json(j) + ")");
+  for (auto it = j.begin(); it != j.end(); ++it)
+    if (!find(it.key()))
+      throw SettingError(field_path(path, it.key()),
+                         "unknown field (expected one of " + join_names(names()) + ")");
+  for (const auto& s : settings_) {
+    if (!j.contains(s.name)) continue;
+    const std::string p = field_path(path, s.name);
+    if (s.type == Setting::Type::kTable)  // a partial table reads over the base's
+      base[s.name] = s.table->read_json(
+          j[s.name], p, base.contains(s.name) ? base[s.name] : s.table->defaults_json(""));
+    else
+      base[s.name] = s.check(j[s.name], p);
+  }
+  return base;
+}
+
+json SettingTable::read_override_json(const std::string& name_value, const std::string& path,
+                                      json base) const {
+  const auto eq = name_value.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw SettingError(path, "'" + name_value + "' is not name=value");
+  const std::string name = name_value.substr(0, eq), text = name_value.substr(eq + 1);
+  const Setting* s = find(name);
+  const json value = s ? s->parse_text(text) : json(text);
+  return read_json(json{{name, value}}, path, std::move(base));
+}
+
 std::map<std::string, double> SettingTable::defaults(const std::string& env) const {
   std::map<std::string, double> out;
   for (const auto& s : settings_) out[s.name] = s.default_for(env);
   return out;
 }
 
-std::map<std::string, double> SettingTable::read(const nlohmann::json& j, const std::string& path,
+std::map<std::string, double> SettingTable::read(const json& j, const std::string& path,
                                                  std::map<std::string, double> base) const {
-  if (!j.is_object()) throw SettingError(path, "must be an object (got " + show_json(j) + ")");
-  auto field = [&path](const std::string& name) { return path.empty() ? name : path + "." + name; };
-  for (auto it = j.begin(); it != j.end(); ++it)
-    if (!find(it.key()))
-      throw SettingError(field(it.key()),
-                         "unknown field (expected one of " + join_names(names()) + ")");
-  for (const auto& s : settings_)
-    if (j.contains(s.name))
-      base[s.name] =
-          read_number(j[s.name], field(s.name), s.min, s.max, s.type == Setting::Type::kInt);
-  return base;
+  return settings_numbers(read_json(j, path, settings_json(base)));
 }
 
 std::map<std::string, double> SettingTable::read_override(
     const std::string& name_value, const std::string& path,
     std::map<std::string, double> base) const {
-  const auto eq = name_value.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw SettingError(path, "'" + name_value + "' is not name=value");
-  const std::string name = name_value.substr(0, eq), text = name_value.substr(eq + 1);
-  nlohmann::json value = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (value.is_discarded()) value = text;
-  return read(nlohmann::json{{name, value}}, path, std::move(base));
+  return settings_numbers(read_override_json(name_value, path, settings_json(base)));
 }
 
-nlohmann::json SettingTable::describe(const std::vector<std::string>& envs) const {
-  nlohmann::json out = nlohmann::json::array();
+json SettingTable::describe(const std::vector<std::string>& envs) const {
+  json out = json::array();
   for (const auto& s : settings_) {
-    nlohmann::json defaults = nlohmann::json::object();
-    for (const auto& env : envs) defaults[env] = settings_json({{"v", s.default_for(env)}})["v"];
-    out.push_back({{"name", s.name},
-                   {"type", s.type == Setting::Type::kInt ? "int" : "number"},
-                   {"min", s.min},
-                   {"max", s.max},
-                   {"default", settings_json({{"v", s.default_value}})["v"]},
-                   {"defaults", defaults},
-                   {"help", s.help}});
+    json d = {{"name", s.name}, {"type", s.type_name()}, {"help", s.help}};
+    if (s.type == Setting::Type::kTable) {
+      d["settings"] = s.table->describe(envs);
+      out.push_back(d);
+      continue;
+    }
+    if (s.type != Setting::Type::kChoice) {
+      d["min"] = s.min;
+      d["max"] = s.max;
+    } else {
+      d["choices"] = s.choices;
+    }
+    d["default"] = s.default_json("");
+    json defaults = json::object();
+    for (const auto& env : envs) defaults[env] = s.default_json(env);
+    d["defaults"] = defaults;
+    out.push_back(d);
   }
   return out;
 }
 
-double read_number(const nlohmann::json& j, const std::string& path, double min, double max,
-                   bool integer) {
+SettingTable SettingTable::select(std::string family, const std::vector<std::string>& names,
+                                  const json& defaults) const {
+  std::vector<Setting> out;
+  for (const auto& n : names) {
+    const Setting* s = find(n);
+    if (!s) throw std::logic_error(family_ + " has no setting " + n);
+    out.push_back(defaults.contains(n) ? with_default(*s, defaults[n]) : *s);
+  }
+  return SettingTable(std::move(family), std::move(out));
+}
+
+Setting with_default(Setting s, const json& value) {
+  if (s.numeric()) {
+    s.default_value = value.is_boolean() ? double(value.get<bool>()) : value.get<double>();
+    s.env_defaults.clear();
+  } else {
+    s.value = value;
+  }
+  return s;
+}
+
+double read_number(const json& j, const std::string& path, double min, double max, bool integer) {
   if (!j.is_number()) throw SettingError(path, "must be a number (got " + show_json(j) + ")");
   const double v = j.get<double>();
   if (integer && v != std::floor(v))
@@ -101,7 +299,7 @@ double read_number(const nlohmann::json& j, const std::string& path, double min,
   return v;
 }
 
-std::string show_json(const nlohmann::json& j) {
+std::string show_json(const json& j) {
   std::string s = j.dump();
   return s.size() > 40 ? s.substr(0, 37) + "..." : s;
 }
@@ -112,15 +310,23 @@ std::string join_names(const std::vector<std::string>& v) {
   return s;
 }
 
-nlohmann::json settings_json(const std::map<std::string, double>& values) {
-  nlohmann::json j = nlohmann::json::object();
-  for (const auto& [k, v] : values) {
-    if (v == std::floor(v) && std::fabs(v) < 9e15)
-      j[k] = int64_t(v);
-    else
-      j[k] = v;
-  }
+json settings_json(const std::map<std::string, double>& values) {
+  json j = json::object();
+  for (const auto& [k, v] : values) j[k] = number_json(v);
   return j;
+}
+
+std::map<std::string, double> settings_numbers(const json& values) {
+  std::map<std::string, double> out;
+  for (auto it = values.begin(); it != values.end(); ++it) {
+    if (it->is_boolean())
+      out[it.key()] = it->get<bool>() ? 1 : 0;
+    else if (it->is_number())
+      out[it.key()] = it->get<double>();
+    else
+      throw std::logic_error("setting " + it.key() + " is not numeric");
+  }
+  return out;
 }
 
 }  // namespace gwrl

@@ -1,9 +1,10 @@
 // Typed settings, declared once: a table per family of settings (a stage's, a trainer's)
-// gives each setting its name, type, range, default (per environment where they differ)
-// and help text. The library that owns a family declares its table; the experiment JSON,
-// the models' and rl's JSON, `--set`, /api/options and the launch form all read it, with
-// one reader whose errors name the JSON path ("config.environments.factory.vae.width:
-// must be in [4, 4096] (got 2)").
+// gives each setting its name, type (int, number, bool, one of named choices, list of ints,
+// nested table), range, default (per environment where they differ) and help text. The
+// library that owns a family declares its table; the experiment JSON, the models' and rl's
+// JSON, `--set`, the CLI flags, /api/options and the launch form all read it, with one reader
+// whose errors name the JSON path ("config.environments.factory.vae.width: must be in
+// [4, 4096] (got 2)"). docs/pipeline.md, "Settings", says where each table is declared.
 #pragma once
 
 #include <map>
@@ -21,16 +22,42 @@ struct SettingError : std::invalid_argument {
   std::string field, message;
 };
 
+class SettingTable;
+
 struct Setting {
-  enum class Type { kInt, kNumber };
+  // kInt and kNumber lie in [min, max]; kBool is true or false (default_value 0 or 1);
+  // kChoice is one of `choices`; kIntList a non-empty list of ints in [min, max]; kTable an
+  // object read by `table`. kChoice, kIntList and kTable take their default from `value`.
+  enum class Type { kInt, kNumber, kBool, kChoice, kIntList, kTable };
   std::string name;
   Type type = Type::kNumber;
   double min = 0, max = 0;                     // inclusive
   double default_value = 0;                    // for every environment...
   std::map<std::string, double> env_defaults;  // ...but these ("factory" -> 512)
   std::string help;
+  // (Initialised here, so that the numeric settings' {name, type, min, max, default,
+  // env_defaults, help} leaves them out without a -Wmissing-field-initializers warning.)
+  std::vector<std::string> choices = {};  // kChoice
+  nlohmann::json value = nullptr;         // default of kChoice and kIntList
+  const SettingTable* table = nullptr;    // kTable
 
-  double default_for(const std::string& env) const;
+  static Setting boolean(std::string name, bool default_value, std::string help);
+  static Setting choice(std::string name, std::vector<std::string> choices,
+                        std::string default_value, std::string help);
+  static Setting int_list(std::string name, double min, double max, std::vector<int> default_value,
+                          std::string help);
+  static Setting nested(std::string name, const SettingTable& table, std::string help);
+
+  bool numeric() const {
+    return type == Type::kInt || type == Type::kNumber || type == Type::kBool;
+  }
+  double default_for(const std::string& env) const;  // numeric settings
+  nlohmann::json default_json(const std::string& env) const;
+  // `j` checked against this setting's type and range; errors name `path`.
+  nlohmann::json check(const nlohmann::json& j, const std::string& path) const;
+  // A command-line word ("3e-4", "true", "linear", "[64,64]" or "64,64") as this setting's JSON.
+  nlohmann::json parse_text(const std::string& text) const;
+  std::string type_name() const;  // int, number, bool, choice, int_list, table
 };
 
 // The settings of one family, in declaration order.
@@ -43,23 +70,42 @@ class SettingTable {
   const Setting* find(const std::string& name) const;  // nullptr if unknown
   std::vector<std::string> names() const;
 
+  // Values as JSON objects (every type).
   // Every setting at its default for `env`.
-  std::map<std::string, double> defaults(const std::string& env) const;
+  nlohmann::json defaults_json(const std::string& env) const;
   // `j` (an object at JSON path `path`) over `base`: unknown names, wrong types and values
   // out of range throw SettingError naming "path.name" (just "name" for an empty path).
+  nlohmann::json read_json(const nlohmann::json& j, const std::string& path,
+                           nlohmann::json base) const;
+  // One "name=value" override over `base` (`path` names where it came from in errors);
+  // the value is read as the setting's type would be written on a command line.
+  nlohmann::json read_override_json(const std::string& name_value, const std::string& path,
+                                    nlohmann::json base) const;
+
+  // The same for tables of numeric settings (bools as 0 and 1), as name -> value.
+  std::map<std::string, double> defaults(const std::string& env) const;
   std::map<std::string, double> read(const nlohmann::json& j, const std::string& path,
                                      std::map<std::string, double> base) const;
-  // One "name=value" override over `base` (`path` names where it came from in errors).
   std::map<std::string, double> read_override(const std::string& name_value,
                                               const std::string& path,
                                               std::map<std::string, double> base) const;
-  // For /api/options: [{name, type, min, max, default, defaults: {env: value}, help}].
+
+  // For /api/options: [{name, type, min, max, default, defaults: {env: value}, help}], with
+  // `choices` for a choice and `settings` (the same, of the nested table) for a table.
   nlohmann::json describe(const std::vector<std::string>& envs) const;
+
+  // A table of some of these settings (in `names`' order), with other defaults where
+  // `defaults` gives them: a stage's view of a trainer's settings.
+  SettingTable select(std::string family, const std::vector<std::string>& names,
+                      const nlohmann::json& defaults = nlohmann::json::object()) const;
 
  private:
   std::string family_;
   std::vector<Setting> settings_;
 };
+
+// A setting's copy with another default (a JSON value of its type).
+Setting with_default(Setting s, const nlohmann::json& value);
 
 // Shared by every reader of settings and of the experiment config, so their errors agree.
 // A value checked as a number in [min, max] (an integer if `integer`).
@@ -70,5 +116,7 @@ std::string show_json(const nlohmann::json& j);
 std::string join_names(const std::vector<std::string>& names);
 // Integral values as integers, the rest as numbers (canonical JSON of settings).
 nlohmann::json settings_json(const std::map<std::string, double>& values);
+// A JSON object of numeric settings (bools as 0 and 1) as name -> value.
+std::map<std::string, double> settings_numbers(const nlohmann::json& values);
 
 }  // namespace gwrl

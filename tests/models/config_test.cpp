@@ -2,12 +2,14 @@
 // errors that name the offending field.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "models/gw.h"
 #include "models/model_config.h"
+#include "models/model_settings.h"
 
 namespace gwrl::models {
 namespace {
@@ -113,19 +115,60 @@ std::string error_of(const nlohmann::json& j) {
 }
 
 TEST(ModelConfig, BadFieldsAreNamed) {
-  EXPECT_NE(error_of({{"hiden", 3}}).find("'hiden'"), std::string::npos);
-  EXPECT_NE(error_of({{"hidden", -3}}).find("'hidden'"), std::string::npos);
-  EXPECT_NE(error_of({{"hidden", "wide"}}).find("'hidden'"), std::string::npos);
-  EXPECT_NE(error_of({{"lr", 0}}).find("'lr'"), std::string::npos);
-  EXPECT_NE(error_of({{"variant", "gw2"}}).find("gw2"), std::string::npos);
-  EXPECT_NE(error_of({{"coefficients", {{"cycel", 1}}}}).find("'cycel'"), std::string::npos);
-  EXPECT_NE(error_of({{"coefficients", {{"cycle", -1}}}}).find("coefficients.cycle"),
+  EXPECT_EQ(error_of({{"hiden", 3}}).rfind("gw config.hiden: unknown field (expected one of", 0),
+            0u);
+  EXPECT_EQ(error_of({{"hidden", -3}}), "gw config.hidden: must be in [1, 65536] (got -3)");
+  EXPECT_EQ(error_of({{"hidden", "wide"}}), "gw config.hidden: must be a number (got \"wide\")");
+  EXPECT_NE(error_of({{"lr", 0}}).find("gw config.lr: must be in"), std::string::npos);
+  EXPECT_EQ(error_of({{"variant", "gw2"}}),
+            "gw config.variant: must be one of gw, gw_nocycle, clip (got \"gw2\")");
+  EXPECT_NE(error_of({{"coefficients", {{"cycel", 1}}}}).find("gw config.coefficients.cycel:"),
             std::string::npos);
-  EXPECT_NE(error_of({{"env", "atari"}}).find("atari"), std::string::npos);
-  EXPECT_NE(error_of({{"lr_schedule", "step"}}).find("lr_schedule"), std::string::npos);
-  EXPECT_NE(error_of({{"cycle_warmup", 1.5}}).find("'cycle_warmup'"), std::string::npos);
-  EXPECT_NE(error_of({{"cosine_lr", 2}}).find("'cosine_lr'"), std::string::npos);
+  EXPECT_EQ(error_of({{"coefficients", {{"cycle", -1}}}}),
+            "gw config.coefficients.cycle: must be in [0, 1e+06] (got -1)");
+  EXPECT_NE(error_of({{"env", "atari"}}).find("gw config.env: must be one of"), std::string::npos);
+  EXPECT_NE(error_of({{"lr_schedule", "step"}}).find("gw config.lr_schedule: unknown field"),
+            std::string::npos);
+  EXPECT_EQ(error_of({{"cycle_warmup", 1.5}}),
+            "gw config.cycle_warmup: must be in [0, 1] (got 1.5)");
+  EXPECT_EQ(error_of({{"cosine_lr", 2}}), "gw config.cosine_lr: must be in [0, 1] (got 2)");
+  EXPECT_EQ(error_of({{"batch_size", 1}}), "gw config.batch_size: must be >= 2 (got 1)");
   EXPECT_EQ(error_of({{"hidden", 3}}), "");
+  // The rules beyond a range, in the same form.
+  try {
+    vae_config_from_json({{"width", 12}}, VaeConfig{});
+    ADD_FAILURE() << "width 12 accepted";
+  } catch (const SettingError& e) {
+    EXPECT_STREQ(e.what(), "vae config.width: must be a multiple of 8 (got 12)");
+  }
+}
+
+// Every field of a model's JSON is a setting of its config table, and the reverse, so the
+// table's reader sees each field (a field missing from either would be silently dropped).
+TEST(ModelConfig, EveryFieldIsASetting) {
+  auto check = [](const nlohmann::json& j, const SettingTable& t) {
+    std::vector<std::string> names = t.names();
+    std::sort(names.begin(), names.end());
+    EXPECT_EQ(keys(j), names) << t.family();
+  };
+  check(to_json(VaeConfig{}), vae_config_settings());
+  check(to_json(GwConfig{}), gw_config_settings());
+  check(to_json(AvaeConfig{}), avae_config_settings());
+}
+
+// The paper preset is the overrides of model_settings.cpp over the tables.
+TEST(ModelConfig, PaperPresetIsOverridesOverTheTable) {
+  const VaeConfig v = vae_preset("factory", "paper");
+  EXPECT_EQ(v.width, 1024);
+  EXPECT_EQ(v.batch_size, 64);
+  EXPECT_EQ(v.steps, 100000);
+  EXPECT_EQ(v.latent_dim, 10);  // the table's Factory default
+  EXPECT_FLOAT_EQ(v.lr, 1e-3f);
+  const AvaeConfig a = avae_preset("simple-shapes", "paper");
+  EXPECT_EQ(a.attr_hidden, 128);
+  EXPECT_EQ(a.batch_size, 64);
+  EXPECT_EQ(preset_overrides("vae", "simple-shapes", "cpu"), nlohmann::json::object());
+  EXPECT_THROW(preset_overrides("vae", "simple-shapes", "huge"), std::invalid_argument);
 }
 
 // Configs and checkpoints written before the fields took the settings tables' names read

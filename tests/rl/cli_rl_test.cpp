@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "common/run_binary.h"
@@ -37,10 +38,31 @@ TEST_F(RlCli, TrainThenEvaluateOnSimpleShapes) {
   EXPECT_EQ(bad.code, 2) << bad.out;
 }
 
+// Every setting of rl's table is a flag of its own, read over the preset and --set.
+TEST_F(RlCli, SettingFlagsOverThePreset) {
+  auto r = run_gwrl(
+      "train policy --obs attr --preset ppo --set gamma=0.5,pi_hidden=32,32 --lr 1e-3 "
+      "--optimizer rmsprop --ortho_init false --print-config",
+      false);
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["gamma"], 0.5);
+  EXPECT_EQ(j["lr"], 1e-3);
+  EXPECT_EQ(j["optimizer"], "rmsprop");
+  EXPECT_EQ(j["ortho_init"], false);
+  EXPECT_EQ(j["pi_hidden"], nlohmann::json({32, 32}));
+  EXPECT_EQ(j["n_steps"], 2048);  // the preset's
+  auto help = run_gwrl("train policy --help");
+  EXPECT_NE(help.out.find("--gae_lambda"), std::string::npos) << help.out;
+}
+
 TEST_F(RlCli, BadFlagsAndConfigFieldsAreUsageErrors) {
   auto r = run_gwrl("train policy --obs attr --set gama=0.9 --steps 10");
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.out.find("'gama'"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--set.gama: unknown field"), std::string::npos) << r.out;
+  auto f = run_gwrl("train policy --obs attr --gamma 1.5 --steps 10");
+  EXPECT_EQ(f.code, 2);
+  EXPECT_NE(f.out.find("--gamma: must be in [0, 1] (got 1.5)"), std::string::npos) << f.out;
   auto a = run_gwrl("train policy --algo dqn");
   EXPECT_EQ(a.code, 2) << a.out;
   auto o = run_gwrl("train policy --obs nope --steps 10");

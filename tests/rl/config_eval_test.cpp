@@ -12,12 +12,14 @@
 #include "rl/evaluation.h"
 #include "rl/policy_checkpoint.h"
 #include "rl/rl_config.h"
+#include "rl/rl_settings.h"
 #include "rl/toy_env.h"
 #include "rl/train.h"
 
 namespace gwrl::rl {
 namespace {
 
+using nlohmann::json;
 using testing::SignEnv;
 
 std::string error_of(const nlohmann::json& j) {
@@ -53,18 +55,55 @@ TEST(RlConfig, JsonRoundTripAndErrorsNameTheField) {
   c.policy.pi_hidden = {32};
   const AlgoConfig back = algo_config_from_json(algo_config_to_json(c), AlgoConfig{});
   EXPECT_EQ(algo_config_to_json(back), algo_config_to_json(c));
-  EXPECT_NE(error_of({{"gama", 0.9}}).find("'gama'"), std::string::npos);
-  EXPECT_NE(error_of({{"gamma", "high"}}).find("'gamma'"), std::string::npos);
-  EXPECT_NE(error_of({{"gamma", 1.5}}).find("'gamma'"), std::string::npos);
-  EXPECT_NE(error_of({{"n_steps", 2.5}}).find("'n_steps'"), std::string::npos);
-  EXPECT_NE(error_of({{"optimizer", "sgd"}}).find("'optimizer'"), std::string::npos);
-  EXPECT_NE(error_of({{"algo", "dqn"}}).find("'algo'"), std::string::npos);
+  EXPECT_EQ(error_of({{"gama", 0.9}}).rfind("rl config.gama: unknown field (expected one of", 0),
+            0u);
+  EXPECT_EQ(error_of({{"gamma", "high"}}), "rl config.gamma: must be a number (got \"high\")");
+  EXPECT_EQ(error_of({{"gamma", 1.5}}), "rl config.gamma: must be in [0, 1] (got 1.5)");
+  EXPECT_EQ(error_of({{"n_steps", 2.5}}), "rl config.n_steps: must be an integer (got 2.5)");
+  EXPECT_EQ(error_of({{"optimizer", "sgd"}}),
+            "rl config.optimizer: must be one of adam, rmsprop (got \"sgd\")");
+  EXPECT_EQ(error_of({{"algo", "dqn"}}), "rl config.algo: must be one of ppo, a2c (got \"dqn\")");
+  EXPECT_EQ(error_of({{"ortho_init", 1}}), "rl config.ortho_init: must be true or false (got 1)");
+  EXPECT_EQ(error_of({{"pi_hidden", {64, 0}}}),
+            "rl config.pi_hidden[1]: must be in [1, 65536] (got 0)");
+  EXPECT_EQ(error_of({{"pi_hidden", json::array()}}),
+            "rl config.pi_hidden: must be a non-empty list of integers (got [])");
+  EXPECT_EQ(error_of({{"n_steps", 1}, {"n_envs", 1}}),
+            "rl config.n_steps: n_steps * n_envs must be > 1 for PPO (advantage normalisation)");
+  // Policy checkpoints written before the fields took the table's names still read.
+  EXPECT_DOUBLE_EQ(algo_config_from_json({{"learning_rate", 1e-3}}, AlgoConfig{}).learning_rate,
+                   1e-3);
   AlgoConfig o = ppo_defaults();
   apply_override(o, "gamma=0.5");
   apply_override(o, "lr_schedule=linear");
+  apply_override(o, "ortho_init=false");
+  apply_override(o, "pi_hidden=32,16");
+  apply_override(o, "learning_rate=1e-3");
   EXPECT_DOUBLE_EQ(o.gamma, 0.5);
   EXPECT_EQ(o.lr_schedule, "linear");
+  EXPECT_FALSE(o.policy.ortho_init);
+  EXPECT_EQ(o.policy.pi_hidden, (std::vector<int>{32, 16}));
+  EXPECT_DOUBLE_EQ(o.learning_rate, 1e-3);
   EXPECT_THROW(apply_override(o, "gamma"), std::invalid_argument);
+  try {
+    apply_override(o, "lr_schedule=step");
+    ADD_FAILURE() << "lr_schedule=step accepted";
+  } catch (const SettingError& e) {
+    EXPECT_STREQ(e.what(), "--set.lr_schedule: must be one of constant, linear (got \"step\")");
+  }
+}
+
+// Each preset is a set of overrides over the table's defaults (SB3's PPO), and the policy
+// stages' tables take their algorithm's defaults from it.
+TEST(RlConfig, PresetsAreOverridesOverTheTable) {
+  EXPECT_EQ(
+      algo_config_to_json(ppo_defaults()),
+      algo_config_to_json(algo_config_from_json(rl_settings().defaults_json(""), AlgoConfig{})));
+  EXPECT_EQ(a2c_settings().find("lr")->default_value, 7e-4);
+  EXPECT_EQ(a2c_settings().find("n_steps")->default_value, 5);
+  EXPECT_EQ(ppo_settings().find("n_steps")->default_value, 2048);
+  EXPECT_EQ(a2c_settings().find("batch_size"), nullptr);
+  EXPECT_THROW(algo_preset("dqn"), std::invalid_argument);
 }
 
 TEST(Bootstrap, IntervalContainsTheMeanAndShrinksWithAgreement) {

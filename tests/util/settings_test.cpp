@@ -70,3 +70,94 @@ TEST(Settings, DescribesEverySetting) {
 TEST(Settings, RefusesADefaultOutsideItsRange) {
   EXPECT_THROW(SettingTable("x", {{"n", Setting::Type::kInt, 1, 10, 0, {}, ""}}), std::logic_error);
 }
+
+namespace {
+
+const SettingTable& inner() {
+  static const SettingTable t("coefficients",
+                              {{"cycle", Setting::Type::kNumber, 0, 10, 1, {}, ""}});
+  return t;
+}
+
+// One setting of every other type.
+const SettingTable& typed() {
+  static const SettingTable t(
+      "rl", {Setting::choice("optimizer", {"adam", "rmsprop"}, "adam", "optimiser"),
+             Setting::boolean("ortho_init", true, "orthogonal init"),
+             Setting::int_list("pi_hidden", 1, 4096, {64, 64}, "layer sizes"),
+             Setting::nested("coefficients", inner(), "loss weights"),
+             {"gamma", Setting::Type::kNumber, 0, 1, 0.99, {}, "discount"}});
+  return t;
+}
+
+std::string typed_error(const json& j) {
+  try {
+    typed().read_json(j, "rl config", typed().defaults_json(""));
+  } catch (const SettingError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(Settings, EveryTypeHasADefault) {
+  const json d = typed().defaults_json("simple-shapes");
+  EXPECT_EQ(d["optimizer"], "adam");
+  EXPECT_EQ(d["ortho_init"], true);
+  EXPECT_EQ(d["pi_hidden"], json({64, 64}));
+  EXPECT_EQ(d["coefficients"], json({{"cycle", 1}}));
+  EXPECT_EQ(d["gamma"], 0.99);
+}
+
+TEST(Settings, EveryTypeIsCheckedWithItsPath) {
+  EXPECT_EQ(typed_error({{"optimizer", "sgd"}}),
+            "rl config.optimizer: must be one of adam, rmsprop (got \"sgd\")");
+  EXPECT_EQ(typed_error({{"optimizer", 1}}),
+            "rl config.optimizer: must be one of adam, rmsprop (got 1)");
+  EXPECT_EQ(typed_error({{"ortho_init", 1}}),
+            "rl config.ortho_init: must be true or false (got 1)");
+  EXPECT_EQ(typed_error({{"pi_hidden", {64, 0}}}),
+            "rl config.pi_hidden[1]: must be in [1, 4096] (got 0)");
+  EXPECT_EQ(typed_error({{"pi_hidden", 64}}),
+            "rl config.pi_hidden: must be a non-empty list of integers (got 64)");
+  EXPECT_EQ(typed_error({{"coefficients", {{"cycel", 1}}}}),
+            "rl config.coefficients.cycel: unknown field (expected one of cycle)");
+  EXPECT_EQ(typed_error({{"coefficients", {{"cycle", 11}}}}),
+            "rl config.coefficients.cycle: must be in [0, 10] (got 11)");
+  EXPECT_EQ(typed_error({{"ortho_init", false}, {"pi_hidden", {8}}}), "");
+}
+
+TEST(Settings, TypedOverridesReadTheCommandLineForm) {
+  json v = typed().defaults_json("");
+  v = typed().read_override_json("optimizer=rmsprop", "--set", v);
+  v = typed().read_override_json("ortho_init=false", "--set", v);
+  v = typed().read_override_json("pi_hidden=32,16", "--set", v);
+  v = typed().read_override_json("gamma=0.5", "--set", v);
+  EXPECT_EQ(v["optimizer"], "rmsprop");
+  EXPECT_EQ(v["ortho_init"], false);
+  EXPECT_EQ(v["pi_hidden"], json({32, 16}));
+  EXPECT_EQ(v["gamma"], 0.5);
+  EXPECT_EQ(v["coefficients"]["cycle"], 1);  // a nested table keeps what is not given
+  EXPECT_THROW(typed().read_override_json("pi_hidden=32,x", "--set", v), SettingError);
+}
+
+TEST(Settings, DescribesChoicesAndNestedTables) {
+  const json d = typed().describe({"simple-shapes"});
+  EXPECT_EQ(d[0]["type"], "choice");
+  EXPECT_EQ(d[0]["choices"], json({"adam", "rmsprop"}));
+  EXPECT_EQ(d[1]["type"], "bool");
+  EXPECT_EQ(d[1]["default"], true);
+  EXPECT_EQ(d[2]["type"], "int_list");
+  EXPECT_EQ(d[3]["type"], "table");
+  EXPECT_EQ(d[3]["settings"][0]["name"], "cycle");
+}
+
+// A stage's table is a selection of a trainer's, with the stage's own defaults.
+TEST(Settings, SelectsSettingsWithOtherDefaults) {
+  const SettingTable s = typed().select("stage", {"gamma", "optimizer"}, {{"gamma", 0.9}});
+  EXPECT_EQ(s.names(), (std::vector<std::string>{"gamma", "optimizer"}));
+  EXPECT_EQ(s.defaults_json("")["gamma"], 0.9);
+  EXPECT_THROW(typed().select("stage", {"lr"}), std::logic_error);
+  EXPECT_THROW(typed().defaults(""), std::logic_error);  // numbers only
+}
