@@ -91,9 +91,20 @@ int run(const std::vector<std::string>& argv) {
       .option("concurrency", "0", "stages at once (0 = number of cores)")
       .option("resume", "", "resume experiment ID instead of starting one")
       .flag("new", "start a new experiment even if an unfinished one has the same config")
-      .flag("quiet", "no progress bar");
+      .flag("quiet", "no progress bar")
+      .flag("print-config",
+            "print the resolved config (every setting, the tables' defaults filled in) and stop");
   add_executor_flags(args);
   if (!args.parse(argv)) return 0;
+  if (args.get_flag("print-config")) {
+    try {
+      std::printf("%s\n", experiment::parse_config(load_config(args)).to_json().dump(2).c_str());
+    } catch (const experiment::ConfigError& e) {
+      std::fprintf(stderr, "gwrl run: invalid config: %s\n", e.what());
+      return 2;
+    }
+    return 0;
+  }
 
   experiment::ServiceOptions opts;
   opts.data_dir = args.get("data");

@@ -94,6 +94,22 @@ EnvConfig parse_env(const std::string& name, const nlohmann::json* j, const std:
 
 }  // namespace
 
+const SettingTable& experiment_settings() {
+  using T = Setting::Type;
+  static const SettingTable t(
+      "experiment",
+      {{"seed", T::kInt, 0, 9e15, 0, {}, "seeds the dataset and the representation models"},
+       {"seeds",
+        T::kInt,
+        1,
+        1000,
+        5,
+        {},
+        "policies trained per setting (seeds 0..n-1; a list in the JSON names them)"},
+       {"eval_episodes", T::kInt, 1, 1e7, 100, {}, "per policy and test modality"}});
+  return t;
+}
+
 const std::vector<std::string>& families() {
   static const std::vector<std::string> f = {"dataset", "vae", "gw", "avae", "ppo", "a2c"};
   return f;
@@ -152,7 +168,13 @@ ExperimentConfig parse_config(const nlohmann::json& j) {
       throw ConfigError("config.name", "must be a non-empty string (got " + show(j["name"]) + ")");
     c.name = j["name"].get<std::string>();
   }
-  if (j.contains("seed")) c.seed = uint64_t(number(j["seed"], "config.seed", 0, 9e15, true));
+  const SettingTable& top = experiment_settings();
+  auto read = [&](const char* name, const nlohmann::json& v, const std::string& path) {
+    const Setting& s = *top.find(name);
+    return number(v, path, s.min, s.max, true);
+  };
+  c.seed = uint64_t(top.find("seed")->default_value);
+  if (j.contains("seed")) c.seed = uint64_t(read("seed", j["seed"], "config.seed"));
   if (!j.contains("environments"))
     throw ConfigError("config.environments", "missing (name at least one environment)");
   const auto& envs = j["environments"];
@@ -186,15 +208,15 @@ ExperimentConfig parse_config(const nlohmann::json& j) {
           ? name_list(j["train_modalities"], "config.train_modalities", "modality", {"attr", "v"})
           : std::vector<std::string>{"attr", "v"};
   if (!j.contains("seeds")) {
-    c.seeds = {0, 1, 2, 3, 4};
+    for (int64_t s = 0; s < int64_t(top.find("seeds")->default_value); ++s) c.seeds.push_back(s);
   } else if (j["seeds"].is_number()) {
-    const auto n = int64_t(number(j["seeds"], "config.seeds", 1, 1000, true));
+    const auto n = int64_t(read("seeds", j["seeds"], "config.seeds"));
     for (int64_t s = 0; s < n; ++s) c.seeds.push_back(s);
   } else if (j["seeds"].is_array()) {
     if (j["seeds"].empty()) throw ConfigError("config.seeds", "must list at least one seed");
     for (size_t i = 0; i < j["seeds"].size(); ++i) {
       const std::string p = "config.seeds[" + std::to_string(i) + "]";
-      const auto s = int64_t(number(j["seeds"][i], p, 0, 9e15, true));
+      const auto s = int64_t(read("seed", j["seeds"][i], p));
       if (std::find(c.seeds.begin(), c.seeds.end(), s) != c.seeds.end())
         throw ConfigError(p, "seed " + std::to_string(s) + " listed twice");
       c.seeds.push_back(s);
@@ -203,8 +225,9 @@ ExperimentConfig parse_config(const nlohmann::json& j) {
     throw ConfigError("config.seeds",
                       "must be a count or a list of seeds (got " + show(j["seeds"]) + ")");
   }
+  c.eval_episodes = int64_t(top.find("eval_episodes")->default_value);
   if (j.contains("eval_episodes"))
-    c.eval_episodes = int64_t(number(j["eval_episodes"], "config.eval_episodes", 1, 1e7, true));
+    c.eval_episodes = int64_t(read("eval_episodes", j["eval_episodes"], "config.eval_episodes"));
   return c;
 }
 

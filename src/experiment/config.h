@@ -27,6 +27,9 @@ using Params = std::map<std::string, double>;
 // envs::dataset_settings, models::vae_settings, ..., rl::ppo_settings, rl::a2c_settings.
 const SettingTable& family_settings(const std::string& family);
 const std::vector<std::string>& families();  // dataset, vae, gw, avae, ppo, a2c
+// The config's own numbers: seed, seeds (a count; or a list of seeds in seed's range),
+// eval_episodes.
+const SettingTable& experiment_settings();
 
 struct EnvConfig {
   std::string name;                     // "simple-shapes" | "factory"

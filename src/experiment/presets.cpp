@@ -1,35 +1,45 @@
-// The named experiment configs (see presets.h). The sizes of `quick` and `standard` were
-// chosen by timing the whole pipeline on the 2-core target machine (docs/pipeline.md).
+// The named experiment configs (see presets.h), each a set of overrides over the settings
+// tables: a preset names only the settings it sets to something else than the table's
+// default for the environment (tests/experiment/config_test.cpp checks it), and takes the
+// paper's model sizes and the authors' PPO from the presets of models and rl. The sizes of
+// `quick` and `standard` were chosen by timing the whole pipeline on the 2-core target
+// machine (docs/pipeline.md).
 #include "experiment/presets.h"
 
 #include <stdexcept>
+
+#include "models/model_settings.h"
+#include "rl/rl_settings.h"
 
 namespace gwrl::experiment {
 namespace {
 
 using nlohmann::json;
 
+// The authors' PPO (rl's authors-ppo preset) for `timesteps` steps.
+json authors_ppo(int64_t timesteps) {
+  json p = rl::algo_preset_overrides("authors-ppo");
+  p["timesteps"] = timesteps;
+  return p;
+}
+
 json standard() {
-  return json::parse(R"({
+  json j = json::parse(R"({
     "name": "standard",
     "seed": 0,
     "environments": {
       "simple-shapes": {
         "algorithms": ["ppo", "a2c"],
         "dataset": {"size": 500000, "held_out": 2000},
-        "vae": {"width": 64, "steps": 8000, "batch_size": 64},
-        "gw": {"hidden": 128, "layers": 3, "steps": 20000, "batch_size": 256},
-        "avae": {"width": 64, "hidden": 128, "steps": 8000, "batch_size": 64},
-        "ppo": {"timesteps": 500000, "n_steps": 4096, "batch_size": 128, "epochs": 10, "gamma": 0.9},
+        "vae": {"steps": 8000},
+        "avae": {"steps": 8000},
         "a2c": {"timesteps": 500000}
       },
       "factory": {
         "algorithms": ["ppo"],
-        "dataset": {"size": 20000, "held_out": 1000},
-        "vae": {"width": 16, "steps": 3000, "batch_size": 32},
-        "gw": {"hidden": 256, "layers": 3, "steps": 5000, "batch_size": 256},
-        "avae": {"width": 16, "hidden": 256, "steps": 3000, "batch_size": 32},
-        "ppo": {"timesteps": 300000, "n_steps": 4096, "batch_size": 128, "epochs": 10, "gamma": 0.9, "lr": 1e-3}
+        "vae": {"width": 16, "steps": 3000},
+        "gw": {"steps": 5000},
+        "avae": {"width": 16, "steps": 3000}
       }
     },
     "regimes": ["full", "low"],
@@ -38,17 +48,22 @@ json standard() {
     "seeds": 5,
     "eval_episodes": 100
   })");
+  j["environments"]["simple-shapes"]["ppo"] = authors_ppo(500000);
+  j["environments"]["factory"]["ppo"] = authors_ppo(300000);
+  j["environments"]["factory"]["ppo"]["lr"] = 1e-3;
+  return j;
 }
 
-// standard's Simple Shapes side with 2 seeds, PPO only and a shorter AVAE: its dataset, VAE,
-// GWs and PPO policies are standard's stage for stage, so quick's headline rests on the GWs
-// whose transfer standard measured, and a standard run in a quick data directory reuses them.
+// standard's Simple Shapes side with 2 seeds, PPO only and a shorter AVAE (the table's
+// steps): its dataset, VAE, GWs and PPO policies are standard's stage for stage, so quick's
+// headline rests on the GWs whose transfer standard measured, and a standard run in a quick
+// data directory reuses them.
 json quick() {
   json q = standard();
   json ss = q["environments"]["simple-shapes"];
   ss["algorithms"] = {"ppo"};
   ss.erase("a2c");
-  ss["avae"]["steps"] = 4000;
+  ss.erase("avae");
   q["name"] = "quick";
   q["environments"] = {{"simple-shapes", ss}};
   q["seeds"] = 2;
@@ -56,26 +71,18 @@ json quick() {
 }
 
 json paper() {
-  return json::parse(R"({
+  json j = json::parse(R"({
     "name": "paper",
     "seed": 0,
     "environments": {
       "simple-shapes": {
         "algorithms": ["ppo", "a2c"],
         "dataset": {"size": 500000, "held_out": 10000},
-        "vae": {"width": 1024, "latent": 12, "steps": 100000, "batch_size": 64},
-        "gw": {"hidden": 128, "layers": 3, "steps": 100000, "batch_size": 2056, "lr": 1e-3, "cosine_lr": 0, "cycle_warmup": 0, "cycles_low": 10},
-        "avae": {"width": 1024, "latent": 12, "hidden": 128, "steps": 100000, "batch_size": 64},
-        "ppo": {"timesteps": 2500000, "n_steps": 4096, "batch_size": 128, "gamma": 0.9},
         "a2c": {"timesteps": 2500000}
       },
       "factory": {
         "algorithms": ["ppo"],
-        "dataset": {"size": 200000, "held_out": 5000},
-        "vae": {"width": 1024, "latent": 10, "steps": 100000, "batch_size": 64},
-        "gw": {"hidden": 512, "layers": 5, "steps": 100000, "batch_size": 2056, "lr": 1e-3, "cosine_lr": 0, "cycle_warmup": 0},
-        "avae": {"width": 1024, "latent": 40, "hidden": 512, "steps": 100000, "batch_size": 64},
-        "ppo": {"timesteps": 10000000, "n_steps": 4096, "batch_size": 128, "gamma": 0.9}
+        "dataset": {"size": 200000, "held_out": 5000}
       }
     },
     "regimes": ["full", "low"],
@@ -84,6 +91,14 @@ json paper() {
     "seeds": 5,
     "eval_episodes": 1000
   })");
+  for (const auto& [env, timesteps] :
+       {std::pair<std::string, int64_t>{"simple-shapes", 2500000}, {"factory", 10000000}}) {
+    json& e = j["environments"][env];
+    for (const char* family : {"vae", "gw", "avae"})
+      e[family] = models::preset_overrides(family, env, "paper");
+    e["ppo"] = authors_ppo(timesteps);
+  }
+  return j;
 }
 
 json smoke() {
@@ -94,10 +109,10 @@ json smoke() {
       "simple-shapes": {
         "algorithms": ["ppo"],
         "dataset": {"size": 512, "held_out": 64},
-        "vae": {"width": 8, "steps": 20, "batch_size": 64},
+        "vae": {"width": 8, "steps": 20},
         "gw": {"hidden": 16, "layers": 1, "steps": 100, "batch_size": 64},
-        "avae": {"width": 8, "hidden": 16, "steps": 20, "batch_size": 64},
-        "ppo": {"timesteps": 512, "n_steps": 256, "batch_size": 64, "epochs": 2}
+        "avae": {"width": 8, "hidden": 16, "steps": 20},
+        "ppo": {"timesteps": 512, "n_steps": 256, "epochs": 2}
       }
     },
     "regimes": ["full", "low"],

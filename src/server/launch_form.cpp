@@ -37,9 +37,11 @@ const json& default_env() {
 // A family's setting as a form field: its range and help from the family's settings table.
 NumberField setting_field(const std::string& family, const std::string& name,
                           const std::string& label, const std::string& hint) {
-  const Setting* s = experiment::family_settings(family).find(name);
+  const Setting* s = (family == "experiment" ? experiment::experiment_settings()
+                                             : experiment::family_settings(family))
+                         .find(name);
   if (!s) throw std::logic_error("launch form: no setting " + family + "." + name);
-  return {family + "." + name, label, s->min, s->max,
+  return {family == "experiment" ? name : family + "." + name, label, s->min, s->max,
           hint.empty() ? s->help : hint + ": " + s->help};
 }
 
@@ -48,8 +50,8 @@ NumberField setting_field(const std::string& family, const std::string& name,
 const std::vector<NumberField>& number_fields() {
   static const std::vector<NumberField> fields = [] {
     std::vector<NumberField> f = {
-        {"seeds", "Policy seeds", 1, 1000, "policies trained per setting"},
-        {"eval_episodes", "Evaluation episodes", 1, 10000000, "per policy and test modality"},
+        setting_field("experiment", "seeds", "Policy seeds", ""),
+        setting_field("experiment", "eval_episodes", "Evaluation episodes", ""),
         setting_field("dataset", "size", "Dataset size", "")};
     const std::vector<std::pair<std::string, std::string>> budgets = {
         {"vae", "VAE"}, {"gw", "GW"}, {"avae", "AVAE"}, {"ppo", "PPO"}, {"a2c", "A2C"}};
@@ -68,6 +70,7 @@ const std::vector<NumberField>& number_fields() {
 // Every family's settings table, for the dashboard and scripts (GET /api/options).
 json settings_tables() {
   json out = json::object();
+  out["experiment"] = experiment::experiment_settings().describe(experiment::known_environments());
   for (const auto& family : experiment::families())
     out[family] = experiment::family_settings(family).describe(experiment::known_environments());
   return out;

@@ -167,3 +167,22 @@ TEST(Config, EveryPresetIsValid) {
   EXPECT_DOUBLE_EQ(p.env("factory").gw.at("cycles_low"), 5);
   EXPECT_DOUBLE_EQ(q.env("simple-shapes").gw.at("cycles_low"), 5);
 }
+
+// A preset is a set of overrides over the settings tables: it names a setting only where
+// it differs from the table's default for that environment, so a default has one home.
+TEST(Config, PresetsOnlyOverrideWhatDiffers) {
+  for (const auto& name : preset_names()) {
+    const json p = preset_config(name);
+    for (const auto& [env, e] : p["environments"].items())
+      for (const auto& family : families()) {
+        if (!e.contains(family)) continue;
+        const gwrl::SettingTable& table = family_settings(family);
+        for (const auto& [setting, value] : e[family].items()) {
+          const gwrl::Setting* s = table.find(setting);
+          ASSERT_NE(s, nullptr) << name << " " << env << "." << family << "." << setting;
+          EXPECT_NE(value.get<double>(), s->default_for(env))
+              << name << " restates " << env << "." << family << "." << setting;
+        }
+      }
+  }
+}

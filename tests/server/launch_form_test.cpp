@@ -47,10 +47,12 @@ TEST(LaunchForm, OptionsCarryEnvironmentFactsAndSettingsTables) {
   const json& width = options["settings"]["vae"][0];
   EXPECT_EQ(width["name"], "width");
   EXPECT_EQ(width["defaults"]["factory"], 32);
+  // The form's own numbers (seeds, evaluation episodes) have a table too.
+  const json& seeds = options["settings"]["experiment"][1];
+  EXPECT_EQ(seeds["name"], "seeds");
   for (const auto& number : options["numbers"]) {
-    if (number["key"] == "gw.steps") {
-      EXPECT_EQ(number["max"], 1e8);
-    }
+    if (number["key"] == "gw.steps") EXPECT_EQ(number["max"], 1e8);
+    if (number["key"] == "seeds") EXPECT_EQ(number["max"], seeds["max"]);
   }
 }
 

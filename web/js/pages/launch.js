@@ -1,8 +1,10 @@
 // The launch form, built from /api/options: a preset, then the environments, regimes,
-// representations, algorithms, seeds and step budgets it sets (all editable). Messages
+// representations, algorithms, seeds and step budgets it sets (all editable), and every
+// other setting of the tables (settings_fields.js). Messages
 // appear next to the field they are about, from the checks here or from the server's
 // validation (its error names the field path, e.g. "config.seeds").
 import { api, clear, el, errorBanner, formatDuration } from "../util.js";
+import { settingsFields } from "./settings_fields.js";
 
 const idOf = (v) => (typeof v === "object" ? v.id : v);
 const labelOf = (v) => (typeof v === "object" ? v.label || v.id : v);
@@ -57,6 +59,10 @@ export async function launchView() {
     budgets.append(el("label", {}, number.label, input, number.hint ? el("span", { class: "hint" }, number.hint) : null, errorSlot(path)));
   }
   form.append(el("div", { class: "label" }, "Seeds and step budgets"), el("div", { class: "field" }, budgets));
+  const all = settingsFields(options, new Set(options.numbers.map((n) => n.key)), errorSlot);
+  form.append(el("div", { class: "label" }, "All settings"),
+    el("div", { class: "field" }, all.node,
+       el("div", { class: "hint" }, "Empty: the preset's value. A value given applies to every chosen environment.")));
   const submit = el("button", { type: "submit", id: "launch" }, "Launch");
   form.append(el("span"), el("div", { class: "row" }, submit, el("span", { class: "hint" }, "The job runner starts it as soon as a slot is free.")));
 
@@ -140,6 +146,7 @@ export async function launchView() {
       }
       setPath(config, number.key, v);
     }
+    if (!all.collect(config, showError)) ok = false;
     return ok ? config : null;
   };
 

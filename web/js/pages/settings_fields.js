@@ -1,0 +1,84 @@
+// The launch form's "All settings": one field per setting of every family's table (GET
+// /api/options "settings", declared once in the C++ settings tables), with its range, help
+// and default per environment. A field left empty keeps the preset's value, else the
+// table's default; a value given applies to every chosen environment.
+import { el } from "../util.js";
+
+const show = (v) => (Array.isArray(v) ? v.join(",") : String(v));
+
+function defaultText(options, setting) {
+  const label = (id) => (options.environments.find((e) => e.id === id) || {}).label || id;
+  const first = show(setting.default);
+  const others = Object.entries(setting.defaults || {})
+    .filter(([, v]) => show(v) !== first)
+    .map(([env, v]) => `${label(env)} ${show(v)}`);
+  return `default ${first}` + (others.length ? ` (${others.join(", ")})` : "");
+}
+
+function rangeText(s) {
+  if (s.type === "choice") return s.choices.join(" | ");
+  if (s.type === "bool") return "true | false";
+  if (s.type === "int_list") return `sizes in [${s.min}, ${s.max}], e.g. 64,64`;
+  return `${s.type === "int" ? "whole number" : "number"} in [${s.min}, ${s.max}]`;
+}
+
+function inputFor(s, path) {
+  const attrs = { id: `setting-${path.replace(/\W/g, "-")}`, name: path, "data-field": path };
+  if (s.type === "choice" || s.type === "bool") {
+    const values = s.type === "bool" ? ["true", "false"] : s.choices;
+    return el("select", attrs, el("option", { value: "" }, "(preset)"),
+      values.map((v) => el("option", { value: v }, v)));
+  }
+  if (s.type === "int_list") return el("input", { ...attrs, type: "text", placeholder: "(preset)" });
+  return el("input", { ...attrs, type: "number", min: s.min, max: s.max,
+                       step: s.type === "int" ? 1 : "any", placeholder: "(preset)" });
+}
+
+// The value typed for `s`, or an error message.
+function valueOf(s, text) {
+  if (s.type === "bool") return { value: text === "true" };
+  if (s.type === "choice") return { value: text };
+  const numbers = (s.type === "int_list" ? text.split(",") : [text]).map((x) => Number(x.trim()));
+  for (const v of numbers) {
+    if (!Number.isFinite(v) || ((s.type === "int" || s.type === "int_list") && !Number.isInteger(v)))
+      return { error: s.type === "number" ? "a number is needed" : "a whole number is needed" };
+    if (v < s.min || v > s.max) return { error: `must be between ${s.min} and ${s.max}` };
+  }
+  return { value: s.type === "int_list" ? numbers : numbers[0] };
+}
+
+// `skip`: "family.name" keys the form already has a field for; `errorSlot(path)` makes the
+// element a message for that field goes in.
+export function settingsFields(options, skip, errorSlot) {
+  const fields = [];  // {family, setting, input}
+  const groups = [];
+  for (const [family, settings] of Object.entries(options.settings || {})) {
+    if (family === "experiment") continue;  // the form's own fields
+    const rows = [];
+    for (const s of settings) {
+      if (s.type === "table" || skip.has(`${family}.${s.name}`)) continue;
+      const path = `config.${family}.${s.name}`;
+      const input = inputFor(s, path);
+      fields.push({ family, setting: s, input });
+      rows.push(el("label", {}, s.name, input,
+        el("span", { class: "hint" }, `${s.help}; ${rangeText(s)}; ${defaultText(options, s)}`),
+        errorSlot(path)));
+    }
+    if (rows.length)
+      groups.push(el("details", { class: "settings", "data-family": family },
+        el("summary", {}, family), el("div", { class: "budgets" }, rows)));
+  }
+  // Adds the values typed to `config`; false (and a message by the field) if one is wrong.
+  const collect = (config, showError) => {
+    let ok = true;
+    for (const { family, setting, input } of fields) {
+      const text = input.value.trim();
+      if (!text) continue;
+      const { value, error } = valueOf(setting, text);
+      if (error) { showError(`config.${family}.${setting.name}`, error); ok = false; continue; }
+      (config[family] ||= {})[setting.name] = value;
+    }
+    return ok;
+  };
+  return { node: el("div", { class: "all-settings" }, groups), collect };
+}
