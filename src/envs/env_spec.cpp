@@ -23,7 +23,8 @@ EnvSpec simple_shapes_spec() {
       true,
       {"no-op", "x+1", "y+1", "x\u22121", "y\u22121", "\u03b8+\u03c0/32", "\u03b8\u2212\u03c0/32"},
       SimpleShapesEnv::kMaxSteps,
-      0.01};
+      0.01,
+      {}};
 }
 
 EnvSpec factory_spec() {
@@ -37,7 +38,8 @@ EnvSpec factory_spec() {
           false,
           {"forward", "turn"},
           FactoryEnv::kMaxSteps,
-          0.25};
+          0.25,
+          {"factory/scene.json"}};
 }
 
 void check(const EnvSpec& s, int attr_dim, int actions) {

@@ -29,6 +29,9 @@ struct EnvSpec {
   // The low regime pairs this fraction of the training items (the paper: 1/100 Simple
   // Shapes, 1/4 Factory).
   double low_paired_fraction;
+  // The embedded files (envs/assets.h) the environment is built from, e.g. the Factory
+  // scene: a dataset's stage hash includes their digests, so editing them renders anew.
+  std::vector<std::string> assets;
 
   int attr_dim() const { return int(attr_names.size()); }
   int attr_continuous() const { return attr_dim() - attr_classes; }

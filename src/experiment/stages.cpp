@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "envs/assets.h"
+#include "envs/env_spec.h"
 #include "store/sha256.h"
 
 namespace gwrl::experiment {
@@ -24,6 +26,16 @@ json params_json(const Params& p) {
   json j = json::object();
   for (const auto& [k, v] : p) j[k] = v;
   return j;
+}
+
+// The sha256 of each embedded file the environment is built from (the Factory scene), by
+// path: an edited shop floor is a new dataset. Environments without any leave it out, so
+// their hashes stay.
+json asset_digests(const std::string& env) {
+  json out = json::object();
+  for (const auto& path : envs::env_spec(env).assets)
+    out[path] = store::sha256_hex(envs::embedded_asset(path));
+  return out;
 }
 
 class Builder {
@@ -93,6 +105,7 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
     json ds = params_json(env.dataset);
     ds["env"] = e;
     ds["seed"] = c.seed;
+    if (!envs::env_spec(e).assets.empty()) ds["assets"] = asset_digests(e);
     const std::string dataset = "dataset/" + e;
     b.add(dataset, "dataset", ds, {});
     const std::string vae = "vae/" + e;

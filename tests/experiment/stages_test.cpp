@@ -8,8 +8,10 @@
 #include <map>
 #include <set>
 
+#include "envs/assets.h"
 #include "experiment/config.h"
 #include "experiment/presets.h"
+#include "store/sha256.h"
 
 using namespace gwrl::experiment;
 using nlohmann::json;
@@ -154,4 +156,17 @@ TEST(Stages, QuickIsStandardsSimpleShapesPpoButTheAvae) {
     shared += !avae_side;
   }
   EXPECT_EQ(shared, 65);  // dataset, random, vae, 6 GWs, 28 policies and their 28 evals
+}
+
+// A Factory dataset is rendered from the embedded scene (assets/factory/scene.json): its
+// digest is part of the dataset stage's config, so an edited shop floor is a new dataset.
+// Simple Shapes has no scene, and its dataset's config has no such field.
+TEST(Stages, FactoryDatasetHashesTheScene) {
+  const auto stages = by_key(expand_stages(
+      parse_config(json{{"environments", {"simple-shapes", "factory"}}, {"seeds", 1}})));
+  const json& factory = stages.at("dataset/factory").config;
+  ASSERT_TRUE(factory.contains("assets"));
+  EXPECT_EQ(factory["assets"]["factory/scene.json"],
+            gwrl::store::sha256_hex(gwrl::envs::embedded_asset("factory/scene.json")));
+  EXPECT_FALSE(stages.at("dataset/simple-shapes").config.contains("assets"));
 }
