@@ -50,6 +50,17 @@ constexpr Route kRoutes[] = {
     {"DELETE", "/api/episodes/{}"},
     {"GET", "/api/episodes/{}/stream?interval_ms=0"},
     {"GET", "/{}"},
+    // The dashboard's export, latent and estimate routes, after the seeded corpus's ones
+    // (tests/fuzz/make_seeds.py numbers routes by position).
+    {"GET", "/api/experiments/{}/metrics.csv"},
+    {"GET", "/api/experiments/1/metrics?full=true&stage={}"},
+    {"GET", "/api/experiments/{}/results/seeds"},
+    {"GET", "/api/experiments/{}/results/seeds.csv"},
+    {"GET", "/api/experiments/1/stages/{}/evaluation"},
+    {"GET", "/api/experiments/1/stages/{}/latents?item=0"},
+    {"GET", "/api/experiments/1/stages/1/latents?item={}"},
+    {"POST", "/api/experiments/1/stages/{}/decode"},
+    {"POST", "/api/estimate"},
 };
 
 struct Harness {
