@@ -32,8 +32,12 @@ done
 if ! command -v clang++ >/dev/null; then
   echo "fuzz: no clang++ (apt-get install clang libclang-rt-14-dev); skipped"; exit 77
 fi
-probe="$(mktemp -d)"
-trap 'rm -rf "$probe"' EXIT
+# Every file this run writes outside $build (the link probe, each target's new corpus, the
+# targets' own temporary files: TMPDIR) lies in one directory, removed on pass and fail.
+scratch="$(mktemp -d /tmp/gwrl-fuzz.XXXXXX)"
+trap 'rm -rf "$scratch"' EXIT
+probe="$scratch/probe"
+mkdir "$probe"
 echo 'extern "C" int LLVMFuzzerTestOneInput(const char*, unsigned long) { return 0; }' > "$probe/p.cpp"
 if ! clang++ -fsanitize=fuzzer,address,undefined "$probe/p.cpp" -o "$probe/p" 2>/dev/null; then
   echo "fuzz: clang++ cannot link -fsanitize=fuzzer (apt-get install libclang-rt-14-dev); skipped"
@@ -56,6 +60,7 @@ nice -n 5 cmake --build "$build" --target fuzz_all -j"$jobs" >"$build.build.log"
   { tail -40 "$build.build.log"; exit 1; }
 [[ $build_only -eq 0 ]] || { echo "fuzz: targets built in $build"; exit 0; }
 
+export TMPDIR="$scratch"
 export ASAN_OPTIONS="${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 status=0
@@ -67,7 +72,7 @@ for t in "${targets[@]}"; do
   regressions="$src/tests/fuzz/regressions/$t"
   crashes="$build/crashes/$t"
   mkdir -p "$crashes"
-  work="$(mktemp -d)"
+  work="$(mktemp -d "$scratch/corpus-$t.XXXXXX")"
   # Every input that ever crashed a target runs first, once each.
   if compgen -G "$regressions/*" >/dev/null; then
     if ! "$bin" "$regressions"/* >"$build/$t.regressions.log" 2>&1; then

@@ -13,7 +13,11 @@ export async function launchChromium({ executable = process.env.CHROMIUM || "/us
                 "--disable-extensions", "--disable-default-apps", "--mute-audio", "--hide-scrollbars",
                 `--window-size=${width},${height}`, `--user-data-dir=${profile}`,
                 "--remote-debugging-port=0", "about:blank"];
-  const child = spawn(executable, args, { stdio: ["ignore", "ignore", "pipe"] });
+  // In a process group of its own, so that kill() stops its helper processes too (they write
+  // into the profile while they end).
+  const child = spawn(executable, args, { stdio: ["ignore", "ignore", "pipe"], detached: true });
+  const kill = () => { try { process.kill(-child.pid, "SIGKILL"); } catch { /* gone */ } };
+  // Chromium that never came up is killed and its profile removed.
   const url = await new Promise((resolve, reject) => {
     let text = "";
     const timer = setTimeout(() => reject(new Error(`chromium did not start:\n${text}`)), 30000);
@@ -23,16 +27,20 @@ export async function launchChromium({ executable = process.env.CHROMIUM || "/us
       if (m) { clearTimeout(timer); resolve(m[1]); }
     });
     child.on("exit", (code) => { clearTimeout(timer); reject(new Error(`chromium exited (${code}):\n${text}`)); });
+  }).catch((error) => {
+    kill();
+    rmSync(profile, { recursive: true, force: true, maxRetries: 10 });
+    throw error;
   });
   child.stderr.resume();
   const browser = await Connection.open(url);
   const close = async () => {
     try { await browser.send("Browser.close", {}, null, 3000); } catch { /* already gone */ }
     browser.close();
-    await new Promise((r) => { if (child.exitCode !== null) r(); else { child.once("exit", r); setTimeout(() => { child.kill("SIGKILL"); r(); }, 5000); } });
-    rmSync(profile, { recursive: true, force: true });
+    await new Promise((r) => { if (child.exitCode !== null) r(); else { child.once("exit", r); setTimeout(() => { kill(); r(); }, 5000); } });
+    rmSync(profile, { recursive: true, force: true, maxRetries: 10 });
   };
-  return { browser, close };
+  return { browser, close, child, kill };
 }
 
 export class Connection {

@@ -13,6 +13,22 @@ import { TINY_EXPERIMENT } from "./tiny_experiment.mjs";
 
 const [binary, shotDir] = process.argv.slice(2);
 if (!binary) { console.error("usage: dashboard_test.mjs GWRL_BINARY [SCREENSHOT_DIR]"); process.exit(2); }
+// Every temporary file of this test (the server's data, the downloads, Chromium's profile)
+// lies under one directory, TMPDIR of this process and its children, removed at exit on
+// pass and fail, and on a stop by signal; the server and Chromium are killed first.
+const scratch = mkdtempSync(join(tmpdir(), "gwrl-e2e-"));
+process.env.TMPDIR = scratch;
+const children = [];
+// Each {child, kill}: the process and what stops it with everything it started.
+async function stopChildren() {
+  await Promise.all(children.filter(({ child }) => child.exitCode === null && child.signalCode === null)
+    .map(({ child, kill }) => new Promise((r) => { child.once("exit", r); kill(); setTimeout(r, 5000); })));
+}
+process.on("exit", () => {
+  try { rmSync(scratch, { recursive: true, force: true, maxRetries: 10 }); } catch (e) { console.error(`[e2e] could not remove ${scratch}: ${e.message}`); }
+});
+for (const [sig, n] of [["SIGINT", 2], ["SIGTERM", 15], ["SIGHUP", 1]])
+  process.on(sig, () => { stopChildren().finally(() => process.exit(128 + n)); });
 const log = (...a) => console.log(`[e2e ${((Date.now() - t0) / 1000).toFixed(1)}s]`, ...a);
 const t0 = Date.now();
 
@@ -94,6 +110,7 @@ async function main() {
   const port = await freePort();
   const server = spawn(binary, ["serve", "--host", "127.0.0.1", "--port", String(port), "--data", data, "--jobs", "2"],
                        { stdio: ["ignore", "pipe", "pipe"] });
+  children.push({ child: server, kill: () => server.kill("SIGKILL") });
   let serverLog = "";
   server.stdout.on("data", (c) => { serverLog += c; });
   server.stderr.on("data", (c) => { serverLog += c; });
@@ -112,6 +129,7 @@ async function main() {
     }
     log("server up on", base);
     chromium = await launchChromium();
+    children.push(chromium);
     await chromium.browser.send("Browser.setDownloadBehavior", { behavior: "allow", downloadPath: downloads, eventsEnabled: true });
     const page = await Page.open(chromium.browser, `${base}/#/launch`);
     // Clicks `selector` and returns the downloaded file's text (or PNG size) once Chromium
@@ -406,4 +424,5 @@ async function main() {
   }
 }
 
-main().then(() => process.exit(0), (error) => { console.error(`[e2e] FAIL: ${error.stack || error}`); process.exit(1); });
+main().then(() => stopChildren().then(() => process.exit(0)),
+            (error) => { console.error(`[e2e] FAIL: ${error.stack || error}`); stopChildren().then(() => process.exit(1)); });

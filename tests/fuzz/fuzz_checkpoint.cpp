@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <stdexcept>
 #include <string>
@@ -13,7 +14,12 @@
 #include "nn/checkpoint.h"
 
 namespace {
-std::string temp_path() { return "/tmp/gwrl_fuzz_ckpt_" + std::to_string(::getpid()) + ".bin"; }
+// Under TMPDIR: tools/fuzz.sh points it at a directory it removes when the run ends.
+std::string temp_path() {
+  return (std::filesystem::temp_directory_path() /
+          ("gwrl_fuzz_ckpt_" + std::to_string(::getpid()) + ".bin"))
+      .string();
+}
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

@@ -19,6 +19,17 @@ def find(name):
     return shutil.which(name) or shutil.which(name, path="/usr/sbin:/sbin:/usr/bin")
 
 
+def remove_tree(path):
+    """Removes `path`, again while processes that are still ending (a job step, a daemon)
+    write into it, so that no test directory stays behind in /tmp."""
+    for _ in range(50):
+        shutil.rmtree(path, ignore_errors=True)
+        if not os.path.exists(path):
+            return
+        time.sleep(0.2)
+    print("cluster: could not remove", path)
+
+
 def free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -155,4 +166,4 @@ PartitionName=debug Nodes={self.node} Default=YES MaxTime=INFINITE State=UP
                     p.wait()
         self.procs = []
         if getattr(self, "dir", None) and not self.keep:
-            shutil.rmtree(self.dir, ignore_errors=True)
+            remove_tree(self.dir)

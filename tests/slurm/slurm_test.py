@@ -264,6 +264,10 @@ def main():
     ap.add_argument("--keep", action="store_true", help="keep the cluster and data directories")
     args = ap.parse_args()
     gwrl = os.path.abspath(args.gwrl)
+    # A stop by signal (ctest's interrupt, a shell's TERM) runs the finally blocks below too,
+    # which stop the daemons and remove the temporary directories.
+    for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):
+        signal.signal(sig, lambda signum, frame: sys.exit(128 + signum))
     try:
         c = cluster.Cluster(keep=args.keep)
     except cluster.Unavailable as e:
@@ -287,7 +291,7 @@ def main():
         if args.keep:
             print("kept", work, c.dir)
         else:
-            shutil.rmtree(work, ignore_errors=True)
+            cluster.remove_tree(work)
 
 
 if __name__ == "__main__":
