@@ -64,9 +64,19 @@ rl::AlgoConfig build_config(const ArgParser& p) {
       throw UsageError("gwrl train policy: --" + e.field + ": " + e.message);
     }
   }
-  if (p.given("n-envs")) c.n_envs = static_cast<int>(p.get_int("n-envs"));
   c.validate();
   return c;
+}
+
+// The run's length: the policy stages' setting (rl_settings.h), under its name.
+const Setting& timesteps() { return *rl::ppo_settings().find("timesteps"); }
+
+int64_t read_timesteps(const ArgParser& p) {
+  try {
+    return timesteps().check(timesteps().parse_text(p.get("timesteps")), "").get<int64_t>();
+  } catch (const SettingError& e) {
+    throw UsageError("gwrl train policy: --timesteps: " + e.message);
+  }
 }
 
 // One flag per setting of rl's table, under the setting's name, with its help and range.
@@ -99,8 +109,8 @@ int run_train_policy(const std::vector<std::string>& args) {
               "hyper-parameters: authors-ppo (default for ppo), ppo (SB3 defaults), a2c")
       .option("config", "", "JSON file of hyper-parameter overrides (fields of rl::AlgoConfig)")
       .option("set", "", "overrides name=value[,name=value...], e.g. gamma=0.99,pi_hidden=32,32")
-      .option("n-envs", "", "parallel environment copies (as --n_envs)")
-      .option("steps", "200000", "environment steps (rounded up to whole rollouts)")
+      .option("timesteps", timesteps().default_json("").dump(),
+              timesteps().help + " (rounded up to whole rollouts)")
       .option("seed", "0", "seed of the policy init, actions and episodes")
       .option("threads", "1",
               "threads for the observation encoders (nn kernels; on a busy "
@@ -134,7 +144,7 @@ int run_train_policy(const std::vector<std::string>& args) {
   auto encoder = rl::make_observation_encoder(p.get("obs"), *env, {p.get("vae"), p.get("model")});
   rl::TrainOptions o;
   o.seed = static_cast<uint64_t>(p.get_int("seed"));
-  o.total_steps = p.get_int("steps");
+  o.total_steps = read_timesteps(p);
   nn::set_num_threads(static_cast<int>(p.get_int("threads")));
   o.threads = static_cast<int>(p.get_int("grad-threads"));
   o.checkpoint_path = p.get("out");
@@ -175,7 +185,7 @@ int run_train_policy(const std::vector<std::string>& args) {
                                        {"obs", encoder->spec().name},
                                        {"algo", rl::algo_name(config.algo)},
                                        {"seed", o.seed},
-                                       {"steps", r.checkpoint.num_timesteps},
+                                       {"timesteps", r.checkpoint.num_timesteps},
                                        {"seconds", r.seconds},
                                        {"steps_per_second", r.steps_per_second},
                                        {"ep_rew_mean", r.ep_rew_mean},

@@ -26,9 +26,10 @@ class RlCli : public ::testing::Test {
 
 TEST_F(RlCli, TrainThenEvaluateOnSimpleShapes) {
   const std::string ckpt = dir_ + "/p.ckpt";
-  auto t = run_gwrl("train policy --obs attr --steps 8192 --seed 1 --quiet --json --out " + ckpt);
+  auto t =
+      run_gwrl("train policy --obs attr --timesteps 8192 --seed 1 --quiet --json --out " + ckpt);
   ASSERT_EQ(t.code, 0) << t.out;
-  EXPECT_NE(t.out.find("\"steps\": 8192"), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("\"timesteps\": 8192"), std::string::npos) << t.out;
   auto e = run_gwrl("eval --policy " + ckpt + "," + ckpt + " --episodes 20 --json");
   ASSERT_EQ(e.code, 0) << e.out;
   EXPECT_NE(e.out.find("\"normalised_mean\""), std::string::npos) << e.out;
@@ -42,7 +43,7 @@ TEST_F(RlCli, TrainThenEvaluateOnSimpleShapes) {
 TEST_F(RlCli, SettingFlagsOverThePreset) {
   auto r = run_gwrl(
       "train policy --obs attr --preset ppo --set gamma=0.5,pi_hidden=32,32 --lr 1e-3 "
-      "--optimizer rmsprop --ortho_init false --print-config",
+      "--optimizer rmsprop --ortho_init false --n_envs 4 --print-config",
       false);
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
@@ -51,21 +52,27 @@ TEST_F(RlCli, SettingFlagsOverThePreset) {
   EXPECT_EQ(j["optimizer"], "rmsprop");
   EXPECT_EQ(j["ortho_init"], false);
   EXPECT_EQ(j["pi_hidden"], nlohmann::json({32, 32}));
+  EXPECT_EQ(j["n_envs"], 4);
   EXPECT_EQ(j["n_steps"], 2048);  // the preset's
   auto help = run_gwrl("train policy --help");
   EXPECT_NE(help.out.find("--gae_lambda"), std::string::npos) << help.out;
 }
 
 TEST_F(RlCli, BadFlagsAndConfigFieldsAreUsageErrors) {
-  auto r = run_gwrl("train policy --obs attr --set gama=0.9 --steps 10");
+  auto r = run_gwrl("train policy --obs attr --set gama=0.9 --timesteps 10");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.out.find("--set.gama: unknown field"), std::string::npos) << r.out;
-  auto f = run_gwrl("train policy --obs attr --gamma 1.5 --steps 10");
+  auto f = run_gwrl("train policy --obs attr --gamma 1.5 --timesteps 10");
   EXPECT_EQ(f.code, 2);
   EXPECT_NE(f.out.find("--gamma: must be in [0, 1] (got 1.5)"), std::string::npos) << f.out;
+  // The run's length under the policy stages' name, `timesteps`, with its range.
+  auto t = run_gwrl("train policy --obs attr --timesteps 0");
+  EXPECT_EQ(t.code, 2);
+  EXPECT_NE(t.out.find("--timesteps: must be in [1, "), std::string::npos) << t.out;
+  EXPECT_EQ(run_gwrl("train policy --obs attr --steps 10").code, 2);  // not a flag of this command
   auto a = run_gwrl("train policy --algo dqn");
   EXPECT_EQ(a.code, 2) << a.out;
-  auto o = run_gwrl("train policy --obs nope --steps 10");
+  auto o = run_gwrl("train policy --obs nope --timesteps 10");
   EXPECT_NE(o.code, 0);
   EXPECT_NE(o.out.find("unknown observation representation 'nope'"), std::string::npos) << o.out;
 }
