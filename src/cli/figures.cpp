@@ -1,10 +1,12 @@
-// `gwrl figures` writes an experiment's Figure 3 style SVG bar charts.
+// `gwrl figures` writes an experiment's Figure 3 style SVG bar charts, and its failing-sensor
+// line charts when it has a robustness block.
 #include "experiment/figures.h"
 
 #include <cstdio>
 
 #include "cli/command.h"
 #include "experiment/results.h"
+#include "experiment/robustness_figure.h"
 #include "store/run_store.h"
 #include "util/args.h"
 
@@ -24,8 +26,10 @@ int figures(const std::vector<std::string>& argv) {
   const auto rows = store.results(id);
   if (rows.empty())
     throw std::runtime_error("experiment " + std::to_string(id) + " has no results yet");
-  for (const auto& p :
-       experiment::write_figures(experiment::aggregate_results(rows), args.get("out")))
+  const auto aggs = experiment::aggregate_results(rows);
+  for (const auto& p : experiment::write_figures(aggs, args.get("out")))
+    std::printf("%s\n", p.c_str());
+  for (const auto& p : experiment::write_robustness_figures(aggs, args.get("out")))
     std::printf("%s\n", p.c_str());
   return 0;
 }

@@ -19,19 +19,22 @@ int results(const std::vector<std::string>& argv) {
   ArgParser args("gwrl results", "Print the result table of an experiment.");
   args.option("experiment", "", "experiment id", true)
       .option("format", "md",
-              "csv (one row per seed and test), json (rows and aggregates) or md (aggregates)")
+              "csv (one row per seed and test), json (rows and aggregates), md (aggregates) or "
+              "robust (the failing-sensor conditions side by side)")
       .option("data", "gwrl-data", "data directory")
       .flag("paper", "md: add a column with what the paper reports for each bar");
   if (!args.parse(argv)) return 0;
   const std::string format = args.get("format");
-  if (format != "csv" && format != "json" && format != "md")
-    throw UsageError("--format must be csv, json or md (got '" + format + "')");
+  if (format != "csv" && format != "json" && format != "md" && format != "robust")
+    throw UsageError("--format must be csv, json, md or robust (got '" + format + "')");
   auto store = open_store(args.get("data"));
   const int64_t id = args.get_int("experiment");
   if (!store->experiment(id)) throw std::runtime_error("no experiment " + std::to_string(id));
   const auto rows = store->results(id);
   if (format == "csv")
     std::printf("%s", experiment::results_csv(rows).c_str());
+  else if (format == "robust")
+    std::printf("%s", experiment::robustness_markdown(experiment::aggregate_results(rows)).c_str());
   else if (format == "json")
     std::printf(
         "%s\n",

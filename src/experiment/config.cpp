@@ -10,6 +10,7 @@
 #include "experiment/executor_options.h"
 #include "models/model_settings.h"
 #include "rl/rl_settings.h"
+#include "rl/sensor.h"
 
 namespace gwrl::experiment {
 namespace {
@@ -92,6 +93,51 @@ EnvConfig parse_env(const std::string& name, const nlohmann::json* j, const std:
   return e;
 }
 
+// config.robustness: the settings (default: all), each one's grid (default:
+// rl::robustness_default_grid), the episodes per grid point; values range-checked by
+// rl::robustness_settings().
+RobustnessConfig parse_robustness(const nlohmann::json& j, int64_t eval_episodes) {
+  const std::string path = "config.robustness";
+  require_object(j, path);
+  const SettingTable& table = rl::robustness_settings();
+  std::vector<std::string> keys = table.names();
+  keys.push_back("settings");
+  check_keys(j, path, keys);
+  RobustnessConfig r;
+  r.settings = j.contains("settings") ? name_list(j["settings"], path + ".settings", "setting",
+                                                  rl::sensor_setting_names())
+                                      : rl::sensor_setting_names();
+  for (const auto& s : r.settings) {
+    const std::string grid = rl::robustness_grid_of(s);
+    if (!grid.empty() && !r.grids.count(grid)) r.grids[grid] = rl::robustness_default_grid(grid);
+  }
+  for (const auto& grid : {"switch_steps", "flicker", "noise"}) {
+    if (!j.contains(grid)) continue;
+    const std::string p = path + "." + grid;
+    if (!r.grids.count(grid))
+      throw ConfigError(p, "a grid for settings that are not in " + path + ".settings");
+    const auto& list = j[grid];
+    if (!list.is_array() || list.empty())
+      throw ConfigError(p, "must be a non-empty list of numbers (got " + show(list) + ")");
+    const Setting& s = *table.find(grid);
+    std::vector<double> values;
+    for (size_t i = 0; i < list.size(); ++i) {
+      const std::string ip = p + "[" + std::to_string(i) + "]";
+      const double v = number(list[i], ip, s.min, s.max, s.type == Setting::Type::kInt);
+      if (std::find(values.begin(), values.end(), v) != values.end())
+        throw ConfigError(ip, "value " + show(list[i]) + " listed twice");
+      values.push_back(v);
+    }
+    std::sort(values.begin(), values.end());
+    r.grids[grid] = values;
+  }
+  const Setting& episodes = *table.find("episodes");
+  if (j.contains("episodes"))
+    r.episodes = int64_t(
+        number(j["episodes"], path + ".episodes", episodes.min, double(eval_episodes), true));
+  return r;
+}
+
 }  // namespace
 
 const SettingTable& experiment_settings() {
@@ -108,6 +154,19 @@ const SettingTable& experiment_settings() {
         "policies trained per setting (seeds 0..n-1; a list in the JSON names them)"},
        {"eval_episodes", T::kInt, 1, 1e7, 100, {}, "per policy and test modality"}});
   return t;
+}
+
+nlohmann::json RobustnessConfig::to_json() const {
+  nlohmann::json j;
+  j["settings"] = settings;
+  for (const auto& [grid, values] : grids) {
+    j[grid] = nlohmann::json::array();
+    for (double v : values)  // integral values as integers, as settings_json writes them
+      j[grid].push_back(v == std::floor(v) && std::abs(v) < 9e15 ? nlohmann::json(int64_t(v))
+                                                                 : nlohmann::json(v));
+  }
+  j["episodes"] = episodes;
+  return j;
 }
 
 const std::vector<std::string>& families() {
@@ -157,7 +216,7 @@ ExperimentConfig parse_config(const nlohmann::json& j) {
   require_object(j, "config");
   check_keys(j, "config",
              {"name", "seed", "environments", "regimes", "representations", "train_modalities",
-              "seeds", "eval_episodes", "executor"});
+              "seeds", "eval_episodes", "executor", "robustness"});
   // Where the stages run is checked here but is no part of what they compute, so it
   // stays out of the canonical config and its hash (the front end reads it).
   if (j.contains("executor")) read_executor(j["executor"], "config.executor");
@@ -228,6 +287,7 @@ ExperimentConfig parse_config(const nlohmann::json& j) {
   c.eval_episodes = int64_t(top.find("eval_episodes")->default_value);
   if (j.contains("eval_episodes"))
     c.eval_episodes = int64_t(read("eval_episodes", j["eval_episodes"], "config.eval_episodes"));
+  if (j.contains("robustness")) c.robustness = parse_robustness(j["robustness"], c.eval_episodes);
   return c;
 }
 
@@ -250,6 +310,7 @@ nlohmann::json ExperimentConfig::to_json() const {
   j["train_modalities"] = train_modalities;
   j["seeds"] = seeds;
   j["eval_episodes"] = eval_episodes;
+  if (robustness.enabled()) j["robustness"] = robustness.to_json();
   nlohmann::json envs = nlohmann::json::object();
   for (const auto& e : environments) {
     nlohmann::json ej;

@@ -40,6 +40,16 @@ struct EnvConfig {
   std::map<std::string, Params> algorithm_params;  // "ppo" -> {...}
 };
 
+// Beyond the paper: every policy also evaluated under failing sensors (rl/sensor.h), on the
+// first `episodes` evaluation episodes per grid point. Off when `settings` is empty.
+struct RobustnessConfig {
+  std::vector<std::string> settings;                 // subset of rl::sensor_setting_names()
+  std::map<std::string, std::vector<double>> grids;  // switch_steps, flicker, noise
+  int64_t episodes = 0;                              // 0: eval_episodes
+  bool enabled() const { return !settings.empty(); }
+  nlohmann::json to_json() const;
+};
+
 struct ExperimentConfig {
   std::string name;
   uint64_t seed = 0;  // seeds the dataset and the representation models
@@ -49,6 +59,7 @@ struct ExperimentConfig {
   std::vector<std::string> train_modalities;  // subset of {attr, v}
   std::vector<int64_t> seeds;                 // policy seeds
   int64_t eval_episodes = 100;
+  RobustnessConfig robustness;  // in the canonical JSON only when enabled
 
   nlohmann::json to_json() const;  // canonical: every field, defaults filled in
   std::string canonical() const { return to_json().dump(); }

@@ -9,6 +9,7 @@
 #include "experiment/executors_impl.h"
 #include "experiment/figures.h"
 #include "experiment/results.h"
+#include "experiment/robustness_figure.h"
 
 namespace gwrl::experiment {
 namespace fs = std::filesystem;
@@ -58,6 +59,7 @@ void run_report(StageContext& ctx) {
   write_text(fs::path(ctx.out_dir) / "results.md", results_markdown(aggs));
   write_text(fs::path(ctx.out_dir) / "summary.json", results_json(rows, aggs).dump(2));
   write_figures(aggs, ctx.out_dir);
+  write_robustness_figures(aggs, ctx.out_dir);
 }
 
 }  // namespace
@@ -72,6 +74,7 @@ ExecutorMap default_executors() {
   m["avae"] = run_avae;
   m["policy"] = run_policy;
   m["eval"] = run_eval;
+  m["robust"] = run_robust;
   return m;
 }
 

@@ -18,5 +18,6 @@ void run_avae(StageContext& ctx);
 void run_random(StageContext& ctx);  // executors_rl.cpp
 void run_policy(StageContext& ctx);
 void run_eval(StageContext& ctx);
+void run_robust(StageContext& ctx);
 
 }  // namespace gwrl::experiment

@@ -1,13 +1,15 @@
 // Executors of the policy stages (random baseline, policy training, evaluation): adapters
 // to src/rl. A policy stage checkpoints its trainer in its directory and resumes from it;
 // an eval stage tests a policy on its training modality and, for multimodal models, on
-// the other one (zero-shot cross-modal transfer), on the episodes of the random baseline.
+// the other one (zero-shot cross-modal transfer), on the episodes of the random baseline;
+// a robust stage tests it under failing sensors (rl/sensor.h) on the first of those episodes.
 #include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 
 #include "envs/env.h"
+#include "experiment/config.h"
 #include "experiment/executors_impl.h"
 #include "experiment/results.h"
 #include "nn/threads.h"
@@ -16,6 +18,7 @@
 #include "rl/policy_checkpoint.h"
 #include "rl/rl_config.h"
 #include "rl/rl_settings.h"
+#include "rl/sensor.h"
 #include "rl/train.h"
 
 namespace gwrl::experiment {
@@ -146,6 +149,58 @@ void run_eval(StageContext& ctx) {
     ctx.progress(double(i + 1) / double(tests.size()));
   }
   write_json(fs::path(ctx.out_dir) / "eval.json", out);
+}
+
+void run_robust(StageContext& ctx) {
+  const auto& c = ctx.config;
+  nn::set_num_threads(ctx.threads);
+  auto env = envs::make_env(c.at("env"));
+  const rl::PolicyCheckpoint policy =
+      rl::load_policy_checkpoint(ctx.input("policy") + "/" + kPolicyFile);
+  const json random = read_json(fs::path(ctx.input("random")) / "random.json");
+  rl::EvalOptions o;
+  o.episodes = int(c.at("episodes").get<int64_t>());
+  o.seed = c.at("eval_seed");
+  const std::vector<double> random_returns = random.at("returns");
+  if (random.at("seed") != o.seed || int(random_returns.size()) < o.episodes)
+    throw std::runtime_error("the random baseline was run on other episodes");
+  // The random policy on the same (first o.episodes) episodes.
+  double random_return = 0;
+  for (int i = 0; i < o.episodes; ++i) random_return += random_returns[size_t(i)] / o.episodes;
+
+  const std::string train = c.at("train_modality");
+  const std::string other = train == "v" ? "attr" : "v";
+  const std::string rep = c.at("representation");
+  auto trained = rl::make_observation_encoder(repr_name(rep, train), *env, model_paths(ctx));
+  std::unique_ptr<rl::ObservationEncoder> other_encoder;
+  if (!is_unimodal(rep))
+    other_encoder = rl::make_observation_encoder(repr_name(rep, other), *env, model_paths(ctx));
+  json out = json::array();
+  const auto& conditions = c.at("conditions");
+  for (size_t i = 0; i < conditions.size(); ++i) {
+    ctx.check_cancelled();
+    const std::string setting = conditions[i].at("setting");
+    const double level = conditions[i].at("level");
+    rl::SensorModel sensors(*trained, other_encoder.get(),
+                            {rl::parse_sensor_setting(setting), level});
+    const rl::NormalisedEval n =
+        rl::evaluate_normalised(*policy.policy, *env, sensors, o, random_return);
+    const rl::EvalResult& r = n.eval;
+    ctx.results.push_back(
+        robust_result_row(c, setting, level, o.episodes, r.mean_return, random_return));
+    out.push_back({{"setting", setting},
+                   {"level", level},
+                   {"label", sensors.condition().label()},
+                   {"mean_return", r.mean_return},
+                   {"std_return", r.std_return},
+                   {"mean_length", r.mean_length},
+                   {"terminated_fraction", r.terminated_fraction},
+                   {"random_return", random_return},
+                   {"normalised_return", n.normalised_return},
+                   {"returns", r.returns}});
+    ctx.progress(double(i + 1) / double(conditions.size()));
+  }
+  write_json(fs::path(ctx.out_dir) / "robust.json", out);
 }
 
 }  // namespace gwrl::experiment

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <set>
 #include <sstream>
@@ -69,8 +70,12 @@ std::vector<std::vector<Bar>> panel_sections(const std::vector<Aggregate>& aggs,
 
 }  // namespace
 
-std::string figure_svg(const std::vector<Aggregate>& aggs, const std::string& env,
+std::string figure_svg(const std::vector<Aggregate>& all, const std::string& env,
                        const std::string& algo) {
+  // The paper's bars only; the failing-sensor rows have their own figure.
+  std::vector<Aggregate> aggs;
+  std::copy_if(all.begin(), all.end(), std::back_inserter(aggs),
+               [](const Aggregate& a) { return !a.robustness(); });
   std::vector<std::string> regimes;
   for (const auto& a : aggs)
     if (a.env == env && a.algorithm == algo && a.regime != "all" &&
@@ -167,7 +172,8 @@ std::string figure_svg(const std::vector<Aggregate>& aggs, const std::string& en
 
 std::vector<std::string> write_figures(const std::vector<Aggregate>& aggs, const std::string& dir) {
   std::set<std::pair<std::string, std::string>> pairs;
-  for (const auto& a : aggs) pairs.insert({a.env, a.algorithm});
+  for (const auto& a : aggs)
+    if (!a.robustness()) pairs.insert({a.env, a.algorithm});
   std::filesystem::create_directories(dir);
   std::vector<std::string> paths;
   for (const auto& [env, algo] : pairs) {

@@ -16,6 +16,7 @@ std::string figure_svg(const std::vector<Aggregate>& aggs, const std::string& en
                        const std::string& algorithm);
 
 // Writes fig3_<env>_<algorithm>.svg for every pair present into `dir`; returns the paths.
+// Failing-sensor rows are left out (experiment/robustness_figure.h draws them).
 std::vector<std::string> write_figures(const std::vector<Aggregate>& aggs, const std::string& dir);
 
 }  // namespace gwrl::experiment

@@ -46,7 +46,8 @@ json standard() {
     "representations": ["attr", "v", "gw", "gw_nocycle", "clip", "avae"],
     "train_modalities": ["attr", "v"],
     "seeds": 5,
-    "eval_episodes": 100
+    "eval_episodes": 100,
+    "robustness": {"switch_steps": [25, 50], "flicker": [0.25, 0.5], "noise": [0.1, 0.3]}
   })");
   j["environments"]["simple-shapes"]["ppo"] = authors_ppo(500000);
   j["environments"]["factory"]["ppo"] = authors_ppo(300000);

@@ -15,7 +15,11 @@ namespace gwrl::experiment {
 // One bar of Figure 3: a model, trained on one modality, tested on one, over seeds.
 struct Aggregate {
   std::string env, regime, model, algorithm, train_modality, test_modality;
-  std::string setting;                        // unimodal | multimodal | cross-modal
+  // unimodal | multimodal | cross-modal, or a failing-sensor setting (switch, flicker, ...)
+  std::string setting;
+  std::string sensor;  // the failing-sensor setting, "" for the paper's
+  double level = 0;    // its k, p or s
+  bool robustness() const { return !sensor.empty(); }
   int n = 0;                                  // seeds
   double mean = 0;                            // of the normalised return
   double ci_low = 0, ci_high = 0;             // 95% bootstrap interval of the mean
@@ -23,12 +27,17 @@ struct Aggregate {
 };
 
 std::string setting_of(const std::string& model, const std::string& train, const std::string& test);
+// The row's setting: its failing-sensor setting, or setting_of its modalities.
+std::string setting_of(const store::ResultRow& r);
+// "flicker 0.25", "switch@25", "fused"; the setting itself for the paper's rows.
+std::string setting_label(const std::string& setting, double level);
 
 // Percentile bootstrap of the mean over `values` (resampled `samples` times, seeded).
 void bootstrap_ci(const std::vector<double>& values, int samples, uint64_t seed, double& low,
                   double& high);
 
-// Groups rows by (env, regime, model, algorithm, train, test), in a stable order.
+// Groups rows by (env, regime, model, algorithm, train, test, sensor setting, level), in a
+// stable order: the paper's bars first, then the failing-sensor ones.
 std::vector<Aggregate> aggregate_results(const std::vector<store::ResultRow>& rows,
                                          int samples = 10000, uint64_t seed = 0);
 
@@ -46,6 +55,11 @@ nlohmann::json result_row_json(const store::ResultRow& r);
 store::ResultRow eval_result_row(const nlohmann::json& eval_config,
                                  const std::string& test_modality, double mean_return,
                                  double random_return);
+// The row of a robustness stage for one failing-sensor condition (test_modality: the
+// training modality the condition starts from).
+store::ResultRow robust_result_row(const nlohmann::json& robust_config, const std::string& sensor,
+                                   double level, int64_t episodes, double mean_return,
+                                   double random_return);
 
 // A stage's results.json: the rows as stored, without the derived "setting", so the
 // runner's writer and every reader (runner recovery, the report stage) agree on one format.
@@ -59,5 +73,9 @@ std::vector<store::ResultRow> result_rows_from_json(const nlohmann::json& rows);
 std::string paper_expectation(const Aggregate& a);
 // The Markdown table with a column of paper_expectation.
 std::string results_markdown_with_paper(const std::vector<Aggregate>& aggs);
+// The failing-sensor results side by side: a line per (env, algorithm, regime, model, training
+// modality), columns in-modality, cross-modal and every failing-sensor condition (mean over
+// seeds of the normalised return), then what the theory predicts. "" without such rows.
+std::string robustness_markdown(const std::vector<Aggregate>& aggs);
 
 }  // namespace gwrl::experiment

@@ -2,10 +2,12 @@
 #include "experiment/stages.h"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "envs/assets.h"
 #include "envs/env_spec.h"
+#include "rl/sensor.h"
 #include "store/sha256.h"
 
 namespace gwrl::experiment {
@@ -35,6 +37,23 @@ json asset_digests(const std::string& env) {
   json out = json::object();
   for (const auto& path : envs::env_spec(env).assets)
     out[path] = store::sha256_hex(envs::embedded_asset(path));
+  return out;
+}
+
+// The failing-sensor conditions of one policy's robustness stage (fused ones need a
+// multimodal representation): [{"setting", "level"}], in the config's order.
+json robustness_conditions(const RobustnessConfig& r, bool unimodal) {
+  json out = json::array();
+  for (const auto& s : r.settings) {
+    if (unimodal && (s == "fused" || s == "fused_cut")) continue;
+    const std::string grid = rl::robustness_grid_of(s);
+    if (grid.empty()) {
+      out.push_back({{"setting", s}, {"level", 0.5}});
+      continue;
+    }
+    for (double v : r.grids.at(grid))
+      out.push_back({{"setting", s}, {"level", v == std::floor(v) ? json(int64_t(v)) : json(v)}});
+  }
   return out;
 }
 
@@ -74,7 +93,7 @@ class Builder {
 int stage_code_version(const std::string& kind) {
   static const std::map<std::string, int> versions = {{"dataset", 1}, {"vae", 2},    {"gw", 2},
                                                       {"avae", 2},    {"random", 1}, {"policy", 1},
-                                                      {"eval", 1},    {"report", 1}};
+                                                      {"eval", 1},    {"report", 1}, {"robust", 1}};
   auto it = versions.find(kind);
   if (it == versions.end()) throw std::invalid_argument("unknown stage kind '" + kind + "'");
   return it->second;
@@ -85,9 +104,9 @@ std::string stage_dir(const std::string& kind, const std::string& hash) {
 }
 
 int stage_priority(const std::string& kind) {
-  static const std::map<std::string, int> p = {{"report", 7}, {"eval", 6},   {"policy", 5},
-                                               {"gw", 4},     {"avae", 3},   {"vae", 3},
-                                               {"random", 2}, {"dataset", 1}};
+  static const std::map<std::string, int> p = {{"report", 7}, {"eval", 6},   {"robust", 6},
+                                               {"policy", 5}, {"gw", 4},     {"avae", 3},
+                                               {"vae", 3},    {"random", 2}, {"dataset", 1}};
   auto it = p.find(kind);
   return it == p.end() ? 0 : it->second;
 }
@@ -184,6 +203,15 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
               const std::string eval = "eval/" + tail;
               b.add(eval, "eval", ec, edeps);
               evals.push_back(eval);
+              if (!c.robustness.enabled()) continue;
+              json rc = ec;
+              rc.erase("test_modalities");
+              rc["episodes"] = c.robustness.episodes ? c.robustness.episodes : c.eval_episodes;
+              rc["conditions"] = robustness_conditions(c.robustness, uni);
+              if (rc["conditions"].empty()) continue;
+              const std::string robust = "robust/" + tail;
+              b.add(robust, "robust", rc, edeps);
+              evals.push_back(robust);
             }
       }
     }

@@ -2,6 +2,7 @@
 //   dataset -> vae -> {gw, gw_nocycle, clip} per regime;  dataset -> avae per regime;
 //   -> policy per representation x training modality x algorithm x seed
 //   -> eval of each policy on its own modality (and the other one for multimodal models)
+//   -> robust: the same policy under failing sensors, when the config has a robustness block
 //   -> report (result tables and figures).
 // Each stage's hash is the sha256 of the canonical JSON of its kind, code version, own
 // settings and its inputs' hashes, so equal hashes mean equal outputs (the cache key).

@@ -63,8 +63,14 @@ const char* kStep3 = R"sql(
 ALTER TABLE stages ADD COLUMN job TEXT NOT NULL DEFAULT '';
 )sql";
 
+// Step 4: failing-sensor result rows (their setting and its level; '' for the paper's).
+const char* kStep4 = R"sql(
+ALTER TABLE results ADD COLUMN sensor TEXT NOT NULL DEFAULT '';
+ALTER TABLE results ADD COLUMN level REAL NOT NULL DEFAULT 0;
+)sql";
+
 const std::vector<const char*>& steps() {
-  static const std::vector<const char*> s = {kStep1, kStep2, kStep3};
+  static const std::vector<const char*> s = {kStep1, kStep2, kStep3, kStep4};
   return s;
 }
 

@@ -67,6 +67,10 @@ struct ResultRow {
   std::string train_modality, test_modality;
   int64_t episodes = 0;
   double mean_return = 0, random_return = 0, normalised_return = 0;
+  // A failing-sensor row (rl/sensor.h): the setting ("switch", "flicker", ...) and its
+  // k, p or s; empty for the paper's in-modality and cross-modal rows.
+  std::string sensor;
+  double level = 0;
 };
 
 struct StageRun {

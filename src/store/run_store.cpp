@@ -81,6 +81,8 @@ ResultRow read_result(Statement& s) {
   r.mean_return = s.column_double(11);
   r.random_return = s.column_double(12);
   r.normalised_return = s.column_double(13);
+  r.sensor = s.column_text(14);
+  r.level = s.column_double(15);
   return r;
 }
 
@@ -327,13 +329,14 @@ void RunStore::finish_stage(int64_t stage_id, int64_t run_id, const Completion& 
       stmt("DELETE FROM results WHERE stage_id=?").bind(1, stage_id).run();
       auto& res = stmt(
           "INSERT INTO results(experiment_id, stage_id, env, regime, model, algorithm, seed, "
-          "train_modality, test_modality, episodes, mean_return, random_return, normalised_return) "
-          "SELECT experiment_id, id, ?,?,?,?,?,?,?,?,?,?,? FROM stages WHERE id=?");
+          "train_modality, test_modality, episodes, mean_return, random_return, normalised_return, "
+          "sensor, level) "
+          "SELECT experiment_id, id, ?,?,?,?,?,?,?,?,?,?,?,?,? FROM stages WHERE id=?");
       for (const auto& r : c.results) {
         res.reset();
         res.bind_all(r.env, r.regime, r.model, r.algorithm, r.seed, r.train_modality,
                      r.test_modality, r.episodes, r.mean_return, r.random_return,
-                     r.normalised_return, stage_id)
+                     r.normalised_return, r.sensor, r.level, stage_id)
             .run();
       }
       if (c.cache_entry)
@@ -502,9 +505,9 @@ std::vector<ResultRow> RunStore::results(int64_t experiment_id) {
   std::lock_guard lk(mu_);
   auto& s = stmt(
       "SELECT id, experiment_id, stage_id, env, regime, model, algorithm, seed, train_modality, "
-      "test_modality, episodes, mean_return, random_return, normalised_return FROM results "
-      "WHERE experiment_id=? ORDER BY env, regime, model, algorithm, train_modality, "
-      "test_modality, seed");
+      "test_modality, episodes, mean_return, random_return, normalised_return, sensor, level "
+      "FROM results WHERE experiment_id=? ORDER BY sensor, level, env, regime, model, algorithm, "
+      "train_modality, test_modality, seed");
   return all_rows(s.bind(1, experiment_id), read_result);
 }
 

@@ -83,12 +83,12 @@ TEST(Results, CsvHasOneLinePerRow) {
   EXPECT_EQ(
       line,
       "env,regime,model,algorithm,seed,train_modality,test_modality,setting,episodes,mean_return,"
-      "random_return,normalised_return");
+      "random_return,normalised_return,level");  // level: failing-sensor rows only
   int n = 0;
   while (std::getline(in, line)) ++n;
   EXPECT_EQ(n, int(rows.size()));
   EXPECT_NE(
-      csv.find("simple-shapes,low,gw,ppo,0,attr,v,cross-modal,10,-544.000,-2244.000,1700.000"),
+      csv.find("simple-shapes,low,gw,ppo,0,attr,v,cross-modal,10,-544.000,-2244.000,1700.000,\n"),
       std::string::npos);
 }
 

@@ -155,7 +155,7 @@ TEST(Stages, QuickIsStandardsSimpleShapesPpoButTheAvae) {
     EXPECT_EQ(standard_hashes.count(s.hash), avae_side ? 0u : 1u);
     shared += !avae_side;
   }
-  EXPECT_EQ(shared, 65);  // dataset, random, vae, 6 GWs, 28 policies and their 28 evals
+  EXPECT_EQ(shared, 93);  // dataset, random, vae, 6 GWs, 28 policies, their 28 evals and robust
 }
 
 // A Factory dataset is rendered from the embedded scene (assets/factory/scene.json): its

@@ -101,6 +101,52 @@ TEST(RunStore, MigratesAnOlderSchemaKeepingRows) {
   EXPECT_TRUE(store.stage_runs(stages[0].id).empty());  // the table added by step 2 exists
 }
 
+// A store written by the gwrl before failing-sensor rows (step 3: a stage's Slurm job)
+// upgrades in place to step 4: its result rows read back unchanged, as the paper's rows
+// (no sensor setting, level 0), and the stage keeps its job.
+TEST(RunStore, MigratesAStep3StoreKeepingResultRows) {
+  StoreDir t;
+  {
+    Database db(t.db());
+    migrate(db, 3);
+    ASSERT_EQ(schema_version(db), 3);
+    db.exec(
+        "INSERT INTO experiments(name, config, config_hash, status, created_at) "
+        "VALUES('old', '{}', 'x', 'done', 1.0)");
+    db.exec(
+        "INSERT INTO stages(experiment_id, key, kind, hash, config, deps, status, job) "
+        "VALUES(1, 'eval/a', 'eval', 'h1', '{}', '{}', 'done', 'slurm 12 COMPLETED')");
+    db.exec(
+        "INSERT INTO results(experiment_id, stage_id, env, regime, model, algorithm, seed, "
+        "train_modality, test_modality, episodes, mean_return, random_return, "
+        "normalised_return) VALUES(1, 1, 'simple-shapes', 'full', 'gw', 'ppo', 3, 'attr', 'v', "
+        "100, -544.25, -2244.5, 1700.25)");
+  }
+  RunStore store(t.db());
+  EXPECT_EQ(store.schema_version(), latest_schema_version());
+  EXPECT_GE(latest_schema_version(), 4);
+  const auto stages = store.stages(1);
+  ASSERT_EQ(stages.size(), 1u);
+  EXPECT_EQ(stages[0].job, "slurm 12 COMPLETED");
+  const auto rows = store.results(1);
+  ASSERT_EQ(rows.size(), 1u);
+  const ResultRow& r = rows[0];
+  EXPECT_EQ(r.stage_id, stages[0].id);
+  EXPECT_EQ(r.env, "simple-shapes");
+  EXPECT_EQ(r.regime, "full");
+  EXPECT_EQ(r.model, "gw");
+  EXPECT_EQ(r.algorithm, "ppo");
+  EXPECT_EQ(r.seed, 3);
+  EXPECT_EQ(r.train_modality, "attr");
+  EXPECT_EQ(r.test_modality, "v");
+  EXPECT_EQ(r.episodes, 100);
+  EXPECT_EQ(r.mean_return, -544.25);
+  EXPECT_EQ(r.random_return, -2244.5);
+  EXPECT_EQ(r.normalised_return, 1700.25);
+  EXPECT_EQ(r.sensor, "");  // the columns added by step 4 got their defaults
+  EXPECT_EQ(r.level, 0);
+}
+
 TEST(RunStore, RefusesANewerSchema) {
   StoreDir t;
   {
