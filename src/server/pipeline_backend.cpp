@@ -9,12 +9,14 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <set>
 #include <sstream>
 #include <thread>
 
 #include "experiment/config.h"
 #include "experiment/presets.h"
 #include "experiment/results.h"
+#include "experiment/robustness_figure.h"
 #include "experiment/service.h"
 #include "experiment/stages.h"
 #include "experiment/time_left.h"
@@ -265,29 +267,50 @@ class PipelineBackend : public ApiBackend {
   json results(const std::string& id) override {
     const int64_t eid = experiment_id(id);
     const auto e = service_->get(eid);
-    json rows = json::array();
-    for (const auto& a : experiment::aggregate_results(service_->results(eid)))
-      rows.push_back({{"environment", a.env},
-                      {"regime", a.regime},
-                      {"representation", a.model},
-                      {"algorithm", a.algorithm},
-                      {"train_modality", a.train_modality},
-                      {"test_modality", a.test_modality},
-                      {"setting", a.setting},
-                      {"seeds", a.n},
-                      {"mean", a.mean},
-                      {"ci_low", a.ci_low},
-                      {"ci_high", a.ci_high},
-                      {"mean_return", a.mean_return},
-                      {"random_return", a.random_return}});
-    return {{"experiment", id}, {"complete", e->status == "done"}, {"rows", rows}};
+    json rows = json::array(), robustness = json::array(), figures = json::array();
+    const auto aggs = experiment::aggregate_results(service_->results(eid));
+    std::set<std::pair<std::string, std::string>> pairs;
+    for (const auto& a : aggs) {
+      json row = {{"environment", a.env},
+                  {"regime", a.regime},
+                  {"representation", a.model},
+                  {"algorithm", a.algorithm},
+                  {"train_modality", a.train_modality},
+                  {"test_modality", a.test_modality},
+                  {"setting", a.setting},
+                  {"seeds", a.n},
+                  {"mean", a.mean},
+                  {"ci_low", a.ci_low},
+                  {"ci_high", a.ci_high},
+                  {"mean_return", a.mean_return},
+                  {"random_return", a.random_return}};
+      if (!a.robustness()) {
+        rows.push_back(row);
+        continue;
+      }
+      row["level"] = a.level;
+      row["label"] = experiment::setting_label(a.setting, a.level);
+      robustness.push_back(row);
+      pairs.insert({a.env, a.algorithm});
+    }
+    for (const auto& [env, algo] : pairs)
+      figures.push_back({{"environment", env},
+                         {"algorithm", algo},
+                         {"svg", experiment::robustness_svg(aggs, env, algo)}});
+    return {{"experiment", id},
+            {"complete", e->status == "done"},
+            {"rows", rows},
+            {"robustness", robustness},
+            {"robustness_figures", figures}};
   }
 
   std::string results_csv(const std::string& id) override {
-    return json_rows_csv(
-        results(id)["rows"],
-        {"environment", "regime", "representation", "algorithm", "train_modality", "test_modality",
-         "setting", "seeds", "mean", "ci_low", "ci_high", "mean_return", "random_return"});
+    const json r = results(id);
+    json rows = r["rows"];  // Figure 3's bars, then the failing-sensor ones (with a level)
+    for (const auto& row : r["robustness"]) rows.push_back(row);
+    return json_rows_csv(rows, {"environment", "regime", "representation", "algorithm",
+                                "train_modality", "test_modality", "setting", "seeds", "mean",
+                                "ci_low", "ci_high", "mean_return", "random_return", "level"});
   }
 
   json seed_results(const std::string& id) override {

@@ -39,26 +39,28 @@ std::string json_rows_csv(const json& rows, const std::vector<std::string>& colu
 }
 
 json seed_row_json(const store::ResultRow& r) {
-  return {{"environment", r.env},
-          {"regime", r.regime},
-          {"representation", r.model},
-          {"algorithm", r.algorithm},
-          {"train_modality", r.train_modality},
-          {"test_modality", r.test_modality},
-          {"setting", experiment::setting_of(r.model, r.train_modality, r.test_modality)},
-          {"seed", r.seed},
-          {"episodes", r.episodes},
-          {"normalised_return", r.normalised_return},
-          {"mean_return", r.mean_return},
-          {"random_return", r.random_return},
-          {"stage", std::to_string(r.stage_id)}};
+  json j = {{"environment", r.env},
+            {"regime", r.regime},
+            {"representation", r.model},
+            {"algorithm", r.algorithm},
+            {"train_modality", r.train_modality},
+            {"test_modality", r.test_modality},
+            {"setting", experiment::setting_of(r)},
+            {"seed", r.seed},
+            {"episodes", r.episodes},
+            {"normalised_return", r.normalised_return},
+            {"mean_return", r.mean_return},
+            {"random_return", r.random_return},
+            {"stage", std::to_string(r.stage_id)}};
+  if (!r.sensor.empty()) j["level"] = r.level;  // a failing-sensor row's k, p or s
+  return j;
 }
 
 const std::vector<std::string>& seed_row_columns() {
   static const std::vector<std::string> c = {
       "environment",   "regime",        "representation", "algorithm", "train_modality",
       "test_modality", "setting",       "seed",           "episodes",  "normalised_return",
-      "mean_return",   "random_return", "stage"};
+      "mean_return",   "random_return", "stage",          "level"};
   return c;
 }
 

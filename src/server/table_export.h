@@ -17,7 +17,8 @@ std::string json_rows_csv(const json& rows, const std::vector<std::string>& colu
 
 // A per-seed result row: environment, regime, representation, algorithm, train_modality,
 // test_modality, setting, seed, episodes, normalised_return, mean_return, random_return,
-// stage (the eval stage's id).
+// stage (the eval stage's id), and level (a failing-sensor row's k, p or s; setting is then
+// the failing-sensor setting).
 json seed_row_json(const store::ResultRow& r);
 const std::vector<std::string>& seed_row_columns();
 

@@ -1,6 +1,7 @@
 // Results of one experiment: the paper's Figure 3 (one bar chart per environment and
-// regime: unimodal | multimodal | cross-modal, 95% bootstrap intervals) and the table of
-// every row, with its CSV download.
+// regime: unimodal | multimodal | cross-modal, 95% bootstrap intervals), the failing-sensor
+// figure per environment when the experiment has a robustness block (the server draws it:
+// the same SVG as `gwrl figures`), and the table of every row, with its CSV download.
 import { api, clear, el, errorBanner, formatFixed } from "../util.js";
 import { figure3Chart, figure3Legend } from "../figure3.js";
 import { onServerEvent } from "../app.js";
@@ -76,22 +77,33 @@ export async function resultsView(id) {
                      { representations: usedReps, labels, unimodalReps }));
     }
     content.append(grid);
+    const robustFigures = (results.robustness_figures || []).filter((f) => f.algorithm === algo && f.svg);
+    if (robustFigures.length) {
+      content.append(el("h2", {}, "Failing sensors"),
+        el("p", { class: "muted" }, "Normalised return against the flicker probability p, the noise scale s and the switch step k, ",
+           "one line per representation with its 95% bootstrap band; the table below lists every point."));
+      for (const f of robustFigures)
+        content.append(el("div", { class: "chart robustness", "data-env": f.environment },
+          el("img", { alt: `failing sensors, ${envLabels[f.environment] || f.environment}`, src: `data:image/svg+xml;charset=utf-8,${encodeURIComponent(f.svg)}` })));
+    }
     content.append(el("div", { class: "row" }, el("h2", {}, "Table"), el("span", { class: "spacer" }), csv));
     const cols = [["environment", "Environment"], ["regime", "Regime"], ["algorithm", "Algorithm"], ["representation", "Representation"],
                   ["setting", "Setting"], ["train_modality", "Trained on"], ["test_modality", "Tested on"]];
     const numCols = [["mean", "Return \u2212 random"], ["ci_low", "95% CI low"], ["ci_high", "95% CI high"], ["seeds", "Seeds"]];
     content.append(el("div", { class: "table-scroll" }, el("table", { class: "data compact", id: "results-table" },
       el("thead", {}, el("tr", {}, cols.map(([, h]) => el("th", {}, h)), numCols.map(([, h]) => el("th", { class: "num" }, h)))),
-      el("tbody", {}, rows.map((r) => el("tr", {},
+      el("tbody", {}, rows.concat((results.robustness || []).filter((r) => r.algorithm === algo).map((r) => ({ ...r, setting: r.label || r.setting }))).map((r) => el("tr", {},
         cols.map(([k]) => el("td", {}, k === "representation" ? labels[r[k]] || r[k] : k === "environment" ? envLabels[r[k]] || r[k] : r[k])),
         numCols.map(([k]) => el("td", { class: "num" }, k === "seeds" ? r[k] ?? "\u2013" : formatFixed(r[k], RETURN_DECIMALS)))))))));
     // The rows behind every bar: one per policy seed and test modality.
-    const seedCols = ["environment", "regime", "algorithm", "representation", "train_modality", "test_modality", "seed"];
+    // A failing-sensor row's setting carries its level (switch 25, flicker 0.25).
+    const seedCols = ["environment", "regime", "algorithm", "representation", "train_modality", "test_modality", "setting", "seed"];
+    const seedCell = (r, c) => (c === "setting" && r.level != null ? `${r.setting} ${r.level}` : r[c]);
     content.append(el("details", { id: "seed-rows" }, el("summary", {}, `Per-seed rows (${seedRows.length})`),
       el("div", { class: "table-scroll" }, el("table", { class: "data compact", id: "seed-table" },
         el("thead", {}, el("tr", {}, seedCols.map((c) => el("th", {}, c.replace("_", " "))),
                            ["return \u2212 random", "return", "random"].map((h) => el("th", { class: "num" }, h)))),
-        el("tbody", {}, seedRows.map((r) => el("tr", {}, seedCols.map((c) => el("td", {}, r[c])),
+        el("tbody", {}, seedRows.map((r) => el("tr", {}, seedCols.map((c) => el("td", {}, seedCell(r, c))),
           ["normalised_return", "mean_return", "random_return"].map((c) => el("td", { class: "num" }, formatFixed(r[c], RETURN_DECIMALS))))))))));
   };
   const load = async () => {
