@@ -40,6 +40,9 @@ class EpisodeSession {
   virtual json frame() const = 0;  // the current frame (step 0 right after reset)
   virtual json step() = 0;         // acts once and returns the new frame; throws when done
   virtual bool done() const = 0;
+  // The sensor controls: {"camera"?: bool, "attributes"?: bool, "noise"?: number}, from the
+  // current frame on; returns the current frame read again through them.
+  virtual json set_sensors(const json& request) = 0;
 };
 
 // An event for live pages: type "experiment" (status/progress changed), "stage",

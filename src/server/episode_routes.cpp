@@ -1,5 +1,5 @@
-// /api/episodes: start a live episode of a trained policy, step it, or stream its frames
-// as server-sent events ("frame" per step, then "end"), paced for watching.
+// /api/episodes: start a live episode of a trained policy, step it, change its sensors, or
+// stream its frames as server-sent events ("frame" per step, then "end"), paced for watching.
 #include <httplib.h>
 
 #include <algorithm>
@@ -65,6 +65,14 @@ void HttpServer::add_episode_routes() {
                 std::lock_guard lock(e->mutex);
                 if (e->session->done()) throw ApiError(409, "the episode is over", "episode");
                 send_json(res, {{"id", e->id}, {"frame", e->session->step()}});
+              }));
+  // The sensor controls: cut the camera or the attributes, add noise, restore.
+  http_->Post(R"(/api/episodes/([^/]+)/sensors)", guarded([episodes](const Req& req, Res& res) {
+                check_query_params(req, {});
+                const json body = parse_body_object(req, {"camera", "attributes", "noise"});
+                auto e = episodes->get(req.matches[1]);
+                std::lock_guard lock(e->mutex);
+                send_json(res, {{"id", e->id}, {"frame", e->session->set_sensors(body)}});
               }));
   http_->Delete(R"(/api/episodes/([^/]+))", guarded([episodes](const Req& req, Res& res) {
                   check_query_params(req, {});

@@ -9,6 +9,7 @@
 #include "envs/env_spec.h"
 #include "experiment/config.h"
 #include "experiment/presets.h"
+#include "rl/sensor.h"
 #include "server/api_backend.h"
 
 namespace gwrl::server {
@@ -151,6 +152,8 @@ json form_values(const json& preset) {
   for (const char* key : {"regimes", "representations", "train_modalities"}) v[key] = c[key];
   v["seeds"] = c["seeds"].size();
   v["eval_episodes"] = c["eval_episodes"];
+  v["robustness"]["settings"] =
+      c.contains("robustness") ? c["robustness"]["settings"] : json::array();
   for (const auto& f : number_fields()) {
     const std::string& key = f.key;
     const auto dot = key.find('.');
@@ -176,6 +179,31 @@ bool same_names(json a, json b) {
   std::sort(a.begin(), a.end());
   std::sort(b.begin(), b.end());
   return a == b;
+}
+
+// The form's failing-sensor settings over the preset's robustness block: none turns it off;
+// the grids of settings left out are dropped, the others keep the preset's values.
+void apply_robustness(json& config, const json& r, const json& shown) {
+  if (!r.is_object() || r.size() != 1 || !r.contains("settings") || !is_string_list(r["settings"]))
+    throw ApiError(400, "config.robustness: must be {\"settings\": [names]}", "config.robustness");
+  const json& chosen = r["settings"];
+  if (same_names(chosen, shown["robustness"]["settings"])) return;
+  if (chosen.empty()) {
+    config.erase("robustness");
+    return;
+  }
+  json block = config.value("robustness", json::object());
+  block["settings"] = chosen;
+  const auto& known = rl::sensor_setting_names();
+  for (const char* grid : {"switch_steps", "flicker", "noise"}) {
+    // Unknown names are left to the config's validation, which names the field.
+    const bool used = std::any_of(chosen.begin(), chosen.end(), [&](const json& s) {
+      return std::count(known.begin(), known.end(), s.get<std::string>()) &&
+             rl::robustness_grid_of(s.get<std::string>()) == grid;
+    });
+    if (!used) block.erase(grid);
+  }
+  config["robustness"] = block;
 }
 
 }  // namespace
@@ -208,7 +236,13 @@ json launch_form_options() {
        {"hint", "multimodal representations; each is tested on both modalities"}},
       {{"key", "algorithms"},
        {"label", "Algorithms"},
-       {"values", labelled(experiment::known_algorithms())}}};
+       {"values", labelled(experiment::known_algorithms())}},
+      {{"key", "robustness.settings"},
+       {"label", "Failing sensors (beyond the paper)"},
+       {"values", labelled(rl::sensor_setting_names())},
+       {"min", 0},
+       {"hint",
+        "every policy also evaluated under these, on the preset's grids (docs/pipeline.md)"}}};
   return {{"environments", environments()},
           {"representations", labelled(experiment::known_representations())},
           {"unimodal_representations", {"attr", "v"}},
@@ -237,7 +271,7 @@ json build_config(const json& request) {
   config["name"] = name.empty() ? preset : name;
   const json overrides = request.value("config", json::object());
   std::vector<std::string> allowed = list_keys;
-  for (const char* k : {"seeds", "eval_episodes", "seed"}) allowed.push_back(k);
+  for (const char* k : {"seeds", "eval_episodes", "seed", "robustness"}) allowed.push_back(k);
   allowed.insert(allowed.end(), families.begin(), families.end());
   for (const auto& [key, value] : overrides.items()) {
     if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
@@ -293,6 +327,7 @@ json build_config(const json& request) {
     }
   }
   config["environments"] = envs;
+  if (overrides.contains("robustness")) apply_robustness(config, overrides["robustness"], shown);
   for (const char* key :
        {"regimes", "representations", "train_modalities", "seeds", "eval_episodes", "seed"})
     if (overrides.contains(key)) config[key] = overrides[key];

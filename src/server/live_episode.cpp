@@ -4,6 +4,7 @@
 #include "server/live_episode.h"
 
 #include <algorithm>
+#include <cstdio>
 
 #include "envs/env.h"
 #include "rl/live_player.h"
@@ -100,8 +101,47 @@ class PolicyEpisode final : public EpisodeSession {
     current_ = make_frame(player_.step());
     return current_;
   }
+  json set_sensors(const json& r) override {
+    if (done()) throw ApiError(409, "the episode is over", "episode");
+    rl::SensorSwitches s = player_.sensors();
+    for (const char* key : {"camera", "attributes"})
+      if (r.contains(key)) {
+        if (!r[key].is_boolean())
+          throw ApiError(400, std::string("'") + key + "' must be true or false", key);
+        (std::string(key) == "camera" ? s.camera : s.attributes) = r[key].get<bool>();
+      }
+    if (r.contains("noise")) {
+      if (!r["noise"].is_number() ||
+          !(r["noise"].get<double>() >= 0 && r["noise"].get<double>() <= 10))
+        throw ApiError(400, "'noise' must be a number in [0, 10]", "noise");
+      s.noise = r["noise"].get<double>();
+    }
+    if (s == player_.sensors()) return current_;
+    player_.set_sensors(s);
+    changes_.push_back(
+        {{"step", player_.frame().step}, {"sensors", sensors_json()}, {"label", change_label(s)}});
+    current_ = make_frame(player_.frame());
+    return current_;
+  }
 
  private:
+  json sensors_json() const {
+    const rl::SensorSwitches& s = player_.sensors();
+    return {{"camera", s.camera}, {"attributes", s.attributes}, {"noise", s.noise}};
+  }
+  static std::string change_label(const rl::SensorSwitches& s) {
+    std::string l = s.camera && s.attributes ? "both sensors"
+                    : s.camera               ? "attributes cut"
+                    : s.attributes           ? "camera cut"
+                                             : "both cut";
+    if (s.noise > 0) {
+      char b[32];
+      std::snprintf(b, sizeof b, ", noise %g", s.noise);
+      l += b;
+    }
+    return l;
+  }
+
   json make_frame(const rl::EpisodeFrame& f) const {
     const envs::EnvSpec& env = player_.env().spec();
     json frame = {{"step", f.step},
@@ -116,6 +156,12 @@ class PolicyEpisode final : public EpisodeSession {
                   {"attributes", {{"names", env.attr_names}, {"values", f.attr}}},
                   {"state", {{"names", player_.env().state_names()}, {"values", f.state}}},
                   {"image", png_data_url(to_image(f.image, env.image_size))}};
+    // What the policy reads: attr | v | fused | none (a dead sensor), and every change of
+    // the sensors so far (the timeline's marks).
+    frame["sensors"] = sensors_json();
+    frame["sensors"]["reading"] = f.source;
+    frame["sensors"]["condition"] = f.sensor_condition;
+    frame["input_changes"] = changes_;
     frame["reconstruction"] = reconstruction();
     return frame;
   }
@@ -123,18 +169,26 @@ class PolicyEpisode final : public EpisodeSession {
   json reconstruction() const {
     const auto r = player_.reconstruction();
     if (!r) return nullptr;
+    const rl::SensorSwitches& s = player_.sensors();
+    const bool cut = !s.camera || !s.attributes;
+    const std::string noisy = s.noise > 0 ? "noisy " : "";
     if (r->from == "attr")
-      return {{"from", "attr"},
-              {"image", png_data_url(r->image)},
-              {"caption", "imagined from the attributes"}};
+      return {
+          {"from", "attr"},
+          {"image", png_data_url(r->image)},
+          {"caption", cut ? "camera cut: the image the GW imagines from the " + noisy + "attributes"
+                          : "imagined from the attributes"}};
     return {{"from", "v"},
             {"image", png_data_url(r->image)},
             {"attributes", {{"names", player_.env().spec().attr_names}, {"values", r->attr}}},
-            {"caption", "the attributes read from the image, drawn"}};
+            {"caption",
+             cut ? "attributes cut: the attributes the GW reads from the " + noisy + "image, drawn"
+                 : "the attributes read from the image, drawn"}};
   }
 
   LiveEpisodeSpec spec_;
   rl::LivePlayer player_;
+  json changes_ = json::array();
   json current_;
 };
 

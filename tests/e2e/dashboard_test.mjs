@@ -243,7 +243,13 @@ async function main() {
     const sections = await page.eval(`[...new Set([...document.querySelectorAll("#figure3 g.bar")].map((b) => b.dataset.section))]`);
     log("figure 3:", bars, "bars in sections", sections.join(", "));
     check(sections.includes("cross-modal"), `no cross-modal bars (${sections})`);
-    const tableRows = await page.eval(`document.querySelectorAll("#results-table tbody tr").length`);
+    // The failing-sensor figure (the experiment has a robustness block), drawn by the server.
+    await page.waitFor(`(() => { const i = document.querySelector(".chart.robustness img"); return i && i.complete && i.naturalWidth > 0; })()`,
+                       { what: "the failing-sensor figure" });
+    const robustRows = await page.eval(`[...document.querySelectorAll("#results-table tbody tr")].filter((r) => /^(switch@|flicker )/.test(r.children[4].textContent)).length`);
+    check(robustRows > 0, "no failing-sensor rows in the results table");
+    // Figure 3's bars: the table's rows but the failing-sensor ones (listed after them).
+    const tableRows = await page.eval(`document.querySelectorAll("#results-table tbody tr").length`) - robustRows;
     // Figure 3's labels never overlap nor leave their chart, at any page width.
     for (const width of [1366, 1000, 760, 420]) {
       await setWidth(page, width);
@@ -257,6 +263,7 @@ async function main() {
     check(decimals["Return \u2212 random"].length === 1, `no returns read from the table: ${JSON.stringify(decimals)}`);
     log("figure 3 labels clear at 4 widths; table decimals", JSON.stringify(decimals));
     await shot(page, "results");
+    await shot(page, "results-robustness", ".chart.robustness");
     await shot(page, "results-figure", "#figure3 .chart");
     const done = new Promise((resolve, reject) => {
       const timer = setTimeout(() => reject(new Error("the CSV download did not finish")), 20000);
@@ -274,7 +281,9 @@ async function main() {
     const header = lines[0].split(",");
     for (const col of ["environment", "regime", "representation", "train_modality", "test_modality", "mean", "ci_low", "ci_high"])
       check(header.includes(col), `CSV header lacks ${col}: ${lines[0]}`);
-    check(lines.length - 1 === tableRows, `CSV has ${lines.length - 1} rows, the table ${tableRows}`);
+    check(lines.length - 1 === tableRows + robustRows, `CSV has ${lines.length - 1} rows, the table ${tableRows} + ${robustRows}`);
+    const levelled = lines.slice(1).filter((l) => l.split(",")[header.indexOf("level")] !== "").length;
+    check(header.includes("level") && levelled === robustRows, `CSV level column: ${levelled} rows with a level, ${robustRows} failing-sensor rows`);
     for (const line of lines.slice(1)) {
       const cells = line.split(",");
       check(cells.length === header.length, `CSV row width: ${line}`);
@@ -319,6 +328,29 @@ async function main() {
     await page.waitFor(`parseInt(document.querySelector('[data-fact="step"]').textContent) >= 4`, { what: "frames streaming" });
     await shot(page, "episode");
     log("live episode at step", await page.eval(`document.querySelector('[data-fact="step"]').textContent`));
+    // 5b. Sensor controls: pause, cut the camera (the policy acting from images now reads the
+    // attributes and the reconstruction shows the image the GW imagines from them), step,
+    // restore; the timeline marks both changes.
+    // (A stream the page closes may still take one step on the server, unseen: let it
+    // settle; the sensor change shows the server's frame.)
+    await page.click("#episode-play");
+    await page.eval(`new Promise((resolve) => setTimeout(() => resolve(true), 1500))`);
+    await page.eval(`document.querySelector("#sensor-camera-cut").checked = true; true`);
+    await page.click("#sensor-apply");
+    await page.waitFor(`/the attributes/.test(document.querySelector("#sensor-reading").textContent)`, { what: "the policy reading the attributes" });
+    const caption = await page.eval(`document.querySelector("#episode-recon-caption").textContent`);
+    check(/camera cut/.test(caption), `reconstruction caption with the camera cut: ${caption}`);
+    await page.waitFor(`(() => { const i = document.querySelector("#episode-reconstruction"); return i && i.complete && i.naturalWidth > 0; })()`,
+                       { what: "the reconstruction from the remaining sensor" });
+    const before = parseInt(await page.eval(`document.querySelector('[data-fact="step"]').textContent`));
+    await page.click("#episode-step");
+    await page.waitFor(`parseInt(document.querySelector('[data-fact="step"]').textContent) === ${before + 1}`, { what: "a step with the camera cut" });
+    await shot(page, "episode-camera-cut");
+    await page.click("#sensor-restore");
+    await page.waitFor(`/the image/.test(document.querySelector("#sensor-reading").textContent)`, { what: "the policy reading the image again" });
+    const marks = await page.eval(`[...document.querySelectorAll("#episode-timeline line.input-change")].map((l) => l.dataset.step)`);
+    check(marks.length === 2 && Number(marks[0]) === before && Number(marks[1]) === before + 1, `timeline marks at ${marks}, expected ${before}, ${before + 1}`);
+    log("sensor changes marked at steps", marks.join(", "));
 
     // 6. Curves: the policy seeds of each setting together, mean and band; smoothing in steps.
     await page.eval(`location.hash = "#/curves?experiments=${id}"; true`);

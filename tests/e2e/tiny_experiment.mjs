@@ -3,7 +3,7 @@
 export const TINY_EXPERIMENT = {
   preset: "smoke",
   choices: { environments: ["simple-shapes"], regimes: ["full"], representations: ["attr", "v", "gw"],
-             train_modalities: ["attr", "v"], algorithms: ["ppo"] },
+             train_modalities: ["attr", "v"], algorithms: ["ppo"], "robustness.settings": ["switch", "flicker"] },
   numbers: { seeds: 2, eval_episodes: 3 },
   badField: "seeds",
   episodePolicy: { representation: "gw", train: "attr" },

@@ -61,6 +61,8 @@ constexpr Route kRoutes[] = {
     {"GET", "/api/experiments/1/stages/1/latents?item={}"},
     {"POST", "/api/experiments/1/stages/{}/decode"},
     {"POST", "/api/estimate"},
+    // The live episode's sensor controls (appended as well).
+    {"POST", "/api/episodes/{}/sensors"},
 };
 
 struct Harness {

@@ -79,6 +79,41 @@ TEST(LaunchForm, OverridesApplyToEveryEnvironment) {
   EXPECT_EQ(matching_preset(c.to_json()), "custom");
 }
 
+// The failing-sensor choice: the preset's grids for the settings kept, none turns the block
+// off, and a preset without one gets the default grids.
+TEST(LaunchForm, FailingSensorSettingsOverThePresetsGrids) {
+  auto robustness = [](const std::string& preset, const json& settings) {
+    const json c = experiment::parse_config(
+                       build_config({{"preset", preset},
+                                     {"config", {{"robustness", {{"settings", settings}}}}}}))
+                       .to_json();
+    return c.value("robustness", json());
+  };
+  const json all = launch_form_options()["presets"];
+  for (const auto& p : all) {
+    if (p["name"] == "quick") {
+      EXPECT_EQ(p["config"]["robustness"]["settings"].size(), 6u);  // every setting
+    }
+  }
+  const json quick = robustness("quick", {"switch", "noise"});
+  EXPECT_EQ(quick["settings"], json({"switch", "noise"}));
+  EXPECT_EQ(quick["switch_steps"], json({25, 50}));  // quick's grids, not the defaults
+  EXPECT_EQ(quick["noise"], json({0.1, 0.3}));
+  EXPECT_FALSE(quick.contains("flicker"));
+  EXPECT_TRUE(robustness("quick", json::array()).is_null());
+  const json smoke = robustness("smoke", {"flicker"});
+  EXPECT_EQ(smoke["flicker"], json({0.1, 0.25, 0.5}));
+  EXPECT_THROW(build_config({{"preset", "quick"}, {"config", {{"robustness", {{"switch", 1}}}}}}),
+               ApiError);
+  try {
+    experiment::parse_config(build_config(
+        {{"preset", "quick"}, {"config", {{"robustness", {{"settings", {"unplug"}}}}}}}));
+    FAIL() << "an unknown setting was accepted";
+  } catch (const experiment::ConfigError& e) {
+    EXPECT_EQ(e.field, "config.robustness.settings[0]");
+  }
+}
+
 TEST(LaunchForm, BadOverridesNameTheFormField) {
   auto field_of = [](const json& request) {
     try {

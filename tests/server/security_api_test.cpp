@@ -73,6 +73,8 @@ TEST(SecurityApi, CrossSiteAndNonJsonStateChangesAreRefused) {
   expect_json_error(c.Post("/api/experiments", cross, body, "application/json"), 403);
   expect_json_error(c.Delete("/api/experiments/x"), 403);
   expect_json_error(c.Post("/api/episodes/ep1/step"), 403);
+  expect_json_error(c.Post("/api/episodes/ep1/sensors", "{}", "text/plain"), 403);
+  expect_json_error(c.Post("/api/episodes/ep1/sensors", evil, "{}", "application/json"), 403);
   EXPECT_EQ(experiment_count(c), before);
   // Same origin passes the guard (and reaches the route: 404 for the unknown id).
   httplib::Headers same = {{"Origin", "http://127.0.0.1:" + std::to_string(server.port)},
@@ -133,6 +135,9 @@ TEST(SecurityApi, TokenServerWantsItsToken) {
   EXPECT_EQ(c.Get("/api/experiments", bearer)->status, 200);
   httplib::Headers wrong = {{"Authorization", "Bearer " + options.token + "0"}};
   EXPECT_EQ(c.Get("/api/experiments", wrong)->status, 401);
+  // State changes want it too (the sensor controls as every other POST).
+  expect_json_error(c.Post("/api/episodes/ep1/sensors", "{}", "application/json"), 401);
+  expect_json_error(c.Post("/api/episodes/ep1/sensors", bearer, "{}", "application/json"), 404);
 
   // The printed URL: its token becomes an HttpOnly, SameSite=Strict cookie.
   auto traded = c.Get("/?token=" + options.token);

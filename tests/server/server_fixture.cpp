@@ -61,7 +61,8 @@ void expect_json_error(const httplib::Result& r, int status, const std::string& 
 }
 
 json tiny_experiment_request(const std::string& name) {
-  // The `smoke` preset cut down further: one environment and regime, GW only, two seeds.
+  // The `smoke` preset cut down further: one environment and regime, GW only, two seeds,
+  // and two failing-sensor settings on their default grids.
   return {{"name", name},
           {"preset", "smoke"},
           {"config",
@@ -71,7 +72,8 @@ json tiny_experiment_request(const std::string& name) {
             {"train_modalities", {"attr", "v"}},
             {"algorithms", {"ppo"}},
             {"seeds", 2},
-            {"eval_episodes", 3}}}};
+            {"eval_episodes", 3},
+            {"robustness", {{"settings", {"switch", "flicker"}}}}}}};
 }
 
 std::string run_tiny_experiment(httplib::Client& client, double timeout_s) {

@@ -87,6 +87,23 @@ void check_finished_experiment(httplib::Client& c, const std::string& id) {
   }
   for (const char* s : {"unimodal", "multimodal", "cross-modal"})
     EXPECT_TRUE(settings.count(s)) << s;
+  // The failing-sensor rows stay out of Figure 3's: switch@10/25/50, flicker 0.1/0.25/0.5 of
+  // every policy setting, each with its level and label, and one figure for the environment.
+  const json robust = results["robustness"];
+  std::set<std::string> labels;
+  for (const auto& r : robust) {
+    EXPECT_TRUE(r["setting"] == "switch" || r["setting"] == "flicker") << r.dump();
+    EXPECT_TRUE(r["level"].is_number()) << r.dump();
+    EXPECT_EQ(r["train_modality"], r["test_modality"]) << r.dump();
+    labels.insert(r["label"].get<std::string>());
+  }
+  EXPECT_EQ(labels, (std::set<std::string>{"switch@10", "switch@25", "switch@50", "flicker 0.1",
+                                           "flicker 0.25", "flicker 0.5"}));
+  EXPECT_EQ(robust.size(), 6 * 4u);  // attr, v, and GW trained on attr or v
+  for (const auto& r : rows) EXPECT_FALSE(r.contains("level")) << r.dump();
+  ASSERT_EQ(results["robustness_figures"].size(), 1u);
+  EXPECT_EQ(results["robustness_figures"][0]["environment"], "simple-shapes");
+  EXPECT_EQ(results["robustness_figures"][0]["svg"].get<std::string>().rfind("<svg", 0), 0u);
 
   auto csv = c.Get("/api/experiments/" + id + "/results.csv");
   ASSERT_TRUE(csv);
@@ -99,10 +116,11 @@ void check_finished_experiment(httplib::Client& c, const std::string& id) {
   for (const char* col : {"environment", "regime", "representation", "train_modality",
                           "test_modality", "mean", "ci_low", "ci_high"})
     EXPECT_NE(header.find(col), std::string::npos) << col;
+  EXPECT_NE(header.find(",level"), std::string::npos) << header;
   size_t n = 0;
   while (std::getline(lines, line))
     if (!line.empty()) ++n;
-  EXPECT_EQ(n, rows.size());
+  EXPECT_EQ(n, rows.size() + robust.size());  // Figure 3's rows, then the failing-sensor ones
 
   const json policies = parse(c.Get("/api/policies?experiment=" + id))["policies"];
   ASSERT_FALSE(policies.empty());
@@ -171,6 +189,86 @@ void check_episodes(httplib::Client& c, const std::string& policy) {
   }
 }
 
+// The sensor controls on a GW policy acting from images: cut the camera (it acts from the
+// attributes through the same GW; the reconstruction is the image imagined from them), cut
+// the attributes instead, add noise, restore; every change is marked with its step; bad
+// values are refused and change nothing.
+void check_sensors(httplib::Client& c, const std::string& policy) {
+  auto r = c.Post("/api/episodes", json{{"policy", policy}, {"modality", "v"}, {"seed", 3}}.dump(),
+                  "application/json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 201) << r->body;
+  const std::string id = json::parse(r->body)["id"];
+  const std::string url = "/api/episodes/" + id + "/sensors";
+  auto post = [&](const json& body) { return c.Post(url, body.dump(), "application/json"); };
+  const json first = json::parse(r->body)["frame"];
+  EXPECT_EQ(first["sensors"]["reading"], "v");
+  EXPECT_EQ(first["reconstruction"]["from"], "attr");
+  EXPECT_TRUE(first["input_changes"].empty());
+
+  json f = parse(post({{"camera", false}}))["frame"];
+  EXPECT_EQ(f["step"], 0);
+  EXPECT_EQ(f["sensors"]["camera"], false);
+  EXPECT_EQ(f["sensors"]["reading"], "attr");
+  EXPECT_EQ(f["reconstruction"]["from"], "attr");
+  EXPECT_NE(f["reconstruction"]["caption"].get<std::string>().find("camera cut"),
+            std::string::npos);
+  f = parse(c.Post("/api/episodes/" + id + "/step", "", "application/json"))["frame"];
+  EXPECT_EQ(f["step"], 1);
+  EXPECT_EQ(f["sensors"]["reading"], "attr");  // the cut holds for the frames that follow
+
+  f = parse(post({{"camera", true}, {"attributes", false}, {"noise", 0.25}}))["frame"];
+  EXPECT_EQ(f["sensors"]["reading"], "v");
+  EXPECT_EQ(f["sensors"]["noise"], 0.25);
+  EXPECT_EQ(f["reconstruction"]["from"], "v");
+  EXPECT_NE(f["reconstruction"]["caption"].get<std::string>().find("attributes cut"),
+            std::string::npos);
+  f = parse(post({{"attributes", true}, {"noise", 0}}))["frame"];
+  EXPECT_EQ(f["sensors"]["reading"], "v");
+  EXPECT_EQ(f["reconstruction"]["from"], "attr");
+  f = parse(post({{"camera", false}, {"attributes", false}}))["frame"];
+  EXPECT_EQ(f["sensors"]["reading"], "none");
+  EXPECT_TRUE(f["reconstruction"].is_null());
+  f = parse(post({{"camera", true}, {"attributes", true}}))["frame"];
+  const json changes = f["input_changes"];
+  ASSERT_EQ(changes.size(), 5u) << changes.dump();
+  const std::vector<int> steps = {0, 1, 1, 1, 1};
+  for (size_t i = 0; i < changes.size(); ++i) EXPECT_EQ(changes[i]["step"], steps[i]);
+  EXPECT_EQ(changes[0]["label"], "camera cut");
+  EXPECT_EQ(changes[1]["label"], "attributes cut, noise 0.25");
+  EXPECT_EQ(changes[4]["label"], "both sensors");
+  // Setting what is already set is no change.
+  EXPECT_EQ(parse(post({{"camera", true}}))["frame"]["input_changes"].size(), 5u);
+
+  expect_json_error(post({{"camera", "off"}}), 400, "camera");
+  expect_json_error(post({{"attributes", 0}}), 400, "attributes");
+  expect_json_error(post({{"noise", -0.1}}), 400, "noise");
+  expect_json_error(post({{"noise", 11}}), 400, "noise");
+  expect_json_error(post({{"noise", "loud"}}), 400, "noise");
+  expect_json_error(post({{"microphone", false}}), 400, "microphone");
+  expect_json_error(c.Post(url, "{not json", "application/json"), 400);
+  expect_json_error(c.Post(url + "?x=1", "{}", "application/json"), 400, "x");
+  expect_json_error(c.Post("/api/episodes/ep999999/sensors", "{}", "application/json"), 404);
+  // The access policy of every state change: JSON only, same origin only.
+  expect_json_error(c.Post(url, json{{"camera", false}}.dump(), "text/plain"), 403);
+  httplib::Headers evil = {{"Origin", "http://evil.example"}};
+  expect_json_error(c.Post(url, evil, json{{"camera", false}}.dump(), "application/json"), 403);
+  const json now = parse(c.Get("/api/episodes/" + id))["frame"];
+  EXPECT_EQ(now["sensors"]["camera"], true);
+  EXPECT_EQ(now["input_changes"].size(), 5u);
+  EXPECT_EQ(now["step"], 1);
+
+  // Once the episode is over the sensors cannot change.
+  std::string stream;
+  c.Get("/api/episodes/" + id + "/stream?interval_ms=0", [&](const char* data, size_t n) {
+    stream.append(data, n);
+    return true;
+  });
+  EXPECT_TRUE(parse(c.Get("/api/episodes/" + id))["frame"]["done"].get<bool>());
+  expect_json_error(post({{"camera", false}}), 409);
+  c.Delete("/api/episodes/" + id, "", "application/json");
+}
+
 void check_bad_episode_requests(httplib::Client& c, const std::string& policy) {
   auto post = [&](const std::string& body) {
     return c.Post("/api/episodes", body, "application/json");
@@ -212,12 +310,15 @@ size_t csv_lines(const std::string& body, std::string* header = nullptr) {
 void check_exports(httplib::Client& c, const std::string& id) {
   const std::string base = "/api/experiments/" + id;
   const json seeds = parse(c.Get(base + "/results/seeds"));
-  const json bars = parse(c.Get(base + "/results"))["rows"];
+  const json results = parse(c.Get(base + "/results"));
   ASSERT_FALSE(seeds["rows"].empty());
-  // Two seeds behind every bar.
-  size_t behind = 0;
-  for (const auto& b : bars) behind += b["seeds"].get<size_t>();
+  // Two seeds behind every bar and every failing-sensor point; only the latter have a level.
+  size_t behind = 0, levelled = 0;
+  for (const char* part : {"rows", "robustness"})
+    for (const auto& b : results[part]) behind += b["seeds"].get<size_t>();
+  for (const auto& r : seeds["rows"]) levelled += r.contains("level");
   EXPECT_EQ(seeds["rows"].size(), behind);
+  EXPECT_EQ(levelled, 2 * results["robustness"].size());
   for (const auto& r : seeds["rows"])
     for (const char* k : {"environment", "representation", "train_modality", "test_modality",
                           "seed", "normalised_return", "mean_return", "random_return", "stage"})
@@ -366,6 +467,10 @@ TEST(TinyExperimentApi, ResultsPoliciesAndLiveEpisodes) {
   {
     SCOPED_TRACE("episodes");
     check_episodes(c, gw_policy);
+  }
+  {
+    SCOPED_TRACE("sensors");
+    check_sensors(c, gw_policy);
   }
   {
     SCOPED_TRACE("bad episode requests");

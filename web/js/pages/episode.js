@@ -2,7 +2,10 @@
 // here (possibly not the one it was trained on: zero-shot transfer). Each frame shows
 // the observation image, reward, action and attributes, and beside the image what the
 // GW reconstructs from the other modality. Play streams frames by server-sent events;
-// pausing closes the stream, Step asks for one frame.
+// pausing closes the stream, Step asks for one frame. The sensor controls cut the camera
+// or the attributes, add noise, or restore them while the episode runs (the policy then
+// acts from what is left, and the reconstruction shows what the GW makes of it); the
+// timeline under the frames marks the steps where the input changed.
 import { api, clear, el, errorBanner, formatNumber } from "../util.js";
 
 const MODALITIES = [["attr", "attributes (attr)"], ["v", "image (v)"]];
@@ -32,6 +35,17 @@ export async function episodeView(experimentId) {
   const facts = el("dl", { class: "kv", id: "episode-facts" });
   const attrTable = el("table", { class: "data compact", id: "episode-attributes" });
   const stateList = el("dl", { class: "kv", id: "episode-state" });
+  const cutCamera = el("input", { type: "checkbox", id: "sensor-camera-cut" });
+  const cutAttributes = el("input", { type: "checkbox", id: "sensor-attributes-cut" });
+  const noiseInput = el("input", { id: "sensor-noise", type: "number", min: 0, max: 10, step: 0.05, value: 0, style: "width: 5rem" });
+  const applySensors = el("button", { id: "sensor-apply", type: "button", class: "secondary" }, "Apply");
+  const restoreSensors = el("button", { id: "sensor-restore", type: "button", class: "secondary" }, "Restore");
+  const sensorPanel = el("div", { class: "controls panel sensors", id: "episode-sensors", hidden: true },
+    el("strong", {}, "Sensors"), el("label", { class: "inline" }, cutCamera, " cut the camera"),
+    el("label", { class: "inline" }, cutAttributes, " cut the attributes"),
+    el("label", {}, "noise (Gaussian s)", noiseInput), applySensors, restoreSensors,
+    el("span", { class: "hint", id: "sensor-reading" }, ""));
+  const timeline = el("div", { class: "timeline", id: "episode-timeline" });
   const stage = el("div", { class: "episode", hidden: true }, imageBox, reconBox,
                    el("div", {}, facts, el("h3", {}, "Attributes (normalised, what attr policies see)"), attrTable,
                       el("h3", {}, "State"), stateList));
@@ -40,9 +54,43 @@ export async function episodeView(experimentId) {
     el("div", { class: "controls panel" },
        el("label", {}, "policy", policySelect), el("label", {}, "acts from", modalitySelect),
        el("label", {}, "episode seed", seedInput), startButton, playButton, stepButton, el("label", {}, "speed", speed)),
-    stage);
+    sensorPanel, stage, timeline);
 
-  let episode = null, source = null, info = null;
+  let episode = null, source = null, info = null, rewards = [];
+  // Rewards per step, with a mark where the sensors changed (frame.input_changes).
+  const drawTimeline = (frame) => {
+    rewards[frame.step] = frame.reward;
+    const max = (info && info.max_steps) || rewards.length || 1;
+    const w = 600, h = 56, dx = w / max;
+    const values = rewards.filter((r) => typeof r === "number");
+    const lo = Math.min(0, ...values), hi = Math.max(0, ...values), span = hi - lo || 1;
+    const ns = "http://www.w3.org/2000/svg";
+    const svg = document.createElementNS(ns, "svg");
+    svg.setAttribute("viewBox", `0 0 ${w} ${h + 14}`);
+    svg.setAttribute("width", w);
+    const add = (tag, attrs, text) => {
+      const n = document.createElementNS(ns, tag);
+      for (const [k, v] of Object.entries(attrs)) n.setAttribute(k, v);
+      if (text) n.textContent = text;
+      svg.append(n);
+      return n;
+    };
+    add("rect", { x: 0, y: 0, width: w, height: h, fill: "none", stroke: "#ccc" });
+    rewards.forEach((r, i) => {
+      if (typeof r !== "number" || i === 0) return;
+      const y0 = h * (hi - Math.max(r, 0)) / span, y1 = h * (hi - Math.min(r, 0)) / span;
+      add("rect", { x: (i - 1) * dx, y: y0, width: Math.max(dx - 0.5, 0.5), height: Math.max(y1 - y0, 0.5), fill: r >= 0 ? "#2ca02c" : "#d62728" });
+    });
+    add("line", { x1: frame.step * dx, y1: 0, x2: frame.step * dx, y2: h, stroke: "#000" });
+    for (const c of frame.input_changes || []) {
+      const x = c.step * dx;
+      const mark = add("line", { x1: x, y1: 0, x2: x, y2: h + 4, stroke: "#ff7f0e", "stroke-width": 2, class: "input-change", "data-step": c.step });
+      add("title", {}, `step ${c.step}: ${c.label}`);
+      mark.append(svg.lastChild);
+      add("text", { x: x + 2, y: h + 12, "font-size": 10, fill: "#ff7f0e" }, c.label);
+    }
+    clear(timeline).append(el("div", { class: "hint" }, "Reward per step; orange marks: the input changed"), svg);
+  };
   const stopStream = () => { if (source) { source.close(); source = null; } playButton.textContent = "\u25B6 Play"; };
   const show = (frame) => {
     stage.hidden = false;
@@ -70,8 +118,23 @@ export async function episodeView(experimentId) {
       el("tbody", {}, names.map((n, i) => el("tr", {}, el("td", {}, n), el("td", { class: "num" }, formatNumber(values[i], 3)),
                                                recValues ? el("td", { class: "num" }, formatNumber(recValues[i], 3)) : null))));
     stepButton.disabled = playButton.disabled = !!frame.done;
+    const sensors = frame.sensors || {};
+    sensorPanel.hidden = false;
+    applySensors.disabled = restoreSensors.disabled = !!frame.done;
+    cutCamera.checked = sensors.camera === false;
+    cutAttributes.checked = sensors.attributes === false;
+    if (document.activeElement !== noiseInput) noiseInput.value = sensors.noise ?? 0;
+    const readingLabels = { attr: "the attributes", v: "the image", fused: "both (fused)", none: "a dead sensor" };
+    document.getElementById("sensor-reading").textContent = sensors.reading ? `the policy reads ${readingLabels[sensors.reading] || sensors.reading}` : "";
+    drawTimeline(frame);
     if (frame.done) stopStream();
   };
+  const setSensors = async (body) => {
+    if (!episode) return;
+    try { show((await api(`/api/episodes/${episode}/sensors`, { method: "POST", body })).frame); } catch (error) { message.append(errorBanner(error)); }
+  };
+  applySensors.addEventListener("click", () => setSensors({ camera: !cutCamera.checked, attributes: !cutAttributes.checked, noise: Number(noiseInput.value || 0) }));
+  restoreSensors.addEventListener("click", () => setSensors({ camera: true, attributes: true, noise: 0 }));
   startButton.addEventListener("click", async () => {
     stopStream();
     clear(message);
@@ -82,6 +145,7 @@ export async function episodeView(experimentId) {
       const created = await api("/api/episodes", { method: "POST", body: { policy: policySelect.value, modality: modalitySelect.value, seed } });
       episode = created.id;
       info = created.info;
+      rewards = [];
       show(created.frame);
     } catch (error) { message.append(errorBanner(error)); }
   });
