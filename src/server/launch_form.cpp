@@ -74,6 +74,8 @@ json settings_tables() {
   out["experiment"] = experiment::experiment_settings().describe(experiment::known_environments());
   for (const auto& family : experiment::families())
     out[family] = experiment::family_settings(family).describe(experiment::known_environments());
+  // The robustness block's grids and episodes (the form itself offers its settings).
+  out["robustness"] = rl::robustness_settings().describe(experiment::known_environments());
   return out;
 }
 

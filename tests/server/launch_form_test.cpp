@@ -48,6 +48,11 @@ TEST(LaunchForm, OptionsCarryEnvironmentFactsAndSettingsTables) {
   EXPECT_EQ(width["name"], "width");
   EXPECT_EQ(width["defaults"]["factory"], 32);
   // The form's own numbers (seeds, evaluation episodes) have a table too.
+  // So has the robustness block (its grids' ranges).
+  const json& robustness = options["settings"]["robustness"];
+  ASSERT_EQ(robustness.size(), 4u);
+  EXPECT_EQ(robustness[2]["name"], "flicker");
+  EXPECT_EQ(robustness[2]["max"], 1);
   const json& seeds = options["settings"]["experiment"][1];
   EXPECT_EQ(seeds["name"], "seeds");
   for (const auto& number : options["numbers"]) {

@@ -53,7 +53,8 @@ export function settingsFields(options, skip, errorSlot) {
   const fields = [];  // {family, setting, input}
   const groups = [];
   for (const [family, settings] of Object.entries(options.settings || {})) {
-    if (family === "experiment") continue;  // the form's own fields
+    // The form's own fields; the robustness block's grids are lists (the preset's are used).
+    if (family === "experiment" || family === "robustness") continue;
     const rows = [];
     for (const s of settings) {
       if (s.type === "table" || skip.has(`${family}.${s.name}`)) continue;
