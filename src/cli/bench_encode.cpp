@@ -16,7 +16,7 @@ namespace {
 
 void bench_encode(const char* env, const char* tag, int width, const BenchSettings& settings,
                   nlohmann::json& out) {
-  models::VaeConfig config;
+  models::VaeConfig config = models::default_vae_config(env);
   config.env = env;
   config.width = width;
   const models::VaeModel vae(config, 3);

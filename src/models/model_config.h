@@ -38,54 +38,64 @@ std::string regime_name(Regime regime);
 
 // L_GW = translation * L_tr + contrastive * L_cont + demi_cycle * L_dcy + cycle * L_cy
 struct GwCoefficients {
-  float translation = 1.0f;  // alpha
-  float contrastive = 0.1f;  // beta
-  float demi_cycle = 0.0f;   // gamma
-  float cycle = 0.0f;        // theta
+  float translation{};  // alpha
+  float contrastive{};  // beta
+  float demi_cycle{};   // gamma
+  float cycle{};        // theta
 };
 // The paper's table (docs/design.md section 5) for an environment, variant and regime.
 GwCoefficients paper_coefficients(EnvKind kind, GwVariant variant, Regime regime);
 
+// The configs hold no defaults of their own: every default is their settings table's
+// (model_settings.h), and default_*_config(env) below builds a config from it. A config
+// value-initialised here is all zeros, which validate() refuses.
 struct VaeConfig {
-  std::string env = "simple-shapes";
-  int latent_dim = 12;  // 12 Simple Shapes, 10 Factory
-  int width = 64;       // channels of the last encoder conv (paper: 1024); ratios w/8..w
-  float beta = 0.1f;    // KL weight
-  float lr = 1e-3f;
-  int64_t batch_size = 64;
-  int64_t steps = 4000;
+  std::string env;
+  int latent_dim{};
+  int width{};   // channels of the last encoder conv; the layers have w/8, w/4, w/2, w
+  float beta{};  // KL weight
+  float lr{};
+  int64_t batch_size{};
+  int64_t steps{};
 };
 
 struct GwConfig {
-  std::string env = "simple-shapes";
-  GwVariant variant = GwVariant::kGw;
-  Regime regime = Regime::kFull;
+  std::string env;
+  GwVariant variant{};
+  Regime regime{};
   GwCoefficients coefficients;  // the paper's table for (env, variant, regime) by default
-  int gw_dim = 12;
-  int hidden = 128;  // width of every hidden layer of each encoder and decoder
-  int layers = 3;    // hidden layers (Linear-ReLU) before the output Linear
-  float contrastive_scale = 1.0f / 0.07f;  // CLIP logit scale, fixed
-  float lr = 1e-3f;
-  std::string lr_schedule = "constant";  // or "cosine": annealed to 0 over `steps` (ours)
+  int gw_dim{};
+  int hidden{};               // width of every hidden layer of each encoder and decoder
+  int layers{};               // hidden layers (Linear-ReLU) before the output Linear
+  float contrastive_scale{};  // CLIP logit scale, fixed
+  float lr{};
+  std::string lr_schedule;  // "constant" or "cosine": annealed to 0 over `steps` (ours)
   // Fraction of `steps` over which the cycle coefficient ramps linearly from 0 to its value
   // (ours; 0 = the plain objective from the first step).
-  float cycle_warmup = 0.0f;
-  int64_t batch_size = 256;  // each of the paired, U_v and U_attr batches
-  int64_t steps = 3000;
+  float cycle_warmup{};
+  int64_t batch_size{};  // each of the paired, U_v and U_attr batches
+  int64_t steps{};
 };
 
 struct AvaeConfig {
-  std::string env = "simple-shapes";
-  int latent_dim = 12;             // 12 Simple Shapes, 40 Factory
-  int width = 64;                  // vision VAE width, as VaeConfig::width
-  int attr_hidden = 128;           // 128 Simple Shapes, 512 Factory
-  float beta = 0.1f;               // KL(q || N(0, I)) weight of both VAEs (ours: as the beta-VAE)
-  float cross_kl = 1.0f;           // lambda on the symmetric KL between the two posteriors (ours)
-  float attr_recon_weight = 1.0f;  // ours: scales the attribute reconstruction term
-  float lr = 1e-3f;
-  int64_t batch_size = 64;
-  int64_t steps = 4000;
+  std::string env;
+  int latent_dim{};
+  int width{};                // vision VAE width, as VaeConfig::width
+  int attr_hidden{};          // hidden width of the attribute VAE
+  float beta{};               // KL(q || N(0, I)) weight of both VAEs (ours: as the beta-VAE)
+  float cross_kl{};           // lambda on the symmetric KL between the two posteriors (ours)
+  float attr_recon_weight{};  // ours: scales the attribute reconstruction term
+  float lr{};
+  int64_t batch_size{};
+  int64_t steps{};
 };
+
+// Every setting of the config's table (model_settings.h) at its default for `env`: the
+// `cpu` preset. The GW's coefficients are the paper's for (env, variant, regime) with the
+// table's cycle weights.
+VaeConfig default_vae_config(const std::string& env);
+GwConfig default_gw_config(const std::string& env, GwVariant variant, Regime regime);
+AvaeConfig default_avae_config(const std::string& env);
 
 // Presets: "cpu" (the default, sized to train in minutes on two cores: the defaults of the
 // settings tables, model_settings.h) and "paper".
@@ -101,6 +111,9 @@ AvaeConfig avae_preset(const std::string& env, const std::string& preset);
 // (latent_dim, gw_dim, attr_hidden, cross_kl, lr_schedule) as the current ones. Unknown
 // fields, wrong types and out-of-range values throw SettingError (a std::invalid_argument)
 // naming the JSON path under `path` ("gw config.hidden: must be in [1, 65536] (got -3)").
+// A field that `j` and `base` both lack stays as `base` has it: a checkpoint read over a
+// value-initialised config (zeros: the switches added later, cycle_warmup and cosine_lr,
+// off as they were then) is refused by validate() if it lacks a field that needs a value.
 nlohmann::json to_json(const VaeConfig& c);
 nlohmann::json to_json(const GwConfig& c);
 nlohmann::json to_json(const AvaeConfig& c);

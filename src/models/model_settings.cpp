@@ -346,37 +346,49 @@ AvaeConfig avae_config_from_json(const json& j, AvaeConfig c, const std::string&
 
 namespace {
 
-// The settings (as numbers, from a stage's table) with `env`, over `base`'s JSON.
-json stage_json(const std::string& env, const Settings& s) {
-  json j = settings_json(s);
+// The config table's defaults for `env` with a stage's settings `s` over them (those of
+// its names that are config fields: the GW's cycles_* are not).
+json config_json(const SettingTable& config_table, const std::string& env, const Settings& s) {
+  json j = config_table.defaults_json(env);
   j["env"] = env;
+  const json given = settings_json(s);
+  for (const auto& [name, value] : given.items())
+    if (j.contains(name)) j[name] = value;
   return j;
 }
 
 }  // namespace
 
 VaeConfig vae_config(const std::string& env, const Settings& s) {
-  return vae_config_from_json(stage_json(env, s), VaeConfig{});
+  return vae_config_from_json(config_json(vae_config_settings(), env, s), VaeConfig{});
 }
 
 GwConfig gw_config(const std::string& env, GwVariant variant, Regime regime, const Settings& s) {
-  json j = stage_json(env, s);
-  j.erase("cycles_full");
-  j.erase("cycles_low");
+  json j = config_json(gw_config_settings(), env, s);
   j["variant"] = gw_variant_name(variant);
   j["regime"] = regime_name(regime);
   GwCoefficients k = paper_coefficients(env_kind(env), variant, regime);
   const auto cycles = s.find(regime == Regime::kFull ? "cycles_full" : "cycles_low");
   if (variant == GwVariant::kGw && cycles != s.end())
     k.demi_cycle = k.cycle = float(cycles->second);
-  json coefficients = json::object();
-  coefficient_fields(k, json_writer(coefficients));
-  j["coefficients"] = coefficients;
+  coefficient_fields(k, json_writer(j["coefficients"]));
   return gw_config_from_json(j, GwConfig{});
 }
 
 AvaeConfig avae_config(const std::string& env, const Settings& s) {
-  return avae_config_from_json(stage_json(env, s), AvaeConfig{});
+  return avae_config_from_json(config_json(avae_config_settings(), env, s), AvaeConfig{});
+}
+
+VaeConfig default_vae_config(const std::string& env) {
+  return vae_config(env, vae_settings().defaults(env));
+}
+
+GwConfig default_gw_config(const std::string& env, GwVariant variant, Regime regime) {
+  return gw_config(env, variant, regime, gw_settings().defaults(env));
+}
+
+AvaeConfig default_avae_config(const std::string& env) {
+  return avae_config(env, avae_settings().defaults(env));
 }
 
 }  // namespace gwrl::models

@@ -100,7 +100,7 @@ PolicyCheckpoint load_policy_checkpoint(const std::string& path) {
     ck.repr = meta.at("repr").get<std::string>();
     ck.models.vae = meta.at("models").at("vae").get<std::string>();
     ck.models.model = meta.at("models").at("model").get<std::string>();
-    ck.config = algo_config_from_json(meta.at("config"), AlgoConfig{});
+    ck.config = algo_config_from_json(meta.at("config"), ppo_defaults());
     ck.seed = meta.at("seed").get<uint64_t>();
     ck.num_timesteps = meta.at("num_timesteps").get<int64_t>();
     ck.total_steps = meta.at("total_steps").get<int64_t>();

@@ -14,38 +14,41 @@ enum class Algo { ppo, a2c };
 Algo parse_algo(const std::string& name);  // "ppo" | "a2c", throws std::invalid_argument
 std::string algo_name(Algo algo);
 
-// SB3 ActorCriticPolicy with net_arch dict(pi=[64,64], vf=[64,64]) and Tanh.
+// The configs hold no defaults of their own: every default is rl_settings()'s (SB3 2.2's
+// PPO, the actor-critic of net_arch dict(pi=[64, 64], vf=[64, 64]) with Tanh), and
+// ppo_defaults() / default_policy_config() below build one from it. A config
+// value-initialised here is all zeros, which validate() refuses.
 struct PolicyConfig {
-  std::vector<int> pi_hidden{64, 64};
-  std::vector<int> vf_hidden{64, 64};
-  bool ortho_init = true;     // gains sqrt(2) hidden, 0.01 action head, 1 value head
-  float log_std_init = 0.0f;  // continuous actions only
+  std::vector<int> pi_hidden;
+  std::vector<int> vf_hidden;
+  bool ortho_init{};     // gains sqrt(2) hidden, 0.01 action head, 1 value head
+  float log_std_init{};  // continuous actions only
 };
 
 struct AlgoConfig {
-  Algo algo = Algo::ppo;
+  Algo algo{};
   // n_steps is per environment: one rollout holds n_steps * n_envs transitions. n_envs 1
   // is SB3's single-environment (DummyVecEnv of one) setting the authors used.
-  int n_envs = 1;
-  int n_steps = 2048;
-  int batch_size = 64;  // PPO minibatch size (A2C uses the whole rollout)
-  int n_epochs = 10;    // PPO only
-  double learning_rate = 3e-4;
-  std::string lr_schedule = "constant";  // "constant" | "linear" (SB3 progress_remaining)
-  double gamma = 0.99;
-  double gae_lambda = 0.95;
-  double clip_range = 0.2;  // PPO only
-  bool normalize_advantage = true;
-  double ent_coef = 0.0;
-  double vf_coef = 0.5;
-  double max_grad_norm = 0.5;
-  double target_kl = 0.0;  // <= 0: no early stopping (SB3 target_kl=None)
+  int n_envs{};
+  int n_steps{};
+  int batch_size{};  // PPO minibatch size (A2C uses the whole rollout)
+  int n_epochs{};    // PPO only
+  double learning_rate{};
+  std::string lr_schedule;  // "constant" | "linear" (SB3 progress_remaining)
+  double gamma{};
+  double gae_lambda{};
+  double clip_range{};  // PPO only
+  bool normalize_advantage{};
+  double ent_coef{};
+  double vf_coef{};
+  double max_grad_norm{};
+  double target_kl{};  // <= 0: no early stopping (SB3 target_kl=None)
   // Optimiser: Adam for PPO, RMSprop for A2C (SB3 use_rms_prop=True), PyTorch semantics.
-  std::string optimizer = "adam";  // "adam" | "rmsprop"
-  double adam_beta1 = 0.9, adam_beta2 = 0.999, adam_eps = 1e-5;
-  double rms_alpha = 0.99, rms_eps = 1e-5;
+  std::string optimizer;  // "adam" | "rmsprop"
+  double adam_beta1{}, adam_beta2{}, adam_eps{};
+  double rms_alpha{}, rms_eps{};
   // Episode statistics (rollout/ep_rew_mean, ep_len_mean) average the last this many.
-  int stats_window = 100;
+  int stats_window{};
   PolicyConfig policy;
 
   // Throws SettingError (a std::invalid_argument) naming the first bad field under `path`.
@@ -53,13 +56,15 @@ struct AlgoConfig {
 };
 
 // The presets of rl_settings.h: the settings table's defaults with the preset's overrides.
-AlgoConfig ppo_defaults();  // SB3 PPO defaults
-AlgoConfig a2c_defaults();  // SB3 A2C defaults (n_steps 5, lr 7e-4, RMSprop, lambda 1)
-AlgoConfig authors_ppo();   // PPO with n_steps 4096, batch 128, gamma 0.9
+AlgoConfig ppo_defaults();  // SB3 PPO defaults: every setting of rl_settings() at its default
+PolicyConfig default_policy_config();  // ppo_defaults().policy
+AlgoConfig a2c_defaults();             // SB3 A2C defaults (n_steps 5, lr 7e-4, RMSprop, lambda 1)
+AlgoConfig authors_ppo();              // PPO with n_steps 4096, batch 128, gamma 0.9
 // "ppo" | "a2c" | "authors-ppo"
 AlgoConfig algo_preset(const std::string& name);
 
-// Applies the fields present in `j` (an object, names of rl_settings()) on top of `base`;
+// Applies the fields present in `j` (an object, names of rl_settings()) on top of `base`
+// (ppo_defaults() for a checkpoint that may predate a setting);
 // unknown fields, wrong types and invalid values throw SettingError naming the JSON path
 // ("rl config.gamma: must be in [0, 1] (got 1.5)").
 AlgoConfig algo_config_from_json(const nlohmann::json& j, AlgoConfig base,

@@ -107,7 +107,7 @@ TEST(ModelConfig, PartialJsonOverridesOnlyGivenFields) {
 
 std::string error_of(const nlohmann::json& j) {
   try {
-    gw_config_from_json(j, GwConfig{});
+    gw_config_from_json(j, default_gw_config("simple-shapes", GwVariant::kGw, Regime::kFull));
   } catch (const std::invalid_argument& e) {
     return e.what();
   }
@@ -136,7 +136,7 @@ TEST(ModelConfig, BadFieldsAreNamed) {
   EXPECT_EQ(error_of({{"hidden", 3}}), "");
   // The rules beyond a range, in the same form.
   try {
-    vae_config_from_json({{"width", 12}}, VaeConfig{});
+    vae_config_from_json({{"width", 12}}, default_vae_config("simple-shapes"));
     ADD_FAILURE() << "width 12 accepted";
   } catch (const SettingError& e) {
     EXPECT_STREQ(e.what(), "vae config.width: must be a multiple of 8 (got 12)");
@@ -154,6 +154,63 @@ TEST(ModelConfig, EveryFieldIsASetting) {
   check(to_json(VaeConfig{}), vae_config_settings());
   check(to_json(GwConfig{}), gw_config_settings());
   check(to_json(AvaeConfig{}), avae_config_settings());
+}
+
+// The configs have no defaults of their own: a built default is its table's, field by field,
+// in every environment; a value-initialised one is refused.
+TEST(ModelConfig, DefaultsAreTheTables) {
+  for (const std::string env : {"simple-shapes", "factory"}) {
+    SCOPED_TRACE(env);
+    auto d = [&](const SettingTable& t, const char* name) {
+      return t.find(name)->default_for(env);
+    };
+    const SettingTable &vt = vae_settings(), &gt = gw_settings(), &at = avae_settings();
+    const VaeConfig v = default_vae_config(env);
+    EXPECT_EQ(v.env, env);
+    EXPECT_EQ(v.latent_dim, d(vt, "latent"));
+    EXPECT_EQ(v.width, d(vt, "width"));
+    EXPECT_FLOAT_EQ(v.beta, d(vt, "beta"));
+    EXPECT_FLOAT_EQ(v.lr, d(vt, "lr"));
+    EXPECT_EQ(v.batch_size, d(vt, "batch_size"));
+    EXPECT_EQ(v.steps, d(vt, "steps"));
+    for (const Regime r : {Regime::kFull, Regime::kLow}) {
+      const GwConfig g = default_gw_config(env, GwVariant::kGw, r);
+      EXPECT_EQ(g.env, env);
+      EXPECT_EQ(g.variant, GwVariant::kGw);
+      EXPECT_EQ(g.regime, r);
+      EXPECT_EQ(g.gw_dim, d(gt, "size"));
+      EXPECT_EQ(g.hidden, d(gt, "hidden"));
+      EXPECT_EQ(g.layers, d(gt, "layers"));
+      EXPECT_FLOAT_EQ(g.contrastive_scale,
+                      gw_config_settings().find("contrastive_scale")->default_for(env));
+      EXPECT_FLOAT_EQ(g.lr, d(gt, "lr"));
+      EXPECT_EQ(g.lr_schedule, d(gt, "cosine_lr") == 1 ? "cosine" : "constant");
+      EXPECT_FLOAT_EQ(g.cycle_warmup, d(gt, "cycle_warmup"));
+      EXPECT_EQ(g.batch_size, d(gt, "batch_size"));
+      EXPECT_EQ(g.steps, d(gt, "steps"));
+      const float cycles = d(gt, r == Regime::kFull ? "cycles_full" : "cycles_low");
+      const GwCoefficients paper = paper_coefficients(env_kind(env), GwVariant::kGw, r);
+      expect_coefficients(g.coefficients, paper.translation, paper.contrastive, cycles, cycles);
+    }
+    const AvaeConfig a = default_avae_config(env);
+    EXPECT_EQ(a.env, env);
+    EXPECT_EQ(a.latent_dim, d(at, "latent"));
+    EXPECT_EQ(a.width, d(at, "width"));
+    EXPECT_EQ(a.attr_hidden, d(at, "hidden"));
+    EXPECT_FLOAT_EQ(a.beta, d(at, "beta"));
+    EXPECT_FLOAT_EQ(a.cross_kl, d(at, "lambda"));
+    EXPECT_FLOAT_EQ(a.attr_recon_weight,
+                    avae_config_settings().find("attr_recon_weight")->default_for(env));
+    EXPECT_FLOAT_EQ(a.lr, d(at, "lr"));
+    EXPECT_EQ(a.batch_size, d(at, "batch_size"));
+    EXPECT_EQ(a.steps, d(at, "steps"));
+    // The cpu preset is the defaults.
+    EXPECT_EQ(to_json(vae_preset(env, "cpu")), to_json(v));
+    EXPECT_EQ(to_json(avae_preset(env, "cpu")), to_json(a));
+  }
+  EXPECT_THROW(validate(VaeConfig{}), SettingError);
+  EXPECT_THROW(validate(GwConfig{}), SettingError);
+  EXPECT_THROW(validate(AvaeConfig{}), SettingError);
 }
 
 // The paper preset is the overrides of model_settings.cpp over the tables.
@@ -174,11 +231,14 @@ TEST(ModelConfig, PaperPresetIsOverridesOverTheTable) {
 // Configs and checkpoints written before the fields took the settings tables' names read
 // the same.
 TEST(ModelConfig, FormerNamesStillRead) {
-  const GwConfig gw = gw_config_from_json({{"gw_dim", 9}, {"lr_schedule", "constant"}}, GwConfig{});
+  const GwConfig gw =
+      gw_config_from_json({{"gw_dim", 9}, {"lr_schedule", "constant"}},
+                          default_gw_config("simple-shapes", GwVariant::kGw, Regime::kFull));
   EXPECT_EQ(gw.gw_dim, 9);
   EXPECT_EQ(gw.lr_schedule, "constant");
-  EXPECT_EQ(vae_config_from_json({{"latent_dim", 7}}, VaeConfig{}).latent_dim, 7);
-  const AvaeConfig a = avae_config_from_json({{"attr_hidden", 33}, {"cross_kl", 2}}, AvaeConfig{});
+  EXPECT_EQ(vae_config_from_json({{"latent_dim", 7}}, default_vae_config("factory")).latent_dim, 7);
+  const AvaeConfig a = avae_config_from_json({{"attr_hidden", 33}, {"cross_kl", 2}},
+                                             default_avae_config("simple-shapes"));
   EXPECT_EQ(a.attr_hidden, 33);
   EXPECT_EQ(a.cross_kl, 2);
 }

@@ -237,7 +237,7 @@ TEST(LinearProbe, RefusesBadShapes) {
 
 TEST(ProbeVae, CachedLatentsAndEncodingAgreeAndReachEvalJson) {
   const auto& data = testing::tiny_shapes_dataset();
-  VaeConfig c;
+  VaeConfig c = default_vae_config("simple-shapes");
   c.width = 16;
   const VaeModel vae(c, 1);
   const std::vector<int64_t> items = evaluation_items(data, 40);

@@ -75,7 +75,7 @@ GwBatch random_batch(const GwModel& gw, int64_t n, uint64_t seed) {
 }
 
 GwConfig tiny_gw_config() {
-  GwConfig c;
+  GwConfig c = default_gw_config("simple-shapes", GwVariant::kGw, Regime::kFull);
   c.env = "simple-shapes";
   c.hidden = 16;
   c.layers = 2;
@@ -172,7 +172,7 @@ TEST(GwLosses, CycleGradientFlowsThroughTheWholeChain) {
 }
 
 VaeConfig tiny_vae_config() {
-  VaeConfig c;
+  VaeConfig c = default_vae_config("simple-shapes");
   c.env = "simple-shapes";
   c.width = 16;
   c.batch_size = 4;
@@ -203,7 +203,7 @@ TEST(VaeLoss, HalfSumOfSquaresPlusBetaKl) {
 
 TEST(AvaeLoss, SumOfTermsWithSymmetricKl) {
   const auto& data = testing::tiny_shapes_dataset();
-  AvaeConfig c;
+  AvaeConfig c = default_avae_config("simple-shapes");
   c.width = 16;
   c.attr_hidden = 16;
   c.cross_kl = 0.5f;

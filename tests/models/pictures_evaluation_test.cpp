@@ -21,7 +21,7 @@ namespace {
 using nn::Tensor;
 
 VaeConfig tiny_vae() {
-  VaeConfig c;
+  VaeConfig c = default_vae_config("simple-shapes");
   c.width = 16;
   return c;
 }
@@ -70,7 +70,7 @@ TEST(Pictures, ReconstructionAndTranslationGrids) {
   const Image rec = reconstruction_grid(vae, data, items, 4, 1);
   EXPECT_EQ(rec.width, 4 * 33 + 1);
   EXPECT_EQ(rec.height, 4 * 33 + 1);  // two (original, reconstruction) row pairs
-  GwConfig c;
+  GwConfig c = default_gw_config("simple-shapes", GwVariant::kGw, Regime::kFull);
   c.hidden = 8;
   c.layers = 1;
   const GwModel gw(c, 12, 1);
@@ -165,7 +165,7 @@ TEST(Evaluation, GwAndVaeMetricsOnHeldOut) {
   EXPECT_EQ(items[0], 256);  // the held-out split starts after the training items
   const Metrics mv = evaluate_vae(vae, data, items);
   EXPECT_GT(metric(mv, "vae/recon_mse"), 0.0);
-  GwConfig c;
+  GwConfig c = default_gw_config("simple-shapes", GwVariant::kGw, Regime::kFull);
   c.hidden = 8;
   c.layers = 1;
   const GwModel gw(c, 12, 1);
@@ -190,7 +190,7 @@ TEST(ModelReport, WritesEvalAndPictures) {
   EXPECT_EQ(read_json_file(dir.str() + "/eval.json"), metrics_json(mv));
   EXPECT_TRUE(std::filesystem::exists(dir.path / "traversal.png"));
   EXPECT_TRUE(std::filesystem::exists(dir.path / "reconstructions.png"));
-  GwConfig c;
+  GwConfig c = default_gw_config("simple-shapes", GwVariant::kGw, Regime::kFull);
   c.hidden = 8;
   c.layers = 1;
   const GwModel gw(c, 12, 1);

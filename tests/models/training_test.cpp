@@ -43,7 +43,7 @@ TrainOptions quiet_options(uint64_t seed) {
 }
 
 VaeConfig tiny_vae(int64_t steps) {
-  VaeConfig c;
+  VaeConfig c = default_vae_config("simple-shapes");
   c.width = 8;
   c.batch_size = 8;
   c.steps = steps;
@@ -116,7 +116,7 @@ TEST(Training, GwSmokeEveryVariantAndRegime) {
 
 TEST(Training, AvaeSmoke) {
   const auto& data = testing::tiny_shapes_dataset();
-  AvaeConfig c;
+  AvaeConfig c = default_avae_config("simple-shapes");
   c.width = 8;
   c.attr_hidden = 32;
   c.batch_size = 8;

@@ -71,7 +71,7 @@ TEST(RlConfig, JsonRoundTripAndErrorsNameTheField) {
   EXPECT_EQ(error_of({{"n_steps", 1}, {"n_envs", 1}}),
             "rl config.n_steps: n_steps * n_envs must be > 1 for PPO (advantage normalisation)");
   // Policy checkpoints written before the fields took the table's names still read.
-  EXPECT_DOUBLE_EQ(algo_config_from_json({{"learning_rate", 1e-3}}, AlgoConfig{}).learning_rate,
+  EXPECT_DOUBLE_EQ(algo_config_from_json({{"learning_rate", 1e-3}}, ppo_defaults()).learning_rate,
                    1e-3);
   AlgoConfig o = ppo_defaults();
   apply_override(o, "gamma=0.5");
@@ -104,6 +104,41 @@ TEST(RlConfig, PresetsAreOverridesOverTheTable) {
   EXPECT_EQ(ppo_settings().find("n_steps")->default_value, 2048);
   EXPECT_EQ(a2c_settings().find("batch_size"), nullptr);
   EXPECT_THROW(algo_preset("dqn"), std::invalid_argument);
+}
+
+// The configs have no defaults of their own: ppo_defaults() is the table's, field by field;
+// a value-initialised config is refused.
+TEST(RlConfig, DefaultsAreTheTable) {
+  auto d = [](const char* name) { return rl_settings().find(name)->default_json(""); };
+  const AlgoConfig c = ppo_defaults();
+  EXPECT_EQ(algo_name(c.algo), d("algo"));
+  EXPECT_EQ(c.n_envs, d("n_envs"));
+  EXPECT_EQ(c.n_steps, d("n_steps"));
+  EXPECT_EQ(c.batch_size, d("batch_size"));
+  EXPECT_EQ(c.n_epochs, d("epochs"));
+  EXPECT_EQ(c.learning_rate, d("lr"));
+  EXPECT_EQ(c.lr_schedule, d("lr_schedule"));
+  EXPECT_EQ(c.gamma, d("gamma"));
+  EXPECT_EQ(c.gae_lambda, d("gae_lambda"));
+  EXPECT_EQ(c.clip_range, d("clip"));
+  EXPECT_EQ(c.normalize_advantage, d("normalize_advantage"));
+  EXPECT_EQ(c.ent_coef, d("ent_coef"));
+  EXPECT_EQ(c.vf_coef, d("vf_coef"));
+  EXPECT_EQ(c.max_grad_norm, d("max_grad_norm"));
+  EXPECT_EQ(c.target_kl, d("target_kl"));
+  EXPECT_EQ(c.optimizer, d("optimizer"));
+  EXPECT_EQ(c.adam_beta1, d("adam_beta1"));
+  EXPECT_EQ(c.adam_beta2, d("adam_beta2"));
+  EXPECT_EQ(c.adam_eps, d("adam_eps"));
+  EXPECT_EQ(c.rms_alpha, d("rms_alpha"));
+  EXPECT_EQ(c.rms_eps, d("rms_eps"));
+  EXPECT_EQ(c.stats_window, d("stats_window"));
+  const PolicyConfig p = default_policy_config();
+  EXPECT_EQ(nlohmann::json(p.pi_hidden), d("pi_hidden"));
+  EXPECT_EQ(nlohmann::json(p.vf_hidden), d("vf_hidden"));
+  EXPECT_EQ(p.ortho_init, d("ortho_init"));
+  EXPECT_EQ(p.log_std_init, d("log_std_init"));
+  EXPECT_THROW(AlgoConfig{}.validate(), SettingError);
 }
 
 TEST(Bootstrap, IntervalContainsTheMeanAndShrinksWithAgreement) {
@@ -139,7 +174,7 @@ TEST(Evaluation, RandomBaselineAndPolicyOnTheSameEpisodes) {
   EXPECT_EQ(random_policy_return(env, o1).returns, r.returns);
 
   Rng rng(0);
-  ActorCriticPolicy p(2, env.action_space(), PolicyConfig{}, rng);
+  ActorCriticPolicy p(2, env.action_space(), default_policy_config(), rng);
   auto enc = make_observation_encoder("attr", env, {});
   EvalOptions d = o;
   d.deterministic = true;
@@ -152,7 +187,7 @@ TEST(Evaluation, RandomBaselineAndPolicyOnTheSameEpisodes) {
 TEST(LiveEpisode, StepsFrameByFrameUntilTheTimeLimit) {
   SignEnv env(true, 4);
   Rng rng(0);
-  ActorCriticPolicy p(2, env.action_space(), PolicyConfig{}, rng);
+  ActorCriticPolicy p(2, env.action_space(), default_policy_config(), rng);
   auto enc = make_observation_encoder("attr", env, {});
   LiveEpisode live(p, env, *enc, 5, false);
   EXPECT_EQ(live.frame().step, 0);
