@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <regex>
 #include <sstream>
 
 namespace gwrl {
@@ -68,6 +69,53 @@ Setting Setting::nested(std::string name, const SettingTable& table, std::string
   return s;
 }
 
+Setting Setting::string(std::string name, std::string default_value, std::string pattern,
+                        std::string pattern_help, std::string help) {
+  Setting s;
+  s.name = std::move(name);
+  s.type = Type::kString;
+  s.value = std::move(default_value);
+  s.pattern = std::move(pattern);
+  s.pattern_help = std::move(pattern_help);
+  s.help = std::move(help);
+  return s;
+}
+
+Setting Setting::string_list(std::string name, std::vector<std::string> default_value,
+                             std::string pattern, std::string pattern_help, std::string help) {
+  Setting s =
+      string(std::move(name), "", std::move(pattern), std::move(pattern_help), std::move(help));
+  s.type = Type::kStringList;
+  s.value = std::move(default_value);
+  return s;
+}
+
+Setting Setting::choice_list(std::string name, std::vector<std::string> choices,
+                             std::vector<std::string> default_value, std::string help) {
+  Setting s = choice(std::move(name), std::move(choices), "", std::move(help));
+  s.type = Type::kChoiceList;
+  s.value = std::move(default_value);
+  return s;
+}
+
+namespace {
+
+// A string value of a kString or kStringList setting, checked at `path`.
+json check_string(const Setting& s, const json& j, const std::string& path, bool unset_ok) {
+  if (!j.is_string()) throw SettingError(path, "must be a string (got " + show_json(j) + ")");
+  const std::string v = j.get<std::string>();
+  if (v.empty() && unset_ok) return j;
+  if (!s.pattern.empty() && !std::regex_match(v, std::regex(s.pattern)))
+    throw SettingError(path, "'" + v + "' is not " + s.pattern_help);
+  return j;
+}
+
+std::string item_path(const std::string& path, size_t i) {
+  return path + "[" + std::to_string(i) + "]";
+}
+
+}  // namespace
+
 double Setting::default_for(const std::string& env) const {
   if (!numeric()) throw std::logic_error(name + " is not a numeric setting");
   const auto it = env_defaults.find(env);
@@ -83,6 +131,9 @@ json Setting::default_json(const std::string& env) const {
       return default_for(env) != 0;
     case Type::kChoice:
     case Type::kIntList:
+    case Type::kString:
+    case Type::kStringList:
+    case Type::kChoiceList:
       return value;
     case Type::kTable:
       return table->defaults_json(env);
@@ -116,12 +167,44 @@ json Setting::check(const json& j, const std::string& path) const {
     }
     case Type::kTable:
       return table->read_json(j, path, table->defaults_json(""));
+    case Type::kString:
+      return check_string(*this, j, path, value == "");
+    case Type::kStringList: {
+      if (!j.is_array())
+        throw SettingError(path, "must be a list of strings (got " + show_json(j) + ")");
+      for (size_t i = 0; i < j.size(); ++i) check_string(*this, j[i], item_path(path, i), false);
+      return j;
+    }
+    case Type::kChoiceList: {
+      if (!j.is_array() || j.empty())
+        throw SettingError(path, "must be a non-empty list of " + join_names(choices) + " (got " +
+                                     show_json(j) + ")");
+      for (size_t i = 0; i < j.size(); ++i) {
+        if (!j[i].is_string() ||
+            std::find(choices.begin(), choices.end(), j[i].get<std::string>()) == choices.end())
+          throw SettingError(item_path(path, i), "must be one of " + join_names(choices) +
+                                                     " (got " + show_json(j[i]) + ")");
+        for (size_t k = 0; k < i; ++k)
+          if (j[k] == j[i])
+            throw SettingError(item_path(path, i), show_json(j[i]) + " is listed twice");
+      }
+      return j;
+    }
   }
   return j;
 }
 
 json Setting::parse_text(const std::string& text) const {
-  if (type == Type::kChoice) return text;
+  if (type == Type::kChoice || type == Type::kString) return text;
+  if ((type == Type::kStringList || type == Type::kChoiceList) && text.rfind('[', 0) != 0) {
+    json list = json::array();
+    std::stringstream ss(text);
+    std::string item;
+    const char sep = type == Type::kStringList ? ' ' : ',';
+    while (std::getline(ss, item, sep))
+      if (!item.empty()) list.push_back(item);
+    return list;
+  }
   if (type == Type::kIntList && !text.empty() && text.front() != '[') {
     json list = json::array();
     std::stringstream ss(text);
@@ -152,6 +235,12 @@ std::string Setting::type_name() const {
       return "int_list";
     case Type::kTable:
       return "table";
+    case Type::kString:
+      return "string";
+    case Type::kStringList:
+      return "string_list";
+    case Type::kChoiceList:
+      return "choice_list";
   }
   return "?";
 }
@@ -250,11 +339,14 @@ json SettingTable::describe(const std::vector<std::string>& envs) const {
       out.push_back(d);
       continue;
     }
-    if (s.type != Setting::Type::kChoice) {
+    if (s.type == Setting::Type::kChoice || s.type == Setting::Type::kChoiceList) {
+      d["choices"] = s.choices;
+    } else if (s.type == Setting::Type::kString || s.type == Setting::Type::kStringList) {
+      d["pattern"] = s.pattern;
+      d["pattern_help"] = s.pattern_help;
+    } else {
       d["min"] = s.min;
       d["max"] = s.max;
-    } else {
-      d["choices"] = s.choices;
     }
     d["default"] = s.default_json("");
     json defaults = json::object();

@@ -1,6 +1,7 @@
 // Typed settings, declared once: a table per family of settings (a stage's, a trainer's)
-// gives each setting its name, type (int, number, bool, one of named choices, list of ints,
-// nested table), range, default (per environment where they differ) and help text. The
+// gives each setting its name, type (int, number, bool, string, one of named choices, a list
+// of ints, strings or choices, nested table), range, default (per environment where they
+// differ) and help text. The
 // library that owns a family declares its table; the experiment JSON, the models' and rl's
 // JSON, `--set`, the CLI flags, /api/options and the launch form all read it, with one reader
 // whose errors name the JSON path ("config.environments.factory.vae.width: must be in
@@ -26,9 +27,22 @@ class SettingTable;
 
 struct Setting {
   // kInt and kNumber lie in [min, max]; kBool is true or false (default_value 0 or 1);
-  // kChoice is one of `choices`; kIntList a non-empty list of ints in [min, max]; kTable an
-  // object read by `table`. kChoice, kIntList and kTable take their default from `value`.
-  enum class Type { kInt, kNumber, kBool, kChoice, kIntList, kTable };
+  // kString matches `pattern` (whole, ECMAScript; none: any string; "" is always taken when
+  // the default is "", meaning not set); kChoice is one of `choices`; kIntList a non-empty
+  // list of ints in [min, max]; kStringList a list of strings that each match `pattern`;
+  // kChoiceList a non-empty list of distinct `choices`; kTable an object read by `table`.
+  // The non-numeric types take their default from `value`.
+  enum class Type {
+    kInt,
+    kNumber,
+    kBool,
+    kChoice,
+    kIntList,
+    kTable,
+    kString,
+    kStringList,
+    kChoiceList
+  };
   std::string name;
   Type type = Type::kNumber;
   double min = 0, max = 0;                     // inclusive
@@ -37,9 +51,11 @@ struct Setting {
   std::string help;
   // (Initialised here, so that the numeric settings' {name, type, min, max, default,
   // env_defaults, help} leaves them out without a -Wmissing-field-initializers warning.)
-  std::vector<std::string> choices = {};  // kChoice
-  nlohmann::json value = nullptr;         // default of kChoice and kIntList
+  std::vector<std::string> choices = {};  // kChoice, kChoiceList
+  nlohmann::json value = nullptr;         // default of the non-numeric types
   const SettingTable* table = nullptr;    // kTable
+  std::string pattern = {};               // kString, kStringList
+  std::string pattern_help = {};          // what matches, for errors: "a Slurm time (H:M:S)"
 
   static Setting boolean(std::string name, bool default_value, std::string help);
   static Setting choice(std::string name, std::vector<std::string> choices,
@@ -47,6 +63,12 @@ struct Setting {
   static Setting int_list(std::string name, double min, double max, std::vector<int> default_value,
                           std::string help);
   static Setting nested(std::string name, const SettingTable& table, std::string help);
+  static Setting string(std::string name, std::string default_value, std::string pattern,
+                        std::string pattern_help, std::string help);
+  static Setting string_list(std::string name, std::vector<std::string> default_value,
+                             std::string pattern, std::string pattern_help, std::string help);
+  static Setting choice_list(std::string name, std::vector<std::string> choices,
+                             std::vector<std::string> default_value, std::string help);
 
   bool numeric() const {
     return type == Type::kInt || type == Type::kNumber || type == Type::kBool;
@@ -55,9 +77,11 @@ struct Setting {
   nlohmann::json default_json(const std::string& env) const;
   // `j` checked against this setting's type and range; errors name `path`.
   nlohmann::json check(const nlohmann::json& j, const std::string& path) const;
-  // A command-line word ("3e-4", "true", "linear", "[64,64]" or "64,64") as this setting's JSON.
+  // A command-line word ("3e-4", "true", "linear", "[64,64]" or "64,64"; a string list's
+  // words apart by spaces: "--qos=x --exclusive") as this setting's JSON.
   nlohmann::json parse_text(const std::string& text) const;
-  std::string type_name() const;  // int, number, bool, choice, int_list, table
+  // int, number, bool, choice, int_list, table, string, string_list, choice_list
+  std::string type_name() const;
 };
 
 // The settings of one family, in declaration order.
@@ -91,7 +115,9 @@ class SettingTable {
                                               std::map<std::string, double> base) const;
 
   // For /api/options: [{name, type, min, max, default, defaults: {env: value}, help}], with
-  // `choices` for a choice and `settings` (the same, of the nested table) for a table.
+  // `choices` for a choice or choice list, `pattern` and `pattern_help` for a string or
+  // string list (instead of min and max), and `settings` (the same, of the nested table)
+  // for a table.
   nlohmann::json describe(const std::vector<std::string>& envs) const;
 
   // A table of some of these settings (in `names`' order), with other defaults where

@@ -161,3 +161,55 @@ TEST(Settings, SelectsSettingsWithOtherDefaults) {
   EXPECT_THROW(typed().select("stage", {"lr"}), std::logic_error);
   EXPECT_THROW(typed().defaults(""), std::logic_error);  // numbers only
 }
+
+namespace {
+
+std::string error_of(const SettingTable& t, const json& j) {
+  try {
+    t.read_json(j, "c", t.defaults_json(""));
+  } catch (const SettingError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+const SettingTable& text_table() {
+  static const SettingTable t(
+      "text", {Setting::string("mem", "", "\\d+[KMGT]?", "a memory size (e.g. 8G)", "memory"),
+               Setting::string("name", "x", "", "", "any text"),
+               Setting::string_list("args", {}, "-.*", "an option like --x", "options"),
+               Setting::choice_list("regimes", {"full", "low"}, {"full", "low"}, "data regimes")});
+  return t;
+}
+
+}  // namespace
+
+// Strings match their pattern (an empty default means "not set", so "" is taken); string
+// lists check each item; choice lists take distinct choices, at least one.
+TEST(Settings, StringsAndListsOfStringsOrChoices) {
+  const SettingTable& t = text_table();
+  EXPECT_EQ(t.defaults_json("")["regimes"], json({"full", "low"}));
+  EXPECT_EQ(error_of(t, {{"mem", "8G"}, {"name", "any thing"}, {"args", {"-a", "--b=1"}}}), "");
+  EXPECT_EQ(error_of(t, {{"mem", ""}}), "");
+  EXPECT_EQ(error_of(t, {{"mem", "lots"}}), "c.mem: 'lots' is not a memory size (e.g. 8G)");
+  EXPECT_EQ(error_of(t, {{"mem", 8}}), "c.mem: must be a string (got 8)");
+  EXPECT_EQ(error_of(t, {{"args", {"-a", "b"}}}), "c.args[1]: 'b' is not an option like --x");
+  EXPECT_EQ(error_of(t, {{"regimes", {"low"}}}), "");
+  EXPECT_EQ(error_of(t, {{"regimes", {"low", "mid"}}}),
+            "c.regimes[1]: must be one of full, low (got \"mid\")");
+  EXPECT_EQ(error_of(t, {{"regimes", {"low", "low"}}}), "c.regimes[1]: \"low\" is listed twice");
+  EXPECT_EQ(error_of(t, {{"regimes", json::array()}}),
+            "c.regimes: must be a non-empty list of full, low (got [])");
+  // The command-line forms: a string list apart by spaces, a choice list by commas.
+  json v = t.read_override_json("args=--qos=x --exclusive", "--set", t.defaults_json(""));
+  EXPECT_EQ(v["args"], json({"--qos=x", "--exclusive"}));
+  v = t.read_override_json("regimes=low", "--set", v);
+  EXPECT_EQ(v["regimes"], json({"low"}));
+  const json d = t.describe({});
+  EXPECT_EQ(d[0]["type"], "string");
+  EXPECT_EQ(d[0]["pattern_help"], "a memory size (e.g. 8G)");
+  EXPECT_EQ(d[3]["type"], "choice_list");
+  EXPECT_EQ(d[3]["choices"], json({"full", "low"}));
+  EXPECT_THROW(SettingTable("bad", {Setting::string("m", "x", "\\d+", "digits", "")}),
+               std::logic_error);
+}

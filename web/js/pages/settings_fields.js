@@ -19,6 +19,9 @@ function rangeText(s) {
   if (s.type === "choice") return s.choices.join(" | ");
   if (s.type === "bool") return "true | false";
   if (s.type === "int_list") return `sizes in [${s.min}, ${s.max}], e.g. 64,64`;
+  if (s.type === "choice_list") return `some of ${s.choices.join(", ")}, comma-separated`;
+  if (s.type === "string") return s.pattern_help || "text";
+  if (s.type === "string_list") return `space-separated, each ${s.pattern_help || "text"}`;
   return `${s.type === "int" ? "whole number" : "number"} in [${s.min}, ${s.max}]`;
 }
 
@@ -29,7 +32,8 @@ function inputFor(s, path) {
     return el("select", attrs, el("option", { value: "" }, "(preset)"),
       values.map((v) => el("option", { value: v }, v)));
   }
-  if (s.type === "int_list") return el("input", { ...attrs, type: "text", placeholder: "(preset)" });
+  if (["int_list", "choice_list", "string", "string_list"].includes(s.type))
+    return el("input", { ...attrs, type: "text", placeholder: "(preset)" });
   return el("input", { ...attrs, type: "number", min: s.min, max: s.max,
                        step: s.type === "int" ? 1 : "any", placeholder: "(preset)" });
 }
@@ -37,7 +41,9 @@ function inputFor(s, path) {
 // The value typed for `s`, or an error message.
 function valueOf(s, text) {
   if (s.type === "bool") return { value: text === "true" };
-  if (s.type === "choice") return { value: text };
+  if (s.type === "choice" || s.type === "string") return { value: text };  // the server checks
+  if (s.type === "choice_list") return { value: text.split(",").map((x) => x.trim()).filter((x) => x) };
+  if (s.type === "string_list") return { value: text.split(/\s+/).filter((x) => x) };
   const numbers = (s.type === "int_list" ? text.split(",") : [text]).map((x) => Number(x.trim()));
   for (const v of numbers) {
     if (!Number.isFinite(v) || ((s.type === "int" || s.type === "int_list") && !Number.isInteger(v)))
