@@ -1,10 +1,10 @@
 // The executor flags (see executor_flags.h).
 #include "cli/executor_flags.h"
 
-#include <cstdlib>
 #include <sstream>
 #include <vector>
 
+#include "cli/setting_flags.h"
 #include "experiment/slurm_launcher.h"
 
 namespace gwrl::cli {
@@ -19,42 +19,44 @@ std::vector<std::string> split_words(const std::string& text, char sep) {
   return out;
 }
 
+// The --slurm-* flags of the executor block's settings (docs/cluster.md's table).
+const std::vector<SettingFlag>& executor_flags() {
+  static const std::vector<SettingFlag> f = {
+      {"executor", "kind"},          {"slurm-partition", "partition"},
+      {"slurm-account", "account"},  {"slurm-time", "time"},
+      {"slurm-cpus", "cpus"},        {"slurm-mem", "mem"},
+      {"slurm-args", "sbatch_args"}, {"slurm-requeue-before", "requeue_before_limit"},
+      {"slurm-poll", "poll_seconds"}};
+  return f;
+}
+
 }  // namespace
 
 // The executor block: the config's "executor" field with the --executor/--slurm-* flags
-// over it (the same reader validates both, experiment/executor_options.h).
+// over it, each read by the block's settings table (experiment/executor_options.h).
 experiment::ExecutorChoice executor_choice(const ArgParser& args, const nlohmann::json& config) {
   nlohmann::json block = config.is_object() && config.contains("executor")
                              ? config["executor"]
                              : nlohmann::json::object();
   bool flags = false;
-  auto set = [&](const char* flag, const char* field) {
-    if (!args.given(flag)) return;
-    block[field] = args.get(flag);
-    flags = true;
-  };
-  set("executor", "kind");
-  set("slurm-partition", "partition");
-  set("slurm-account", "account");
-  set("slurm-time", "time");
-  set("slurm-mem", "mem");
-  if (args.given("slurm-cpus")) block["cpus"] = args.get_int("slurm-cpus");
-  if (args.given("slurm-args")) block["sbatch_args"] = split_words(args.get("slurm-args"), ' ');
-  if (args.given("slurm-requeue-before"))
-    block["requeue_before_limit"] = args.get_int("slurm-requeue-before");
-  if (args.given("slurm-poll")) block["poll_seconds"] = args.get_double("slurm-poll");
-  // --slurm-stage "vae:cpus=16,mem=32G;policy:cpus=2"
+  const SettingTable& table = experiment::executor_settings();
+  block = read_setting_flags(args, table, executor_flags(), block, "gwrl", &flags);
+  // --slurm-stage "vae:cpus=16,mem=32G;policy:cpus=2": a stage kind's resources.
+  const SettingTable& stages = *table.find("stages")->table;
   for (const auto& part : split_words(args.get("slurm-stage"), ';')) {
     const auto colon = part.find(':');
-    if (colon == std::string::npos)
-      throw UsageError("--slurm-stage wants KIND:field=value,...: '" + part + "'");
-    auto& stage = block["stages"][part.substr(0, colon)];
+    const Setting* kind = colon == std::string::npos ? nullptr : stages.find(part.substr(0, colon));
+    if (!kind)
+      throw UsageError("--slurm-stage wants KIND:field=value,... with KIND one of " +
+                       join_names(stages.names()) + ": '" + part + "'");
+    nlohmann::json& stage = block["stages"][kind->name];
+    if (stage.is_null()) stage = nlohmann::json::object();
     for (const auto& fv : split_words(part.substr(colon + 1), ',')) {
-      const auto eq = fv.find('=');
-      if (eq == std::string::npos)
-        throw UsageError("--slurm-stage wants field=value: '" + fv + "'");
-      const std::string f = fv.substr(0, eq), v = fv.substr(eq + 1);
-      stage[f] = f == "cpus" ? nlohmann::json(std::atoll(v.c_str())) : nlohmann::json(v);
+      try {
+        stage = kind->table->read_override_json(fv, "", stage);
+      } catch (const SettingError& e) {
+        throw UsageError("--slurm-stage " + kind->name + ": " + e.what());
+      }
     }
   }
   flags |= args.given("slurm-stage");
@@ -62,19 +64,9 @@ experiment::ExecutorChoice executor_choice(const ArgParser& args, const nlohmann
 }
 
 void add_executor_flags(ArgParser& args) {
-  args.option("executor", "",
-              "where stages run: local (this process, the default) or slurm "
-              "(one batch job each; docs/cluster.md)")
-      .option("slurm-partition", "", "Slurm partition of the stages' jobs")
-      .option("slurm-account", "", "Slurm account to charge")
-      .option("slurm-time", "", "time limit of each job (Slurm's forms: minutes, H:M:S, D-H:M:S)")
-      .option("slurm-cpus", "", "CPUs of each job (default 1)")
-      .option("slurm-mem", "", "memory of each job (e.g. 8G)")
-      .option("slurm-stage", "", "per stage kind: \"vae:cpus=16,mem=32G,time=1-0;policy:cpus=2\"")
-      .option("slurm-args", "", "more sbatch arguments, space-separated")
-      .option("slurm-requeue-before", "",
-              "seconds before the limit at which a job checkpoints and requeues (default 120)")
-      .option("slurm-poll", "", "seconds between squeue polls (default 2)");
+  add_setting_flags(args, experiment::executor_settings(), executor_flags(),
+                    "default: the config's, else the table's");
+  args.option("slurm-stage", "", "per stage kind: \"vae:cpus=16,mem=32G,time=1-0;policy:cpus=2\"");
 }
 
 std::shared_ptr<experiment::StageLauncher> stage_launcher(const ArgParser& args,

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "cli/command.h"
+#include "cli/setting_flags.h"
 #include "envs/env.h"
 #include "nn/threads.h"
 #include "rl/observation.h"
@@ -20,8 +21,12 @@
 namespace gwrl::cli {
 namespace {
 
-// Flags of this command that are not settings of the table, or name one otherwise.
-bool own_flag(const std::string& name) { return name == "algo"; }
+// One flag per setting of rl's table, under the setting's name, but `algo` (--algo picks
+// the preset).
+const std::vector<SettingFlag>& setting_flags() {
+  static const std::vector<SettingFlag> f = flags_named_as_settings(rl::rl_settings(), {"algo"});
+  return f;
+}
 
 // "a=1,b=64,64,c=x" as a=1, b=64,64 and c=x: a piece without '=' continues a list.
 std::vector<std::string> split_overrides(const std::string& text) {
@@ -56,14 +61,9 @@ rl::AlgoConfig build_config(const ArgParser& p) {
   }
   if (p.given("set"))
     for (const auto& kv : split_overrides(p.get("set"))) rl::apply_override(c, kv);
-  for (const auto& s : rl::rl_settings().settings()) {
-    if (own_flag(s.name) || !p.given(s.name)) continue;
-    try {
-      rl::apply_override(c, s.name + "=" + p.get(s.name), "");
-    } catch (const SettingError& e) {
-      throw UsageError("gwrl train policy: --" + e.field + ": " + e.message);
-    }
-  }
+  c = rl::algo_config_from_json(read_setting_flags(p, rl::rl_settings(), setting_flags(),
+                                                   rl::algo_config_to_json(c), "gwrl train policy"),
+                                c, "");
   c.validate();
   return c;
 }
@@ -76,26 +76,6 @@ int64_t read_timesteps(const ArgParser& p) {
     return timesteps().check(timesteps().parse_text(p.get("timesteps")), "").get<int64_t>();
   } catch (const SettingError& e) {
     throw UsageError("gwrl train policy: --timesteps: " + e.message);
-  }
-}
-
-// One flag per setting of rl's table, under the setting's name, with its help and range.
-void setting_options(ArgParser& p) {
-  for (const auto& s : rl::rl_settings().settings()) {
-    if (own_flag(s.name)) continue;
-    std::string range;
-    if (s.type == Setting::Type::kChoice)
-      range = join_names(s.choices);
-    else if (s.type == Setting::Type::kBool)
-      range = "true or false";
-    else if (s.type == Setting::Type::kIntList)
-      range = "sizes, e.g. 64,64";
-    else {
-      std::ostringstream os;
-      os << "[" << s.min << ", " << s.max << "]";
-      range = os.str();
-    }
-    p.option(s.name, "", s.help + "; " + range + " (default: the preset's)");
   }
 }
 
@@ -128,7 +108,7 @@ int run_train_policy(const std::vector<std::string>& args) {
       .flag("quiet", "no progress bar or per-iteration lines")
       .flag("json", "print a JSON summary at the end")
       .flag("print-config", "print the resolved algorithm config as JSON and stop");
-  setting_options(p);
+  add_setting_flags(p, rl::rl_settings(), setting_flags(), "default: the preset's");
   if (!p.parse(args)) return 0;
   rl::AlgoConfig config;
   try {

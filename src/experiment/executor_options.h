@@ -5,7 +5,7 @@
 //   {"kind": "slurm", "partition": "cpu", "account": "lab", "time": "4:00:00", "mem": "8G",
 //    "cpus": 1, "sbatch_args": ["--qos=normal"], "requeue_before_limit": 120,
 //    "stages": {"vae": {"cpus": 16, "mem": "32G", "time": "1-00:00:00"}, "policy": {"cpus": 2}}}
-// The numbers are the settings table slurm_settings(); errors name the JSON path
+// Every field is a setting of executor_settings(); errors name the JSON path
 // ("config.executor.stages.vae.cpus: must be in [1, 1024] (got 0)").
 #pragma once
 
@@ -17,8 +17,10 @@
 
 namespace gwrl::experiment {
 
-// cpus, requeue_before_limit, poll_seconds, grace_seconds.
-const SettingTable& slurm_settings();
+// kind, the resources of every job (cpus, mem, time, partition), account,
+// requeue_before_limit, poll_seconds, grace_seconds, sbatch_args, and per stage kind its
+// resources ("stages": {"vae": {"cpus": 16}}).
+const SettingTable& executor_settings();
 
 struct ExecutorChoice {
   std::string kind = "local";  // local | slurm

@@ -72,22 +72,42 @@ TEST(ExecutorOptions, NoTimeLimitNoRequeueSignal) {
 
 TEST(ExecutorOptions, ErrorsNameTheField) {
   EXPECT_EQ(error_of({{"kind", "pbs"}}),
-            "config.executor.kind: 'pbs' is not an executor (expected local, slurm)");
+            "config.executor.kind: must be one of local, slurm (got \"pbs\")");
   EXPECT_EQ(error_of({{"kind", "slurm"}, {"cpus", 0}}),
             "config.executor.cpus: must be in [1, 1024] (got 0)");
   EXPECT_EQ(error_of(json::parse(R"({"kind": "slurm", "stages": {"vae": {"cpus": 0}}})")),
             "config.executor.stages.vae.cpus: must be in [1, 1024] (got 0)");
-  EXPECT_EQ(error_of(json::parse(R"({"kind": "slurm", "stages": {"gpu": {}}})")).substr(0, 43),
-            "config.executor.stages.gpu: unknown stage k");
+  EXPECT_EQ(error_of(json::parse(R"({"kind": "slurm", "stages": {"gpu": {}}})")),
+            "config.executor.stages.gpu: unknown field (expected one of dataset, vae, gw, avae, "
+            "random, policy, eval, report)");
+  EXPECT_EQ(error_of(json::parse(R"({"kind": "slurm", "stages": {"vae": {"mem": "lots"}}})")),
+            "config.executor.stages.vae.mem: 'lots' is not a Slurm memory size (e.g. 8G)");
+  EXPECT_EQ(error_of({{"kind", "slurm"}, {"account", 7}}),
+            "config.executor.account: must be a string (got 7)");
   EXPECT_EQ(error_of({{"kind", "slurm"}, {"time", "4 hours"}}),
             "config.executor.time: '4 hours' is not a Slurm time (minutes, H:M:S or D-H:M:S)");
   EXPECT_EQ(error_of({{"kind", "slurm"}, {"sbatch_args", {"qos"}}}),
-            "config.executor.sbatch_args[0]: must be an sbatch option like \"--qos=normal\" "
-            "(got \"qos\")");
+            "config.executor.sbatch_args[0]: 'qos' is not an sbatch option like \"--qos=normal\"");
+  EXPECT_EQ(error_of({{"kind", "slurm"}, {"sbatch_args", "--qos=x"}}),
+            "config.executor.sbatch_args: must be a list of strings (got \"--qos=x\")");
   EXPECT_EQ(error_of({{"kind", "local"}, {"partition", "cpu"}}),
             "config.executor.partition: only for \"kind\": \"slurm\"");
   EXPECT_EQ(error_of({{"nodes", 3}}).substr(0, 46),
             "config.executor.nodes: unknown field (expected");
+}
+
+// Only the fields a stage kind gives are its own; the rest are the block's.
+TEST(ExecutorOptions, StageKindsOverrideOnlyWhatTheyGive) {
+  const auto c = read_executor(
+      json::parse(R"({"kind": "slurm", "mem": "4G", "stages": {"gw": {"time": "30"}}})"), "x");
+  const SlurmResources& gw = c.slurm.per_kind.at("gw");
+  EXPECT_EQ(gw.time, "30");
+  EXPECT_EQ(gw.cpus, 0);
+  EXPECT_EQ(gw.mem, "");
+  EXPECT_EQ(c.slurm.per_kind.count("vae"), 0u);
+  EXPECT_EQ(c.slurm.defaults.mem, "4G");
+  EXPECT_EQ(c.slurm.defaults.cpus, 1);
+  EXPECT_EQ(c.slurm.poll_seconds, 2);
 }
 
 TEST(ExecutorOptions, ExperimentConfigValidatesButDoesNotHashIt) {
