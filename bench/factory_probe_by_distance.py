@@ -6,29 +6,10 @@
 # training mean (docs/results.md, "What the Factory VAE's latent holds").
 # Usage: /usr/bin/python3 bench/factory_probe_by_distance.py DATASET_DIR VAE_DIR  (numpy only)
 import argparse
-import struct
 
 import numpy as np
 
-
-def read_states(path):
-    """Raw states [count, 7] and the training-set size (docs/datasets.md, version 1)."""
-    raw = open(path, "rb").read()
-    if raw[:8] != b"GWRLDATA":
-        raise SystemExit(f"{path}: not a gwrl dataset")
-    count, train = struct.unpack_from("<qq", raw, 48)
-    _, _, state_dim, _ = struct.unpack_from("<4i", raw, 64)
-    off_states = struct.unpack_from("<Q", raw, 144)[0]
-    s = np.frombuffer(raw, np.float32, count * state_dim, off_states).reshape(count, state_dim)
-    return s.astype(np.float64), train
-
-
-def read_latents(path):
-    """Posterior means [rows, cols] written by the VAE stage (src/models/latents.cpp)."""
-    raw = open(path, "rb").read()
-    rows, cols = struct.unpack_from("<qq", raw, 16)
-    return np.frombuffer(raw, np.float32, rows * cols, len(raw) - rows * cols * 4).reshape(
-        rows, cols).astype(np.float64)
+from gwrl_files import read_dataset_states, read_latents
 
 
 def errors(pred, truth):
@@ -42,13 +23,13 @@ def main():
     ap.add_argument("dataset")
     ap.add_argument("vae")
     args = ap.parse_args()
-    s, train = read_states(args.dataset + "/data.gwds")
+    s, train = read_dataset_states(args.dataset + "/data.gwds")
     rx, ry, heading, tx, ty, _, hue = s.T  # factory_env.h: the raw state's order
     dx, dy = tx - rx, ty - ry
     ahead = dx * np.cos(heading) + dy * np.sin(heading)
     left = -dx * np.sin(heading) + dy * np.cos(heading)
     y = np.c_[ahead, left, np.cos(2 * np.pi * hue), np.sin(2 * np.pi * hue)]
-    z = read_latents(args.vae + "/latents.bin")
+    z = read_latents(args.vae + "/latents.bin").astype(np.float64)
     if len(z) != len(s):
         raise SystemExit("the latents are not of this dataset")
     z = (z - z[:train].mean(0)) / z[:train].std(0)

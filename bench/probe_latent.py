@@ -5,30 +5,10 @@
 # "The low regime"). It bounds what a GW trained on that many pairs can read by supervision.
 # Usage: /usr/bin/python3 bench/probe_latent.py DATASET/data.gwds VAE/latents.bin [--labels N]
 import argparse
-import struct
 
-import numpy as np
 import torch
 
-
-def read_dataset_attrs(path):
-    """Attributes [count, attr_dim] and the training-set size of a gwrl dataset
-    (src/envs/dataset.cpp: 256-byte little-endian header, then aligned sections)."""
-    raw = open(path, "rb").read()
-    if raw[:8] != b"GWRLDATA":
-        raise SystemExit(f"{path}: not a gwrl dataset")
-    count, train = struct.unpack_from("<qq", raw, 48)
-    _, attr_dim = struct.unpack_from("<ii", raw, 64)
-    off_attrs = struct.unpack_from("<Q", raw, 136)[0]
-    attrs = np.frombuffer(raw, np.float32, count * attr_dim, off_attrs).reshape(count, attr_dim)
-    return torch.tensor(attrs), train
-
-
-def read_latents(path):
-    """Posterior means [rows, cols] written by the VAE stage (src/models/latents.cpp)."""
-    raw = open(path, "rb").read()
-    rows, cols = struct.unpack_from("<qq", raw, 16)
-    return torch.tensor(np.frombuffer(raw, np.float32, rows * cols, 40).reshape(rows, cols))
+from gwrl_files import read_dataset_attrs, read_latents
 
 
 def main():
@@ -41,7 +21,7 @@ def main():
     torch.set_num_threads(1)
     torch.manual_seed(0)
     attrs, train = read_dataset_attrs(args.dataset)
-    z = read_latents(args.latents)
+    attrs, z = torch.tensor(attrs), torch.tensor(read_latents(args.latents))
     if z.shape[0] != attrs.shape[0] or attrs.shape[1] != 11:
         raise SystemExit("expected the Simple Shapes latents of this dataset (11 attributes)")
     labelled = min(train, args.labels) if args.labels > 0 else train

@@ -168,19 +168,22 @@ ProbeGroup point_group(std::string name, int first, double scale, const std::str
   return g;
 }
 
+// The table's position in the robot's frame, (ahead, left), from a Factory attribute row
+// `a` (robot x, y, cos, sin; table x, y, ...), the offsets scaled by `scale`.
+void table_in_view(const float* a, double scale, double* ahead_left) {
+  const double dx = (double(a[4]) - a[0]) * scale, dy = (double(a[5]) - a[1]) * scale;
+  const double c = a[2], s = a[3];
+  ahead_left[0] = c * dx + s * dy;
+  ahead_left[1] = -s * dx + c * dy;
+}
+
 // The Factory table in the robot's frame (metres ahead, metres to the left), which is what
 // the camera shows; the world position adds a rotation by the heading that no linear map
 // of a view-based code can undo.
 ProbeGroup table_view_group() {
   ProbeGroup g = point_group("table_view", 0, 1.0, "m");
   g.metrics = {"table_ahead_m", "table_left_m", "table_view_pos_m"};
-  g.encode = [](const float* a, double* t) {
-    const double dx = (double(a[4]) - a[0]) * kFactoryMetres,
-                 dy = (double(a[5]) - a[1]) * kFactoryMetres;
-    const double c = a[2], s = a[3];
-    t[0] = c * dx + s * dy;
-    t[1] = -s * dx + c * dy;
-  };
+  g.encode = [](const float* a, double* t) { table_in_view(a, kFactoryMetres, t); };
   return g;
 }
 
@@ -320,13 +323,13 @@ nn::Tensor view_factors(EnvKind kind, const nn::Tensor& attrs) {
         attrs.data() + i * attr_dim;  // robot x, y, cos, sin; table x, y, cos, sin; hue
     float* f = out.data() + i * kFactors;
     const double c = a[2], s = a[3];
-    const double dx = double(a[4]) - a[0], dy = double(a[5]) - a[1];
+    double view[2];  // the table ahead and to the left, in normalised units
+    table_in_view(a, 1.0, view);
     // The table's rotation t relative to the heading h: cos(t - h), sin(t - h), doubled
     // since the table is symmetric under a half turn.
     const double rc = a[6] * c + a[7] * s, rs = a[7] * c - a[6] * s;
-    const double v[kFactors] = {
-        a[0],        a[1], c,   s, c * dx + s * dy, -s * dx + c * dy, rc * rc - rs * rs,
-        2 * rc * rs, a[8], a[9]};
+    const double v[kFactors] = {a[0],        a[1], c,   s, view[0], view[1], rc * rc - rs * rs,
+                                2 * rc * rs, a[8], a[9]};
     for (int k = 0; k < kFactors; ++k) f[k] = float(v[k]);
   }
   return out;
