@@ -152,9 +152,32 @@ const SettingTable& experiment_settings() {
         5,
         {},
         "policies trained per setting (seeds 0..n-1; a list in the JSON names them)"},
-       {"eval_episodes", T::kInt, 1, 1e7, 100, {}, "per policy and test modality"}});
+       {"eval_episodes", T::kInt, 1, 1e7, 100, {}, "per policy and test modality"},
+       // The lists the launch form offers as checkboxes; `environments` may also be an
+       // object in the JSON (name -> its families' settings).
+       Setting::choice_list("environments", known_environments(), known_environments(),
+                            "environments to run"),
+       Setting::choice_list("regimes", {"full", "low"}, {"full", "low"},
+                            "data regimes: every item paired, or the environment's low fraction"),
+       Setting::choice_list("representations", {"attr", "v", "gw", "gw_nocycle", "clip", "avae"},
+                            {"attr", "v", "gw", "gw_nocycle", "clip", "avae"},
+                            "observation representations the policies are trained on"),
+       Setting::choice_list("train_modalities", {"attr", "v"}, {"attr", "v"},
+                            "the modalities a multimodal representation's policies are trained "
+                            "on (each is tested on both)")});
   return t;
 }
+
+namespace {
+
+// A list setting of the experiment table: `j`'s value at `key`, checked, or the default.
+std::vector<std::string> read_names(const nlohmann::json& j, const char* key) {
+  const Setting& s = *experiment_settings().find(key);
+  return (j.contains(key) ? s.check(j[key], std::string("config.") + key) : s.value)
+      .get<std::vector<std::string>>();
+}
+
+}  // namespace
 
 nlohmann::json RobustnessConfig::to_json() const {
   nlohmann::json j;
@@ -193,12 +216,10 @@ const std::vector<std::string>& known_environments() {
   return v;
 }
 const std::vector<std::string>& known_regimes() {
-  static const std::vector<std::string> v = {"full", "low"};
-  return v;
+  return experiment_settings().find("regimes")->choices;
 }
 const std::vector<std::string>& known_representations() {
-  static const std::vector<std::string> v = {"attr", "v", "gw", "gw_nocycle", "clip", "avae"};
-  return v;
+  return experiment_settings().find("representations")->choices;
 }
 const std::vector<std::string>& known_algorithms() {
   static const std::vector<std::string> v = {"ppo", "a2c"};
@@ -238,8 +259,7 @@ ExperimentConfig parse_config(const nlohmann::json& j) {
     throw ConfigError("config.environments", "missing (name at least one environment)");
   const auto& envs = j["environments"];
   if (envs.is_array()) {
-    for (const auto& n :
-         name_list(envs, "config.environments", "environment", known_environments()))
+    for (const auto& n : read_names(j, "environments"))
       c.environments.push_back(parse_env(n, nullptr, "config.environments." + n));
   } else if (envs.is_object()) {
     if (envs.empty())
@@ -255,17 +275,9 @@ ExperimentConfig parse_config(const nlohmann::json& j) {
     throw ConfigError("config.environments",
                       "must be a list of names or an object (got " + show(envs) + ")");
   }
-  c.regimes = j.contains("regimes")
-                  ? name_list(j["regimes"], "config.regimes", "regime", known_regimes())
-                  : known_regimes();
-  c.representations = j.contains("representations")
-                          ? name_list(j["representations"], "config.representations",
-                                      "representation", known_representations())
-                          : known_representations();
-  c.train_modalities =
-      j.contains("train_modalities")
-          ? name_list(j["train_modalities"], "config.train_modalities", "modality", {"attr", "v"})
-          : std::vector<std::string>{"attr", "v"};
+  c.regimes = read_names(j, "regimes");
+  c.representations = read_names(j, "representations");
+  c.train_modalities = read_names(j, "train_modalities");
   if (!j.contains("seeds")) {
     for (int64_t s = 0; s < int64_t(top.find("seeds")->default_value); ++s) c.seeds.push_back(s);
   } else if (j["seeds"].is_number()) {

@@ -156,6 +156,25 @@ async function main() {
 
     // 1. Launch a tiny experiment from the form.
     await page.waitFor(`document.querySelector("#launch-form input[type=number]")`, { what: "the launch form" });
+    // The form's fields come from /api/options: a checkbox per choice of each list the
+    // experiment table declares (environments, regimes, ...), and in "All settings" one
+    // field per setting of every family's table but the nested tables and those the form
+    // shows above (the step budgets), each bound to its config path.
+    const options = await (await fetch(`${base}/api/options`)).json();
+    const shown = new Set(options.numbers.map((n) => n.key));
+    const expected = [];
+    for (const [family, settings] of Object.entries(options.settings))
+      if (family !== "experiment")
+        for (const s of settings)
+          if (s.type !== "table" && !shown.has(`${family}.${s.name}`)) expected.push(`config.${family}.${s.name}`);
+    const fields = await page.eval(`[...document.querySelectorAll("#launch-form .all-settings [data-field]")].map((n) => n.dataset.field)`);
+    check(expected.length > 20 && JSON.stringify(fields) === JSON.stringify(expected),
+          `"All settings" fields ${fields.length} of /api/options' ${expected.length}: ${fields.filter((f) => !expected.includes(f))} extra, ${expected.filter((f) => !fields.includes(f))} missing`);
+    for (const s of options.settings.experiment.filter((x) => x.type === "choice_list")) {
+      const boxes = await page.eval(`[...document.querySelectorAll('#launch-form input[type=checkbox][data-field="config.${s.name}"]')].map((b) => b.value)`);
+      check(JSON.stringify(boxes) === JSON.stringify(s.choices), `${s.name}: checkboxes ${boxes}, choices ${s.choices}`);
+    }
+    log(`launch form: ${fields.length} fields in "All settings", as /api/options lists them`);
     await page.eval(`document.querySelector("#preset").value = ${JSON.stringify(TINY_EXPERIMENT.preset)};
                      document.querySelector("#preset").dispatchEvent(new Event("change")); true`);
     // A bad value first: the form must say what is wrong next to the field.

@@ -69,7 +69,7 @@ TEST(CliRun, InvalidConfigNamesTheFieldAndRunsNothing) {
   std::ofstream(config) << R"({"environments": ["simple-shapes"], "regimes": ["full", "mid"]})";
   auto r = run_gwrl("run --config " + config + " --data " + dir.str() + "/data");
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.text.find("config.regimes[1]: unknown regime 'mid' (expected full, low)"),
+  EXPECT_NE(r.text.find("config.regimes[1]: must be one of full, low (got \"mid\")"),
             std::string::npos)
       << r.text;
   EXPECT_FALSE(std::filesystem::exists(dir.str() + "/data/gwrl.db"));

@@ -71,7 +71,7 @@ TEST(Config, DefaultsAreTheLibrariesDefaults) {
 TEST(Config, ErrorsNameTheField) {
   auto j = minimal();
   j["regimes"] = {"full", "mid"};
-  EXPECT_EQ(error_of(j), "config.regimes[1]: unknown regime 'mid' (expected full, low)");
+  EXPECT_EQ(error_of(j), "config.regimes[1]: must be one of full, low (got \"mid\")");
 
   j = minimal();
   j["colour"] = 1;
@@ -109,11 +109,13 @@ TEST(Config, ErrorsNameTheField) {
 
   j = minimal();
   j["representations"] = {"gw", 3};
-  EXPECT_EQ(error_of(j), "config.representations[1]: must be a string (got 3)");
+  EXPECT_EQ(
+      error_of(j),
+      "config.representations[1]: must be one of attr, v, gw, gw_nocycle, clip, avae (got 3)");
 
   j = minimal();
   j["train_modalities"] = json::array();
-  EXPECT_EQ(error_of(j), "config.train_modalities: must name at least one modality");
+  EXPECT_EQ(error_of(j), "config.train_modalities: must be a non-empty list of attr, v (got [])");
 
   j = minimal();
   j["eval_episodes"] = "many";
