@@ -27,57 +27,53 @@ json number_json(double v) {
 
 }  // namespace
 
-Setting Setting::boolean(std::string name, bool default_value, std::string help) {
+namespace {
+
+// A setting of a non-numeric type (or a bool) with its default `value`.
+Setting make(std::string name, Setting::Type type, nlohmann::json value, std::string help) {
   Setting s;
   s.name = std::move(name);
-  s.type = Type::kBool;
+  s.type = type;
+  s.value = std::move(value);
+  s.help = std::move(help);
+  return s;
+}
+
+}  // namespace
+
+Setting Setting::boolean(std::string name, bool default_value, std::string help) {
+  Setting s = make(std::move(name), Type::kBool, nullptr, std::move(help));
   s.max = 1;
   s.default_value = default_value ? 1 : 0;
-  s.help = std::move(help);
   return s;
 }
 
 Setting Setting::choice(std::string name, std::vector<std::string> choices,
                         std::string default_value, std::string help) {
-  Setting s;
-  s.name = std::move(name);
-  s.type = Type::kChoice;
+  Setting s = make(std::move(name), Type::kChoice, std::move(default_value), std::move(help));
   s.choices = std::move(choices);
-  s.value = std::move(default_value);
-  s.help = std::move(help);
   return s;
 }
 
 Setting Setting::int_list(std::string name, double min, double max, std::vector<int> default_value,
                           std::string help) {
-  Setting s;
-  s.name = std::move(name);
-  s.type = Type::kIntList;
+  Setting s = make(std::move(name), Type::kIntList, default_value, std::move(help));
   s.min = min;
   s.max = max;
-  s.value = default_value;
-  s.help = std::move(help);
   return s;
 }
 
 Setting Setting::nested(std::string name, const SettingTable& table, std::string help) {
-  Setting s;
-  s.name = std::move(name);
-  s.type = Type::kTable;
+  Setting s = make(std::move(name), Type::kTable, nullptr, std::move(help));
   s.table = &table;
-  s.help = std::move(help);
   return s;
 }
 
 Setting Setting::string(std::string name, std::string default_value, std::string pattern,
                         std::string pattern_help, std::string help) {
-  Setting s;
-  s.name = std::move(name);
-  s.type = Type::kString;
-  s.value = std::move(default_value);
+  Setting s = make(std::move(name), Type::kString, std::move(default_value), std::move(help));
   s.pattern = std::move(pattern);
   s.pattern_help = std::move(pattern_help);
-  s.help = std::move(help);
   return s;
 }
 
