@@ -159,12 +159,13 @@ async function main() {
     // The form's fields come from /api/options: a checkbox per choice of each list the
     // experiment table declares (environments, regimes, ...), and in "All settings" one
     // field per setting of every family's table but the nested tables and those the form
-    // shows above (the step budgets), each bound to its config path.
+    // shows above (the step budgets) or offers otherwise (robustness), each bound to its
+    // config path.
     const options = await (await fetch(`${base}/api/options`)).json();
     const shown = new Set(options.numbers.map((n) => n.key));
     const expected = [];
     for (const [family, settings] of Object.entries(options.settings))
-      if (family !== "experiment")
+      if (family !== "experiment" && family !== "robustness")  // the form's own fields, and grids
         for (const s of settings)
           if (s.type !== "table" && !shown.has(`${family}.${s.name}`)) expected.push(`config.${family}.${s.name}`);
     const fields = await page.eval(`[...document.querySelectorAll("#launch-form .all-settings [data-field]")].map((n) => n.dataset.field)`);
