@@ -1,9 +1,10 @@
 // The checked JSON reader of the Factory scene file (factory_scene.h).
 #include "envs/factory_scene.h"
 
-#include <cmath>
 #include <stdexcept>
 #include <string_view>
+
+#include "util/settings.h"
 
 namespace gwrl::envs::factory {
 namespace {
@@ -22,21 +23,6 @@ std::string cat(const Parts&... parts) {
 }
 
 std::string quote(std::string_view key) { return cat("'", key, "'"); }
-
-std::string range_text(float lo, float hi) {
-  auto f = [](float x) {
-    std::string s = std::to_string(x);
-    while (s.size() > 1 && s.back() == '0') s.pop_back();
-    if (!s.empty() && s.back() == '.') s.pop_back();
-    return s;
-  };
-  std::string s = "[";
-  s += f(lo);
-  s += ", ";
-  s += f(hi);
-  s += "]";
-  return s;
-}
 
 }  // namespace
 
@@ -69,42 +55,46 @@ const nlohmann::json& SceneReader::at(const char* key) const {
 
 namespace {
 
-float checked_number(const nlohmann::json& v, float lo, float hi, const SceneReader& r,
-                     const std::string& what) {
-  if (!v.is_number()) r.fail(cat(what, " must be a number, got ", describe(v)));
-  const double d = v.get<double>();
-  if (!std::isfinite(d) || d < lo || d > hi)
-    r.fail(cat(what, " must lie in ", range_text(lo, hi), ", got ", describe(v)));
-  return float(d);
+using nlohmann::json;
+
+// A value checked by the settings' validator (util/settings.h), as every setting is: its
+// errors name the value's JSON path in the scene ("lighting.ambient: must be in [0, 1]").
+json checked(const Setting& s, const json& v, const std::string& path) {
+  try {
+    return s.check(v, path);
+  } catch (const SettingError& e) {
+    throw std::invalid_argument("factory scene: " + std::string(e.what()));
+  }
+}
+
+Setting number_setting(const char* key, float lo, float hi) {
+  return {key, Setting::Type::kNumber, lo, hi, lo, {}, ""};
 }
 
 }  // namespace
 
 float SceneReader::number(const char* key, float lo, float hi) const {
-  return checked_number(at(key), lo, hi, *this, quote(key));
+  return checked(number_setting(key, lo, hi), at(key), child_path(key)).get<float>();
 }
 
 int SceneReader::integer(const char* key, int lo, int hi) const {
-  const nlohmann::json& v = at(key);
-  if (!v.is_number_integer() || v.get<int64_t>() < lo || v.get<int64_t>() > hi)
-    fail(cat(quote(key), " must be an integer in ", range_text(float(lo), float(hi)), ", got ",
-             describe(v)));
-  return int(v.get<int64_t>());
+  const Setting s{key, Setting::Type::kInt, double(lo), double(hi), double(lo), {}, ""};
+  return checked(s, at(key), child_path(key)).get<int>();
 }
 
 std::string SceneReader::text(const char* key) const {
-  const nlohmann::json& v = at(key);
-  if (!v.is_string()) fail(cat(quote(key), " must be a string, got ", describe(v)));
-  return v.get<std::string>();
+  return checked(Setting::string(key, "", "", "", ""), at(key), child_path(key)).get<std::string>();
 }
 
 std::vector<float> SceneReader::numbers(const char* key, float lo, float hi) const {
-  const nlohmann::json& v = at(key);
-  if (!v.is_array()) fail(cat(quote(key), " must be a list of numbers, got ", describe(v)));
+  const json& v = at(key);
+  if (!v.is_array())
+    throw std::invalid_argument("factory scene: " + child_path(key) +
+                                ": must be a list of numbers (got " + show_json(v) + ")");
+  const Setting s = number_setting(key, lo, hi);
   std::vector<float> out;
   for (size_t i = 0; i < v.size(); ++i)
-    out.push_back(
-        checked_number(v[i], lo, hi, *this, quote(cat(key, "[", std::to_string(i), "]"))));
+    out.push_back(checked(s, v[i], child_path(key) + "[" + std::to_string(i) + "]").get<float>());
   return out;
 }
 

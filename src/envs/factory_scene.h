@@ -1,6 +1,8 @@
-// Reading the Factory scene file (assets/factory/scene.json, docs/factory.md): a JSON reader
-// that checks every value as it takes it and names the offending field by its path
-// ("materials.north_wall.windows.z[1]"), so a mistake in a hand-edited scene is found at once.
+// Reading the Factory scene file (assets/factory/scene.json, docs/factory.md): a cursor over
+// its objects whose values are checked as they are taken, by the settings' validator
+// (util/settings.h), with errors that name the field by its JSON path
+// ("materials.north_wall.windows.z[1]: must be in [0, 3] (got 5)"), so a mistake in a
+// hand-edited scene is found at once.
 #pragma once
 
 #include <array>

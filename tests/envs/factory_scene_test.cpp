@@ -105,9 +105,9 @@ TEST(FactoryScene, AMalformedSceneIsRefusedWithThePathOfTheField) {
   const std::vector<Case> cases = {
       {"/format", "other", "'format' must be"},
       {"/version", 2, "version 2 is not supported"},
-      {"/lighting/ambient", "bright", "lighting: 'ambient' must be a number"},
-      {"/lighting/ambient", 1.5, "lighting: 'ambient' must lie in [0, 1]"},
-      {"/props/1/height", -1, "props[1]: 'height' must lie in"},
+      {"/lighting/ambient", "bright", "lighting.ambient: must be a number (got \"bright\")"},
+      {"/lighting/ambient", 1.5, "lighting.ambient: must be in [0, 1] (got 1.5)"},
+      {"/props/1/height", -1, "props[1].height: must be in"},
       {"/props/0/x", json::array({4.0, 3.4}), "props[0]: 'x' must be [from, to] with from < to"},
       {"/props/2/material", "marble", "props[2]: 'material' names the material 'marble'"},
       {"/props/0/colour", json::array({1, 0, 0}), "props[0]: unknown field 'colour'"},
@@ -117,9 +117,9 @@ TEST(FactoryScene, AMalformedSceneIsRefusedWithThePathOfTheField) {
       {"/materials/north_wall/windows/z", json::array({1.35}),
        "materials.north_wall.windows: 'z' must hold 2 numbers"},
       {"/materials/east_wall/panels/1/colour", json::array({0.9, 2.0, 0.1}),
-       "materials.east_wall.panels[1]: 'colour[1]' must lie in [0, 1]"},
+       "materials.east_wall.panels[1].colour[1]: must be in [0, 1] (got 2.0)"},
       {"/materials/concrete_floor/lane_loop/half_width", nullptr,
-       "materials.concrete_floor.lane_loop: 'half_width' must be a number"},
+       "materials.concrete_floor.lane_loop.half_width: must be a number (got null)"},
       {"/walls/north", "brick", "walls: 'north' names the material 'brick'"},
   };
   for (const Case& c : cases) {
@@ -127,6 +127,19 @@ TEST(FactoryScene, AMalformedSceneIsRefusedWithThePathOfTheField) {
     scene[json::json_pointer(c.pointer)] = c.value;
     const std::string err = error_of(scene);
     EXPECT_NE(err.find(c.expect), std::string::npos) << c.pointer << ": " << err;
+  }
+  // A value of the wrong type, named by its path, as the settings' validator says it.
+  {
+    json scene = embedded_scene();
+    scene["lighting"]["ceiling"] = 2.5;
+    EXPECT_NE(error_of(scene).find("factory scene: lighting.ceiling: must be an integer (got 2.5)"),
+              std::string::npos)
+        << error_of(scene);
+    scene = embedded_scene();
+    scene["props"][0]["name"] = 7;
+    EXPECT_NE(error_of(scene).find("factory scene: props[0].name: must be a string (got 7)"),
+              std::string::npos)
+        << error_of(scene);
   }
   json missing = embedded_scene();
   missing["materials"]["metal"].erase("seams");
