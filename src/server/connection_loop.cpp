@@ -121,9 +121,15 @@ RequestFrame frame_request(const std::string& bytes, size_t max_head, size_t max
   }
   if (head_end > max_head) return refuse(431, "request headers too large");
   if (!parse_head(bytes.substr(0, head_end), f.req)) return refuse(400, "malformed request head");
-  // Bodies come with a Content-Length (browsers and httplib always send one).
+  // Bodies come with a Content-Length (browsers and httplib always send one). A POST
+  // without one is refused rather than read as empty: bytes of a body it did send would
+  // otherwise be parsed as the next request on the connection.
   if (f.req.has_header("Transfer-Encoding"))
-    return refuse(411, "send the body with a Content-Length");
+    return refuse(411, "send the body with a Content-Length (chunked bodies are not read)");
+  const bool has_body_method =
+      f.req.method == "POST" || f.req.method == "PUT" || f.req.method == "PATCH";
+  if (has_body_method && !f.req.has_header("Content-Length"))
+    return refuse(411, f.req.method + " needs a Content-Length header (0 for no body)");
   size_t body = 0;
   if (f.req.has_header("Content-Length")) {
     const std::string cl = f.req.get_header_value("Content-Length");

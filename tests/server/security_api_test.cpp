@@ -198,6 +198,7 @@ TEST(SecurityApi, StreamsAndSlowClientsLeaveHealthAnswering) {
 
 TEST(SecurityApi, OversizedAndMalformedRequestsGetErrors) {
   auto& server = shared_server();
+  auto c = server.client();
   RawConn big(server.port, "GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nX: " + std::string(20000, 'a'));
   EXPECT_EQ(big.read_some(5000).rfind("HTTP/1.1 431", 0), 0u);
   RawConn huge(server.port,
@@ -207,7 +208,26 @@ TEST(SecurityApi, OversizedAndMalformedRequestsGetErrors) {
   RawConn chunked(server.port,
                   "POST /api/experiments HTTP/1.1\r\nHost: 127.0.0.1\r\n"
                   "Transfer-Encoding: chunked\r\n\r\n");
-  EXPECT_EQ(chunked.read_some(5000).rfind("HTTP/1.1 411", 0), 0u);
+  const std::string chunked_answer = chunked.read_some(5000);
+  EXPECT_EQ(chunked_answer.rfind("HTTP/1.1 411", 0), 0u) << chunked_answer;
+  EXPECT_NE(chunked_answer.find("{\"error\":\"send the body with a Content-Length"),
+            std::string::npos)
+      << chunked_answer;
+  // A body with no length at all: the API's JSON error, not a parse of the body as the
+  // next request; nothing is created.
+  const size_t before = experiment_count(c);
+  RawConn unsized(server.port,
+                  "POST /api/experiments HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+                  "Content-Type: application/json\r\n\r\n" +
+                      tiny_experiment_request("unsized").dump());
+  const std::string unsized_answer = unsized.read_some(5000);
+  EXPECT_EQ(unsized_answer.rfind("HTTP/1.1 411", 0), 0u) << unsized_answer;
+  EXPECT_NE(unsized_answer.find("Content-Type: application/json"), std::string::npos);
+  EXPECT_NE(unsized_answer.find("{\"error\":\"POST needs a Content-Length header"),
+            std::string::npos)
+      << unsized_answer;
+  EXPECT_EQ(unsized.read_some(5000), "<closed>");
+  EXPECT_EQ(experiment_count(c), before);
   RawConn garbage(server.port, "\x01\x02\x03 nonsense\r\n\r\n");
   EXPECT_EQ(garbage.read_some(5000).rfind("HTTP/1.1 400", 0), 0u);
   // Pipelined keep-alive requests are answered in order on one connection.
@@ -219,7 +239,6 @@ TEST(SecurityApi, OversizedAndMalformedRequestsGetErrors) {
     both += pipelined.read_some(500);
   EXPECT_EQ(both.rfind("HTTP/1.1 200", 0), 0u) << both;
   EXPECT_NE(both.find("HTTP/1.1 404"), std::string::npos) << both;
-  auto c = server.client();
   EXPECT_EQ(c.Get("/api/health")->status, 200);
 }
 
