@@ -335,7 +335,7 @@ void ConnectionLoop::on_request_bytes(int fd, Conn& c) {
   epoll_ctl(epoll_, EPOLL_CTL_DEL, fd, nullptr);
   std::string bytes = std::move(c.in);
   conns_.erase(fd);
-  dispatch_(fd, std::move(bytes), request_size);
+  dispatch_(fd, std::move(bytes), request_size, req);
 }
 
 void ConnectionLoop::flush(int fd, Conn& c) {

@@ -58,9 +58,11 @@ std::string status_text(int status);
 
 class ConnectionLoop {
  public:
-  // `dispatch(fd, bytes, request_size)`: a whole request arrived (bytes may hold the start of
-  // a pipelined one after request_size); the callee owns fd and gives it back with adopt().
-  using Dispatch = std::function<void(int fd, std::string bytes, size_t request_size)>;
+  // `dispatch(fd, bytes, request_size, head)`: a whole request arrived (bytes may hold the
+  // start of a pipelined one after request_size; `head` is its parsed request line and
+  // headers); the callee owns fd and gives it back with adopt().
+  using Dispatch = std::function<void(int fd, std::string bytes, size_t request_size,
+                                      const httplib::Request& head)>;
   using OpenStream = std::function<StreamStart(const httplib::Request& req)>;
   // Whether a request head (already parsed) is for an event stream this loop serves.
   using IsStream = std::function<bool(const httplib::Request& req)>;

@@ -86,8 +86,9 @@ void HttpServer::add_episode_routes() {
                check_query_params(req, {"interval_ms"});
                const auto interval = query_int(req, "interval_ms", 150, 0, 5000);
                auto episode = episodes->get(req.matches[1]);
-               // Each episode stream steps on a worker; keep half of them for everything else.
-               const int limit = std::max(1, options_.threads / 2);
+               // Each episode stream steps on a thread of the stream pool (bind()) for as
+               // long as it lasts; one more thread than this answers the refusals.
+               const int limit = std::max(1, options_.episode_streams);
                if (episode_streams_.fetch_add(1) >= limit) {
                  --episode_streams_;
                  throw ApiError(503, "too many live episode streams (" + std::to_string(limit) +

@@ -92,6 +92,14 @@ const char* kTokenPage =
 
 bool is_api_path(const std::string& path) { return path == "/api" || path.rfind("/api/", 0) == 0; }
 
+// GET /api/episodes/{id}/stream (episode_routes.cpp), by the decoded path as routed.
+bool is_episode_stream(const httplib::Request& head) {
+  static const std::string prefix = "/api/episodes/", suffix = "/stream";
+  const std::string& p = head.path;
+  return head.method == "GET" && p.size() > prefix.size() + suffix.size() &&
+         p.rfind(prefix, 0) == 0 && p.compare(p.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
 }  // namespace
 
 void HttpServer::add_access_checks() {
@@ -214,6 +222,10 @@ int HttpServer::bind(const std::string& host, int port) {
   access.port = bound;
   policy_ = std::make_unique<AccessPolicy>(access);
   workers_ = std::make_unique<WorkerPool>(options_.threads);
+  // A live episode stream holds its thread while it lasts (it steps and sleeps between
+  // frames), so streams get a pool of their own and never take an API worker; the one
+  // thread beyond the stream limit answers the 503s and errors of the stream route.
+  stream_workers_ = std::make_unique<WorkerPool>(std::max(1, options_.episode_streams) + 1);
   LoopOptions loop;
   loop.request_timeout_ms = options_.request_timeout_ms;
   loop.heartbeat_ms = options_.heartbeat_ms;
@@ -221,8 +233,9 @@ int HttpServer::bind(const std::string& host, int port) {
       loop, *events_,
       [](const httplib::Request& req) { return req.method == "GET" && req.path == "/api/events"; },
       [this](const httplib::Request& req) { return open_event_stream(req); },
-      [this](int fd, std::string bytes, size_t request_size) {
-        workers_->enqueue([this, fd, bytes = std::move(bytes), request_size]() mutable {
+      [this](int fd, std::string bytes, size_t request_size, const httplib::Request& head) {
+        WorkerPool& pool = is_episode_stream(head) ? *stream_workers_ : *workers_;
+        pool.enqueue([this, fd, bytes = std::move(bytes), request_size]() mutable {
           answer(fd, std::move(bytes), request_size);
         });
       });
@@ -254,6 +267,7 @@ void HttpServer::stop() {
   if (background_.joinable()) background_.join();
   if (loop_) loop_->stop();            // closes idle connections and event streams
   if (workers_) workers_->shutdown();  // answers what is queued; their sockets then close
+  if (stream_workers_) stream_workers_->shutdown();
 }
 
 }  // namespace gwrl::server

@@ -31,6 +31,7 @@ struct StreamStart;
 struct ServerOptions {
   std::string web_root;           // empty: the embedded files
   int threads = 8;                // requests answered at once (event streams need none)
+  int episode_streams = 4;        // live episode streams at once, each on a thread of its own
   int heartbeat_ms = 15000;       // SSE comment lines that keep idle streams open
   int request_timeout_ms = 5000;  // a client must send a whole request within this
   bool log_requests = false;      // one stderr line per request
@@ -77,6 +78,7 @@ class HttpServer {
   std::unique_ptr<AccessPolicy> policy_;  // set by bind(), which knows host and port
   std::unique_ptr<Httpd> http_;
   std::unique_ptr<WorkerPool> workers_;
+  std::unique_ptr<WorkerPool> stream_workers_;  // live episode streams, never an API worker
   std::unique_ptr<ConnectionLoop> loop_;
   std::atomic<int> episode_streams_{0};
   std::thread background_;
