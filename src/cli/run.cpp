@@ -67,8 +67,8 @@ std::string running_status(experiment::ExperimentService& service, int64_t id, C
                            ProgressBar& bar) {
   const auto stages = service.stages(id);
   const auto left = experiment::experiment_time_left(
-      stages, costs.get(service), service.runner().concurrency(), store::now_seconds());
-  bar.set_eta(left.seconds, left.unknown > 0);
+      stages, costs.get(service), service.runner().parallel_stages(), store::now_seconds());
+  bar.set_eta(left.seconds, left.unknown > 0 || left.queue_bound);
   std::string s;
   for (const auto& st : stages)
     if (st.status == "running") {

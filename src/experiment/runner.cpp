@@ -75,6 +75,10 @@ Runner::Runner(store::RunStore& store, RunnerOptions options)
 
 Runner::~Runner() { shutdown(); }
 
+int Runner::parallel_stages() const {
+  return options_.launcher ? 0 : std::min(options_.concurrency, options_.cores);
+}
+
 void Runner::shutdown() {
   {
     std::lock_guard lk(mu_);
@@ -207,6 +211,8 @@ bool Runner::pick(Pick& out) {
     for (size_t i = 0; i < exp->stages.size(); ++i) {
       const auto& s = exp->stages[i];
       if (s.status != "pending" || running_hashes_.count(s.hash)) continue;
+      // A damaged output is recomputed in place once no running stage reads it.
+      if (damaged_.count(s.hash) && readers_[s.hash] > 0) continue;
       bool ready = true;
       for (size_t d : exp->deps[i])
         if (!finished_ok(exp->stages[d].status)) ready = false;
@@ -262,6 +268,7 @@ void Runner::worker_loop() {
     p.exp->running++;
     running_total_++;
     running_hashes_.insert(s.hash);
+    for (size_t d : p.exp->deps[p.stage]) ++readers_[p.exp->stages[d].hash];
     lk.unlock();
     try {
       execute(p);
@@ -280,7 +287,10 @@ void Runner::worker_loop() {
     lk.lock();
     p.exp->running--;
     running_total_--;
-    running_hashes_.erase(p.exp->stages[p.stage].hash);
+    const auto& ran = p.exp->stages[p.stage];
+    running_hashes_.erase(ran.hash);
+    for (size_t d : p.exp->deps[p.stage]) --readers_[p.exp->stages[d].hash];
+    if (damaged_.count(ran.hash) && ran.status == "done") damaged_[ran.hash] = true;
     maybe_finish(p.exp);
     cv_.notify_all();
   }
@@ -326,6 +336,63 @@ bool Runner::try_reuse(const store::StageRecord& s, store::RunStore::Completion&
   if (fs::exists(dir / "results.json"))
     c.results = result_rows_from_json(read_json_file(dir / "results.json"));
   c.cache_entry = store::CacheEntry{s.hash, s.kind, rel, 0};
+  return true;
+}
+
+// Before a stage reads its inputs, each is checked against its manifest: a done stage's
+// output damaged since (a checkpoint truncated, a dataset file changed) would otherwise be
+// trained on silently. The damaged stage goes back to pending and is computed again
+// before this one, which waits: the outputs are a cache, and a researcher expects a cache
+// to heal itself, as try_reuse() does for the stage's own output; the message names the
+// file. Damaged again after it was recomputed, something keeps breaking it: this stage
+// then fails with the file named, rather than recompute in a loop.
+bool Runner::inputs_intact(const Pick& p, const store::StageRecord& s) {
+  struct Input {
+    size_t index;
+    store::StageRecord record;
+  };
+  std::vector<Input> inputs;
+  {
+    std::lock_guard lk(mu_);
+    for (size_t d : p.exp->deps[p.stage]) inputs.push_back({d, p.exp->stages[d]});
+  }
+  for (const auto& in : inputs) {
+    const std::string why = verifier_.mismatch(fs::path(options_.data_dir) / in.record.dir);
+    std::lock_guard lk(mu_);
+    if (why.empty()) {
+      if (damaged_.count(in.record.hash) && damaged_[in.record.hash])
+        damaged_.erase(in.record.hash);
+      continue;
+    }
+    auto& live = p.exp->stages[p.stage];
+    if (damaged_.count(in.record.hash) && damaged_[in.record.hash]) {
+      live.status = "failed";
+      live.error =
+          "input " + in.record.key + " is damaged again after it was computed again: " + why;
+      std::fprintf(stderr, "gwrl: stage %s: %s\n", s.key.c_str(), live.error.c_str());
+      store::RunStore::Completion c;
+      c.status = live.status;
+      c.error = live.error;
+      try {
+        store_.finish_stage(s.id, 0, c);
+      } catch (const std::exception&) {
+        // the store keeps it pending; the next start checks again
+      }
+      return false;
+    }
+    std::fprintf(stderr, "gwrl: %s (input of %s) is damaged: %s; computing it again first\n",
+                 in.record.key.c_str(), s.key.c_str(), why.c_str());
+    damaged_.emplace(in.record.hash, false);
+    p.exp->stages[in.index].status = "pending";
+    live.status = "pending";
+    try {
+      store_.cache_remove(in.record.hash);
+      store_.reopen_stage(in.record.id, "its output was damaged (" + why + "); computing it again");
+    } catch (const std::exception&) {
+      // the store still says done; the next start finds the damage again
+    }
+    return false;
+  }
   return true;
 }
 
@@ -391,6 +458,7 @@ void Runner::execute(const Pick& p) {
   } catch (const std::exception& e) {
     c = {};  // an unreadable cache entry is recomputed
   }
+  if (!inputs_intact(p, s)) return;  // an input goes first, or this stage failed
 
   const std::string rel = stage_dir(s.kind, s.hash);
   const fs::path final_dir = fs::path(options_.data_dir) / rel;

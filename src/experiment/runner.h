@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "experiment/stage_context.h"
+#include "experiment/stage_files.h"
 #include "experiment/stage_launcher.h"
 #include "store/run_store.h"
 
@@ -56,6 +57,10 @@ class Runner {
 
   const std::string& data_dir() const { return options_.data_dir; }
   int concurrency() const { return options_.concurrency; }
+  // How many stages really advance at once, for estimates of the time left: here, the
+  // stages share `cores` threads, so at most min(concurrency, cores); with a launcher
+  // (Slurm) the cluster's queue decides and this process cannot know it: 0.
+  int parallel_stages() const;
 
  private:
   struct Active {
@@ -78,6 +83,7 @@ class Runner {
   void maybe_finish(const std::shared_ptr<Active>& exp);  // hold mu_
   void execute(const Pick& p);
   bool try_reuse(const store::StageRecord& s, store::RunStore::Completion& c);
+  bool inputs_intact(const Pick& p, const store::StageRecord& s);
   StageOutput run_here(StageContext& ctx);               // by options_.executors
   StageOutput launch(const Pick& p, StageContext& ctx);  // by options_.launcher
   void fill_inputs(const Active& exp, const store::StageRecord& s, StageContext& ctx);
@@ -88,6 +94,12 @@ class Runner {
   std::condition_variable cv_;
   std::map<int64_t, std::shared_ptr<Active>> active_;
   std::set<std::string> running_hashes_;
+  OutputVerifier verifier_;
+  std::map<std::string, int> readers_;  // stage hash -> running stages reading its output
+  // Hashes whose output a reader found damaged: false until it has been computed again,
+  // true after (found damaged then, it is failed instead of recomputed in a loop); erased
+  // once a reader finds it intact.
+  std::map<std::string, bool> damaged_;
   int running_total_ = 0;
   int threads_in_use_ = 0;  // nn threads given to the running stages
   bool stopping_ = false;

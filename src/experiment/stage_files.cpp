@@ -1,6 +1,8 @@
 // Stage directory files (see stage_files.h).
 #include "experiment/stage_files.h"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <fstream>
 
@@ -63,6 +65,41 @@ bool manifest_intact(const fs::path& dir, const json& m) {
     if (store::sha256_file(p.string()) != f.at("sha256").get<std::string>()) return false;
   }
   return true;
+}
+
+std::string OutputVerifier::mismatch(const fs::path& dir) {
+  const fs::path manifest_file = dir / "manifest.json";
+  if (!fs::exists(manifest_file)) return manifest_file.string() + " is missing";
+  json m;
+  try {
+    m = read_json_file(manifest_file);
+    for (const auto& f : m.at("files")) {
+      const fs::path p = dir / f.at("name").get<std::string>();
+      const int64_t size = f.at("size").get<int64_t>();
+      const std::string sha = f.at("sha256").get<std::string>();
+      struct stat st {};
+      if (::stat(p.c_str(), &st) != 0) return p.string() + " is missing";
+      if (int64_t(st.st_size) != size)
+        return p.string() + ": " + std::to_string(st.st_size) + " bytes, its manifest says " +
+               std::to_string(size);
+      const Stamp now{int64_t(st.st_size), int64_t(st.st_ino),
+                      int64_t(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec,
+                      int64_t(st.st_ctim.tv_sec) * 1000000000 + st.st_ctim.tv_nsec, sha};
+      {
+        std::lock_guard lock(mutex_);
+        const auto it = matched_.find(p.string());
+        if (it != matched_.end() && it->second == now) continue;
+      }
+      if (store::sha256_file(p.string()) != sha)
+        return p.string() +
+               ": its sha256 differs from its manifest's (changed after it was written)";
+      std::lock_guard lock(mutex_);
+      matched_[p.string()] = now;
+    }
+  } catch (const std::exception& e) {  // an unreadable manifest, or one missing its fields
+    return manifest_file.string() + ": " + e.what();
+  }
+  return "";
 }
 
 json seal_stage_dir(const fs::path& dir, const std::string& key, const std::string& kind,

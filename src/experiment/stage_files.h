@@ -16,7 +16,11 @@
 // manifest.json leaves .job/ out: the outputs are the same whichever way the stage ran.
 #pragma once
 
+#include <sys/types.h>
+
 #include <filesystem>
+#include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -38,6 +42,27 @@ nlohmann::json scan_stage_files(const std::filesystem::path& dir);
 // changed after its manifest was written (a truncated checkpoint, a file edited or lost)
 // is recomputed, never used.
 bool manifest_intact(const std::filesystem::path& dir, const nlohmann::json& manifest);
+
+// Checks finished stage directories against their manifests before a dependent stage
+// reads them. A file is hashed again only when its stat (size, inode, mtime, ctime)
+// changed since it last matched, so verifying a dataset of gigabytes before each of the
+// stages that read it costs one hash per change, not one per stage; any write, even one
+// that restores the mtime, moves the ctime. Thread-safe.
+class OutputVerifier {
+ public:
+  // "" when manifest.json is there and every file it lists matches; else what does not
+  // ("<dir>/model.ckpt: 812 bytes, its manifest says 4096").
+  std::string mismatch(const std::filesystem::path& dir);
+
+ private:
+  struct Stamp {
+    int64_t size = 0, inode = 0, mtime_ns = 0, ctime_ns = 0;
+    std::string sha256;
+    bool operator==(const Stamp&) const = default;
+  };
+  std::mutex mutex_;
+  std::map<std::string, Stamp> matched_;  // path -> stamp and hash when it last matched
+};
 // Writes results.json and then manifest.json (last: its presence means the outputs are
 // complete); returns the manifest.
 nlohmann::json seal_stage_dir(const std::filesystem::path& dir, const std::string& key,

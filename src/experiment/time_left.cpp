@@ -95,8 +95,9 @@ StageTimeLeft stage_time_left(const store::StageRecord& s, const StageCosts& cos
 }
 
 ExperimentTimeLeft experiment_time_left(const std::vector<store::StageRecord>& stages,
-                                        const StageCosts& costs, int concurrency, double now) {
+                                        const StageCosts& costs, int slots, double now) {
   ExperimentTimeLeft out;
+  out.queue_bound = slots <= 0;
   std::map<std::string, size_t> index;
   for (size_t i = 0; i < stages.size(); ++i) index[stages[i].key] = i;
   const size_t n = stages.size();
@@ -131,10 +132,9 @@ ExperimentTimeLeft experiment_time_left(const std::vector<store::StageRecord>& s
       pending[i] = true;
     }
   }
-  const int slots = std::max(1, concurrency);
   double t = 0;
   auto start_ready = [&] {
-    while (busy < slots) {
+    while (out.queue_bound || busy < slots) {
       int best = -1, best_priority = -1;
       for (size_t i = 0; i < n; ++i) {
         if (!pending[i]) continue;

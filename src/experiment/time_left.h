@@ -1,8 +1,9 @@
 // Estimates of the time left: for a running stage from its progress rate (blended, while
 // it is young, with what stages like it took), for a pending one from the measured wall
 // time of finished stages of the same kind in the run store, and for an experiment by
-// replaying the runner's schedule (dependencies, `concurrency` slots, its priorities)
-// over those estimates. Measured on this machine, so they carry its load and core count.
+// replaying the runner's schedule (dependencies, the stages that can advance at once, its
+// priorities) over those estimates. Measured on this machine, so they carry its load and
+// core count.
 #pragma once
 
 #include <cstdint>
@@ -46,10 +47,15 @@ StageTimeLeft stage_time_left(const store::StageRecord& s, const StageCosts& cos
 struct ExperimentTimeLeft {
   double seconds = 0;  // until the last stage ends, with unknown stages counted as 0
   int unknown = 0;     // stages still to run whose time is unknown (seconds is then a floor)
+  // Replayed with every ready stage started at once (slots unknown: a batch queue decides),
+  // so `seconds` is the critical path: a floor that queue waits add to.
+  bool queue_bound = false;
   std::map<int64_t, StageTimeLeft> stages;  // by stage id, every stage not yet finished
 };
 
+// `slots`: stages that advance at once (Runner::parallel_stages()); 0: unknown, as many as
+// are ready (queue_bound).
 ExperimentTimeLeft experiment_time_left(const std::vector<store::StageRecord>& stages,
-                                        const StageCosts& costs, int concurrency, double now);
+                                        const StageCosts& costs, int slots, double now);
 
 }  // namespace gwrl::experiment

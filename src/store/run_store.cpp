@@ -365,6 +365,18 @@ void RunStore::set_stage_job(int64_t stage_id, const std::string& job) {
   bump();
 }
 
+void RunStore::reopen_stage(int64_t stage_id, const std::string& reason) {
+  {
+    std::lock_guard lk(mu_);
+    stmt(
+        "UPDATE stages SET status='pending', error=?, progress=0, cached=0, started_at=0, "
+        "finished_at=0 WHERE id=?")
+        .bind_all(reason, stage_id)
+        .run();
+  }
+  bump();
+}
+
 int RunStore::reset_unfinished_stages(int64_t experiment_id, bool include_failed) {
   int n;
   {

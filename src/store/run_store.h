@@ -66,6 +66,9 @@ class RunStore {
   void set_stage_progress(int64_t stage_id, double progress);
   // Where the stage runs when not in this process, e.g. "slurm 123 RUNNING" (records.h).
   void set_stage_job(int64_t stage_id, const std::string& job);
+  // A done stage whose output turned out damaged goes back to pending to be computed
+  // again: progress and times cleared (its next run is timed afresh), `reason` as its error.
+  void reopen_stage(int64_t stage_id, const std::string& reason);
   // Crash recovery: stages left running or cancelled go back to pending, blocked ones
   // too (their inputs get another chance), open stage_runs are closed as "interrupted".
   // Returns how many stages were reset.

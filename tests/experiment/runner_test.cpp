@@ -5,17 +5,20 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <mutex>
 
 #include "experiment/results.h"
 #include "experiment/service.h"
+#include "experiment/stage_files.h"
 #include "stage_fixtures.h"
 #include "store/sqlite.h"
 
 using namespace gwrl;
 using namespace gwrl::experiment;
 using nlohmann::json;
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -212,6 +215,89 @@ TEST(Runner, ResumeAdoptsAnOutputLeftInPlaceByADeadRun) {
   EXPECT_FALSE(s.artifacts(policy).empty());
 }
 
+// A done stage's output damaged after it finished (a truncated file under its directory)
+// is found when a dependent is about to read it: the damaged stage is computed again
+// first, then the dependent runs on the repaired output, and the results are those of an
+// undamaged run.
+TEST(Runner, ADamagedInputIsComputedAgainBeforeItsDependentReadsIt) {
+  test::TempDir dir("runner");
+  int64_t id = 0;
+  store::StageRecord policy, eval;
+  std::vector<store::ResultRow> before;
+  {
+    ExperimentService s(test::fixture_options(dir.str()));
+    id = s.create(tiny());
+    s.wait(id);
+    ASSERT_EQ(s.get(id)->status, "done");
+    before = s.results(id);
+    for (const auto& st : s.stages(id))
+      if (st.kind == "policy" && st.key.find("/gw/") != std::string::npos && policy.id == 0)
+        policy = st;
+    for (const auto& st : s.stages(id))
+      if (st.kind == "eval" && st.deps.find(policy.key) != std::string::npos) eval = st;
+    ASSERT_NE(eval.id, 0) << policy.key;
+  }
+  const fs::path data(dir.str());
+  // The eval stage (and the report after it) as if the run had stopped before them...
+  {
+    store::Database db((data / "gwrl.db").string());
+    db.exec("UPDATE stages SET status='pending' WHERE id=" + std::to_string(eval.id) +
+            " OR kind='report'");
+    db.exec("DELETE FROM cache WHERE hash IN (SELECT hash FROM stages WHERE id=" +
+            std::to_string(eval.id) + " OR kind='report')");
+    db.exec("UPDATE experiments SET status='interrupted' WHERE id=" + std::to_string(id));
+  }
+  fs::remove_all(data / eval.dir);
+  // ...and the policy it reads damaged since it finished.
+  const fs::path output = data / policy.dir / "output.txt";
+  const std::string good = test::read_file(output);
+  fs::resize_file(output, good.size() / 2);
+
+  ExperimentService s(test::fixture_options(dir.str()));
+  s.start(id);
+  s.wait(id);
+  ASSERT_EQ(s.get(id)->status, "done") << s.get(id)->error;
+  EXPECT_EQ(s.store().stage_runs(policy.id).size(), 2u);  // computed again, once
+  EXPECT_EQ(s.stage(policy.id)->status, "done");
+  EXPECT_EQ(s.stage(policy.id)->error, "");
+  EXPECT_EQ(test::read_file(output), good);
+  auto returns = [](const std::vector<store::ResultRow>& rows) {
+    std::map<std::string, double> m;
+    for (const auto& r : rows)
+      m[r.model + "/" + r.regime + "/" + r.train_modality + "/" + r.test_modality + "/" +
+        std::to_string(r.seed)] = r.mean_return;
+    return m;
+  };
+  EXPECT_EQ(returns(s.results(id)), returns(before));
+}
+
+TEST(OutputVerifier, NamesTheDamagedFileAndSeesChangesThatKeepSizeAndMtime) {
+  test::TempDir dir("verifier");
+  const fs::path d = dir.path / "stage";
+  fs::create_directories(d / "sub");
+  std::ofstream(d / "model.bin") << "0123456789";
+  std::ofstream(d / "sub" / "data.bin") << "abcdef";
+  seal_stage_dir(d, "k", "vae", "h", {});
+  OutputVerifier v;
+  EXPECT_EQ(v.mismatch(d), "");
+  EXPECT_EQ(v.mismatch(d), "");  // from the stamps this time
+  // Same size, mtime put back: the ctime still moves, so it is hashed again.
+  const auto mtime = fs::last_write_time(d / "model.bin");
+  std::ofstream(d / "model.bin") << "0123456788";
+  fs::last_write_time(d / "model.bin", mtime);
+  EXPECT_NE(v.mismatch(d).find("model.bin: its sha256 differs"), std::string::npos)
+      << v.mismatch(d);
+  std::ofstream(d / "model.bin") << "0123456789";
+  EXPECT_EQ(v.mismatch(d), "");
+  fs::resize_file(d / "sub" / "data.bin", 2);
+  EXPECT_NE(v.mismatch(d).find("data.bin: 2 bytes, its manifest says 6"), std::string::npos)
+      << v.mismatch(d);
+  fs::remove(d / "sub" / "data.bin");
+  EXPECT_NE(v.mismatch(d).find("data.bin is missing"), std::string::npos);
+  fs::remove(d / "manifest.json");
+  EXPECT_NE(v.mismatch(d).find("manifest.json is missing"), std::string::npos);
+}
+
 TEST(Runner, FailureBlocksDependentsAndKeepsOthersRunning) {
   test::TempDir dir("runner");
   auto o = test::fixture_options(dir.str());
@@ -267,6 +353,27 @@ TEST(Runner, AStageGetsTheCoresNoOtherStageHolds) {
   EXPECT_EQ(first, 6);
   EXPECT_LE(most_held, 6 + 1);  // concurrency 2: the second stage gets at least one
   for (const auto& [key, n] : threads_of) EXPECT_GE(n, 1) << key;
+}
+
+// The slots time-left estimates replay: stages beyond the cores share them, so they do not
+// advance faster; with a launcher the cluster's queue decides (unknown: 0).
+TEST(Runner, ParallelStagesAreTheCoresOrUnknownOnABatchQueue) {
+  struct NeverLaunches final : StageLauncher {
+    std::string name() const override { return "never"; }
+    StageOutput run(StageContext&, const std::function<bool()>&, const JobStateSink&) override {
+      throw std::logic_error("not launched in this test");
+    }
+  };
+  test::TempDir dir("runner");
+  auto o = test::fixture_options(dir.str());
+  o.cores = 6;
+  o.concurrency = 2;
+  EXPECT_EQ(ExperimentService(o).runner().parallel_stages(), 2);
+  o.cores = 2;
+  o.concurrency = 256;
+  EXPECT_EQ(ExperimentService(o).runner().parallel_stages(), 2);
+  o.launcher = std::make_shared<NeverLaunches>();
+  EXPECT_EQ(ExperimentService(o).runner().parallel_stages(), 0);
 }
 
 TEST(Runner, InvalidConfigIsRefusedBeforeAnythingIsStored) {

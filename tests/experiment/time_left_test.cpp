@@ -101,6 +101,11 @@ TEST(ExperimentTimeLeft, ReplaysTheScheduleOverSlots) {
   EXPECT_EQ(one.unknown, 0);
   EXPECT_DOUBLE_EQ(experiment_time_left(stages, costs, 2, 30).seconds, 100);
   EXPECT_EQ(one.stages.size(), 5u);
+  EXPECT_FALSE(one.queue_bound);
+  // Slots unknown (a batch queue): every ready stage at once, the critical path, a floor.
+  const auto queued = experiment_time_left(stages, costs, 0, 30);
+  EXPECT_TRUE(queued.queue_bound);
+  EXPECT_DOUBLE_EQ(queued.seconds, 100);
   // A stage of a kind never timed here makes the total a floor.
   stages.push_back(stage(9, "report", "report", json::object(), "pending", {{"e0", "eval/s0"}}));
   const auto floor = experiment_time_left(stages, costs, 2, 30);

@@ -135,12 +135,13 @@ export function toCsv(rows, columns) {
   return [columns.join(","), ...rows.map((r) => columns.map((c) => cell(r[c])).join(","))].join("\n") + "\n";
 }
 
-// "≈ 12 min" for an estimate of the time left: {seconds, unknown_stages} or a number.
+// "≈ 12 min" for an estimate of the time left: {seconds, unknown_stages, queue_bound} or a
+// number; "≥" where it is a floor (stages never timed here, or a batch queue's waits).
 export function formatTimeLeft(left, sinceMs = 0) {
   if (left === null || left === undefined) return "\u2013";
   const seconds = typeof left === "number" ? left : left.seconds;
   if (seconds === null || seconds === undefined) return "unknown";
   const rest = Math.max(0, seconds - sinceMs / 1000);
-  const floor = typeof left === "object" && left.unknown_stages > 0;
+  const floor = typeof left === "object" && (left.unknown_stages > 0 || left.queue_bound);
   return `${floor ? "\u2265 " : "\u2248 "}${formatDuration(rest)}`;
 }

@@ -100,9 +100,10 @@ export async function experimentView(id) {
   // between updates.
   const timeLeftText = () => {
     if (!experiment || !isActive(experiment.status)) return "\u2013";
-    const t = formatTimeLeft(experiment.time_left, Date.now() - fetchedAt);
-    return experiment.time_left && experiment.time_left.unknown_stages > 0
-      ? `${t} (${experiment.time_left.unknown_stages} stages of kinds not yet timed here)` : t;
+    const left = experiment.time_left, t = formatTimeLeft(left, Date.now() - fetchedAt);
+    const why = [left && left.unknown_stages > 0 ? `${left.unknown_stages} stages of kinds not yet timed here` : "",
+                 left && left.queue_bound ? "plus the batch queue's waits: how many stages run at once is the cluster's" : ""];
+    return why.some(Boolean) ? `${t} (${why.filter(Boolean).join("; ")})` : t;
   };
   const stageLeftText = (s) => (s.time_left === null ? "unknown" : formatTimeLeft(s.time_left, Date.now() - fetchedAt));
   const renderGraph = () => {

@@ -115,7 +115,8 @@ export async function launchView() {
         estimate.dataset.unknown = e.unknown_stages;
         estimate.textContent = !timed
           ? `No stage like these has run in this data directory yet, so there is no measured estimate (${e.stages} stages).`
-          : `On this machine: ${e.unknown_stages ? "at least " : "about "}${formatDuration(e.seconds)} for ${e.stages} stages at ${e.concurrency} at a time` +
+          : `${e.queue_bound ? "On the cluster" : "On this machine"}: ${e.unknown_stages || e.queue_bound ? "at least " : "about "}${formatDuration(e.seconds)} for ${e.stages} stages ` +
+            `${e.queue_bound ? "if the batch queue runs every ready one at once (its waits come on top)" : `at ${e.concurrency} at a time`}` +
             `${e.reused ? `, ${e.reused} already done (reused)` : ""}, from the ${e.timed_stages} stage runs timed here` +
             `${e.unknown_stages ? `; ${e.unknown_stages} stages of kinds never timed here count as 0` : ""}.`;
       } catch (error) {
