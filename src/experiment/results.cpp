@@ -241,23 +241,26 @@ nlohmann::json results_json(const std::vector<store::ResultRow>& rows,
   j["rows"] = nlohmann::json::array();
   for (const auto& r : rows) j["rows"].push_back(result_row_json(r));
   j["aggregates"] = nlohmann::json::array();
-  for (const auto& a : aggs)
-    j["aggregates"].push_back(
-        {{"env", a.env},
-         {"regime", a.regime},
-         {"model", a.model},
-         {"algorithm", a.algorithm},
-         {"train_modality", a.train_modality},
-         {"test_modality", a.test_modality},
-         {"setting", a.setting},
-         {"level", a.robustness() ? nlohmann::json(a.level) : nlohmann::json(nullptr)},
-         {"seeds", a.n},
-         {"mean", a.mean},
-         {"ci_low", a.ci_low},
-         {"ci_high", a.ci_high},
-         {"mean_return", a.mean_return},
-         {"random_return", a.random_return}});
+  for (const auto& a : aggs) j["aggregates"].push_back(aggregate_json(a));
   return j;
+}
+
+nlohmann::json aggregate_json(const Aggregate& a, const std::string& env_key,
+                              const std::string& model_key) {
+  return {{env_key, a.env},
+          {"regime", a.regime},
+          {model_key, a.model},
+          {"algorithm", a.algorithm},
+          {"train_modality", a.train_modality},
+          {"test_modality", a.test_modality},
+          {"setting", a.setting},
+          {"level", a.robustness() ? nlohmann::json(a.level) : nlohmann::json(nullptr)},
+          {"seeds", a.n},
+          {"mean", a.mean},
+          {"ci_low", a.ci_low},
+          {"ci_high", a.ci_high},
+          {"mean_return", a.mean_return},
+          {"random_return", a.random_return}};
 }
 
 namespace {

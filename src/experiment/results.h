@@ -48,6 +48,12 @@ nlohmann::json results_json(const std::vector<store::ResultRow>& rows,
 std::string results_markdown(const std::vector<Aggregate>& aggs);
 
 nlohmann::json result_row_json(const store::ResultRow& r);
+// One aggregate as JSON: env, regime, model, algorithm, train_modality, test_modality,
+// setting, level (null for the paper's bars), seeds, mean, ci_low, ci_high, mean_return,
+// random_return. `env_key` and `model_key` rename the first and third (the HTTP API says
+// "environment" and "representation").
+nlohmann::json aggregate_json(const Aggregate& a, const std::string& env_key = "env",
+                              const std::string& model_key = "model");
 
 // The row of an eval stage for one test modality: who was evaluated comes from the stage's
 // config (env, regime, representation, algorithm, seed, train_modality, episodes); the

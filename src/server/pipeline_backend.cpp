@@ -1,17 +1,17 @@
 // The ApiBackend of `gwrl serve` on the real pipeline: an experiment::ExperimentService
-// (SQLite run store + job runner) under the data directory. Translates the service's
-// records into the JSON of docs/api.md, the launch form's overrides into a pipeline
-// config, config errors into field-named 400s, and store changes into events.
+// (SQLite run store + job runner) under the data directory. Looks up the records a request
+// names (404s), turns them into the JSON of docs/api.md (record_views.h), the launch
+// form's overrides into a pipeline config and config errors into field-named 400s; store
+// changes become events (change_publisher.h).
 #include "server/pipeline_backend.h"
 
-#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
-#include <thread>
 
 #include "experiment/config.h"
 #include "experiment/presets.h"
@@ -20,9 +20,11 @@
 #include "experiment/service.h"
 #include "experiment/stages.h"
 #include "experiment/time_left.h"
+#include "server/change_publisher.h"
 #include "server/latent_explorer.h"
 #include "server/launch_form.h"
 #include "server/live_episode.h"
+#include "server/record_views.h"
 #include "server/table_export.h"
 #include "server/web_assets.h"
 
@@ -31,58 +33,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using experiment::ExperimentService;
-
-json time_or_null(double t) { return t > 0 ? json(t) : json(nullptr); }
-
-int64_t parse_int_id(const std::string& text, const std::string& what) {
-  int64_t v = 0;
-  bool ok = !text.empty() && text.size() <= 18;
-  for (char c : text) ok = ok && c >= '0' && c <= '9';
-  if (ok) v = std::stoll(text);
-  if (!ok || v <= 0) throw ApiError(404, "no " + what + " '" + text + "'", what);
-  return v;
-}
-
-json seconds_or_null(const std::optional<double>& s) { return s ? json(*s) : json(nullptr); }
-
-json stage_json(const store::StageRecord& s, const std::map<std::string, int64_t>& id_of_key,
-                const experiment::ExperimentTimeLeft& left) {
-  json deps = json::array();
-  const json roles = json::parse(s.deps);  // a named object: items() of a temporary would dangle
-  for (const auto& [role, key] : roles.items()) {
-    const auto it = id_of_key.find(key.get<std::string>());
-    if (it != id_of_key.end()) deps.push_back(std::to_string(it->second));
-  }
-  return {{"id", std::to_string(s.id)},
-          {"key", s.key},
-          {"kind", s.kind},
-          {"label", s.key},
-          {"status", s.status},
-          {"progress", s.status == "done" ? 1.0 : s.progress},
-          {"deps", deps},
-          {"started_at", time_or_null(s.started_at)},
-          {"finished_at", time_or_null(s.finished_at)},
-          {"error", s.error.empty() ? json(nullptr) : json(s.error)},
-          {"cached", s.cached},
-          {"job", s.job.empty() ? json(nullptr) : json(s.job)},
-          {"time_left",
-           left.stages.count(s.id) ? seconds_or_null(left.stages.at(s.id).seconds) : json(0.0)}};
-}
-
-std::string artifact_kind(const std::string& name) {
-  if (name.find("travers") != std::string::npos) return "traversal";
-  if (name.find("reconstruct") != std::string::npos) return "reconstruction";
-  if (name.find("translat") != std::string::npos) return "translation";
-  if (name.find("fig") != std::string::npos) return "figure";
-  if (name.find("contact") != std::string::npos || name.find("sample") != std::string::npos)
-    return "dataset";
-  return "other";
-}
-
-bool is_picture(const std::string& name) {
-  const auto ext = fs::path(name).extension().string();
-  return ext == ".png" || ext == ".svg";
-}
 
 class PipelineBackend : public ApiBackend {
  public:
@@ -94,12 +44,13 @@ class PipelineBackend : public ApiBackend {
     so.resume_interrupted = true;
     service_ = std::make_unique<ExperimentService>(so);
     data_dir_ = fs::weakly_canonical(fs::absolute(options.data_dir));
-    watcher_ = std::thread([this] { watch(); });
+    publisher_ = std::make_unique<ChangePublisher>(
+        *service_, [this](int64_t id) { return experiment_view(id); },
+        [this](const std::string& type, const json& data) { publish(type, data); });
   }
 
   ~PipelineBackend() override {
-    stop_ = true;
-    watcher_.join();
+    publisher_.reset();
     service_.reset();
   }
 
@@ -141,13 +92,17 @@ class PipelineBackend : public ApiBackend {
       records.push_back(r);
     }
     const auto costs = stage_costs();
-    const auto t = experiment::experiment_time_left(
-        records, costs, service_->runner().concurrency(), store::now_seconds());
+    const int slots = service_->runner().parallel_stages();
+    const auto t = experiment::experiment_time_left(records, costs, slots, store::now_seconds());
     int reused = 0;
     for (const auto& r : records) reused += costs.estimate(r) == std::optional<double>(0.0);
-    return {{"seconds", t.seconds},         {"unknown_stages", t.unknown},
-            {"stages", records.size()},     {"reused", reused},
-            {"timed_stages", costs.size()}, {"concurrency", service_->runner().concurrency()}};
+    return {{"seconds", t.seconds},
+            {"unknown_stages", t.unknown},
+            {"queue_bound", t.queue_bound},
+            {"stages", records.size()},
+            {"reused", reused},
+            {"timed_stages", costs.size()},
+            {"concurrency", slots > 0 ? json(slots) : json(nullptr)}};
   }
 
   json get_experiment(const std::string& id) override { return experiment_view(experiment_id(id)); }
@@ -196,17 +151,10 @@ class PipelineBackend : public ApiBackend {
 
   json evaluation(const std::string& id, const std::string& stage) override {
     const int64_t eid = experiment_id(id);
-    const auto missing =
-        ApiError(404, "experiment " + id + " has no stage '" + stage + "'", "stage");
-    int64_t sid = 0;
-    try {
-      sid = parse_int_id(stage, "stage");
-    } catch (const ApiError&) {
-      throw missing;
-    }
-    const auto s = service_->stage(sid);
-    if (!s || s->experiment_id != eid) throw missing;
-    for (const auto& a : service_->artifacts(sid)) {
+    const auto s = stage_named(stage);
+    if (!s || s->experiment_id != eid)
+      throw ApiError(404, "experiment " + id + " has no stage '" + stage + "'", "stage");
+    for (const auto& a : service_->artifacts(s->id)) {
       if (a.name != "eval.json") continue;
       const fs::path file = fs::weakly_canonical(service_->artifact_file(a));
       const auto rel = file.lexically_relative(data_dir_);
@@ -227,12 +175,7 @@ class PipelineBackend : public ApiBackend {
     json out = json::array();
     for (const auto& a : service_->experiment_artifacts(eid)) {
       if (!is_picture(a.name)) continue;
-      out.push_back({{"name", std::to_string(a.id) + "/" + a.name},
-                     {"stage", stage_key[a.stage_id]},
-                     {"stage_id", std::to_string(a.stage_id)},
-                     {"kind", artifact_kind(a.name)},
-                     {"caption", a.name},
-                     {"size", a.size}});
+      out.push_back(artifact_json(a, stage_key[a.stage_id]));
     }
     return out;
   }
@@ -243,13 +186,9 @@ class PipelineBackend : public ApiBackend {
     const auto missing =
         ApiError(404, "experiment " + id + " has no artifact '" + name + "'", "artifact");
     if (slash == std::string::npos) throw missing;
-    int64_t aid = 0;
-    try {
-      aid = parse_int_id(name.substr(0, slash), "artifact");
-    } catch (const ApiError&) {
-      throw missing;
-    }
-    const auto a = service_->artifact(aid);
+    const auto aid = row_id(name.substr(0, slash));
+    if (!aid) throw missing;
+    const auto a = service_->artifact(*aid);
     if (!a || a->name != name.substr(slash + 1)) throw missing;
     const auto s = service_->stage(a->stage_id);
     if (!s || s->experiment_id != eid) throw missing;
@@ -271,24 +210,12 @@ class PipelineBackend : public ApiBackend {
     const auto aggs = experiment::aggregate_results(service_->results(eid));
     std::set<std::pair<std::string, std::string>> pairs;
     for (const auto& a : aggs) {
-      json row = {{"environment", a.env},
-                  {"regime", a.regime},
-                  {"representation", a.model},
-                  {"algorithm", a.algorithm},
-                  {"train_modality", a.train_modality},
-                  {"test_modality", a.test_modality},
-                  {"setting", a.setting},
-                  {"seeds", a.n},
-                  {"mean", a.mean},
-                  {"ci_low", a.ci_low},
-                  {"ci_high", a.ci_high},
-                  {"mean_return", a.mean_return},
-                  {"random_return", a.random_return}};
+      json row = experiment::aggregate_json(a, "environment", "representation");
       if (!a.robustness()) {
+        row.erase("level");  // Figure 3's bars
         rows.push_back(row);
         continue;
       }
-      row["level"] = a.level;
       row["label"] = experiment::setting_label(a.setting, a.level);
       robustness.push_back(row);
       pairs.insert({a.env, a.algorithm});
@@ -350,15 +277,9 @@ class PipelineBackend : public ApiBackend {
     if (modality != "attr" && modality != "v")
       throw ApiError(400, "modality must be \"attr\" or \"v\", got \"" + modality + "\"",
                      "modality");
-    const auto missing = ApiError(404, "no trained policy '" + policy + "'", "policy");
-    int64_t sid = 0;
-    try {
-      sid = parse_int_id(policy, "policy");
-    } catch (const ApiError&) {
-      throw missing;
-    }
-    const auto s = service_->stage(sid);
-    if (!s || s->kind != "policy" || s->status != "done") throw missing;
+    const auto s = stage_named(policy);
+    if (!s || s->kind != "policy" || s->status != "done")
+      throw ApiError(404, "no trained policy '" + policy + "'", "policy");
     // The policy's inputs (VAE, GW or AVAE) by role, as output directories.
     std::map<std::string, fs::path> inputs;
     std::map<std::string, int64_t> id_of_key;
@@ -385,9 +306,16 @@ class PipelineBackend : public ApiBackend {
 
  private:
   int64_t experiment_id(const std::string& text) {
-    const int64_t id = parse_int_id(text, "experiment");
-    if (!service_->get(id)) throw ApiError(404, "no experiment '" + text + "'", "experiment");
-    return id;
+    const auto id = row_id(text);
+    if (!id || !service_->get(*id))
+      throw ApiError(404, "no experiment '" + text + "'", "experiment");
+    return *id;
+  }
+
+  // The stage whose id `text` is (none when it names no stage).
+  std::optional<store::StageRecord> stage_named(const std::string& text) {
+    const auto id = row_id(text);
+    return id ? service_->stage(*id) : std::nullopt;
   }
 
   // The store's measured stage times, re-read every few seconds (they change only when a
@@ -406,52 +334,24 @@ class PipelineBackend : public ApiBackend {
   }
 
   experiment::ExperimentTimeLeft time_left(const std::vector<store::StageRecord>& stages) {
-    return experiment::experiment_time_left(stages, stage_costs(), service_->runner().concurrency(),
-                                            store::now_seconds());
+    return experiment::experiment_time_left(
+        stages, stage_costs(), service_->runner().parallel_stages(), store::now_seconds());
   }
 
   json experiment_view(int64_t id) {
     const auto s = service_->summary(id);
-    const auto& e = s.experiment;
-    const json config = json::parse(e.config);
-    json left = nullptr;
-    if (e.status == "running" || e.status == "pending") {
-      const auto t = time_left(service_->stages(id));
-      left = {{"seconds", t.seconds}, {"unknown_stages", t.unknown}};
-    }
-    return {{"id", std::to_string(e.id)},
-            {"name", e.name},
-            {"preset", matching_preset(config)},
-            {"status", e.status},
-            {"progress", e.status == "done" ? 1.0 : s.progress},
-            {"created_at", time_or_null(e.created_at)},
-            {"started_at", time_or_null(e.started_at)},
-            {"finished_at", time_or_null(e.finished_at)},
-            {"error", e.error.empty() ? json(nullptr) : json(e.error)},
-            {"stages",
-             {{"total", s.total},
-              {"done", s.done},
-              {"running", s.running},
-              {"failed", s.failed},
-              {"cached", s.cached}}},
-            {"time_left", left},
-            {"config", config}};
+    const std::string& status = s.experiment.status;
+    const bool active = status == "running" || status == "pending";
+    return experiment_json(s, active ? time_left_json(time_left(service_->stages(id))) : json());
   }
 
   // A finished model stage of experiment `id` and the directories of its inputs.
   ModelStage model_stage(const std::string& id, const std::string& stage) {
     const int64_t eid = experiment_id(id);
-    const auto missing = ApiError(
-        404, "experiment " + id + " has no vae, gw or avae stage '" + stage + "'", "stage");
-    int64_t sid = 0;
-    try {
-      sid = parse_int_id(stage, "stage");
-    } catch (const ApiError&) {
-      throw missing;
-    }
-    const auto s = service_->stage(sid);
+    const auto s = stage_named(stage);
     if (!s || s->experiment_id != eid || (s->kind != "vae" && s->kind != "gw" && s->kind != "avae"))
-      throw missing;
+      throw ApiError(404, "experiment " + id + " has no vae, gw or avae stage '" + stage + "'",
+                     "stage");
     if (s->status != "done")
       throw ApiError(409, "stage " + stage + " has not finished (" + s->status + ")", "stage");
     ModelStage m{stage, s->kind, data_dir_ / s->dir, {}, {}};
@@ -492,73 +392,6 @@ class PipelineBackend : public ApiBackend {
     return out;
   }
 
-  json policy_json(const store::ExperimentRecord& e, const store::StageRecord& s) {
-    const json c = json::parse(s.config);
-    const std::string rep = c.value("representation", "?"), train = c.value("train_modality", "?");
-    const std::string label =
-        e.name + " #" + std::to_string(e.id) + ": " + c.value("algorithm", "?") + " on " + rep +
-        (rep == train ? "" : " (" + train + ")") + ", " + c.value("env", "?") +
-        (c.value("regime", "all") == "all" ? "" : ", " + c.value("regime", "")) + ", seed " +
-        std::to_string(c.value("seed", 0));
-    return {{"id", std::to_string(s.id)},
-            {"experiment", std::to_string(e.id)},
-            {"environment", c.value("env", "")},
-            {"representation", rep},
-            {"algorithm", c.value("algorithm", "")},
-            {"regime", c.value("regime", "")},
-            {"train_modality", train},
-            {"seed", c.value("seed", 0)},
-            {"label", label}};
-  }
-
-  // Publishes what changed since the last look whenever the store's version moves.
-  void watch() {
-    uint64_t version = 0;
-    std::map<int64_t, std::string> seen_experiments;  // id -> status|progress
-    std::map<int64_t, std::string> seen_stages;       // stage id -> status|progress
-    while (!stop_) {
-      const uint64_t now = service_->wait_for_change(version, 300);
-      if (now == version) continue;
-      version = now;
-      try {
-        publish_changes(seen_experiments, seen_stages);
-      } catch (const std::exception&) {
-        // A concurrent delete can make a record vanish mid-look; the next change retries.
-      }
-    }
-  }
-
-  void publish_changes(std::map<int64_t, std::string>& seen_experiments,
-                       std::map<int64_t, std::string>& seen_stages) {
-    std::map<int64_t, std::string> current;
-    for (const auto& e : service_->list()) {
-      const json view = experiment_view(e.id);
-      const std::string state =
-          e.status + "|" + std::to_string(int(view["progress"].get<double>() * 1000));
-      current[e.id] = state;
-      const bool changed = seen_experiments[e.id] != state;
-      if (!changed && e.status != "running") continue;
-      if (changed) publish("experiment", view);
-      for (const auto& s : service_->stages(e.id)) {
-        const std::string st = s.status + "|" + std::to_string(int(s.progress * 1000));
-        const std::string sid = std::to_string(s.id), eid = std::to_string(e.id);
-        const std::string before = seen_stages[s.id];
-        if (before != st) {
-          seen_stages[s.id] = st;
-          publish("stage", {{"experiment", eid},
-                            {"stage", sid},
-                            {"status", s.status},
-                            {"progress", s.progress}});
-          if (s.status == "done") publish("artifact", {{"experiment", eid}, {"stage", sid}});
-        }
-        if (s.status == "running") publish("metric", {{"experiment", eid}, {"stage", sid}});
-      }
-    }
-    for (const auto& [id, state] : seen_experiments)
-      if (!current.count(id)) publish("removed", {{"id", std::to_string(id)}});
-    seen_experiments = std::move(current);
-  }
-
   void publish(const std::string& type, const json& data) {
     std::lock_guard lock(sink_mutex_);
     if (sink_) sink_(type, data);
@@ -573,8 +406,7 @@ class PipelineBackend : public ApiBackend {
   fs::path data_dir_;
   std::mutex sink_mutex_;
   EventSink sink_;
-  std::atomic<bool> stop_{false};
-  std::thread watcher_;
+  std::unique_ptr<ChangePublisher> publisher_;  // after service_: it watches the service
 };
 
 }  // namespace
