@@ -40,6 +40,27 @@ function formatTick(v) {
   return String(+v.toPrecision(4));
 }
 
+// The axes of a chart of the values xs against ys in a w x h plot area inside margins m:
+// round ticks covering the data (about `ticks` a side), horizontal grid lines, tick
+// labels, the x axis named `xLabel`. Returns the scales X(x), Y(y) and the axes' group.
+function axes(xs, ys, m, w, h, { ticks = 5, xLabel = "step" } = {}) {
+  const xt = niceTicks(Math.min(...xs), Math.max(...xs), ticks), yt = niceTicks(Math.min(...ys), Math.max(...ys), ticks);
+  const x0 = Math.min(xt[0], ...xs), x1 = Math.max(xt[xt.length - 1], ...xs);
+  const y0 = Math.min(yt[0], ...ys), y1 = Math.max(yt[yt.length - 1], ...ys);
+  const X = (x) => m.left + (x1 > x0 ? (x - x0) / (x1 - x0) : 0.5) * w;
+  const Y = (y) => m.top + h - (y1 > y0 ? (y - y0) / (y1 - y0) : 0.5) * h;
+  const group = svg("g", { "font-size": 11 });
+  for (const t of yt) {
+    group.append(svg("line", { x1: m.left, x2: m.left + w, y1: Y(t), y2: Y(t), stroke: "#e3e6ec" }));
+    group.append(svg("text", { x: m.left - 5, y: Y(t) + 4, "text-anchor": "end" }, formatTick(t)));
+  }
+  for (const t of xt) group.append(svg("text", { x: X(t), y: m.top + h + 15, "text-anchor": "middle" }, formatTick(t)));
+  group.append(svg("text", { x: m.left + w, y: m.top + h + 28, "text-anchor": "end", "font-size": 10, fill: "#5b6475" }, xLabel));
+  group.append(svg("line", { x1: m.left, x2: m.left + w, y1: m.top + h, y2: m.top + h, stroke: "#5b6475" }));
+  group.append(svg("line", { x1: m.left, x2: m.left, y1: m.top, y2: m.top + h, stroke: "#5b6475" }));
+  return { X, Y, group };
+}
+
 // One metric over steps. points: [[step, value], ...].
 export function lineChart(title, points, { width = 340, height = 190 } = {}) {
   const m = { left: 52, right: 12, top: 24, bottom: 30 };
@@ -52,22 +73,8 @@ export function lineChart(title, points, { width = 340, height = 190 } = {}) {
     root.append(svg("text", { x: width / 2, y: height / 2, "text-anchor": "middle", "font-size": 12, fill: "#5b6475" }, "no data yet"));
     return root;
   }
-  const xs = finite.map((p) => p[0]), ys = finite.map((p) => p[1]);
-  const xt = niceTicks(Math.min(...xs), Math.max(...xs), 4), yt = niceTicks(Math.min(...ys), Math.max(...ys), 4);
-  const x0 = Math.min(xt[0], ...xs), x1 = Math.max(xt[xt.length - 1], ...xs);
-  const y0 = Math.min(yt[0], ...ys), y1 = Math.max(yt[yt.length - 1], ...ys);
-  const X = (x) => m.left + (x1 > x0 ? (x - x0) / (x1 - x0) : 0.5) * w;
-  const Y = (y) => m.top + h - (y1 > y0 ? (y - y0) / (y1 - y0) : 0.5) * h;
-  const axis = svg("g", { "font-size": 11 });
-  for (const t of yt) {
-    axis.append(svg("line", { x1: m.left, x2: m.left + w, y1: Y(t), y2: Y(t), stroke: "#e3e6ec" }));
-    axis.append(svg("text", { x: m.left - 5, y: Y(t) + 4, "text-anchor": "end" }, formatTick(t)));
-  }
-  for (const t of xt) axis.append(svg("text", { x: X(t), y: m.top + h + 16, "text-anchor": "middle" }, formatTick(t)));
-  axis.append(svg("text", { x: m.left + w, y: height - 2, "text-anchor": "end", "font-size": 10, fill: "#5b6475" }, "step"));
-  axis.append(svg("line", { x1: m.left, x2: m.left + w, y1: m.top + h, y2: m.top + h, stroke: "#5b6475" }));
-  axis.append(svg("line", { x1: m.left, x2: m.left, y1: m.top, y2: m.top + h, stroke: "#5b6475" }));
-  root.append(axis);
+  const { X, Y, group } = axes(finite.map((p) => p[0]), finite.map((p) => p[1]), m, w, h, { ticks: 4 });
+  root.append(group);
   // Thin long series so the path stays light: keep about one point per pixel.
   const stride = Math.max(1, Math.floor(finite.length / w));
   const kept = finite.filter((_, i) => i % stride === 0 || i === finite.length - 1);
@@ -277,23 +284,9 @@ export function multiLineChart(title, series, { width = 640, height = 300, xLabe
     root.append(svg("text", { x: width / 2, y: height / 2, "text-anchor": "middle", "font-size": 12, fill: "#5b6475" }, "no data"));
     return root;
   }
-  const xs = all.map((p) => p[0]);
   const ys = all.flatMap((p) => [p[1], p[2], p[3]]).filter(Number.isFinite);
-  const xt = niceTicks(Math.min(...xs), Math.max(...xs), 5), yt = niceTicks(Math.min(...ys), Math.max(...ys), 5);
-  const x0 = Math.min(xt[0], ...xs), x1 = Math.max(xt[xt.length - 1], ...xs);
-  const y0 = Math.min(yt[0], ...ys), y1 = Math.max(yt[yt.length - 1], ...ys);
-  const X = (x) => m.left + (x1 > x0 ? (x - x0) / (x1 - x0) : 0.5) * w;
-  const Y = (y) => m.top + h - (y1 > y0 ? (y - y0) / (y1 - y0) : 0.5) * h;
-  const axis = svg("g", { "font-size": 11 });
-  for (const t of yt) {
-    axis.append(svg("line", { x1: m.left, x2: m.left + w, y1: Y(t), y2: Y(t), stroke: "#e3e6ec" }));
-    axis.append(svg("text", { x: m.left - 5, y: Y(t) + 4, "text-anchor": "end" }, formatTick(t)));
-  }
-  for (const t of xt) axis.append(svg("text", { x: X(t), y: m.top + h + 15, "text-anchor": "middle" }, formatTick(t)));
-  axis.append(svg("text", { x: m.left + w, y: m.top + h + 28, "text-anchor": "end", "font-size": 10, fill: "#5b6475" }, xLabel));
-  axis.append(svg("line", { x1: m.left, x2: m.left + w, y1: m.top + h, y2: m.top + h, stroke: "#5b6475" }));
-  axis.append(svg("line", { x1: m.left, x2: m.left, y1: m.top, y2: m.top + h, stroke: "#5b6475" }));
-  root.append(axis);
+  const { X, Y, group } = axes(all.map((p) => p[0]), ys, m, w, h, { ticks: 5, xLabel });
+  root.append(group);
   series.forEach((s, i) => {
     const [colour, dash] = SERIES_STYLES[i % SERIES_STYLES.length];
     const pts = s.points.filter((p) => Number.isFinite(p[1]));
