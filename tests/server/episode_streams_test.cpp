@@ -31,6 +31,7 @@ class EndlessEpisode final : public EpisodeSession {
     return frame();
   }
   bool done() const override { return false; }
+  json set_sensors(const json&) override { return frame(); }
 
  private:
   int step_ = 0;
