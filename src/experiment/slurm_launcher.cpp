@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -26,8 +27,22 @@ using nlohmann::json;
 namespace {
 
 struct SlurmJob {
-  std::string id, name, state, reason, comment;
+  std::string id, name, state, reason, end, comment;
 };
+
+// squeue's EndTime ("2026-12-18T17:50:06", the client's local time) -> epoch seconds;
+// -1 for "N/A", "Unknown" or anything else.
+double end_epoch(const std::string& s) {
+  std::tm tm{};
+  if (sscanf(s.c_str(), "%d-%d-%dT%d:%d:%d", &tm.tm_year, &tm.tm_mon, &tm.tm_mday, &tm.tm_hour,
+             &tm.tm_min, &tm.tm_sec) != 6)
+    return -1;
+  tm.tm_year -= 1900;
+  tm.tm_mon -= 1;
+  tm.tm_isdst = -1;
+  const std::time_t t = std::mktime(&tm);
+  return t == std::time_t(-1) ? -1 : double(t);
+}
 
 // Job states after which the job will not run again (squeue's long names).
 bool terminal_state(const std::string& s) {
@@ -90,10 +105,10 @@ class SlurmQueue {
 
  private:
   void refresh(std::chrono::steady_clock::time_point now) {
-    // %i id, %j name, %T state, %r reason, %k comment; --states=all keeps ended jobs
-    // (for MinJobAge) so that their end state is seen.
+    // %i id, %j name, %T state, %r reason, %e end time, %k comment (last: it may hold
+    // '|'); --states=all keeps ended jobs (for MinJobAge) so that their end is seen.
     const auto r =
-        run_command({"squeue", "--me", "--states=all", "--noheader", "--format=%i|%j|%T|%r|%k"});
+        run_command({"squeue", "--me", "--states=all", "--noheader", "--format=%i|%j|%T|%r|%e|%k"});
     if (!r.ok()) {
       // A busy or restarting slurmctld: keep the last view; the next poll retries.
       std::fprintf(stderr, "gwrl: squeue failed (%d): %s\n", r.exit_code,
@@ -108,11 +123,11 @@ class SlurmQueue {
       std::istringstream fields(line);
       std::string x;
       while (std::getline(fields, x, '|')) f.push_back(x);
-      if (f.size() < 5) continue;
-      std::string comment = f[4];
-      for (size_t i = 5; i < f.size(); ++i) comment += "|" + f[i];
+      if (f.size() < 6) continue;
+      std::string comment = f[5];
+      for (size_t i = 6; i < f.size(); ++i) comment += "|" + f[i];
       if (comment != comment_) continue;
-      jobs[f[0]] = {f[0], f[1], f[2], f[3], comment};
+      jobs[f[0]] = {f[0], f[1], f[2], f[3], f[4], comment};
     }
     jobs_ = std::move(jobs);
     taken_ = now;
@@ -209,10 +224,20 @@ class SlurmLauncher : public StageLauncher {
     return "";
   }
 
-  // A job that finished (sealed status done) while no controller watched it.
+  // A job that finished (sealed status done) while no controller watched it, and whose
+  // outputs were sealed before Slurm ended it (sealed_verdict).
   std::optional<StageOutput> finished_unwatched(const StageContext& ctx, const fs::path& jd) {
     const auto st = read_status(jd);
     if (!st || st->value("status", "") != "done") return std::nullopt;
+    const std::string job = st->value("job_id", "");
+    const auto jobs = queue_.snapshot(true);
+    const auto it = jobs.find(job);
+    const SlurmJob* j = it == jobs.end() ? nullptr : &it->second;
+    if (verdict(*st, j) != SealedVerdict::kAdopt) {
+      std::fprintf(stderr, "gwrl: %s: %s after sealing its outputs; running it again\n",
+                   ctx.key.c_str(), describe_end(job, j).c_str());
+      return std::nullopt;
+    }
     try {
       return sealed_output(ctx, jd.parent_path());
     } catch (const std::exception&) {
@@ -289,9 +314,22 @@ class SlurmLauncher : public StageLauncher {
       const bool ours = st && st->value("job_id", "") == job;
       const std::string status = ours ? st->value("status", "") : "";
       if (status == "done") {
-        metrics.import();
-        job_state("slurm " + job + " COMPLETED");
-        return sealed_output(ctx, jd.parent_path());
+        // Slurm's view after the status was read: a cancel whose signal was lost leaves a
+        // job that sealed its outputs although Slurm ended it (sealed_verdict).
+        const auto now = queue_.snapshot(true);
+        const auto it = now.find(job);
+        const SlurmJob* j = it == now.end() ? nullptr : &it->second;
+        const SealedVerdict v = verdict(*st, j);
+        if (v == SealedVerdict::kAdopt) {
+          metrics.import();
+          job_state("slurm " + job + " COMPLETED");
+          return sealed_output(ctx, jd.parent_path());
+        }
+        if (v == SealedVerdict::kReject) {
+          job_state("slurm " + job + " " + j->state);
+          throw std::runtime_error(describe_end(job, j) +
+                                   " (its outputs were sealed after that, so they are not used)");
+        }
       }
       if (status == "failed") {
         job_state("slurm " + job + " FAILED");
@@ -316,6 +354,11 @@ class SlurmLauncher : public StageLauncher {
       }
       sleep_polling(user_cancelled, ctx);
     }
+  }
+
+  static SealedVerdict verdict(const json& status, const SlurmJob* j) {
+    return sealed_verdict(j ? j->state : "", j ? end_epoch(j->end) : -1,
+                          status.value("sealed_at", -1.0));
   }
 
   static std::string describe_end(const std::string& job, const SlurmJob* j) {
@@ -357,6 +400,14 @@ std::vector<std::string> sbatch_arguments(const SlurmOptions& o, const std::stri
     a.insert(a.end(), {"--signal=B:USR1@" + std::to_string(o.requeue_before_limit), "--requeue"});
   a.insert(a.end(), o.extra_args.begin(), o.extra_args.end());
   return a;
+}
+
+SealedVerdict sealed_verdict(const std::string& state, double end_time, double sealed_at) {
+  if (state.empty() || state == "COMPLETED") return SealedVerdict::kAdopt;
+  if (state == "COMPLETING") return SealedVerdict::kWait;
+  if (!terminal_state(state)) return SealedVerdict::kAdopt;
+  return sealed_at >= 0 && end_time >= 0 && sealed_at < end_time ? SealedVerdict::kAdopt
+                                                                 : SealedVerdict::kReject;
 }
 
 std::shared_ptr<StageLauncher> make_slurm_launcher(SlurmOptions o) {

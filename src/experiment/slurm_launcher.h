@@ -45,6 +45,22 @@ struct SlurmOptions {
 std::vector<std::string> sbatch_arguments(const SlurmOptions& o, const std::string& kind,
                                           const std::string& hash, const std::string& job_dir);
 
+// Whether a job whose status file says "done" is adopted, from Slurm's view of the job
+// taken after that file was read. Slurm can lose a cancel's SIGTERM (sent before the
+// job's process is tracked, e.g. within ~50 ms of its start); the job then finishes and
+// seals its outputs although Slurm says CANCELLED. The rule: outputs count only if they
+// were sealed before Slurm ended the job.
+//   state ""  (Slurm no longer knows the job)            -> kAdopt (no sign of an end)
+//   COMPLETED, or not ended (RUNNING, PENDING, ...)       -> kAdopt (asked after the seal)
+//   COMPLETING (exiting, or being killed: undecided)      -> kWait
+//   any other end (CANCELLED, TIMEOUT, FAILED, ...)       -> kAdopt if sealed_at < end_time,
+//                                                            else kReject
+// end_time: Slurm's EndTime in epoch seconds (whole seconds: the end lies in
+// [end_time, end_time + 1), so a seal within that second counts as after it); -1 unknown.
+// sealed_at: the status file's seal time in epoch seconds; -1 unknown.
+enum class SealedVerdict { kAdopt, kWait, kReject };
+SealedVerdict sealed_verdict(const std::string& state, double end_time, double sealed_at);
+
 // Throws std::runtime_error if sbatch or squeue is not in PATH.
 std::shared_ptr<StageLauncher> make_slurm_launcher(SlurmOptions options);
 

@@ -8,7 +8,8 @@
 //   job.sh         controller: the batch script (exec gwrl stage exec ...)
 //   job_id         controller: the Slurm job id, once sbatch returned it
 //   submissions    controller: one line per sbatch (job id and time), never rewritten
-//   status.json    job: {"status": running|done|failed|cancelled|requeued, "error", "job_id"}
+//   status.json    job: {"status": running|done|failed|cancelled|requeued, "error", "job_id",
+//                  "sealed_at" (done: epoch seconds)}
 //   progress       job: the stage's last progress fraction
 //   metrics.jsonl  job: one {"step", "name", "value"} per line, appended
 //   imported       controller: how many bytes of metrics.jsonl are in the run store

@@ -38,9 +38,15 @@ std::string job_id() {
   return id ? id : "";
 }
 
+// "sealed_at" (epoch seconds, this node's clock) lets the controller tell outputs sealed
+// before Slurm ended the job from outputs sealed after a cancel whose signal was lost
+// (sealed_verdict, slurm_launcher.h).
 void write_status(const fs::path& jd, const std::string& status, const std::string& error = "") {
-  write_json_atomic(jd / "status.json",
-                    {{"status", status}, {"error", error}, {"job_id", job_id()}});
+  json j = {{"status", status}, {"error", error}, {"job_id", job_id()}};
+  if (status == "done")
+    j["sealed_at"] =
+        std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  write_json_atomic(jd / "status.json", j);
 }
 
 // Appends metric points to metrics.jsonl, flushed about once a second and at the end,

@@ -133,3 +133,22 @@ TEST(StageJob, StageReferenceIsKeySlashHash) {
   EXPECT_THROW(stage_job_dir("/d", "vae/../../etc"), std::invalid_argument);
   EXPECT_THROW(stage_job_dir("/d", "gpu/x/00ff"), std::invalid_argument);
 }
+
+// A job whose status says done counts only if its outputs were sealed before Slurm ended
+// it: a cancel whose SIGTERM Slurm lost (sent before the job's process was tracked) ends
+// the job as CANCELLED while the job goes on to seal its outputs.
+TEST(SlurmLauncher, SealedOutputsCountOnlyBeforeSlurmEndedTheJob) {
+  using V = SealedVerdict;
+  const double end = 1797616206;  // Slurm's EndTime, a whole second
+  EXPECT_EQ(sealed_verdict("COMPLETED", end, end + 5), V::kAdopt);
+  EXPECT_EQ(sealed_verdict("", -1, end), V::kAdopt);                   // purged after MinJobAge
+  EXPECT_EQ(sealed_verdict("RUNNING", -1, end), V::kAdopt);            // asked after the seal
+  EXPECT_EQ(sealed_verdict("COMPLETING", end, end), V::kWait);         // exiting or being killed
+  EXPECT_EQ(sealed_verdict("CANCELLED", end, end - 0.5), V::kAdopt);   // cancelled too late
+  EXPECT_EQ(sealed_verdict("CANCELLED", end, end + 2.3), V::kReject);  // the lost signal
+  EXPECT_EQ(sealed_verdict("CANCELLED", end, end + 0.2), V::kReject);  // same second: after
+  EXPECT_EQ(sealed_verdict("CANCELLED", end, -1), V::kReject);         // no seal time
+  EXPECT_EQ(sealed_verdict("TIMEOUT", end, end + 1), V::kReject);
+  EXPECT_EQ(sealed_verdict("TIMEOUT", -1, end), V::kReject);
+  EXPECT_EQ(sealed_verdict("FAILED", end, end - 3), V::kAdopt);
+}
