@@ -74,6 +74,21 @@ const SettingTable& executor_settings() {
                  10,
                  {},
                  "how long a job Slurm says ended may take to show its status file (NFS caching)"});
+    s.push_back({"array_window",
+                 T::kNumber,
+                 0,
+                 60,
+                 1,
+                 {},
+                 "seconds within which ready policy or eval stages are gathered into one job "
+                 "array; 0: one job per stage"});
+    s.push_back({"array_throttle",
+                 T::kInt,
+                 0,
+                 100000,
+                 0,
+                 {},
+                 "at most this many tasks of a job array run at once (--array=...%N); 0: no cap"});
     s.push_back(Setting::string_list("sbatch_args", {}, "-.*",
                                      "an sbatch option like \"--qos=normal\"",
                                      "more sbatch arguments, passed as they are"));
@@ -102,6 +117,8 @@ ExecutorChoice read_executor(const json& j, const std::string& path) {
   o.requeue_before_limit = v.at("requeue_before_limit");
   o.poll_seconds = v.at("poll_seconds");
   o.grace_seconds = v.at("grace_seconds");
+  o.array_window = v.at("array_window");
+  o.array_throttle = v.at("array_throttle");
   o.extra_args = v.at("sbatch_args").get<std::vector<std::string>>();
   // A stage kind's resources are the fields it gives (checked above); the rest, 0 and "",
   // are the block's.

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "experiment/metrics_import.h"
 #include "experiment/results.h"
 #include "experiment/stage_files.h"
 #include "experiment/stages.h"
@@ -479,6 +480,11 @@ void Runner::execute(const Pick& p) {
     ctx.out_dir = partial.string();
     ctx.threads = threads;
     ctx.metrics = store_.metrics_sink(s.id);
+    if (options_.launcher) {
+      // Imported from the job's metrics file, maybe again after a restart (metrics_import.h).
+      ctx.metrics = once_per_point(store_.metric_keys(s.id), ctx.metrics);
+      ctx.flush_metrics = [this] { store_.flush_metrics(); };
+    }
     auto last = std::make_shared<std::chrono::steady_clock::time_point>();
     ctx.progress = [this, id = s.id, last](double f) {
       const auto now = std::chrono::steady_clock::now();

@@ -15,9 +15,12 @@
 #include <sstream>
 #include <thread>
 
+#include "experiment/metrics_import.h"
 #include "experiment/results.h"
+#include "experiment/slurm_queue.h"
 #include "experiment/stage_files.h"
 #include "store/run_store.h"
+#include "store/sha256.h"
 #include "util/subprocess.h"
 
 namespace gwrl::experiment {
@@ -25,32 +28,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-
-struct SlurmJob {
-  std::string id, name, state, reason, end, comment;
-};
-
-// squeue's EndTime ("2026-12-18T17:50:06", the client's local time) -> epoch seconds;
-// -1 for "N/A", "Unknown" or anything else.
-double end_epoch(const std::string& s) {
-  std::tm tm{};
-  if (sscanf(s.c_str(), "%d-%d-%dT%d:%d:%d", &tm.tm_year, &tm.tm_mon, &tm.tm_mday, &tm.tm_hour,
-             &tm.tm_min, &tm.tm_sec) != 6)
-    return -1;
-  tm.tm_year -= 1900;
-  tm.tm_mon -= 1;
-  tm.tm_isdst = -1;
-  const std::time_t t = std::mktime(&tm);
-  return t == std::time_t(-1) ? -1 : double(t);
-}
-
-// Job states after which the job will not run again (squeue's long names).
-bool terminal_state(const std::string& s) {
-  static const std::set<std::string> t = {"COMPLETED", "CANCELLED",     "FAILED",    "TIMEOUT",
-                                          "NODE_FAIL", "OUT_OF_MEMORY", "BOOT_FAIL", "DEADLINE",
-                                          "REVOKED",   "SPECIAL_EXIT"};
-  return t.count(s) > 0;
-}
 
 std::string first_line(const std::string& s) {
   const auto end = s.find('\n');
@@ -89,96 +66,6 @@ SlurmResources stage_resources(const SlurmOptions& o, const std::string& kind) {
   return r;
 }
 
-// The jobs of this user that carry this data directory's comment, from one squeue call
-// at most every `interval` seconds, shared by every thread watching a stage.
-class SlurmQueue {
- public:
-  SlurmQueue(std::string comment, double interval)
-      : comment_(std::move(comment)), interval_(interval) {}
-
-  std::map<std::string, SlurmJob> snapshot(bool fresh = false) {
-    std::lock_guard lk(mu_);
-    const auto now = std::chrono::steady_clock::now();
-    if (fresh || !valid_ || now - taken_ > std::chrono::duration<double>(interval_)) refresh(now);
-    return jobs_;
-  }
-
- private:
-  void refresh(std::chrono::steady_clock::time_point now) {
-    // %i id, %j name, %T state, %r reason, %e end time, %k comment (last: it may hold
-    // '|'); --states=all keeps ended jobs (for MinJobAge) so that their end is seen.
-    const auto r =
-        run_command({"squeue", "--me", "--states=all", "--noheader", "--format=%i|%j|%T|%r|%e|%k"});
-    if (!r.ok()) {
-      // A busy or restarting slurmctld: keep the last view; the next poll retries.
-      std::fprintf(stderr, "gwrl: squeue failed (%d): %s\n", r.exit_code,
-                   first_line(r.err).c_str());
-      return;
-    }
-    std::map<std::string, SlurmJob> jobs;
-    std::istringstream lines(r.out);
-    std::string line;
-    while (std::getline(lines, line)) {
-      std::vector<std::string> f;
-      std::istringstream fields(line);
-      std::string x;
-      while (std::getline(fields, x, '|')) f.push_back(x);
-      if (f.size() < 6) continue;
-      std::string comment = f[5];
-      for (size_t i = 6; i < f.size(); ++i) comment += "|" + f[i];
-      if (comment != comment_) continue;
-      jobs[f[0]] = {f[0], f[1], f[2], f[3], f[4], comment};
-    }
-    jobs_ = std::move(jobs);
-    taken_ = now;
-    valid_ = true;
-  }
-
-  const std::string comment_;
-  const double interval_;
-  std::mutex mu_;
-  std::map<std::string, SlurmJob> jobs_;
-  std::chrono::steady_clock::time_point taken_;
-  bool valid_ = false;
-};
-
-// Moves the new complete lines of metrics.jsonl into the run store's sink.
-class MetricsImporter {
- public:
-  MetricsImporter(fs::path job_dir, MetricsSink sink)
-      : dir_(std::move(job_dir)), sink_(std::move(sink)) {
-    std::ifstream in(dir_ / "imported");
-    in >> offset_;
-  }
-  void import() {
-    std::ifstream in(dir_ / "metrics.jsonl", std::ios::binary);
-    if (!in) return;
-    in.seekg(std::streamoff(offset_));
-    std::string line;
-    int64_t pos = offset_;
-    while (std::getline(in, line)) {
-      if (in.eof()) break;  // a line still being written
-      pos += int64_t(line.size()) + 1;
-      try {
-        const json m = json::parse(line);
-        sink_(m.at("step").get<int64_t>(), m.at("name").get<std::string>(),
-              m.at("value").get<double>());
-      } catch (const json::exception&) {
-        // a damaged line costs one point, never the stage
-      }
-    }
-    if (pos != offset_) {
-      offset_ = pos;
-      write_text_atomic(dir_ / "imported", std::to_string(offset_) + "\n");
-    }
-  }
-
- private:
-  fs::path dir_;
-  MetricsSink sink_;
-  int64_t offset_ = 0;
-};
-
 std::optional<json> read_status(const fs::path& job_dir) {
   const fs::path p = job_dir / "status.json";
   if (!fs::exists(p)) return std::nullopt;
@@ -198,17 +85,16 @@ class SlurmLauncher : public StageLauncher {
 
   StageOutput run(StageContext& ctx, const std::function<bool()>& user_cancelled,
                   const JobStateSink& job_state) override {
-    const fs::path partial = ctx.out_dir;
-    const fs::path jd = partial / kJobDir;
+    // Absolute: the job's output path and script must not depend on its working directory.
+    const fs::path jd = fs::absolute(ctx.out_dir) / kJobDir;
     fs::create_directories(jd);
-    const std::string job_name = "gwrl-" + ctx.kind + "-" + ctx.hash;
-    std::string job = live_job(job_name);
+    std::string job = live_job(ctx, jd);
     if (!job.empty()) {
       std::fprintf(stderr, "gwrl: %s: re-attached to slurm job %s\n", ctx.key.c_str(), job.c_str());
       write_text_atomic(jd / "job_id", job + "\n");
     } else if (auto out = finished_unwatched(ctx, jd)) {
       std::fprintf(stderr, "gwrl: %s: adopting the output of slurm job %s\n", ctx.key.c_str(),
-                   read_text(jd / "job_id").c_str());
+                   first_line(read_text(jd / "job_id")).c_str());
       return *out;
     } else {
       job = submit(ctx, jd);
@@ -217,11 +103,53 @@ class SlurmLauncher : public StageLauncher {
   }
 
  private:
-  // A queued or running job of this stage (by name and this data directory's comment).
-  std::string live_job(const std::string& job_name) {
-    for (const auto& [id, j] : queue_.snapshot(true))
-      if (j.name == job_name && !terminal_state(j.state)) return id;
+  struct Member {  // a stage waiting to be submitted in a job array
+    std::string key, kind, hash;
+    fs::path jd;
+  };
+  struct Batch {  // the stages of one kind gathered for one array
+    std::vector<Member> members;
+    std::vector<std::string> ids;  // per member, once submitted
+    std::string error;
+    bool submitted = false;
+  };
+
+  // A queued or running job of this stage: the one its job_id file names, one by the
+  // stage's own name (submitted just before a controller died), or its task of a live
+  // array whose stage list names it.
+  std::string live_job(const StageContext& ctx, const fs::path& jd) {
+    const auto jobs = queue_.snapshot();
+    auto live = [&](const std::string& id) {
+      const auto it = jobs.find(id);
+      return it != jobs.end() && !terminal_state(it->second.state);
+    };
+    const std::string recorded = first_line(read_text(jd / "job_id"));
+    if (!recorded.empty() && live(recorded)) return recorded;
+    const std::string single = "gwrl-" + ctx.kind + "-" + ctx.hash;
+    const std::string array_prefix = "gwrl-" + ctx.kind + "-array-";
+    std::map<std::string, std::string> arrays;  // name -> array job id
+    for (const auto& [id, j] : jobs) {
+      if (terminal_state(j.state)) continue;
+      if (j.name == single) return id;
+      if (j.name.rfind(array_prefix, 0) == 0) arrays[j.name] = id.substr(0, id.find('_'));
+    }
+    for (const auto& [name, array_id] : arrays) {
+      const int task = array_task_of(name, ctx.key + "/" + ctx.hash);
+      const std::string id = array_id + "_" + std::to_string(task);
+      if (task >= 0 && live(id)) return id;
+    }
     return "";
+  }
+
+  fs::path arrays_dir() const { return fs::path(o_.data_dir) / "slurm"; }
+
+  // The task of array `name` that runs stage `ref` (its line in the array's stage list).
+  int array_task_of(const std::string& name, const std::string& ref) const {
+    std::ifstream in(arrays_dir() / (name + ".stages"));
+    std::string line;
+    for (int i = 0; std::getline(in, line); ++i)
+      if (line == ref) return i;
+    return -1;
   }
 
   // A job that finished (sealed status done) while no controller watched it, and whose
@@ -255,8 +183,9 @@ class SlurmLauncher : public StageLauncher {
     return out;
   }
 
+  // Writes the stage's spec and submits it: as a task of a job array with the other stages
+  // of its kind that become ready within array_window seconds, or as a job of its own.
   std::string submit(const StageContext& ctx, const fs::path& jd) {
-    const SlurmResources res = stage_resources(o_, ctx.kind);
     json inputs = json::object();
     for (const auto& [role, dir] : ctx.inputs)
       inputs[role] = fs::absolute(dir).lexically_relative(o_.data_dir).string();
@@ -266,34 +195,125 @@ class SlurmLauncher : public StageLauncher {
                                          {"config", ctx.config},
                                          {"inputs", inputs},
                                          {"input_configs", ctx.input_configs},
-                                         {"threads", res.cpus}});
-    const std::string stage_ref = ctx.key + "/" + ctx.hash;
-    write_text_atomic(
-        jd / "job.sh",
-        "#!/bin/sh\n# a gwrl stage as a Slurm job (written by its controller)\nexec " +
-            shell_quote(o_.gwrl_binary) + " stage exec --data " + shell_quote(o_.data_dir) +
-            " --stage " + shell_quote(stage_ref) + "\n");
+                                         {"threads", stage_resources(o_, ctx.kind).cpus}});
     for (const char* stale : {"status.json", "progress"}) fs::remove(jd / stale);
-    std::vector<std::string> argv = {"sbatch", "--parsable"};
-    for (auto& a : sbatch_arguments(o_, ctx.kind, ctx.hash, jd.string())) argv.push_back(a);
-    argv.push_back((jd / "job.sh").string());
-    const auto r = run_command(argv);
+    const Member m{ctx.key, ctx.kind, ctx.hash, jd};
+    if (o_.array_window > 0 && array_kind(ctx.kind)) return submit_gathered(m);
+    return submit_single(m);
+  }
+
+  // The first stage of a kind opens a batch and, array_window seconds later, submits every
+  // stage that joined it meanwhile (one array, or a single job if it stayed alone).
+  std::string submit_gathered(const Member& m) {
+    std::unique_lock lk(batch_mu_);
+    auto& open = open_[m.kind];
+    const bool leader = !open;
+    if (leader) open = std::make_shared<Batch>();
+    const std::shared_ptr<Batch> batch = open;
+    const size_t index = batch->members.size();
+    batch->members.push_back(m);
+    if (batch->members.size() >= kMaxArrayTasks) open_.erase(m.kind);  // full: the next opens one
+    if (leader) {
+      const auto until =
+          std::chrono::steady_clock::now() + std::chrono::duration<double>(o_.array_window);
+      while (std::chrono::steady_clock::now() < until) batch_cv_.wait_until(lk, until);
+      if (auto it = open_.find(m.kind); it != open_.end() && it->second == batch) open_.erase(it);
+      const std::vector<Member> members = batch->members;
+      lk.unlock();
+      std::vector<std::string> ids;
+      std::string error;
+      try {
+        ids = members.size() == 1 ? std::vector<std::string>{submit_single(members[0])}
+                                  : submit_array(members);
+      } catch (const std::exception& e) {
+        error = e.what();
+      }
+      lk.lock();
+      batch->ids = std::move(ids);
+      batch->error = error;
+      batch->submitted = true;
+      batch_cv_.notify_all();
+    } else {
+      batch_cv_.wait(lk, [&] { return batch->submitted; });
+    }
+    if (!batch->error.empty()) throw std::runtime_error(batch->error);
+    return batch->ids.at(index);
+  }
+
+  std::string sbatch(std::vector<std::string> args, const fs::path& script) {
+    args.insert(args.begin(), {"sbatch", "--parsable"});
+    args.push_back(script.string());
+    const auto r = run_command(args);
     if (!r.ok())
       throw std::runtime_error("sbatch failed (exit " + std::to_string(r.exit_code) +
                                "): " + first_line(r.err.empty() ? r.out : r.err));
     const std::string id = first_line(r.out).substr(0, first_line(r.out).find(';'));
     if (id.empty() || id.find_first_not_of("0123456789") != std::string::npos)
       throw std::runtime_error("sbatch printed no job id: " + r.out);
+    return id;
+  }
+
+  static void record_submission(const fs::path& jd, const std::string& id) {
     write_text_atomic(jd / "job_id", id + "\n");
     std::ofstream(jd / "submissions", std::ios::app)
         << id << " " << int64_t(store::now_seconds()) << "\n";
-    std::fprintf(stderr, "gwrl: %s: submitted slurm job %s\n", ctx.key.c_str(), id.c_str());
+  }
+
+  std::string exec_line(const std::string& stage_ref) const {
+    return "exec " + shell_quote(o_.gwrl_binary) + " stage exec --data " +
+           shell_quote(o_.data_dir) + " --stage " + stage_ref + "\n";
+  }
+
+  std::string submit_single(const Member& m) {
+    write_text_atomic(m.jd / "job.sh",
+                      "#!/bin/sh\n# a gwrl stage as a Slurm job (written by its controller)\n" +
+                          exec_line(shell_quote(m.key + "/" + m.hash)));
+    const std::string id =
+        sbatch(sbatch_arguments(o_, m.kind, m.hash, m.jd.string()), m.jd / "job.sh");
+    record_submission(m.jd, id);
+    std::fprintf(stderr, "gwrl: %s: submitted slurm job %s\n", m.key.c_str(), id.c_str());
     return id;
+  }
+
+  // One sbatch --array for stages of one kind: DATA/slurm/<name>.stages lists them (task i
+  // runs line i + 1; a restarted controller finds its stages' tasks there), <name>.sh maps
+  // the task id to the stage and sends the stage's output to its own .job/ directory.
+  std::vector<std::string> submit_array(const std::vector<Member>& members) {
+    std::string refs;
+    for (const auto& m : members) refs += m.key + "/" + m.hash + "\n";
+    const std::string name =
+        "gwrl-" + members[0].kind + "-array-" + store::sha256_hex(refs).substr(0, 16);
+    fs::create_directories(arrays_dir());
+    write_text_atomic(arrays_dir() / (name + ".stages"), refs);
+    std::string script =
+        "#!/bin/sh\n# gwrl stages as a Slurm job array (written by its controller): task i "
+        "runs line i + 1 of " +
+        name + ".stages\ncase \"$SLURM_ARRAY_TASK_ID\" in\n";
+    for (size_t i = 0; i < members.size(); ++i)
+      script += std::to_string(i) + ") ref=" + shell_quote(members[i].key + "/" + members[i].hash) +
+                " jd=" + shell_quote(members[i].jd.string()) + " ;;\n";
+    script +=
+        "*) echo \"no stage for array task $SLURM_ARRAY_TASK_ID\" >&2; exit 1 ;;\nesac\n"
+        "exec >>\"$jd/slurm-${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID}.out\" 2>&1\n" +
+        exec_line("\"$ref\"");
+    write_text_atomic(arrays_dir() / (name + ".sh"), script);
+    const std::string array_id =
+        sbatch(sbatch_array_arguments(o_, members[0].kind, name, int(members.size()),
+                                      arrays_dir().string()),
+               arrays_dir() / (name + ".sh"));
+    std::vector<std::string> ids;
+    for (size_t i = 0; i < members.size(); ++i) {
+      ids.push_back(array_id + "_" + std::to_string(i));
+      record_submission(members[i].jd, ids.back());
+      std::fprintf(stderr, "gwrl: %s: submitted slurm job %s (array of %zu)\n",
+                   members[i].key.c_str(), ids.back().c_str(), members.size());
+    }
+    return ids;
   }
 
   StageOutput watch(StageContext& ctx, const fs::path& jd, const std::string& job,
                     const std::function<bool()>& user_cancelled, const JobStateSink& job_state) {
-    MetricsImporter metrics(jd, ctx.metrics);
+    MetricsImporter metrics(jd, ctx.metrics, ctx.flush_metrics);
     std::string shown;
     double ended_at = -1;  // when Slurm first said the job ended without a status file
     while (true) {
@@ -377,16 +397,22 @@ class SlurmLauncher : public StageLauncher {
 
   SlurmOptions o_;
   SlurmQueue queue_;
+  std::mutex batch_mu_;
+  std::condition_variable batch_cv_;
+  std::map<std::string, std::shared_ptr<Batch>> open_;  // stage kind -> the batch gathering
 };
 
 }  // namespace
 
-std::vector<std::string> sbatch_arguments(const SlurmOptions& o, const std::string& kind,
-                                          const std::string& hash, const std::string& job_dir) {
+namespace {
+
+// What every job of a stage kind gets: its name, comment, output and resources.
+std::vector<std::string> job_arguments(const SlurmOptions& o, const std::string& kind,
+                                       const std::string& name, const std::string& output) {
   const SlurmResources r = stage_resources(o, kind);
-  std::vector<std::string> a = {"--job-name=gwrl-" + kind + "-" + hash,
+  std::vector<std::string> a = {"--job-name=" + name,
                                 "--comment=gwrl " + o.data_dir,
-                                "--output=" + job_dir + "/slurm-%j.out",
+                                "--output=" + output,
                                 "--open-mode=append",
                                 "--chdir=" + o.data_dir,
                                 "--cpus-per-task=" + std::to_string(r.cpus),
@@ -401,6 +427,25 @@ std::vector<std::string> sbatch_arguments(const SlurmOptions& o, const std::stri
   a.insert(a.end(), o.extra_args.begin(), o.extra_args.end());
   return a;
 }
+
+}  // namespace
+
+std::vector<std::string> sbatch_arguments(const SlurmOptions& o, const std::string& kind,
+                                          const std::string& hash, const std::string& job_dir) {
+  return job_arguments(o, kind, "gwrl-" + kind + "-" + hash, job_dir + "/slurm-%j.out");
+}
+
+std::vector<std::string> sbatch_array_arguments(const SlurmOptions& o, const std::string& kind,
+                                                const std::string& name, int tasks,
+                                                const std::string& dir) {
+  auto a = job_arguments(o, kind, name, dir + "/" + name + "-%a.out");
+  std::string spec = "--array=0-" + std::to_string(tasks - 1);
+  if (o.array_throttle > 0) spec += "%" + std::to_string(o.array_throttle);
+  a.insert(a.begin() + 1, spec);
+  return a;
+}
+
+bool array_kind(const std::string& kind) { return kind == "policy" || kind == "eval"; }
 
 SealedVerdict sealed_verdict(const std::string& state, double end_time, double sealed_at) {
   if (state.empty() || state == "COMPLETED") return SealedVerdict::kAdopt;

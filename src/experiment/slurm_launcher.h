@@ -39,11 +39,26 @@ struct SlurmOptions {
   int requeue_before_limit = 120;
   double poll_seconds = 2;    // squeue and status-file polling interval
   double grace_seconds = 10;  // wait for a status file after Slurm says a job ended (NFS)
+  // Stages of an array kind (array_kind) that become ready within this many seconds of
+  // each other go out as one job array; 0: one job per stage.
+  double array_window = 1;
+  int array_throttle = 0;  // at most this many tasks of an array run at once (%N); 0: no cap
 };
+
+// The stage kinds submitted as job arrays: many independent stages of one kind become
+// ready together (the policies once their models are done, then their evaluations).
+bool array_kind(const std::string& kind);
+inline constexpr size_t kMaxArrayTasks = 1000;  // Slurm's default MaxArraySize is 1001
 
 // The sbatch arguments of one stage's job (without the script), for tests and docs.
 std::vector<std::string> sbatch_arguments(const SlurmOptions& o, const std::string& kind,
                                           const std::string& hash, const std::string& job_dir);
+
+// The sbatch arguments of a job array of `tasks` stages of one kind, named `name`
+// ("gwrl-<kind>-array-<digest>"), its Slurm output in `dir`.
+std::vector<std::string> sbatch_array_arguments(const SlurmOptions& o, const std::string& kind,
+                                                const std::string& name, int tasks,
+                                                const std::string& dir);
 
 // Whether a job whose status file says "done" is adopted, from Slurm's view of the job
 // taken after that file was read. Slurm can lose a cancel's SIGTERM (sent before the

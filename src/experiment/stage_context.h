@@ -30,6 +30,7 @@ struct StageContext {
   std::string out_dir;  // absolute; persists across crashes until the stage is done
   int threads = 1;      // cores this stage may use
   MetricsSink metrics = [](int64_t, std::string_view, double) {};
+  std::function<void()> flush_metrics = [] {};  // makes the points given to `metrics` durable
   std::function<void(double)> progress = [](double) {};  // 0..1, cheap to call often
   std::function<bool()> cancelled = [] { return false; };
   std::vector<store::ResultRow> results;  // eval stages append their rows here

@@ -33,7 +33,11 @@ void install_handlers() {
   for (int sig : {SIGTERM, SIGINT, SIGUSR1}) sigaction(sig, &sa, nullptr);
 }
 
+// The id the controller knows the job by: "123", or "123_4" for task 4 of array 123.
 std::string job_id() {
+  const char* array = std::getenv("SLURM_ARRAY_JOB_ID");
+  const char* task = std::getenv("SLURM_ARRAY_TASK_ID");
+  if (array && task) return std::string(array) + "_" + task;
   const char* id = std::getenv("SLURM_JOB_ID");
   return id ? id : "";
 }

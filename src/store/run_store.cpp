@@ -11,7 +11,7 @@ namespace {
 
 const char* kExperimentCols =
     "id, name, config, config_hash, status, created_at, started_at, finished_at, error, owner_pid, "
-    "heartbeat_at";
+    "heartbeat_at, executor";
 
 ExperimentRecord read_experiment(Statement& s) {
   ExperimentRecord e;
@@ -26,6 +26,7 @@ ExperimentRecord read_experiment(Statement& s) {
   e.error = s.column_text(8);
   e.owner_pid = s.column_int(9);
   e.heartbeat_at = s.column_double(10);
+  e.executor = s.column_text(11);
   return e;
 }
 
@@ -234,6 +235,14 @@ void RunStore::set_experiment_status(int64_t id, const std::string& status,
         "finished_at=CASE WHEN ? THEN ? ELSE 0 END WHERE id=?")
         .bind_all(status, error, status, t, int64_t(ended), t, id)
         .run();
+  }
+  bump();
+}
+
+void RunStore::set_experiment_executor(int64_t id, const std::string& executor) {
+  {
+    std::lock_guard lk(mu_);
+    stmt("UPDATE experiments SET executor=? WHERE id=?").bind_all(executor, id).run();
   }
   bump();
 }
@@ -487,6 +496,16 @@ std::vector<std::string> RunStore::metric_names(int64_t stage_id) {
   std::lock_guard lk(mu_);
   auto& s = stmt("SELECT DISTINCT name FROM metrics WHERE stage_id=? ORDER BY name");
   return all_rows(s.bind(1, stage_id), read_name);
+}
+
+std::set<std::pair<std::string, int64_t>> RunStore::metric_keys(int64_t stage_id) {
+  std::lock_guard lk(mu_);
+  flush_locked();
+  auto& s = stmt("SELECT DISTINCT name, step FROM metrics WHERE stage_id=?");
+  const auto rows = all_rows(s.bind(1, stage_id), [](Statement& r) {
+    return std::make_pair(r.column_text(0), int64_t(r.column_int(1)));
+  });
+  return {rows.begin(), rows.end()};
 }
 
 // ---------------------------------------------------------------- artifacts, results

@@ -11,8 +11,10 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "store/records.h"
@@ -43,6 +45,8 @@ class RunStore {
   void set_experiment_status(int64_t id, const std::string& status, const std::string& error = "");
   // Records that process `pid` runs the experiment (0 releases it) and refreshes the heartbeat.
   void set_experiment_owner(int64_t id, int64_t pid);
+  // The executor block it last ran with (JSON, experiment/executor_options.h).
+  void set_experiment_executor(int64_t id, const std::string& executor);
   void heartbeat(int64_t id);
   void delete_experiment(int64_t id);  // with its stages, metrics, artifacts, results
 
@@ -88,6 +92,8 @@ class RunStore {
   // Points of a stage with id > since, oldest first, at most `limit`.
   std::vector<MetricPoint> metrics(int64_t stage_id, int64_t since = 0, int64_t limit = 100000);
   std::vector<std::string> metric_names(int64_t stage_id);
+  // Every (name, step) of a stage's points, buffered ones included.
+  std::set<std::pair<std::string, int64_t>> metric_keys(int64_t stage_id);
 
   // --- artifacts and results
   std::vector<ArtifactRecord> artifacts(int64_t stage_id);
