@@ -21,23 +21,34 @@ std::vector<std::string> split_words(const std::string& text, char sep) {
 
 // The --slurm-* flags of the executor block's settings (docs/cluster.md's table).
 const std::vector<SettingFlag>& executor_flags() {
-  static const std::vector<SettingFlag> f = {
-      {"executor", "kind"},          {"slurm-partition", "partition"},
-      {"slurm-account", "account"},  {"slurm-time", "time"},
-      {"slurm-cpus", "cpus"},        {"slurm-mem", "mem"},
-      {"slurm-args", "sbatch_args"}, {"slurm-requeue-before", "requeue_before_limit"},
-      {"slurm-poll", "poll_seconds"}};
+  static const std::vector<SettingFlag> f = {{"executor", "kind"},
+                                             {"slurm-partition", "partition"},
+                                             {"slurm-account", "account"},
+                                             {"slurm-time", "time"},
+                                             {"slurm-cpus", "cpus"},
+                                             {"slurm-mem", "mem"},
+                                             {"slurm-args", "sbatch_args"},
+                                             {"slurm-requeue-before", "requeue_before_limit"},
+                                             {"slurm-poll", "poll_seconds"},
+                                             {"slurm-array-window", "array_window"},
+                                             {"slurm-array-throttle", "array_throttle"}};
   return f;
 }
 
-}  // namespace
+// `over`'s fields over `base`'s; a different "kind" starts afresh (a local block has none
+// of the slurm fields).
+nlohmann::json overlay(nlohmann::json base, const nlohmann::json& over) {
+  if (!base.is_object() || !over.is_object()) return over.is_object() ? over : base;
+  if (over.contains("kind") && over["kind"] != base.value("kind", nlohmann::json("local")))
+    return over;
+  for (auto it = over.begin(); it != over.end(); ++it) base[it.key()] = it.value();
+  return base;
+}
 
-// The executor block: the config's "executor" field with the --executor/--slurm-* flags
-// over it, each read by the block's settings table (experiment/executor_options.h).
-experiment::ExecutorChoice executor_choice(const ArgParser& args, const nlohmann::json& config) {
-  nlohmann::json block = config.is_object() && config.contains("executor")
-                             ? config["executor"]
-                             : nlohmann::json::object();
+// Only the fields the --executor/--slurm-* flags give, each read by the block's settings
+// table (experiment/executor_options.h).
+nlohmann::json flag_block(const ArgParser& args) {
+  nlohmann::json block = nlohmann::json::object();
   bool flags = false;
   const SettingTable& table = experiment::executor_settings();
   block = read_setting_flags(args, table, executor_flags(), block, "gwrl", &flags);
@@ -59,8 +70,32 @@ experiment::ExecutorChoice executor_choice(const ArgParser& args, const nlohmann
       }
     }
   }
-  flags |= args.given("slurm-stage");
-  return experiment::read_executor(block, flags ? "executor" : "config.executor");
+  return block;
+}
+
+}  // namespace
+
+nlohmann::json executor_block(const ArgParser& args, const nlohmann::json& config,
+                              const nlohmann::json& stored) {
+  nlohmann::json block = stored.is_object() ? stored : nlohmann::json::object();
+  if (config.is_object() && config.contains("executor")) block = overlay(block, config["executor"]);
+  return overlay(block, flag_block(args));
+}
+
+bool executor_flags_given(const ArgParser& args) { return !flag_block(args).empty(); }
+
+experiment::ExecutorChoice executor_choice(const ArgParser& args, const nlohmann::json& config) {
+  return experiment::read_executor(executor_block(args, config, nlohmann::json::object()),
+                                   executor_flags_given(args) ? "executor" : "config.executor");
+}
+
+std::shared_ptr<experiment::StageLauncher> stage_launcher(const nlohmann::json& block,
+                                                          const std::string& path,
+                                                          const std::string& data_dir) {
+  auto choice = experiment::read_executor(block, path);
+  if (choice.kind != "slurm") return nullptr;
+  choice.slurm.data_dir = data_dir;
+  return experiment::make_slurm_launcher(choice.slurm);
 }
 
 void add_executor_flags(ArgParser& args) {
@@ -72,10 +107,8 @@ void add_executor_flags(ArgParser& args) {
 std::shared_ptr<experiment::StageLauncher> stage_launcher(const ArgParser& args,
                                                           const nlohmann::json& config,
                                                           const std::string& data_dir) {
-  auto choice = executor_choice(args, config);
-  if (choice.kind != "slurm") return nullptr;
-  choice.slurm.data_dir = data_dir;
-  return experiment::make_slurm_launcher(choice.slurm);
+  return stage_launcher(executor_block(args, config, nlohmann::json::object()),
+                        executor_flags_given(args) ? "executor" : "config.executor", data_dir);
 }
 
 }  // namespace gwrl::cli

@@ -14,8 +14,18 @@
 namespace gwrl::cli {
 
 void add_executor_flags(ArgParser& args);
+// The executor block: `stored` (what a resumed experiment last ran with), the config's
+// "executor" field over it, the flags over both; a layer that names another "kind" starts
+// afresh. Not validated (read_executor does that).
+nlohmann::json executor_block(const ArgParser& args, const nlohmann::json& config,
+                              const nlohmann::json& stored);
+bool executor_flags_given(const ArgParser& args);
 // The config's "executor" block (if any) with the flags over it; throws SettingError.
 experiment::ExecutorChoice executor_choice(const ArgParser& args, const nlohmann::json& config);
+// The launcher of a block (null: stages run in this process); errors name `path`.
+std::shared_ptr<experiment::StageLauncher> stage_launcher(const nlohmann::json& block,
+                                                          const std::string& path,
+                                                          const std::string& data_dir);
 // The launcher they choose for `data_dir` (null: stages run in this process).
 std::shared_ptr<experiment::StageLauncher> stage_launcher(const ArgParser& args,
                                                           const nlohmann::json& config,

@@ -2,7 +2,9 @@
 // progress in the terminal, resuming an unfinished run of the same config.
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "cli/command.h"
@@ -12,11 +14,14 @@
 #include "experiment/results.h"
 #include "experiment/service.h"
 #include "experiment/time_left.h"
+#include "store/run_store.h"
+#include "store/sha256.h"
 #include "util/args.h"
 #include "util/progress.h"
 
 namespace gwrl::cli {
 namespace {
+namespace fs = std::filesystem;
 
 volatile std::sig_atomic_t g_interrupted = 0;
 constexpr int kSlurmJobsInFlight = 256;
@@ -82,6 +87,27 @@ std::string running_status(experiment::ExperimentService& service, int64_t id, C
   return s;
 }
 
+// The executor block stored with the experiment this command resumes (--resume ID, or an
+// unfinished one of the same config), {} if none: read before the service opens the store,
+// since the launcher is part of it.
+nlohmann::json stored_executor(const ArgParser& args, const nlohmann::json& config) {
+  const fs::path db = fs::path(args.get("data")) / "gwrl.db";
+  if (!fs::exists(db) || (!args.given("resume") && args.get_flag("new")))
+    return nlohmann::json::object();
+  store::RunStore store(db.string());
+  std::optional<store::ExperimentRecord> e;
+  if (args.given("resume"))
+    e = store.experiment(args.get_int("resume"));
+  else
+    e = store.find_unfinished(store::sha256_hex(experiment::parse_config(config).canonical()));
+  if (!e || e->executor.empty()) return nlohmann::json::object();
+  try {
+    return nlohmann::json::parse(e->executor);
+  } catch (const nlohmann::json::exception&) {
+    return nlohmann::json::object();  // a damaged block: the flags and config decide
+  }
+}
+
 int run(const std::vector<std::string>& argv) {
   ArgParser args("gwrl run",
                  "Run an experiment of the paper: dataset, VAE, GW models, policies, evaluation.");
@@ -114,7 +140,11 @@ int run(const std::vector<std::string>& argv) {
   std::unique_ptr<experiment::ExperimentService> service;
   try {
     const nlohmann::json config = args.given("resume") ? nlohmann::json() : load_config(args);
-    opts.launcher = stage_launcher(args, config, opts.data_dir);
+    // A resumed experiment runs where it ran before unless the config or flags say otherwise.
+    const nlohmann::json block = executor_block(args, config, stored_executor(args, config));
+    opts.launcher = stage_launcher(
+        block, args.given("resume") || executor_flags_given(args) ? "executor" : "config.executor",
+        opts.data_dir);
     // Jobs in flight; each is watched by a thread that mostly sleeps.
     if (opts.launcher && opts.concurrency <= 0) opts.concurrency = kSlurmJobsInFlight;
     if (args.given("resume")) {
@@ -128,6 +158,7 @@ int run(const std::vector<std::string>& argv) {
       id = args.get_flag("new") ? service->create(config)
                                 : service->create_or_resume(config, &resumed);
     }
+    if (!block.empty()) service->store().set_experiment_executor(id, block.dump());
   } catch (const experiment::ConfigError& e) {
     std::fprintf(stderr, "gwrl run: invalid config: %s\n", e.what());
     return 2;

@@ -69,8 +69,14 @@ ALTER TABLE results ADD COLUMN sensor TEXT NOT NULL DEFAULT '';
 ALTER TABLE results ADD COLUMN level REAL NOT NULL DEFAULT 0;
 )sql";
 
+// Step 5: where an experiment's stages run (the executor block, JSON; '' when never
+// chosen), kept out of the config and its hash so that a resume reuses it.
+const char* kStep5 = R"sql(
+ALTER TABLE experiments ADD COLUMN executor TEXT NOT NULL DEFAULT '';
+)sql";
+
 const std::vector<const char*>& steps() {
-  static const std::vector<const char*> s = {kStep1, kStep2, kStep3, kStep4};
+  static const std::vector<const char*> s = {kStep1, kStep2, kStep3, kStep4, kStep5};
   return s;
 }
 

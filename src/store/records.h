@@ -20,6 +20,7 @@ struct ExperimentRecord {
   std::string error;
   int64_t owner_pid = 0;    // the process running it, 0 when none
   double heartbeat_at = 0;  // refreshed by that process while it runs
+  std::string executor;     // JSON executor block it last ran with; '' never chosen
 };
 
 struct StageRecord {

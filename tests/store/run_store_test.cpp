@@ -145,6 +145,10 @@ TEST(RunStore, MigratesAStep3StoreKeepingResultRows) {
   EXPECT_EQ(r.normalised_return, 1700.25);
   EXPECT_EQ(r.sensor, "");  // the columns added by step 4 got their defaults
   EXPECT_EQ(r.level, 0);
+  // Step 5: the executor block an experiment ran with, none for an old one.
+  EXPECT_EQ(store.experiment(1)->executor, "");
+  store.set_experiment_executor(1, R"({"kind":"slurm","partition":"cpu"})");
+  EXPECT_EQ(store.experiment(1)->executor, R"({"kind":"slurm","partition":"cpu"})");
 }
 
 TEST(RunStore, RefusesANewerSchema) {
