@@ -2,12 +2,20 @@
 """The Slurm executor on a real one-node cluster (tests/slurm/cluster.py), three checks:
 
 1. `gwrl run --preset smoke --executor slurm` gives the local executor's result rows, row
-   for row, although its controller is SIGKILLed mid-run and started again: the second
-   controller re-attaches to the jobs still queued or running (by job name and comment)
-   and submits no stage twice; no stage finished before the kill runs again.
-2. One job of a small experiment is `scancel`led while it runs: its stage fails with
-   Slurm's state (CANCELLED), its dependents are blocked, every other stage finishes.
-3. The daemons are stopped by pid whatever happens; skipped (exit 77) only when munged,
+   for row, although its controller is SIGKILLed mid-run and resumed with `--resume 1`
+   alone (the experiment keeps its executor block): the second controller re-attaches to
+   the jobs still queued or running (by job id, name and comment, array tasks too) and
+   submits no stage twice; no stage finished before the kill runs again; the policies and
+   evaluations that became ready together went out as job arrays.
+2. One job of a small experiment is `scancel`led as soon as it runs: its stage fails with
+   Slurm's state (CANCELLED), its dependents are blocked, every other stage finishes. A
+   cancel within ~50 ms of a job's start loses its SIGTERM (Slurm signals no process yet),
+   so the job runs on and seals its outputs: the stage must fail all the same (the
+   controller adopts outputs only if sealed before Slurm ended the job); which way the job
+   ended (its status file: cancelled or done) is printed.
+3. Real time limits: a policy gets USR1 before its limit, requeues and resumes from its
+   checkpoint; another hits its limit without requeue and fails with Slurm's TIMEOUT.
+4. The daemons are stopped by pid whatever happens; skipped (exit 77) only when munged,
    slurmctld or slurmd is not installed.
 
   slurm_test.py --gwrl build/bin/gwrl [--keep]
@@ -38,8 +46,8 @@ def db_rows(data, sql, args=()):
 
 def our_jobs(env, data):
     """[(id, name, state)] of the jobs whose comment is this data directory's."""
-    p = subprocess.run(["squeue", "--me", "--states=all", "-h", "-o", "%i|%j|%T|%k"], env=env,
-                       capture_output=True, text=True)
+    p = subprocess.run(["squeue", "--me", "--states=all", "--array", "-h", "-o", "%i|%j|%T|%k"],
+                       env=env, capture_output=True, text=True)
     jobs = []
     for line in p.stdout.splitlines():
         f = line.split("|", 3)
@@ -60,9 +68,26 @@ def submissions(data):
     return out
 
 
-def progress(data, job_name):
+def stage_dir_of(data, job):
+    """The cache directory name (kind-hash, or kind-hash.partial) of the stage whose job id
+    (123, or 123_4 for an array task) is `job`; None if no stage has it."""
+    cache = os.path.join(data, "cache")
+    for d in os.listdir(cache):
+        try:
+            with open(os.path.join(cache, d, ".job", "job_id")) as f:
+                if f.read().strip() == job:
+                    return d
+        except OSError:
+            pass
+    return None
+
+
+def progress(data, job):
     """The progress a stage's job last reported (0 before its first report)."""
-    p = os.path.join(data, "cache", job_name[len("gwrl-"):] + ".partial", ".job", "progress")
+    d = stage_dir_of(data, job)
+    if d is None:
+        return 0.0
+    p = os.path.join(data, "cache", d, ".job", "progress")
     try:
         with open(p) as f:
             return float(f.read() or 0)
@@ -114,9 +139,12 @@ def check_kill_and_resume(gwrl, env, work):
     live = [j for j in our_jobs(env, data) if j[2] in ("RUNNING", "PENDING")]
     before = submissions(data)
 
+    # Resumed by id alone: the experiment keeps its executor block (--executor slurm and
+    # --slurm-poll), so it re-attaches to its jobs instead of running the stages here.
     log2_path = os.path.join(work, "controller2.log")
     with open(log2_path, "w") as log2:
-        r = subprocess.run(cmd, env=env, stdout=log2, stderr=subprocess.STDOUT, timeout=600)
+        r = subprocess.run([gwrl, "run", "--resume", "1", "--data", data, "--quiet"], env=env,
+                           stdout=log2, stderr=subprocess.STDOUT, timeout=600)
     slurm_s = time.monotonic() - t0
     log2_text = open(log2_path).read()
     if r.returncode != 0:
@@ -142,10 +170,31 @@ def check_kill_and_resume(gwrl, env, work):
                                                 "ORDER BY id", (stage_id,))]
         if key in done_before and outcomes.count("done") != 1:
             fail(f"{key} was done before the kill, then ran again: {outcomes}")
+    # Every metric point once, although the restart imported the jobs' metric files again
+    # from the offsets the killed controller left.
+    twice = db_rows(data, "SELECT stage_id, name, step, count(*) FROM metrics "
+                          "GROUP BY stage_id, name, step HAVING count(*) > 1 LIMIT 5")
+    if twice:
+        fail(f"metric points imported more than once (stage, name, step, count): {twice}")
+    points = db_rows(data, "SELECT count(*) FROM metrics")[0][0]
+    local_points = db_rows(ref, "SELECT count(*) FROM metrics")[0][0]
+    if points != local_points:
+        fail(f"{points} metric points, the local run has {local_points}")
     statuses = {s for (s,) in db_rows(data, "SELECT status FROM stages")}
     if statuses != {"done"}:
         fail(f"stage statuses after the resume: {statuses}")
+    # The policies and evaluations that became ready together went out as job arrays.
+    jobs = [ids[0] for ids in after.values()]
+    arrays = {}
+    for j in jobs:
+        if "_" in j:
+            arrays.setdefault(j.split("_")[0], []).append(j)
+    if not any(len(tasks) >= 2 for tasks in arrays.values()):
+        fail(f"no job array of two or more stages: {sorted(jobs)}")
+    sbatch_calls = len(arrays) + sum(1 for j in jobs if "_" not in j)
     rows = len(expected.splitlines()) - 1
+    print(f"kill/resume: {len(jobs)} stages in {sbatch_calls} sbatch calls "
+          f"({len(arrays)} arrays); ")
     print(f"kill/resume: {rows} result rows equal the local run's; {sum(map(len, after.values()))} "
           f"jobs, {len(live)} queued at the kill and re-attached; local {local_s:.1f} s, "
           f"slurm {slurm_s:.1f} s")
@@ -169,21 +218,21 @@ def check_scancel(gwrl, env, work):
     small_config(config, seed=1, seeds=3, timesteps=163840)
     log = open(os.path.join(work, "controller3.log"), "w")
     p = subprocess.Popen([gwrl, "run", "--config", config, "--data", data, "--quiet",
-                          "--executor", "slurm", "--slurm-poll", "0.5"],
-                         env=env, stdout=log, stderr=subprocess.STDOUT)
+                          "--executor", "slurm", "--slurm-poll", "0.5", "--slurm-array-throttle",
+                          "2"], env=env, stdout=log, stderr=subprocess.STDOUT)
     cancelled = None
     try:
         deadline = time.monotonic() + 300
         while cancelled is None and time.monotonic() < deadline and p.poll() is None:
             for jid, name, state in our_jobs(env, data):
-                # Early in its run, so that it cannot end before the signal reaches it.
-                if name.startswith("gwrl-policy-") and state == "RUNNING" and \
-                        progress(data, name) < 0.5:
+                # As soon as it runs: the job may end before the signal reaches it, or never
+                # get the signal; either way the stage must fail.
+                if name.startswith("gwrl-policy-") and state == "RUNNING":
                     r = subprocess.run(["scancel", jid], env=env, capture_output=True, text=True)
                     if r.returncode == 0:
                         cancelled = (jid, name)
                         break
-            time.sleep(0.1)
+            time.sleep(0.02)
         if cancelled is None:
             fail("no running policy job to scancel")
         code = p.wait(timeout=300)
@@ -192,15 +241,16 @@ def check_scancel(gwrl, env, work):
             p.kill()
             p.wait()
     text = open(os.path.join(work, "controller3.log")).read()
+    sdir = stage_dir_of(data, cancelled[0])
     if code != 1:
-        jd = os.path.join(data, "cache", cancelled[1][len("gwrl-"):], ".job")
+        jd = os.path.join(data, "cache", sdir, ".job")
         job_files = {f: open(os.path.join(jd, f)).read()[-500:] for f in os.listdir(jd)
                      if f in ("status.json", "submissions") or f.startswith("slurm-")}
         fail(f"the controller exited {code}, not 1 (a failed experiment), after scancel of job "
              f"{cancelled}:\n{text[-3000:]}\n{job_files}")
     stages = db_rows(data, "SELECT key, kind, hash, status, error FROM stages")
     by_hash = {h: (k, s, e) for k, kind, h, s, e in stages}
-    key, status, error = by_hash[cancelled[1][len("gwrl-policy-"):]]
+    key, status, error = by_hash[sdir[len("policy-"):].removesuffix(".partial")]
     if status != "failed" or f"slurm job {cancelled[0]} CANCELLED" not in error:
         fail(f"{key}: status {status}, error {error!r}: expected failed with Slurm's CANCELLED")
     eval_key = "eval/" + key[len("policy/"):]
@@ -208,54 +258,99 @@ def check_scancel(gwrl, env, work):
         want = "failed" if k == key else "blocked" if k in (eval_key, "report") else "done"
         if s != want:
             fail(f"{k}: {s} ({e}), expected {want}")
-    print(f"scancel: job {cancelled[0]} ({key}) failed with \"{error}\"; "
+    # cancelled: it got the SIGTERM; done: the signal was lost and it sealed its outputs
+    # after the cancel; none: killed before it wrote a status.
+    try:
+        with open(os.path.join(data, "cache", sdir, ".job", "status.json")) as f:
+            job_status = json.load(f)["status"]
+    except FileNotFoundError:
+        job_status = "none"
+    # The three policies went out as one throttled array, each stage its own task.
+    policy_jobs = sorted(ids[0] for d, ids in submissions(data).items() if d.startswith("policy-"))
+    if len(policy_jobs) != 3 or len({j.split("_")[0] for j in policy_jobs}) != 1 or \
+            any("_" not in j for j in policy_jobs):
+        fail(f"expected the 3 policies as tasks of one job array, got jobs {policy_jobs}")
+    print(f"scancel: job {cancelled[0]} ({key}, its status file: {job_status}) failed with \"{error}\"; "
           f"{sum(1 for s in stages if s[3] == 'done')} other stages done, its eval and the report blocked")
 
 
-def check_requeue(gwrl, env, work):
-    """What Slurm does before a time limit given --signal=B:USR1@N, sent by hand (the limit
-    itself is only checked every 30 s or so): the policy stops at its next check, keeps its
-    checkpoint, requeues its own job, and the job's next run resumes from the checkpoint."""
-    data = os.path.join(work, "requeue")
-    config = os.path.join(work, "requeue.json")
-    small_config(config, seed=2, seeds=1, timesteps=491520)
-    log_path = os.path.join(work, "controller4.log")
-    log = open(log_path, "w")
+def start_controller(gwrl, env, work, name, seed, timesteps, *flags):
+    config = os.path.join(work, name + ".json")
+    small_config(config, seed=seed, seeds=1, timesteps=timesteps)
+    data = os.path.join(work, name)
+    log = open(os.path.join(work, name + ".log"), "w")
     p = subprocess.Popen([gwrl, "run", "--config", config, "--data", data, "--quiet",
-                          "--executor", "slurm", "--slurm-poll", "0.5"],
+                          "--executor", "slurm", "--slurm-poll", "0.5", *flags],
                          env=env, stdout=log, stderr=subprocess.STDOUT)
+    return p, data, os.path.join(work, name + ".log")
+
+
+def check_time_limits(gwrl, env, work):
+    """Real time limits (--time=1, Slurm's shortest), two experiments side by side:
+    - "requeue": --signal=B:USR1@50 --requeue. Slurm checks limits about every 30 s, so the
+      USR1 comes 10 to 40 s into the run; the policy stops at its next check, keeps its
+      checkpoint and requeues its job; the test lets the requeued job start at once with a
+      10-minute limit (Slurm would hold it back 121 s, and one minute more might not be
+      enough), and its next run resumes from the checkpoint.
+    - "timeout": no requeue (--slurm-requeue-before 0): the job is ended at its limit and
+      its stage fails with Slurm's TIMEOUT; its eval and the report are blocked."""
+    t0 = time.monotonic()
+    pa, data_a, log_a = start_controller(gwrl, env, work, "requeue", 2, 4_000_000,
+                                         "--slurm-stage", "policy:time=1",
+                                         "--slurm-requeue-before", "50")
+    pb, data_b, log_b = start_controller(gwrl, env, work, "timeout", 3, 50_000_000,
+                                         "--slurm-stage", "policy:time=1",
+                                         "--slurm-requeue-before", "0")
     try:
         job = None
-        deadline = time.monotonic() + 300
-        while job is None and time.monotonic() < deadline and p.poll() is None:
-            for jid, name, state in our_jobs(env, data):
-                # past a checkpoint (every 10%), far from the end
-                if name.startswith("gwrl-policy-") and state == "RUNNING" and \
-                        0.15 <= progress(data, name) < 0.8:
-                    job = (jid, name)
-            time.sleep(0.1)
-        if job is None:
-            fail("the policy job never got past its first checkpoint")
-        subprocess.run(["scancel", "--batch", "--signal=USR1", job[0]], env=env, check=True)
-        code = p.wait(timeout=300)
+
+        def requeued():
+            nonlocal job
+            for jid, name, state in our_jobs(env, data_a):
+                d = stage_dir_of(data_a, jid) if name.startswith("gwrl-policy-") else None
+                if d:
+                    try:
+                        with open(os.path.join(data_a, "cache", d, ".job", "status.json")) as f:
+                            if json.load(f)["status"] == "requeued" and state == "PENDING":
+                                job = jid
+                                return True
+                    except (OSError, ValueError, KeyError):
+                        pass
+            return False
+        wait_until(requeued, "the policy's job to be requeued before its time limit", 150, pa)
+        subprocess.run(["scontrol", "update", f"JobId={job}", "StartTime=now", "TimeLimit=10"],
+                       env=env, check=True, capture_output=True)
+        code_a = pa.wait(timeout=300)
+        code_b = pb.wait(timeout=300)
     finally:
-        if p.poll() is None:
-            p.kill()
-            p.wait()
-    text = open(log_path).read()
-    if code != 0:
-        fail(f"the controller exited {code} after the requeue:\n{text[-3000:]}")
-    stage_dir = os.path.join(data, "cache", job[1][len("gwrl-"):])
+        for p in (pa, pb):
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    if code_a != 0:
+        fail(f"the requeue controller exited {code_a}:\n{open(log_a).read()[-3000:]}")
+    stage_dir = os.path.join(data_a, "cache", stage_dir_of(data_a, job))
     with open(os.path.join(stage_dir, "train.json")) as f:
         train = json.load(f)
     with open(os.path.join(stage_dir, ".job", "submissions")) as f:
         subs = f.read().split()
     if not train.get("resumed"):
         fail(f"the requeued policy did not resume from its checkpoint: {train}")
-    if len(subs) != 2 or subs[0] != job[0]:
-        fail(f"expected the one submission of job {job[0]}, got {subs}")
-    print(f"requeue: job {job[0]} got USR1, requeued itself and resumed from its checkpoint "
-          f"(train.json: resumed, {train.get('timesteps')} timesteps), one submission")
+    if len(subs) != 2 or subs[0] != job:
+        fail(f"expected the one submission of job {job}, got {subs}")
+    if code_b != 1:
+        fail(f"the timeout controller exited {code_b}, not 1:\n{open(log_b).read()[-3000:]}")
+    stages = db_rows(data_b, "SELECT key, status, error FROM stages")
+    for k, st, e in stages:
+        want = "failed" if k.startswith("policy/") else \
+            "blocked" if k.startswith("eval/") or k == "report" else "done"
+        if st != want or (want == "failed" and "TIMEOUT" not in e):
+            fail(f"timeout: {k}: {st} ({e}), expected {want}" +
+                 (" with Slurm's TIMEOUT" if want == "failed" else ""))
+    error = next(e for k, st, e in stages if k.startswith("policy/"))
+    print(f"time limits: job {job} got USR1 before its 1-minute limit, requeued itself and "
+          f"resumed from its checkpoint ({train.get('timesteps')} timesteps, one submission); "
+          f"the other policy failed with \"{error}\"; {time.monotonic() - t0:.0f} s")
 
 
 def main():
@@ -280,7 +375,7 @@ def main():
             try:
                 check_kill_and_resume(gwrl, env, work)
                 check_scancel(gwrl, env, work)
-                check_requeue(gwrl, env, work)
+                check_time_limits(gwrl, env, work)
             except AssertionError as e:
                 print("FAIL:", e)
                 print(c.logs()[-4000:])
