@@ -287,22 +287,36 @@ def start_controller(gwrl, env, work, name, seed, timesteps, *flags):
 
 def check_time_limits(gwrl, env, work):
     """Real time limits (--time=1, Slurm's shortest), two experiments side by side:
-    - "requeue": --signal=B:USR1@50 --requeue. Slurm checks limits about every 30 s, so the
-      USR1 comes 10 to 40 s into the run; the policy stops at its next check, keeps its
-      checkpoint and requeues its job; the test lets the requeued job start at once with a
-      10-minute limit (Slurm would hold it back 121 s, and one minute more might not be
-      enough), and its next run resumes from the checkpoint.
+    - "requeue": --signal=B:USR1@50 --requeue. Slurm may send the USR1 up to a minute early
+      (it checks limits about every 30 s), with a 1-minute limit as soon as the job starts,
+      before the policy's first checkpoint; so the job starts with a 10-minute limit that
+      the test lowers to 1 minute once the policy is past a checkpoint. The USR1 then comes
+      at Slurm's next check; the policy stops, keeps its checkpoint and requeues its job;
+      the test lets the requeued job start at once with 10 minutes again (Slurm would hold
+      it back 121 s), and its next run resumes from the checkpoint.
     - "timeout": no requeue (--slurm-requeue-before 0): the job is ended at its limit and
       its stage fails with Slurm's TIMEOUT; its eval and the report are blocked."""
     t0 = time.monotonic()
     pa, data_a, log_a = start_controller(gwrl, env, work, "requeue", 2, 4_000_000,
-                                         "--slurm-stage", "policy:time=1",
+                                         "--slurm-stage", "policy:time=10",
                                          "--slurm-requeue-before", "50")
     pb, data_b, log_b = start_controller(gwrl, env, work, "timeout", 3, 50_000_000,
                                          "--slurm-stage", "policy:time=1",
                                          "--slurm-requeue-before", "0")
     try:
         job = None
+
+        def past_checkpoint():
+            nonlocal job
+            for jid, name, state in our_jobs(env, data_a):
+                if name.startswith("gwrl-policy-") and state == "RUNNING" and \
+                        0.15 <= progress(data_a, jid) < 0.6:
+                    job = jid
+                    return True
+            return False
+        wait_until(past_checkpoint, "the policy to pass its first checkpoint", 150, pa)
+        subprocess.run(["scontrol", "update", f"JobId={job}", "TimeLimit=1"], env=env,
+                       check=True, capture_output=True)
 
         def requeued():
             nonlocal job
