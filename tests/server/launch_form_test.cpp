@@ -56,8 +56,12 @@ TEST(LaunchForm, OptionsCarryEnvironmentFactsAndSettingsTables) {
   const json& seeds = options["settings"]["experiment"][1];
   EXPECT_EQ(seeds["name"], "seeds");
   for (const auto& number : options["numbers"]) {
-    if (number["key"] == "gw.steps") EXPECT_EQ(number["max"], 1e8);
-    if (number["key"] == "seeds") EXPECT_EQ(number["max"], seeds["max"]);
+    if (number["key"] == "gw.steps") {
+      EXPECT_EQ(number["max"], 1e8);
+    }
+    if (number["key"] == "seeds") {
+      EXPECT_EQ(number["max"], seeds["max"]);
+    }
   }
 }
 
