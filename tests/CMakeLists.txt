@@ -33,7 +33,7 @@ add_subdirectory(static)
 # (munged, slurmctld, slurmd as root; skipped, exit 77, when they are not installed).
 add_test(NAME slurm COMMAND ${GWRL_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/slurm/slurm_test.py
                             --gwrl $<TARGET_FILE:gwrl>)
-set_tests_properties(slurm PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 LABELS slurm)
+set_tests_properties(slurm PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 LABELS slurm)
 
 # Every tracked .cpp/.h as .clang-format lays it out (Debian's clang-format 14).
 add_test(NAME format COMMAND ${CMAKE_SOURCE_DIR}/tools/format.sh --check)

@@ -323,22 +323,21 @@ TEST(Runner, FailureBlocksDependentsAndKeepsOthersRunning) {
   s.runner().shutdown();
 }
 
-// A stage starts with every core no running stage holds (at least one): the first stage,
-// which starts alone, gets all of them; stages side by side never hold more than the cores
-// plus one each beyond the first.
+// A stage starts with every core no running stage holds (at least one): the first stage
+// launched, which starts alone, gets all of them; stages side by side never hold more than the
+// cores plus one each beyond the first.
 TEST(Runner, AStageGetsTheCoresNoOtherStageHolds) {
   test::TempDir dir("runner");
   auto o = test::fixture_options(dir.str());
   o.cores = 6;
   std::mutex mu;
   std::map<std::string, int> threads_of;  // stage key -> ctx.threads
-  int held = 0, most_held = 0, first = 0;
+  int held = 0, most_held = 0;
   for (auto& [kind, executor] : *o.executors)
     executor = [&, inner = executor](StageContext& ctx) {
       {
         std::lock_guard lk(mu);
         threads_of[ctx.key] = ctx.threads;
-        if (threads_of.size() == 1) first = ctx.threads;
         held += ctx.threads;
         most_held = std::max(most_held, held);
       }
@@ -350,9 +349,15 @@ TEST(Runner, AStageGetsTheCoresNoOtherStageHolds) {
   const int64_t id = s.create(tiny());
   s.wait(id);
   EXPECT_EQ(s.get(id)->status, "done");
-  EXPECT_EQ(first, 6);
+  // The stage launched first holds all 6; one launched beside it may reach this executor
+  // first (the fresh-clone CI saw that), so look for the 6 among all stages, not the first.
+  int most_threads = 0;
+  for (const auto& [key, n] : threads_of) {
+    EXPECT_GE(n, 1) << key;
+    most_threads = std::max(most_threads, n);
+  }
+  EXPECT_EQ(most_threads, 6);
   EXPECT_LE(most_held, 6 + 1);  // concurrency 2: the second stage gets at least one
-  for (const auto& [key, n] : threads_of) EXPECT_GE(n, 1) << key;
 }
 
 // The slots time-left estimates replay: stages beyond the cores share them, so they do not

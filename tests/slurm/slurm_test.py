@@ -297,7 +297,10 @@ def check_time_limits(gwrl, env, work):
     - "timeout": no requeue (--slurm-requeue-before 0): the job is ended at its limit and
       its stage fails with Slurm's TIMEOUT; its eval and the report are blocked."""
     t0 = time.monotonic()
-    pa, data_a, log_a = start_controller(gwrl, env, work, "requeue", 2, 4_000_000,
+    # 12M steps: about 60 s on a quiet 2-core machine (4M ran 21 s there and finished before
+    # Slurm's next limit check), so after the limit is lowered at 15-30% the job still runs
+    # for more than Slurm's 30 s check interval.
+    pa, data_a, log_a = start_controller(gwrl, env, work, "requeue", 2, 12_000_000,
                                          "--slurm-stage", "policy:time=10",
                                          "--slurm-requeue-before", "50")
     pb, data_b, log_b = start_controller(gwrl, env, work, "timeout", 3, 50_000_000,
@@ -310,7 +313,7 @@ def check_time_limits(gwrl, env, work):
             nonlocal job
             for jid, name, state in our_jobs(env, data_a):
                 if name.startswith("gwrl-policy-") and state == "RUNNING" and \
-                        0.15 <= progress(data_a, jid) < 0.6:
+                        0.15 <= progress(data_a, jid) < 0.3:
                     job = jid
                     return True
             return False
@@ -334,7 +337,7 @@ def check_time_limits(gwrl, env, work):
         wait_until(requeued, "the policy's job to be requeued before its time limit", 150, pa)
         subprocess.run(["scontrol", "update", f"JobId={job}", "StartTime=now", "TimeLimit=10"],
                        env=env, check=True, capture_output=True)
-        code_a = pa.wait(timeout=300)
+        code_a = pa.wait(timeout=480)
         code_b = pb.wait(timeout=300)
     finally:
         for p in (pa, pb):
