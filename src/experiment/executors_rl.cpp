@@ -115,17 +115,46 @@ void run_policy(StageContext& ctx) {
               {"algo", rl::algo_config_to_json(algo)}});
 }
 
-void run_eval(StageContext& ctx) {
+// What an evaluation stage (eval, robust) reads: its environment, the trained policy, the
+// random baseline's results and the episodes to run.
+struct EvalInputs {
+  std::unique_ptr<envs::Env> env;
+  rl::PolicyCheckpoint policy;
+  json random;  // random.json of the random stage
+  rl::EvalOptions options;
+};
+
+EvalInputs load_eval_inputs(StageContext& ctx) {
   const auto& c = ctx.config;
   nn::set_num_threads(ctx.threads);
-  auto env = envs::make_env(c.at("env"));
-  const rl::PolicyCheckpoint policy =
-      rl::load_policy_checkpoint(ctx.input("policy") + "/" + kPolicyFile);
-  const json random = read_json(fs::path(ctx.input("random")) / "random.json");
+  EvalInputs in{envs::make_env(c.at("env")),
+                rl::load_policy_checkpoint(ctx.input("policy") + "/" + kPolicyFile),
+                read_json(fs::path(ctx.input("random")) / "random.json"),
+                {}};
+  in.options.episodes = int(c.at("episodes").get<int64_t>());
+  in.options.seed = c.at("eval_seed");
+  return in;
+}
+
+// One evaluation's figures, as eval.json and robust.json keep them.
+json eval_figures_json(const rl::NormalisedEval& n) {
+  const rl::EvalResult& r = n.eval;
+  return {{"mean_return", r.mean_return},
+          {"std_return", r.std_return},
+          {"mean_length", r.mean_length},
+          {"terminated_fraction", r.terminated_fraction},
+          {"normalised_return", n.normalised_return},
+          {"returns", r.returns}};
+}
+
+void run_eval(StageContext& ctx) {
+  const auto& c = ctx.config;
+  EvalInputs in = load_eval_inputs(ctx);
+  auto& env = in.env;
+  const auto& policy = in.policy;
+  const json& random = in.random;
+  const rl::EvalOptions& o = in.options;
   const double random_return = random.at("mean_return");
-  rl::EvalOptions o;
-  o.episodes = int(c.at("episodes").get<int64_t>());
-  o.seed = c.at("eval_seed");
   if (random.at("episodes") != o.episodes || random.at("seed") != o.seed)
     throw std::runtime_error("the random baseline was run on other episodes");
   json out = json::object();
@@ -137,15 +166,9 @@ void run_eval(StageContext& ctx) {
     auto encoder = rl::make_observation_encoder(repr, *env, model_paths(ctx));
     const rl::NormalisedEval n =
         rl::evaluate_normalised(*policy.policy, *env, *encoder, o, random_return);
-    const rl::EvalResult& r = n.eval;
-    ctx.results.push_back(eval_result_row(c, test, r.mean_return, random_return));
-    out[test] = {{"representation", repr},
-                 {"mean_return", r.mean_return},
-                 {"std_return", r.std_return},
-                 {"mean_length", r.mean_length},
-                 {"terminated_fraction", r.terminated_fraction},
-                 {"normalised_return", n.normalised_return},
-                 {"returns", r.returns}};
+    ctx.results.push_back(eval_result_row(c, test, n.eval.mean_return, random_return));
+    out[test] = eval_figures_json(n);
+    out[test]["representation"] = repr;
     ctx.progress(double(i + 1) / double(tests.size()));
   }
   write_json(fs::path(ctx.out_dir) / "eval.json", out);
@@ -153,14 +176,11 @@ void run_eval(StageContext& ctx) {
 
 void run_robust(StageContext& ctx) {
   const auto& c = ctx.config;
-  nn::set_num_threads(ctx.threads);
-  auto env = envs::make_env(c.at("env"));
-  const rl::PolicyCheckpoint policy =
-      rl::load_policy_checkpoint(ctx.input("policy") + "/" + kPolicyFile);
-  const json random = read_json(fs::path(ctx.input("random")) / "random.json");
-  rl::EvalOptions o;
-  o.episodes = int(c.at("episodes").get<int64_t>());
-  o.seed = c.at("eval_seed");
+  EvalInputs in = load_eval_inputs(ctx);
+  auto& env = in.env;
+  const auto& policy = in.policy;
+  const json& random = in.random;
+  const rl::EvalOptions& o = in.options;
   const std::vector<double> random_returns = random.at("returns");
   if (random.at("seed") != o.seed || int(random_returns.size()) < o.episodes)
     throw std::runtime_error("the random baseline was run on other episodes");
@@ -185,19 +205,14 @@ void run_robust(StageContext& ctx) {
                             {rl::parse_sensor_setting(setting), level});
     const rl::NormalisedEval n =
         rl::evaluate_normalised(*policy.policy, *env, sensors, o, random_return);
-    const rl::EvalResult& r = n.eval;
     ctx.results.push_back(
-        robust_result_row(c, setting, level, o.episodes, r.mean_return, random_return));
-    out.push_back({{"setting", setting},
-                   {"level", level},
-                   {"label", sensors.condition().label()},
-                   {"mean_return", r.mean_return},
-                   {"std_return", r.std_return},
-                   {"mean_length", r.mean_length},
-                   {"terminated_fraction", r.terminated_fraction},
-                   {"random_return", random_return},
-                   {"normalised_return", n.normalised_return},
-                   {"returns", r.returns}});
+        robust_result_row(c, setting, level, o.episodes, n.eval.mean_return, random_return));
+    json figures = eval_figures_json(n);
+    figures["setting"] = setting;
+    figures["level"] = level;
+    figures["label"] = sensors.condition().label();
+    figures["random_return"] = random_return;
+    out.push_back(std::move(figures));
     ctx.progress(double(i + 1) / double(conditions.size()));
   }
   write_json(fs::path(ctx.out_dir) / "robust.json", out);

@@ -133,7 +133,9 @@ std::vector<Aggregate> aggregate_results(const std::vector<store::ResultRow>& ro
   return out;
 }
 
-nlohmann::json result_row_json(const store::ResultRow& r) {
+namespace {
+// The fields every result row has, in a stage's results.json and in the API alike.
+nlohmann::json common_row_fields(const store::ResultRow& r) {
   return {{"env", r.env},
           {"regime", r.regime},
           {"model", r.model},
@@ -141,12 +143,18 @@ nlohmann::json result_row_json(const store::ResultRow& r) {
           {"seed", r.seed},
           {"train_modality", r.train_modality},
           {"test_modality", r.test_modality},
-          {"setting", setting_of(r)},
-          {"level", r.sensor.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.level)},
           {"episodes", r.episodes},
           {"mean_return", r.mean_return},
           {"random_return", r.random_return},
           {"normalised_return", r.normalised_return}};
+}
+}  // namespace
+
+nlohmann::json result_row_json(const store::ResultRow& r) {
+  nlohmann::json j = common_row_fields(r);
+  j["setting"] = setting_of(r);
+  j["level"] = r.sensor.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.level);
+  return j;
 }
 
 store::ResultRow eval_result_row(const nlohmann::json& c, const std::string& test_modality,
@@ -178,17 +186,7 @@ store::ResultRow robust_result_row(const nlohmann::json& c, const std::string& s
 nlohmann::json result_rows_to_json(const std::vector<store::ResultRow>& rows) {
   nlohmann::json a = nlohmann::json::array();
   for (const auto& r : rows) {
-    nlohmann::json j = {{"env", r.env},
-                        {"regime", r.regime},
-                        {"model", r.model},
-                        {"algorithm", r.algorithm},
-                        {"seed", r.seed},
-                        {"train_modality", r.train_modality},
-                        {"test_modality", r.test_modality},
-                        {"episodes", r.episodes},
-                        {"mean_return", r.mean_return},
-                        {"random_return", r.random_return},
-                        {"normalised_return", r.normalised_return}};
+    nlohmann::json j = common_row_fields(r);
     if (!r.sensor.empty()) {  // the paper's rows keep their format (and stages their hashes)
       j["sensor"] = r.sensor;
       j["level"] = r.level;
