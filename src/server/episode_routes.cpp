@@ -21,6 +21,23 @@ std::string sse(const std::string& type, const json& data) {
   return EventHub::format({0, type, data.dump()}).substr(std::string("id: 0\n").size());
 }
 
+// Sleeps `interval_ms` between frames (less once the hub closes: the server is stopping),
+// looking every few milliseconds whether the client is still there; false as soon as it
+// has gone, so a closed stream takes no further step and frees its place in the stream
+// pool at once rather than after two more frames.
+bool wait_while_watched(httplib::DataSink& sink, int64_t interval_ms, const EventHub& hub) {
+  constexpr int kLookMs = 10;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(interval_ms);
+  while (!hub.closed()) {
+    if (!sink.is_writable()) return false;
+    const auto left = until - std::chrono::steady_clock::now();
+    if (left <= std::chrono::milliseconds(0)) return true;
+    std::this_thread::sleep_for(
+        std::min<std::chrono::steady_clock::duration>(left, std::chrono::milliseconds(kLookMs)));
+  }
+  return true;
+}
+
 json frame_of(LiveEpisode& e) {
   std::lock_guard lock(e.mutex);
   return e.session->frame();
@@ -81,7 +98,8 @@ void HttpServer::add_episode_routes() {
                   send_json(res, {{"removed", id}});
                 }));
   // Streams from the current step on: the current frame first, then one step every
-  // interval_ms until the episode ends. Closing the stream pauses the episode.
+  // interval_ms until the episode ends. Closing the stream pauses the episode: no step is
+  // taken once the client has gone (wait_while_watched).
   http_->Get(R"(/api/episodes/([^/]+)/stream)", guarded([this, episodes](const Req& req, Res& res) {
                check_query_params(req, {"interval_ms"});
                const auto interval = query_int(req, "interval_ms", 150, 0, 5000);
@@ -108,12 +126,15 @@ void HttpServer::add_episode_routes() {
                        out = "retry: 100000\n" + sse("frame", frame);
                        finished = frame.value("done", false);
                      } else {
-                       std::this_thread::sleep_for(std::chrono::milliseconds(interval));
+                       if (!wait_while_watched(sink, interval, *hub)) return false;
                        if (hub->closed()) {
                          sink.done();
                          return true;
                        }
                        std::lock_guard lock(episode->mutex);
+                       // Asked again under the lock: a client that closed the stream and
+                       // then changes the sensors finds the episode where it left it.
+                       if (!sink.is_writable()) return false;
                        if (!episode->session->done()) out = sse("frame", episode->session->step());
                        finished = episode->session->done();
                      }

@@ -45,7 +45,20 @@ bool SocketStream::is_readable() const {
   return pos_ < data_.size() || wait_for(fd_, POLLIN, read_timeout_ms_);
 }
 
-bool SocketStream::is_writable() const { return wait_for(fd_, POLLOUT, write_timeout_ms_); }
+// A client that closed its end (EOF or an error on the socket) is not written to: the
+// first send after its FIN would still succeed, so a streaming route would go on working
+// for a reader who left (an episode stream would take steps nobody sees).
+bool SocketStream::is_writable() const {
+  pollfd p{fd_, POLLIN | POLLRDHUP, 0};
+  if (::poll(&p, 1, 0) > 0) {
+    if (p.revents & (POLLERR | POLLHUP | POLLRDHUP)) return false;
+    char c;
+    const ssize_t n = ::recv(fd_, &c, 1, MSG_PEEK | MSG_DONTWAIT);
+    if (n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR))
+      return false;
+  }
+  return wait_for(fd_, POLLOUT, write_timeout_ms_);
+}
 
 ssize_t SocketStream::read(char* ptr, size_t size) {
   if (pos_ == data_.size()) {

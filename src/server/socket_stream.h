@@ -14,6 +14,7 @@ class SocketStream final : public httplib::Stream {
   SocketStream(int fd, std::string buffered, int read_timeout_ms, int write_timeout_ms);
 
   bool is_readable() const override;
+  // False once the client has closed the connection (httplib's content providers ask).
   bool is_writable() const override;
   ssize_t read(char* ptr, size_t size) override;
   ssize_t write(const char* ptr, size_t size) override;

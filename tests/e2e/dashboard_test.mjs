@@ -351,10 +351,7 @@ async function main() {
     // 5b. Sensor controls: pause, cut the camera (the policy acting from images now reads the
     // attributes and the reconstruction shows the image the GW imagines from them), step,
     // restore; the timeline marks both changes.
-    // (A stream the page closes may still take one step on the server, unseen: let it
-    // settle; the sensor change shows the server's frame.)
     await page.click("#episode-play");
-    await page.eval(`new Promise((resolve) => setTimeout(() => resolve(true), 1500))`);
     await page.eval(`document.querySelector("#sensor-camera-cut").checked = true; true`);
     await page.click("#sensor-apply");
     await page.waitFor(`/the attributes/.test(document.querySelector("#sensor-reading").textContent)`, { what: "the policy reading the attributes" });

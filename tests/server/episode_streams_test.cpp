@@ -3,6 +3,7 @@
 // lasts) and the request workers all busy but one, /api/health still answers, one more
 // stream gets the 503 JSON error, and the streams keep sending frames. A backend with an
 // endless episode and a gated route makes the occupancy exact, so nothing here is timed.
+// A stream its client closes stops stepping and frees its place.
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
@@ -213,6 +214,46 @@ TEST(EpisodeStreams, OpenStreamsAndBusyWorkersLeaveHealthAnswering) {
   }
   EXPECT_EQ(reopened.rfind("HTTP/1.1 200", 0), 0u) << reopened;
   EXPECT_NE(reopened.find("\"step\":1"), std::string::npos) << reopened;
+  server.stop();
+}
+
+// A stream whose client goes away stops stepping its episode and gives its place back at
+// once. One stream allowed, frames 5 s apart: the client reads the first frame (step 0)
+// and leaves; a stream of another episode is then admitted, and the first episode is
+// still at step 0. (Before, the closed stream slept, stepped, wrote into the closed
+// socket without error, stepped again and only then failed: admitted after about 10 s,
+// at step 2.) The wait for the place is bounded, not timed.
+TEST(EpisodeStreams, AClosedStreamStopsSteppingAndFreesItsPlace) {
+  GatedBackend backend;
+  backend.open_gate();
+  ServerOptions options;
+  options.episode_streams = 1;
+  HttpServer server(backend, options);
+  const int port = server.start_background("127.0.0.1", 0);
+  std::string created;
+  const std::string watched = start_episode(port, &created);
+  ASSERT_FALSE(watched.empty()) << created;
+  const std::string other = start_episode(port, &created);
+  ASSERT_FALSE(other.empty()) << created;
+  {
+    Conn stream(port, get("/api/episodes/" + watched + "/stream?interval_ms=5000"));
+    const std::string first = stream.read_until("\"step\":0");
+    ASSERT_EQ(first.rfind("HTTP/1.1 200", 0), 0u) << first;
+    ASSERT_NE(first.find("event: frame"), std::string::npos) << first;
+  }  // closed
+  std::string admitted;
+  for (int attempt = 0; attempt < 600; ++attempt) {
+    Conn again(port, get("/api/episodes/" + other + "/stream?interval_ms=5000"));
+    admitted = again.read_until("\r\n\r\n");
+    if (admitted.rfind("HTTP/1.1 200", 0) == 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_EQ(admitted.rfind("HTTP/1.1 200", 0), 0u) << admitted;
+  Conn look(port, get("/api/episodes/" + watched));
+  const std::string now = look.read_until("}}");
+  EXPECT_EQ(now.rfind("HTTP/1.1 200", 0), 0u) << now;
+  EXPECT_NE(now.find("\"step\":0"), std::string::npos)
+      << "stepped after its stream closed: " << now;
   server.stop();
 }
 
