@@ -128,6 +128,13 @@ void Runner::start(int64_t id) {
     }
     exp->deps.push_back(d);
   }
+  // A start is a fresh attempt: an input found damaged again after its recompute (which
+  // failed its reader) gets one recompute again, as it would in a new process. Entries
+  // still waiting for their recompute (false) belong to a run in progress and stay.
+  for (const auto& st : exp->stages) {
+    const auto it = damaged_.find(st.hash);
+    if (it != damaged_.end() && it->second) damaged_.erase(it);
+  }
   active_[id] = exp;
   maybe_finish(exp);  // an experiment with nothing left to do ends at once
   cv_.notify_all();

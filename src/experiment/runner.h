@@ -98,7 +98,7 @@ class Runner {
   std::map<std::string, int> readers_;  // stage hash -> running stages reading its output
   // Hashes whose output a reader found damaged: false until it has been computed again,
   // true after (found damaged then, it is failed instead of recomputed in a loop); erased
-  // once a reader finds it intact.
+  // once a reader finds it intact, or a true one when its experiment is started again.
   std::map<std::string, bool> damaged_;
   int running_total_ = 0;
   int threads_in_use_ = 0;  // nn threads given to the running stages

@@ -271,6 +271,105 @@ TEST(Runner, ADamagedInputIsComputedAgainBeforeItsDependentReadsIt) {
   EXPECT_EQ(returns(s.results(id)), returns(before));
 }
 
+namespace {
+
+// Runs each stage here with the fixture executors and seals it, as every launcher does;
+// right after sealing its `damage`-th run of stage `victim` (counted from 1), truncates
+// the stage's output.txt: a file that changes between a stage's recompute and its
+// dependent's check, as a failing disk or another process writing there would.
+class DamagingLauncher final : public StageLauncher {
+ public:
+  DamagingLauncher(std::string victim, int damage) : victim_(std::move(victim)), damage_(damage) {}
+  std::string name() const override { return "damaging"; }
+  StageOutput run(StageContext& ctx, const std::function<bool()>&, const JobStateSink&) override {
+    executors_.at(ctx.kind)(ctx);
+    const json manifest = seal_stage_dir(ctx.out_dir, ctx.key, ctx.kind, ctx.hash, ctx.results);
+    if (ctx.key == victim_ && ++runs_ == damage_) {
+      const fs::path output = fs::path(ctx.out_dir) / "output.txt";
+      fs::resize_file(output, fs::file_size(output) / 2);
+    }
+    return {manifest, ctx.results};
+  }
+
+ private:
+  ExecutorMap executors_ = test::fixture_executors();
+  std::string victim_;
+  int damage_;
+  int runs_ = 0;
+};
+
+}  // namespace
+
+// The same damage as above, and the recomputed output damaged again before the dependent
+// reads it: the dependent fails with an error naming the input and the file, the input
+// is not recomputed in a loop, and the dependent never runs on it. Started again, the
+// experiment gets one recompute again (the damage is gone this time) and ends as an
+// undamaged run does.
+TEST(Runner, AnInputDamagedAgainAfterItsRecomputeFailsItsDependentClearly) {
+  test::TempDir dir("runner");
+  int64_t id = 0;
+  store::StageRecord policy, eval;
+  std::vector<store::ResultRow> before;
+  {
+    ExperimentService s(test::fixture_options(dir.str()));
+    id = s.create(tiny());
+    s.wait(id);
+    ASSERT_EQ(s.get(id)->status, "done");
+    before = s.results(id);
+    for (const auto& st : s.stages(id))
+      if (st.kind == "policy" && st.key.find("/gw/") != std::string::npos && policy.id == 0)
+        policy = st;
+    for (const auto& st : s.stages(id))
+      if (st.kind == "eval" && st.deps.find(policy.key) != std::string::npos) eval = st;
+    ASSERT_NE(eval.id, 0) << policy.key;
+  }
+  const fs::path data(dir.str());
+  {
+    store::Database db((data / "gwrl.db").string());
+    db.exec("UPDATE stages SET status='pending' WHERE id=" + std::to_string(eval.id) +
+            " OR kind='report'");
+    db.exec("DELETE FROM cache WHERE hash IN (SELECT hash FROM stages WHERE id=" +
+            std::to_string(eval.id) + " OR kind='report')");
+    db.exec("UPDATE experiments SET status='interrupted' WHERE id=" + std::to_string(id));
+  }
+  fs::remove_all(data / eval.dir);
+  const fs::path output = data / policy.dir / "output.txt";
+  const std::string good = test::read_file(output);
+  fs::resize_file(output, good.size() / 2);
+
+  auto options = test::fixture_options(dir.str());
+  options.launcher = std::make_shared<DamagingLauncher>(policy.key, 1);
+  ExperimentService s(options);
+  s.start(id);
+  ASSERT_TRUE(s.runner().wait_for(id, 120000)) << "the experiment did not end";
+  const auto e = s.get(id);
+  EXPECT_EQ(e->status, "failed");
+  const auto failed = s.stage(eval.id);
+  EXPECT_EQ(failed->status, "failed");
+  EXPECT_NE(
+      failed->error.find("input " + policy.key + " is damaged again after it was computed again"),
+      std::string::npos)
+      << failed->error;
+  EXPECT_NE(failed->error.find("output.txt"), std::string::npos) << failed->error;
+  EXPECT_NE(e->error.find(eval.key), std::string::npos) << e->error;
+  EXPECT_EQ(s.store().stage_runs(policy.id).size(), 2u);  // computed again once, not in a loop
+  EXPECT_FALSE(fs::exists(data / eval.dir));              // and never read
+
+  s.start(id);
+  s.wait(id);
+  ASSERT_EQ(s.get(id)->status, "done") << s.get(id)->error;
+  EXPECT_EQ(s.store().stage_runs(policy.id).size(), 3u);
+  EXPECT_EQ(test::read_file(output), good);
+  auto returns = [](const std::vector<store::ResultRow>& rows) {
+    std::map<std::string, double> m;
+    for (const auto& r : rows)
+      m[r.model + "/" + r.regime + "/" + r.train_modality + "/" + r.test_modality + "/" +
+        std::to_string(r.seed)] = r.mean_return;
+    return m;
+  };
+  EXPECT_EQ(returns(s.results(id)), returns(before));
+}
+
 TEST(OutputVerifier, NamesTheDamagedFileAndSeesChangesThatKeepSizeAndMtime) {
   test::TempDir dir("verifier");
   const fs::path d = dir.path / "stage";
