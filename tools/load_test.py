@@ -1,18 +1,22 @@
 #!/usr/bin/python3
 """Bounded load test of `gwrl serve` on loopback (docs/security.md, "Load").
 
-1. Training under load: a VAE stage is trained twice by the server, once alone and once
-   while 64 event streams are open and wrk sends --rate API requests per second for
-   --seconds; reports wrk's p50/p99 latency and errors and the stage's slowdown.
+1. Training under load: a VAE stage, sized to train about --seconds alone, is trained by
+   the server --pairs times alone and --pairs times while 64 event streams are open and
+   wrk sends --rate API requests per second (paced by the clock, over enough connections
+   to keep the rate at the latency seen) until the stage ends; alone and loaded runs
+   alternate, so a drift in the machine's load hits both. Reports wrk's rate, p50/p99
+   latency and errors, the stage's time in each run, the slowdown, and the CPU seconds the
+   server process and the load's clients spent (what the training could not have).
 2. Exhaustion: 256 open event streams plus 128 idle and 128 half-open connections; the
    time /api/health takes to answer while they are open.
 
-  tools/load_test.py --gwrl build/bin/gwrl [--seconds 60] [--rate 300]
+  tools/load_test.py --gwrl build/bin/gwrl [--seconds 60] [--rate 300] [--pairs 2]
 
 Everything runs on 127.0.0.1, is started here and stopped by pid; the figures come
 with the machine's load average, since the machine may be shared.
 """
-import argparse, json, os, re, shutil, signal, socket, subprocess, sys, tempfile, threading, time
+import argparse, json, os, re, resource, shutil, signal, socket, statistics, subprocess, sys, tempfile, threading, time
 import urllib.request
 
 VAE_CONFIG = {
@@ -111,15 +115,36 @@ def health_latency(port, timeout=10):
         return None
 
 
+# Paced by the clock, not per connection: each wrk thread sends its share of the rate at
+# fixed times (a connection waits for the next free time slot), so the rate holds whatever
+# the latency as long as connections are free; a slot missed is not made up in a burst.
 WRK_LUA = r"""
+local ffi = require("ffi")
+ffi.cdef[[
+typedef struct { long tv_sec; long tv_nsec; } gwrl_timespec;
+int clock_gettime(int clk, gwrl_timespec *tp);
+]]
+local ts = ffi.new("gwrl_timespec")
+local function now_ms()
+  ffi.C.clock_gettime(1, ts)  -- CLOCK_MONOTONIC
+  return tonumber(ts.tv_sec) * 1000 + tonumber(ts.tv_nsec) / 1e6
+end
 local paths = {"/api/health", "/api/experiments", "/api/experiments/1", "/api/experiments/1/stages",
                "/api/experiments/1/metrics", "/api/options"}
 local i = 0
+local interval = INTERVAL_MS  -- per thread
+local next_at = nil
 request = function()
   i = i + 1
   return wrk.format("GET", paths[(i % #paths) + 1])
 end
-delay = function() return DELAY_MS end
+delay = function()
+  local now = now_ms()
+  if next_at == nil or next_at < now then next_at = now end
+  local wait = next_at - now
+  next_at = next_at + interval
+  return math.floor(wait)
+end
 """
 
 
@@ -141,7 +166,14 @@ def parse_wrk(text):
     return out
 
 
-def train_once(gwrl, work, port, steps, load, seconds, rate):
+def cpu_seconds(pid):
+    """User + system CPU seconds of a process so far (all its threads)."""
+    fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def train_once(gwrl, work, port, steps, load=None):
+    """Trains the VAE stage once; with load {rate, connections}, under load until it ends."""
     data = os.path.join(work, f"data-{port}")
     server = start_server(gwrl, data, port)
     try:
@@ -149,18 +181,43 @@ def train_once(gwrl, work, port, steps, load, seconds, rate):
         cfg["environments"]["simple-shapes"]["vae"]["steps"] = steps
         exp = api(port, "/api/experiments", {"config": cfg})["id"]
         wait_stage(port, exp, {"running"})
+        cpu0 = cpu_seconds(server.pid)
         result = {}
         if load:
             streams = Streams(port, 64)
-            conns = 10
+            conns, threads = load["connections"], 2
             lua = os.path.join(work, "load.lua")
-            open(lua, "w").write(WRK_LUA.replace("DELAY_MS", str(int(1000 * conns / rate))))
-            wrk = subprocess.run(["wrk", "-t", "2", "-c", str(conns), "-d", f"{seconds}s", "--latency",
-                                  "-s", lua, f"http://127.0.0.1:{port}"], capture_output=True, text=True)
-            result = parse_wrk(wrk.stdout)
+            open(lua, "w").write(WRK_LUA.replace("INTERVAL_MS", repr(1000.0 * threads / load["rate"])))
+            self0, kids0 = os.times(), resource.getrusage(resource.RUSAGE_CHILDREN)
+            # Longer than the stage can take; stopped (SIGINT: wrk then reports) once it ends.
+            wrk = subprocess.Popen(["wrk", "-t", str(threads), "-c", str(conns), "-d", "3600s",
+                                    "--latency", "-s", lua, f"http://127.0.0.1:{port}"],
+                                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            perf = None
+            if load.get("perf"):  # a CPU profile of the server (training and serving) under load
+                perf = subprocess.Popen(["perf", "record", "-e", "cpu-clock", "-F", "499", "-g",
+                                         "-p", str(server.pid), "-o", load["perf"]],
+                                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            t0 = time.monotonic()
+            try:
+                s = wait_stage(port, exp, {"done", "failed"})
+            finally:
+                wrk.send_signal(signal.SIGINT)
+                text = wrk.communicate(timeout=30)[0]
+                if perf:
+                    perf.send_signal(signal.SIGINT)
+                    perf.wait(timeout=60)
+            load_s = time.monotonic() - t0
+            self1, kids1 = os.times(), resource.getrusage(resource.RUSAGE_CHILDREN)
+            result = parse_wrk(text)
+            result["load_seconds"] = round(load_s, 1)
             result["event_bytes_received"] = streams.bytes
+            result["wrk_cpu_s"] = round(kids1.ru_utime + kids1.ru_stime - kids0.ru_utime - kids0.ru_stime, 2)
+            result["client_python_cpu_s"] = round(self1.user + self1.system - self0.user - self0.system, 2)
             streams.close()
-        s = wait_stage(port, exp, {"done", "failed"})
+        else:
+            s = wait_stage(port, exp, {"done", "failed"})
+        result["server_cpu_s"] = round(cpu_seconds(server.pid) - cpu0, 2)
         if s["status"] != "done":
             sys.exit(f"vae stage {s['status']}: {s.get('error')}")
         result["stage_seconds"] = round(s["finished_at"] - s["started_at"], 2) if isinstance(s.get("finished_at"), (int, float)) else None
@@ -189,32 +246,61 @@ def exhaustion(gwrl, work, port):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--gwrl", required=True)
-    ap.add_argument("--seconds", type=int, default=60)
-    ap.add_argument("--rate", type=int, default=300)
-    ap.add_argument("--steps", type=int, default=0, help="VAE steps (0: sized to outlast the load)")
+    ap.add_argument("--seconds", type=int, default=60, help="the stage's time alone, sized by a probe")
+    ap.add_argument("--rate", type=int, default=300, help="API requests per second under load")
+    ap.add_argument("--connections", type=int, default=0,
+                    help="wrk connections (0: the rate times 0.1 s, at least 16)")
+    ap.add_argument("--pairs", type=int, default=2, help="alone/loaded runs of the stage")
+    ap.add_argument("--steps", type=int, default=0, help="VAE steps (0: sized to train --seconds)")
     ap.add_argument("--port", type=int, default=18419)
+    ap.add_argument("--skip-exhaustion", action="store_true")
+    ap.add_argument("--perf", default="", help="perf record the server under load into this file")
     args = ap.parse_args()
     if not shutil.which("wrk"):
         sys.exit("needs wrk (apt-get install wrk)")
+    conns = args.connections or max(16, args.rate // 10)
     work = tempfile.mkdtemp(prefix="gwrl_load_")
-    out = {"uptime_before": open("/proc/loadavg").read().split()[:3]}
+    out = {"loadavg_before": open("/proc/loadavg").read().split()[:3],
+           "rate_asked": args.rate, "connections": conns}
+    port = args.port
     try:
-        out["exhaustion"] = exhaustion(args.gwrl, work, args.port)
+        if not args.skip_exhaustion:
+            out["exhaustion"] = exhaustion(args.gwrl, work, port)
         steps = args.steps
-        if steps == 0:  # calibrate: a short run gives steps per second
-            probe, s = train_once(args.gwrl, work, args.port + 1, 200, False, 0, 0)
-            per_s = 200 / max(probe["stage_seconds"], 0.1)
-            steps = int(per_s * (args.seconds + 15))
-            out["calibration"] = {"steps": 200, "seconds": probe["stage_seconds"]}
+        if steps == 0:  # calibrate: two short runs give the fixed cost and the time per step
+            port += 1
+            a, _ = train_once(args.gwrl, work, port, 50)
+            port += 1
+            b, _ = train_once(args.gwrl, work, port, 150)
+            per_step = max((b["stage_seconds"] - a["stage_seconds"]) / 100, 1e-3)
+            fixed = max(a["stage_seconds"] - 50 * per_step, 0)
+            steps = max(50, int((args.seconds - fixed) / per_step))
+            out["calibration"] = {"50_steps_s": a["stage_seconds"], "150_steps_s": b["stage_seconds"]}
         out["vae_steps"] = steps
-        alone, _ = train_once(args.gwrl, work, args.port + 2, steps, False, 0, 0)
-        loaded, _ = train_once(args.gwrl, work, args.port + 3, steps, True, args.seconds, args.rate)
-        out["alone"] = alone
-        out["loaded"] = loaded
-        if alone["stage_seconds"] and loaded["stage_seconds"]:
-            out["slowdown"] = round(loaded["stage_seconds"] / alone["stage_seconds"] - 1, 4)
+        runs = []
+        for pair in range(args.pairs):
+            for loaded in (False, True):
+                port += 1
+                r, _ = train_once(args.gwrl, work, port, steps,
+                                  {"rate": args.rate, "connections": conns, "perf": args.perf}
+                                  if loaded else None)
+                r["loaded"] = loaded
+                r["loadavg_after"] = open("/proc/loadavg").read().split()[:3]
+                runs.append(r)
+                print(json.dumps(r), file=sys.stderr, flush=True)
+        out["runs"] = runs
+        alone = [r["stage_seconds"] for r in runs if not r["loaded"]]
+        loaded = [r["stage_seconds"] for r in runs if r["loaded"]]
+        out["alone_s"], out["loaded_s"] = alone, loaded
+        out["slowdown_of_means"] = round(statistics.mean(loaded) / statistics.mean(alone) - 1, 4)
+        out["slowdown_per_pair"] = [round(l / a - 1, 4) for a, l in zip(alone, loaded)]
+        busy = [r for r in runs if r["loaded"]]
+        out["requests_per_s"] = [r["requests_per_s"] for r in busy]
+        out["p50_ms"] = [r.get("p50_ms") for r in busy]
+        out["p99_ms"] = [r.get("p99_ms") for r in busy]
+        out["errors"] = [{"socket": r["socket_errors"], "non_2xx": r["non_2xx"]} for r in busy]
     finally:
-        out["uptime_after"] = open("/proc/loadavg").read().split()[:3]
+        out["loadavg_after"] = open("/proc/loadavg").read().split()[:3]
         shutil.rmtree(work, ignore_errors=True)
     print(json.dumps(out, indent=2))
 
