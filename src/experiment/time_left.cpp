@@ -5,6 +5,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <queue>
+#include <set>
 
 #include "experiment/stages.h"
 
@@ -132,20 +133,31 @@ ExperimentTimeLeft experiment_time_left(const std::vector<store::StageRecord>& s
       pending[i] = true;
     }
   }
+  // Each pending stage waits for its inputs to end (counted with repeats, as deps lists
+  // them); one whose input will never run never starts. The ready ones are kept ordered as
+  // the runner picks them: highest priority first, then the first listed. So the replay
+  // costs O(n log n) plus the edges, not a scan of every stage per start.
+  std::vector<std::vector<size_t>> dependents(n);
+  std::vector<int> waiting(n, 0), priority(n, 0);
+  std::vector<bool> never(n, false);
+  std::set<std::pair<int, size_t>> ready;  // (-priority, stage)
+  for (size_t i = 0; i < n; ++i) {
+    if (!pending[i]) continue;
+    priority[i] = stage_priority(stages[i].kind);
+    for (size_t d : deps[i]) {
+      dependents[d].push_back(i);
+      if (skipped[d]) never[i] = true;
+      if (end_at[d] < 0) ++waiting[i];
+    }
+    if (waiting[i] == 0 && !never[i]) ready.insert({-priority[i], i});
+  }
   double t = 0;
   auto start_ready = [&] {
-    while (out.queue_bound || busy < slots) {
-      int best = -1, best_priority = -1;
-      for (size_t i = 0; i < n; ++i) {
-        if (!pending[i]) continue;
-        bool ready = true;
-        for (size_t d : deps[i]) ready = ready && end_at[d] >= 0 && end_at[d] <= t && !skipped[d];
-        const int p = stage_priority(stages[i].kind);
-        if (ready && p > best_priority) best = int(i), best_priority = p;
-      }
-      if (best < 0) return;
-      pending[size_t(best)] = false;
-      ends.push({t + cost[size_t(best)], size_t(best)});
+    while ((out.queue_bound || busy < slots) && !ready.empty()) {
+      const size_t best = ready.begin()->second;
+      ready.erase(ready.begin());
+      pending[best] = false;
+      ends.push({t + cost[best], best});
       ++busy;
     }
   };
@@ -157,6 +169,8 @@ ExperimentTimeLeft experiment_time_left(const std::vector<store::StageRecord>& s
     end_at[i] = when;
     --busy;
     out.seconds = std::max(out.seconds, when);
+    for (size_t k : dependents[i])
+      if (pending[k] && --waiting[k] == 0 && !never[k]) ready.insert({-priority[k], k});
     start_ready();
   }
   return out;

@@ -116,5 +116,40 @@ TEST(ExperimentTimeLeft, ReplaysTheScheduleOverSlots) {
   EXPECT_DOUBLE_EQ(experiment_time_left(stages, costs, 2, 30).seconds, 0);
 }
 
+// The replay starts ready stages as the runner picks them: the highest priority first
+// (eval > policy > vae > dataset), then the first listed; a stage whose input failed never
+// starts. Two slots, so the order shows in the total.
+TEST(ExperimentTimeLeft, StartsStagesInTheRunnersOrder) {
+  StageCosts costs;  // every kind: 1 s per step
+  for (const std::string kind : {"dataset", "vae", "policy", "eval"})
+    costs.add(finished(100 + kind.size(), kind, {{"env", "ss"}, {"steps", 1}}, 1));
+  auto pending = [](int64_t id, const std::string& kind, int steps, json deps = json::object()) {
+    return stage(id, kind + "/" + std::to_string(id), kind, {{"env", "ss"}, {"steps", steps}},
+                 "pending", deps);
+  };
+  // Listed first but of the lowest priority, the long dataset stage starts last: 1 + 100.
+  std::vector<store::StageRecord> by_priority = {pending(1, "dataset", 100), pending(2, "vae", 1),
+                                                 pending(3, "policy", 1)};
+  EXPECT_DOUBLE_EQ(experiment_time_left(by_priority, costs, 2, 0).seconds, 101);
+  // Equal priorities: the first listed first, so the long one listed last waits: 1 + 100.
+  std::vector<store::StageRecord> by_order = {pending(1, "vae", 1), pending(2, "vae", 1),
+                                              pending(3, "vae", 100)};
+  EXPECT_DOUBLE_EQ(experiment_time_left(by_order, costs, 2, 0).seconds, 101);
+  by_order = {pending(3, "vae", 100), pending(1, "vae", 1), pending(2, "vae", 1)};
+  EXPECT_DOUBLE_EQ(experiment_time_left(by_order, costs, 2, 0).seconds, 100);
+  // A dependent becomes ready when its last input ends; one of a failed input never runs.
+  auto failed = stage(4, "vae/4", "vae", {{"env", "ss"}, {"steps", 1}}, "failed");
+  std::vector<store::StageRecord> chain = {
+      pending(1, "vae", 10),
+      pending(2, "vae", 20),
+      failed,
+      pending(5, "policy", 5, {{"a", "vae/1"}, {"b", "vae/2"}}),
+      pending(6, "eval", 1000, {{"policy", "policy/5"}, {"other", "vae/4"}}),
+      pending(7, "eval", 3, {{"policy", "policy/5"}})};
+  const auto left = experiment_time_left(chain, costs, 2, 0);
+  EXPECT_DOUBLE_EQ(left.seconds, 28);  // max(10, 20), then 5, then 3
+  EXPECT_EQ(left.stages.size(), 5u);   // the one that never runs still has its estimate
+}
+
 }  // namespace
 }  // namespace gwrl::experiment
