@@ -32,7 +32,7 @@ void ChangePublisher::watch() {
 void ChangePublisher::publish_changes() {
   std::map<int64_t, std::string> current;
   for (const auto& e : service_.list()) {
-    const json view = view_(e.id);
+    const json view = view_(e);
     const std::string state =
         e.status + "|" + std::to_string(int(view["progress"].get<double>() * 1000));
     current[e.id] = state;

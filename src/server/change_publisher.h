@@ -18,8 +18,8 @@ namespace gwrl::server {
 
 class ChangePublisher {
  public:
-  // `view(id)`: the experiment as the API shows it (carried by "experiment" events).
-  using View = std::function<nlohmann::json(int64_t experiment_id)>;
+  // `view(record)`: the experiment as the API shows it (carried by "experiment" events).
+  using View = std::function<nlohmann::json(const store::ExperimentRecord& experiment)>;
   using Publish = std::function<void(const std::string& type, const nlohmann::json& data)>;
   ChangePublisher(experiment::ExperimentService& service, View view, Publish publish);
   ~ChangePublisher();  // stops and joins the thread

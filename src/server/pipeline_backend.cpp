@@ -26,6 +26,7 @@
 #include "server/live_episode.h"
 #include "server/record_views.h"
 #include "server/table_export.h"
+#include "server/view_cache.h"
 #include "server/web_assets.h"
 
 namespace gwrl::server {
@@ -45,7 +46,7 @@ class PipelineBackend : public ApiBackend {
     service_ = std::make_unique<ExperimentService>(so);
     data_dir_ = fs::weakly_canonical(fs::absolute(options.data_dir));
     publisher_ = std::make_unique<ChangePublisher>(
-        *service_, [this](int64_t id) { return experiment_view(id); },
+        *service_, [this](const store::ExperimentRecord& e) { return experiment_view(e); },
         [this](const std::string& type, const json& data) { publish(type, data); });
   }
 
@@ -58,7 +59,7 @@ class PipelineBackend : public ApiBackend {
 
   json list_experiments() override {
     json out = json::array();
-    for (const auto& e : service_->list()) out.push_back(experiment_view(e.id));
+    for (const auto& e : service_->list()) out.push_back(experiment_view(e));
     return out;
   }
 
@@ -126,13 +127,20 @@ class PipelineBackend : public ApiBackend {
   }
 
   json stages(const std::string& id) override {
-    const auto records = service_->stages(experiment_id(id));
-    std::map<std::string, int64_t> id_of_key;
-    for (const auto& s : records) id_of_key[s.key] = s.id;
-    const auto left = time_left(records);
-    json out = json::array();
-    for (const auto& s : records) out.push_back(stage_json(s, id_of_key, left));
-    return out;
+    const uint64_t version = service_->version();  // before reading: a change after only ages it
+    const int64_t eid = experiment_id(id);
+    const auto e = service_->get(eid);
+    if (!e) throw ApiError(404, "no experiment '" + id + "'", "experiment");
+    return views_.get("stages/" + std::to_string(eid), std::to_string(version), active(e->status),
+                      [&] {
+                        const auto records = service_->stages(eid);
+                        std::map<std::string, int64_t> id_of_key;
+                        for (const auto& s : records) id_of_key[s.key] = s.id;
+                        const auto left = time_left(records);
+                        json out = json::array();
+                        for (const auto& s : records) out.push_back(stage_json(s, id_of_key, left));
+                        return out;
+                      });
   }
 
   json metrics(const std::string& id, const std::string& stage, bool full) override {
@@ -338,11 +346,34 @@ class PipelineBackend : public ApiBackend {
         stages, stage_costs(), service_->runner().parallel_stages(), store::now_seconds());
   }
 
+  static bool active(const std::string& status) {
+    return status == "running" || status == "pending";
+  }
+
   json experiment_view(int64_t id) {
-    const auto s = service_->summary(id);
-    const std::string& status = s.experiment.status;
-    const bool active = status == "running" || status == "pending";
-    return experiment_json(s, active ? time_left_json(time_left(service_->stages(id))) : json());
+    const uint64_t version = service_->version();
+    const auto e = service_->get(id);
+    if (!e) throw ApiError(404, "no experiment '" + std::to_string(id) + "'", "experiment");
+    return experiment_view(*e, version);
+  }
+
+  // Kept (view_cache.h) by the store's version; an ended experiment's rows change only
+  // with its own record (a new start sets it running), so its view is kept by the record.
+  json experiment_view(const store::ExperimentRecord& e,
+                       std::optional<uint64_t> version = std::nullopt) {
+    const uint64_t v = version ? *version : service_->version();
+    const bool ended = e.status == "done" || e.status == "failed" || e.status == "cancelled";
+    std::ostringstream stamp;
+    stamp.precision(17);
+    stamp << e.status << '|' << e.name << '|' << e.config_hash << '|' << e.created_at << '|'
+          << e.started_at << '|' << e.finished_at << '|' << e.error << '|' << e.executor;
+    if (!ended) stamp << "|v" << v;
+    return views_.get("experiment/" + std::to_string(e.id), stamp.str(), active(e.status), [&] {
+      const auto s = service_->summary(e.id);
+      return experiment_json(s, active(s.experiment.status)
+                                    ? time_left_json(time_left(service_->stages(e.id)))
+                                    : json());
+    });
   }
 
   // A finished model stage of experiment `id` and the directories of its inputs.
@@ -406,6 +437,7 @@ class PipelineBackend : public ApiBackend {
   fs::path data_dir_;
   std::mutex sink_mutex_;
   EventSink sink_;
+  ViewCache views_;
   std::unique_ptr<ChangePublisher> publisher_;  // after service_: it watches the service
 };
 
