@@ -20,56 +20,16 @@
 #include <thread>
 #include <utility>
 
+#include "envs/dataset_layout.h"
 #include "util/image.h"
 #include "util/progress.h"
 
 namespace gwrl::envs {
 namespace {
 
-constexpr char kMagic[8] = {'G', 'W', 'R', 'L', 'D', 'A', 'T', 'A'};
-constexpr uint64_t kAlign = 64;
 constexpr uint64_t kPairedStream = 0x50414952ULL;  // "PAIR": the stream that picks M
 
-// Little-endian on disk (x86-64 and every target gwrl builds for).
-struct Header {
-  char magic[8];
-  uint32_t version;
-  uint32_t header_bytes;
-  char env[32];  // NUL-padded
-  int64_t count;
-  int64_t train_size;
-  int32_t image_size, attr_dim, state_dim, reserved0;
-  uint64_t seed;
-  double paired_fraction;
-  int64_t n_u_v, n_u_attr, n_paired, n_held_out;
-  uint64_t off_images, off_attrs, off_states;
-  uint64_t off_u_v, off_u_attr, off_paired, off_held_out;
-  uint64_t off_names, bytes_names;  // state names, each NUL-terminated
-  uint64_t file_bytes;
-  uint8_t reserved[256 - 208];
-};
-static_assert(sizeof(Header) == 256, "the dataset header is 256 bytes");
-
-uint64_t align_up(uint64_t v) { return (v + kAlign - 1) / kAlign * kAlign; }
-
-// Offsets of every section for a given header's counts; fills the off_* fields.
-void lay_out(Header& h) {
-  const uint64_t n = uint64_t(h.count);
-  uint64_t at = align_up(sizeof(Header));
-  auto place = [&](uint64_t& off, uint64_t bytes) {
-    off = at;
-    at = align_up(at + bytes);
-  };
-  place(h.off_images, n * h.image_size * h.image_size * 3);
-  place(h.off_attrs, n * h.attr_dim * sizeof(float));
-  place(h.off_states, n * h.state_dim * sizeof(float));
-  place(h.off_u_v, uint64_t(h.n_u_v) * sizeof(int64_t));
-  place(h.off_u_attr, uint64_t(h.n_u_attr) * sizeof(int64_t));
-  place(h.off_paired, uint64_t(h.n_paired) * sizeof(int64_t));
-  place(h.off_held_out, uint64_t(h.n_held_out) * sizeof(int64_t));
-  place(h.off_names, h.bytes_names);
-  h.file_bytes = at;
-}
+using Header = DatasetHeader;
 
 std::string join_names(const std::vector<std::string>& names) {
   std::string s;
@@ -160,7 +120,7 @@ void generate_dataset(const Env& env, const DatasetSpec& spec, const std::string
   if (env.name().size() >= 32) throw std::invalid_argument("env name too long for the header");
 
   Header h{};
-  std::memcpy(h.magic, kMagic, sizeof(kMagic));
+  std::memcpy(h.magic, kDatasetMagic, sizeof(kDatasetMagic));
   h.version = kDatasetVersion;
   h.header_bytes = sizeof(Header);
   std::memcpy(h.env, env.name().data(), env.name().size());
@@ -279,7 +239,8 @@ Dataset::Dataset(const std::string& dir) {
   std::memcpy(&h, map_.data(), sizeof(h));
   // Throwing from the constructor destroys map_, which unmaps the file.
   auto bad = [&](const std::string& why) { throw std::runtime_error(path + ": " + why); };
-  if (std::memcmp(h.magic, kMagic, sizeof(kMagic)) != 0) bad("not a gwrl dataset (bad magic)");
+  if (std::memcmp(h.magic, kDatasetMagic, sizeof(kDatasetMagic)) != 0)
+    bad("not a gwrl dataset (bad magic)");
   if (h.version != kDatasetVersion)
     bad("format version " + std::to_string(h.version) + ", this gwrl reads version " +
         std::to_string(kDatasetVersion));

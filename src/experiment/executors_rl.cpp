@@ -149,11 +149,7 @@ json eval_figures_json(const rl::NormalisedEval& n) {
 
 void run_eval(StageContext& ctx) {
   const auto& c = ctx.config;
-  EvalInputs in = load_eval_inputs(ctx);
-  auto& env = in.env;
-  const auto& policy = in.policy;
-  const json& random = in.random;
-  const rl::EvalOptions& o = in.options;
+  auto [env, policy, random, o] = load_eval_inputs(ctx);
   const double random_return = random.at("mean_return");
   if (random.at("episodes") != o.episodes || random.at("seed") != o.seed)
     throw std::runtime_error("the random baseline was run on other episodes");
@@ -176,11 +172,7 @@ void run_eval(StageContext& ctx) {
 
 void run_robust(StageContext& ctx) {
   const auto& c = ctx.config;
-  EvalInputs in = load_eval_inputs(ctx);
-  auto& env = in.env;
-  const auto& policy = in.policy;
-  const json& random = in.random;
-  const rl::EvalOptions& o = in.options;
+  auto [env, policy, random, o] = load_eval_inputs(ctx);
   const std::vector<double> random_returns = random.at("returns");
   if (random.at("seed") != o.seed || int(random_returns.size()) < o.episodes)
     throw std::runtime_error("the random baseline was run on other episodes");

@@ -6,6 +6,7 @@
 
 #include <sstream>
 
+#include "common/result_row.h"
 #include "experiment/figures.h"
 
 using namespace gwrl;
@@ -15,19 +16,7 @@ namespace {
 
 store::ResultRow row(const std::string& model, const std::string& regime, const std::string& train,
                      const std::string& test, int seed, double norm) {
-  store::ResultRow r;
-  r.env = "simple-shapes";
-  r.regime = regime;
-  r.model = model;
-  r.algorithm = "ppo";
-  r.seed = seed;
-  r.train_modality = train;
-  r.test_modality = test;
-  r.episodes = 10;
-  r.random_return = -2244;
-  r.mean_return = norm - 2244;
-  r.normalised_return = norm;
-  return r;
+  return test::result_row(model, regime, train, test, seed, norm, -2244);
 }
 
 std::vector<store::ResultRow> sample_rows() {

@@ -3,6 +3,7 @@
 // alone), its result rows (the setting column, aggregation, CSV) and its figure.
 #include <gtest/gtest.h>
 
+#include "common/result_row.h"
 #include "experiment/config.h"
 #include "experiment/figures.h"
 #include "experiment/presets.h"
@@ -32,18 +33,7 @@ std::string error_of(const json& j) {
 
 store::ResultRow row(const std::string& model, const std::string& regime, const std::string& train,
                      const std::string& sensor, double level, int seed, double norm) {
-  store::ResultRow r;
-  r.env = "simple-shapes";
-  r.regime = regime;
-  r.model = model;
-  r.algorithm = "ppo";
-  r.seed = seed;
-  r.train_modality = train;
-  r.test_modality = train;
-  r.episodes = 10;
-  r.random_return = -2000;
-  r.mean_return = norm - 2000;
-  r.normalised_return = norm;
+  store::ResultRow r = test::result_row(model, regime, train, train, seed, norm, -2000);
   r.sensor = sensor;
   r.level = level;
   return r;
