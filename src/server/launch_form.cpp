@@ -74,8 +74,18 @@ json settings_tables() {
   out["experiment"] = experiment::experiment_settings().describe(experiment::known_environments());
   for (const auto& family : experiment::families())
     out[family] = experiment::family_settings(family).describe(experiment::known_environments());
-  // The robustness block's grids and episodes (the form itself offers its settings).
-  out["robustness"] = rl::robustness_settings().describe(experiment::known_environments());
+  // The robustness block's episodes and grids: a grid is a list of values of its setting's
+  // type and range ("list": true), by default rl's default grid (the form itself offers the
+  // block's settings as a choice).
+  json robustness = rl::robustness_settings().describe(experiment::known_environments());
+  for (auto& s : robustness) {
+    const std::string name = s["name"];
+    if (name == "episodes") continue;
+    s["list"] = true;
+    s["default"] = rl::robustness_default_grid(name);
+    s.erase("defaults");
+  }
+  out["robustness"] = robustness;
   return out;
 }
 
@@ -154,8 +164,8 @@ json form_values(const json& preset) {
   for (const char* key : {"regimes", "representations", "train_modalities"}) v[key] = c[key];
   v["seeds"] = c["seeds"].size();
   v["eval_episodes"] = c["eval_episodes"];
-  v["robustness"]["settings"] =
-      c.contains("robustness") ? c["robustness"]["settings"] : json::array();
+  // The preset's failing-sensor settings, its grids and episodes (the form's placeholders).
+  v["robustness"] = c.contains("robustness") ? c["robustness"] : json{{"settings", json::array()}};
   for (const auto& f : number_fields()) {
     const std::string& key = f.key;
     const auto dot = key.find('.');
@@ -183,28 +193,49 @@ bool same_names(json a, json b) {
   return a == b;
 }
 
-// The form's failing-sensor settings over the preset's robustness block: none turns it off;
-// the grids of settings left out are dropped, the others keep the preset's values.
+// The form's failing-sensor block over the preset's: "settings" (none turns it off; the
+// grids of settings left out are dropped, the others keep the preset's values), and any
+// field of the robustness settings table given (a grid, episodes) replaces the preset's.
+// Values are left to the config's validation, whose errors name the JSON path
+// (config.robustness.flicker[1]), as the form's fields are named.
 void apply_robustness(json& config, const json& r, const json& shown) {
-  if (!r.is_object() || r.size() != 1 || !r.contains("settings") || !is_string_list(r["settings"]))
-    throw ApiError(400, "config.robustness: must be {\"settings\": [names]}", "config.robustness");
+  const std::string path = "config.robustness";
+  const SettingTable& table = rl::robustness_settings();
+  if (!r.is_object() || !r.contains("settings") || !is_string_list(r["settings"]))
+    throw ApiError(
+        400,
+        path + ": must be {\"settings\": [names], and grids of " + join_names(table.names()) + "}",
+        path);
+  for (const auto& [key, value] : r.items())
+    if (key != "settings" && !table.find(key))
+      throw ApiError(400,
+                     path + "." + key + ": unknown field (expected settings or one of " +
+                         join_names(table.names()) + ")",
+                     path + "." + key);
   const json& chosen = r["settings"];
-  if (same_names(chosen, shown["robustness"]["settings"])) return;
+  json block = config.value("robustness", json::object());
   if (chosen.empty()) {
+    for (const auto& [key, value] : r.items())
+      if (key != "settings")
+        throw ApiError(400, path + "." + key + ": given, but no failing-sensor setting is chosen",
+                       path + "." + key);
     config.erase("robustness");
     return;
   }
-  json block = config.value("robustness", json::object());
-  block["settings"] = chosen;
-  const auto& known = rl::sensor_setting_names();
-  for (const char* grid : {"switch_steps", "flicker", "noise"}) {
-    // Unknown names are left to the config's validation, which names the field.
-    const bool used = std::any_of(chosen.begin(), chosen.end(), [&](const json& s) {
-      return std::count(known.begin(), known.end(), s.get<std::string>()) &&
-             rl::robustness_grid_of(s.get<std::string>()) == grid;
-    });
-    if (!used) block.erase(grid);
+  if (!same_names(chosen, shown["robustness"]["settings"])) {
+    block["settings"] = chosen;
+    const auto& known = rl::sensor_setting_names();
+    for (const char* grid : {"switch_steps", "flicker", "noise"}) {
+      // Unknown names are left to the config's validation, which names the field.
+      const bool used = std::any_of(chosen.begin(), chosen.end(), [&](const json& s) {
+        return std::count(known.begin(), known.end(), s.get<std::string>()) &&
+               rl::robustness_grid_of(s.get<std::string>()) == grid;
+      });
+      if (!used) block.erase(grid);
+    }
   }
+  for (const auto& [key, value] : r.items())
+    if (key != "settings") block[key] = value;
   config["robustness"] = block;
 }
 

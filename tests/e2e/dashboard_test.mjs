@@ -97,6 +97,9 @@ async function fillLaunchForm(page, name, numbers) {
     await page.eval(`(() => { const i = document.querySelector('[data-field="config.${key}"]');
       if (!i) throw new Error("no field ${key}"); i.value = ${JSON.stringify(String(value))};
       i.dispatchEvent(new Event("change", { bubbles: true })); return true; })()`);
+  for (const [grid, value] of Object.entries(TINY_EXPERIMENT.grids))
+    await page.eval(`(() => { const i = document.querySelector('[data-field="config.robustness.${grid}"]');
+      if (!i) throw new Error("no grid field ${grid}"); i.value = ${JSON.stringify(value)}; return true; })()`);
 }
 
 async function setWidth(page, width) {
@@ -109,7 +112,7 @@ async function main() {
   const downloads = mkdtempSync(join(tmpdir(), "gwrl-e2e-downloads-"));
   const port = await freePort();
   const server = spawn(binary, ["serve", "--host", "127.0.0.1", "--port", String(port), "--data", data, "--jobs", "2"],
-                       { stdio: ["ignore", "pipe", "pipe"] });
+                       { stdio: ["ignore", "pipe", "pipe"]});
   children.push({ child: server, kill: () => server.kill("SIGKILL") });
   let serverLog = "";
   server.stdout.on("data", (c) => { serverLog += c; });
@@ -159,13 +162,13 @@ async function main() {
     // The form's fields come from /api/options: a checkbox per choice of each list the
     // experiment table declares (environments, regimes, ...), and in "All settings" one
     // field per setting of every family's table but the nested tables and those the form
-    // shows above (the step budgets) or offers otherwise (robustness), each bound to its
-    // config path.
+    // shows above (the step budgets and the experiment table's), each bound to its config
+    // path: the robustness block's episodes and grids too.
     const options = await (await fetch(`${base}/api/options`)).json();
     const shown = new Set(options.numbers.map((n) => n.key));
     const expected = [];
     for (const [family, settings] of Object.entries(options.settings))
-      if (family !== "experiment" && family !== "robustness")  // the form's own fields, and grids
+      if (family !== "experiment")  // the form's own fields
         for (const s of settings)
           if (s.type !== "table" && !shown.has(`${family}.${s.name}`)) expected.push(`config.${family}.${s.name}`);
     const fields = await page.eval(`[...document.querySelectorAll("#launch-form .all-settings [data-field]")].map((n) => n.dataset.field)`);
@@ -175,6 +178,8 @@ async function main() {
       const boxes = await page.eval(`[...document.querySelectorAll('#launch-form input[type=checkbox][data-field="config.${s.name}"]')].map((b) => b.value)`);
       check(JSON.stringify(boxes) === JSON.stringify(s.choices), `${s.name}: checkboxes ${boxes}, choices ${s.choices}`);
     }
+    check(["switch_steps", "flicker", "noise"].every((g) => fields.includes(`config.robustness.${g}`)),
+          `no robustness grid fields: ${fields.filter((f) => f.startsWith("config.robustness"))}`);
     log(`launch form: ${fields.length} fields in "All settings", as /api/options lists them`);
     await page.eval(`document.querySelector("#preset").value = ${JSON.stringify(TINY_EXPERIMENT.preset)};
                      document.querySelector("#preset").dispatchEvent(new Event("change")); true`);
@@ -186,10 +191,31 @@ async function main() {
     log("validation message:", fieldError);
     await shot(page, "launch-invalid");
     await fillLaunchForm(page, "e2e tiny", TINY_EXPERIMENT.numbers);
+    // The failing-sensor grids are fields of their own, checked by the robustness table's
+    // ranges here and by the server's validation, whose errors name the JSON path.
+    const gridError = async (grid, value, what) => {
+      const before = await page.eval(`(() => { const i = document.querySelector('[data-field="config.robustness.${grid}"]');
+        const v = i.value; i.value = ${JSON.stringify(value)}; return v; })()`);
+      await page.click("#launch");
+      const text = await page.waitFor(`document.querySelector('[data-error-for="config.robustness.${grid}"]').textContent`,
+                                      { what });
+      await page.eval(`document.querySelector('[data-field="config.robustness.${grid}"]').value = ${JSON.stringify(before)}; true`);
+      return text;
+    };
+    const rangeError = await gridError("flicker", "0.2,1.5", "a range message next to the flicker grid");
+    check(/between 0 and 1/.test(rangeError), `flicker grid range message: ${rangeError}`);
+    const twice = await gridError("flicker", "0.2,0.2", "the server's message next to the flicker grid");
+    check(twice.includes("config.robustness.flicker[1]") && /twice/.test(twice), `flicker grid server message: ${twice}`);
+    const unused = await gridError("noise", "0.1", "the server's message next to the noise grid");
+    check(unused.includes("config.robustness.noise"), `noise grid without noise chosen: ${unused}`);
+    log("robustness grid messages:", rangeError, "|", twice, "|", unused);
     await shot(page, "launch");
     await page.click("#launch");
     const id = await page.waitFor(`(location.hash.match(/^#\\/experiment\\/(.+)$/) || [])[1]`, { what: "the experiment page" });
     log("launched experiment", id);
+    const launched = await (await fetch(`${base}/api/experiments/${id}`)).json();
+    check(JSON.stringify(launched.config.robustness.flicker) === JSON.stringify([0.2, 0.6]),
+          `the flicker grid typed in the form: ${JSON.stringify(launched.config.robustness)}`);
 
     // 2. Watch its progress reach done on the experiment page.
     await page.waitFor(`document.querySelector("#stage-graph svg g.node")`, { what: "the stage graph" });
@@ -268,6 +294,8 @@ async function main() {
                        { what: "the failing-sensor figure" });
     const robustRows = await page.eval(`[...document.querySelectorAll("#results-table tbody tr")].filter((r) => /^(switch@|flicker )/.test(r.children[4].textContent)).length`);
     check(robustRows > 0, "no failing-sensor rows in the results table");
+    const flickerLevels = await page.eval(`[...new Set([...document.querySelectorAll("#results-table tbody tr")].map((r) => r.children[4].textContent).filter((t) => t.startsWith("flicker ")))].sort()`);
+    check(JSON.stringify(flickerLevels) === JSON.stringify(["flicker 0.2", "flicker 0.6"]), `flicker rows: ${flickerLevels}`);
     // Figure 3's bars: the table's rows but the failing-sensor ones (listed after them).
     const tableRows = await page.eval(`document.querySelectorAll("#results-table tbody tr").length`) - robustRows;
     // Figure 3's labels never overlap nor leave their chart, at any page width.

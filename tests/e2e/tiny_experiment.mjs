@@ -5,6 +5,8 @@ export const TINY_EXPERIMENT = {
   choices: { environments: ["simple-shapes"], regimes: ["full"], representations: ["attr", "v", "gw"],
              train_modalities: ["attr", "v"], algorithms: ["ppo"], "robustness.settings": ["switch", "flicker"] },
   numbers: { seeds: 2, eval_episodes: 3 },
+  // Typed into the robustness block's grid fields (smoke has none: the defaults otherwise).
+  grids: { flicker: "0.2,0.6" },
   badField: "seeds",
   episodePolicy: { representation: "gw", train: "attr" },
   episodeModality: "v",

@@ -123,6 +123,51 @@ TEST(LaunchForm, FailingSensorSettingsOverThePresetsGrids) {
   }
 }
 
+// The grids are form fields too: a grid given replaces the preset's, the others stay; a
+// bad value is refused by the config's validation under its JSON path, a grid of a
+// setting not chosen and an unknown key by the form.
+TEST(LaunchForm, RobustnessGridsFromTheForm) {
+  auto config_of = [](const std::string& preset, const json& robustness) {
+    return experiment::parse_config(
+               build_config({{"preset", preset}, {"config", {{"robustness", robustness}}}}))
+        .to_json()["robustness"];
+  };
+  const json quick =
+      config_of("quick", {{"settings", {"switch", "flicker"}}, {"flicker", {0.2, 0.6}}});
+  EXPECT_EQ(quick["flicker"], json({0.2, 0.6}));
+  EXPECT_EQ(quick["switch_steps"], json({25, 50}));  // quick's
+  const json smoke = config_of("smoke", {{"settings", {"noise"}}, {"noise", {1}}, {"episodes", 2}});
+  EXPECT_EQ(smoke["noise"], json({1}));
+  EXPECT_EQ(smoke["episodes"], 2);
+  auto field_of = [](const json& robustness) {
+    const json request = {{"preset", "smoke"}, {"config", {{"robustness", robustness}}}};
+    try {
+      experiment::parse_config(build_config(request));
+    } catch (const ApiError& e) {
+      return "api:" + e.field;
+    } catch (const experiment::ConfigError& e) {
+      return "config:" + form_field(e.field, request);
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(field_of({{"settings", {"flicker"}}, {"flicker", {0.2, 1.5}}}),
+            "config:config.robustness.flicker[1]");
+  EXPECT_EQ(field_of({{"settings", {"flicker"}}, {"flicker", {0.2, 0.2}}}),
+            "config:config.robustness.flicker[1]");
+  EXPECT_EQ(field_of({{"settings", {"flicker"}}, {"noise", {0.1}}}),
+            "config:config.robustness.noise");
+  EXPECT_EQ(field_of({{"settings", json::array()}, {"noise", {0.1}}}),
+            "api:config.robustness.noise");
+  EXPECT_EQ(field_of({{"settings", {"flicker"}}, {"colour", 1}}), "api:config.robustness.colour");
+  // /api/options marks the grids as lists with rl's default grids.
+  for (const auto& s : launch_form_options()["settings"]["robustness"]) {
+    EXPECT_EQ(s.value("list", false), s["name"] != "episodes") << s["name"];
+    if (s["name"] == "flicker") {
+      EXPECT_EQ(s["default"], json({0.1, 0.25, 0.5}));
+    }
+  }
+}
+
 TEST(LaunchForm, BadOverridesNameTheFormField) {
   auto field_of = [](const json& request) {
     try {

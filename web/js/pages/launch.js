@@ -78,6 +78,7 @@ export async function launchView() {
       const v = getPath(preset.config, key);
       input.value = v === undefined ? "" : v;
     }
+    all.showPreset(preset.config);
     clearErrors();
     updateEstimate();
   };

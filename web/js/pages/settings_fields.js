@@ -16,6 +16,7 @@ function defaultText(options, setting) {
 }
 
 function rangeText(s) {
+  if (s.list) return `comma-separated, each ${s.type === "int" ? "a whole number" : "a number"} in [${s.min}, ${s.max}]`;
   if (s.type === "choice") return s.choices.join(" | ");
   if (s.type === "bool") return "true | false";
   if (s.type === "int_list") return `sizes in [${s.min}, ${s.max}], e.g. 64,64`;
@@ -25,17 +26,17 @@ function rangeText(s) {
   return `${s.type === "int" ? "whole number" : "number"} in [${s.min}, ${s.max}]`;
 }
 
-function inputFor(s, path) {
+function inputFor(s, path, placeholder = "(preset)") {
   const attrs = { id: `setting-${path.replace(/\W/g, "-")}`, name: path, "data-field": path };
   if (s.type === "choice" || s.type === "bool") {
     const values = s.type === "bool" ? ["true", "false"] : s.choices;
-    return el("select", attrs, el("option", { value: "" }, "(preset)"),
+    return el("select", attrs, el("option", { value: "" }, placeholder),
       values.map((v) => el("option", { value: v }, v)));
   }
-  if (["int_list", "choice_list", "string", "string_list"].includes(s.type))
-    return el("input", { ...attrs, type: "text", placeholder: "(preset)" });
+  if (s.list || ["int_list", "choice_list", "string", "string_list"].includes(s.type))
+    return el("input", { ...attrs, type: "text", placeholder });
   return el("input", { ...attrs, type: "number", min: s.min, max: s.max,
-                       step: s.type === "int" ? 1 : "any", placeholder: "(preset)" });
+                       step: s.type === "int" ? 1 : "any", placeholder });
 }
 
 // The value typed for `s`, or an error message.
@@ -44,13 +45,15 @@ function valueOf(s, text) {
   if (s.type === "choice" || s.type === "string") return { value: text };  // the server checks
   if (s.type === "choice_list") return { value: text.split(",").map((x) => x.trim()).filter((x) => x) };
   if (s.type === "string_list") return { value: text.split(/\s+/).filter((x) => x) };
-  const numbers = (s.type === "int_list" ? text.split(",") : [text]).map((x) => Number(x.trim()));
+  // A list: an int_list, or a robustness grid (s.list: values of the setting's type).
+  const list = s.list || s.type === "int_list";
+  const numbers = (list ? text.split(",") : [text]).map((x) => Number(x.trim()));
   for (const v of numbers) {
     if (!Number.isFinite(v) || ((s.type === "int" || s.type === "int_list") && !Number.isInteger(v)))
       return { error: s.type === "number" ? "a number is needed" : "a whole number is needed" };
     if (v < s.min || v > s.max) return { error: `must be between ${s.min} and ${s.max}` };
   }
-  return { value: s.type === "int_list" ? numbers : numbers[0] };
+  return { value: list ? numbers : numbers[0] };
 }
 
 // `skip`: "family.name" keys the form already has a field for; `errorSlot(path)` makes the
@@ -59,8 +62,8 @@ export function settingsFields(options, skip, errorSlot) {
   const fields = [];  // {family, setting, input}
   const groups = [];
   for (const [family, settings] of Object.entries(options.settings || {})) {
-    // The form's own fields; the robustness block's grids are lists (the preset's are used).
-    if (family === "experiment" || family === "robustness") continue;
+    // The experiment table's are the form's own fields (lists, seeds, episodes).
+    if (family === "experiment") continue;
     const rows = [];
     for (const s of settings) {
       if (s.type === "table" || skip.has(`${family}.${s.name}`)) continue;
@@ -87,5 +90,14 @@ export function settingsFields(options, skip, errorSlot) {
     }
     return ok;
   };
-  return { node: el("div", { class: "all-settings" }, groups), collect };
+  // A preset's own value of a field, where the form values carry it (the robustness
+  // block's grids), as the field's placeholder.
+  const showPreset = (presetConfig) => {
+    for (const { family, setting, input } of fields) {
+      const v = (presetConfig[family] || {})[setting.name];
+      input.placeholder = v === undefined ? "(preset)" : `(preset: ${show(v)})`;
+    }
+  };
+  return { node: el("div", { class: "all-settings" }, groups), collect, showPreset };
 }
+
