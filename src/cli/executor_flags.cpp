@@ -5,7 +5,6 @@
 #include <vector>
 
 #include "cli/setting_flags.h"
-#include "experiment/slurm_launcher.h"
 
 namespace gwrl::cli {
 namespace {
@@ -33,16 +32,6 @@ const std::vector<SettingFlag>& executor_flags() {
                                              {"slurm-array-window", "array_window"},
                                              {"slurm-array-throttle", "array_throttle"}};
   return f;
-}
-
-// `over`'s fields over `base`'s; a different "kind" starts afresh (a local block has none
-// of the slurm fields).
-nlohmann::json overlay(nlohmann::json base, const nlohmann::json& over) {
-  if (!base.is_object() || !over.is_object()) return over.is_object() ? over : base;
-  if (over.contains("kind") && over["kind"] != base.value("kind", nlohmann::json("local")))
-    return over;
-  for (auto it = over.begin(); it != over.end(); ++it) base[it.key()] = it.value();
-  return base;
 }
 
 // Only the fields the --executor/--slurm-* flags give, each read by the block's settings
@@ -78,8 +67,9 @@ nlohmann::json flag_block(const ArgParser& args) {
 nlohmann::json executor_block(const ArgParser& args, const nlohmann::json& config,
                               const nlohmann::json& stored) {
   nlohmann::json block = stored.is_object() ? stored : nlohmann::json::object();
-  if (config.is_object() && config.contains("executor")) block = overlay(block, config["executor"]);
-  return overlay(block, flag_block(args));
+  if (config.is_object() && config.contains("executor"))
+    block = experiment::overlay_executor(block, config["executor"]);
+  return experiment::overlay_executor(block, flag_block(args));
 }
 
 bool executor_flags_given(const ArgParser& args) { return !flag_block(args).empty(); }
@@ -89,26 +79,10 @@ experiment::ExecutorChoice executor_choice(const ArgParser& args, const nlohmann
                                    executor_flags_given(args) ? "executor" : "config.executor");
 }
 
-std::shared_ptr<experiment::StageLauncher> stage_launcher(const nlohmann::json& block,
-                                                          const std::string& path,
-                                                          const std::string& data_dir) {
-  auto choice = experiment::read_executor(block, path);
-  if (choice.kind != "slurm") return nullptr;
-  choice.slurm.data_dir = data_dir;
-  return experiment::make_slurm_launcher(choice.slurm);
-}
-
 void add_executor_flags(ArgParser& args) {
   add_setting_flags(args, experiment::executor_settings(), executor_flags(),
                     "default: the config's, else the table's");
   args.option("slurm-stage", "", "per stage kind: \"vae:cpus=16,mem=32G,time=1-0;policy:cpus=2\"");
-}
-
-std::shared_ptr<experiment::StageLauncher> stage_launcher(const ArgParser& args,
-                                                          const nlohmann::json& config,
-                                                          const std::string& data_dir) {
-  return stage_launcher(executor_block(args, config, nlohmann::json::object()),
-                        executor_flags_given(args) ? "executor" : "config.executor", data_dir);
 }
 
 }  // namespace gwrl::cli

@@ -3,12 +3,10 @@
 // which one reader validates.
 #pragma once
 
-#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "experiment/executor_options.h"
-#include "experiment/stage_launcher.h"
 #include "util/args.h"
 
 namespace gwrl::cli {
@@ -22,13 +20,5 @@ nlohmann::json executor_block(const ArgParser& args, const nlohmann::json& confi
 bool executor_flags_given(const ArgParser& args);
 // The config's "executor" block (if any) with the flags over it; throws SettingError.
 experiment::ExecutorChoice executor_choice(const ArgParser& args, const nlohmann::json& config);
-// The launcher of a block (null: stages run in this process); errors name `path`.
-std::shared_ptr<experiment::StageLauncher> stage_launcher(const nlohmann::json& block,
-                                                          const std::string& path,
-                                                          const std::string& data_dir);
-// The launcher they choose for `data_dir` (null: stages run in this process).
-std::shared_ptr<experiment::StageLauncher> stage_launcher(const ArgParser& args,
-                                                          const nlohmann::json& config,
-                                                          const std::string& data_dir);
 
 }  // namespace gwrl::cli

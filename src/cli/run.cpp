@@ -24,7 +24,6 @@ namespace {
 namespace fs = std::filesystem;
 
 volatile std::sig_atomic_t g_interrupted = 0;
-constexpr int kSlurmJobsInFlight = 256;
 void on_signal(int) { g_interrupted = 1; }
 
 nlohmann::json load_config(const ArgParser& args) {
@@ -72,7 +71,7 @@ std::string running_status(experiment::ExperimentService& service, int64_t id, C
                            ProgressBar& bar) {
   const auto stages = service.stages(id);
   const auto left = experiment::experiment_time_left(
-      stages, costs.get(service), service.runner().parallel_stages(), store::now_seconds());
+      stages, costs.get(service), service.parallel_stages(id), store::now_seconds());
   bar.set_eta(left.seconds, left.unknown > 0 || left.queue_bound);
   std::string s;
   for (const auto& st : stages)
@@ -136,29 +135,34 @@ int run(const std::vector<std::string>& argv) {
   opts.data_dir = args.get("data");
   opts.concurrency = int(args.get_int("concurrency"));
   int64_t id = 0;
-  bool resumed = false;
+  bool resumed = false, slurm = false;
   std::unique_ptr<experiment::ExperimentService> service;
   try {
     const nlohmann::json config = args.given("resume") ? nlohmann::json() : load_config(args);
     // A resumed experiment runs where it ran before unless the config or flags say otherwise.
     const nlohmann::json block = executor_block(args, config, stored_executor(args, config));
-    opts.launcher = stage_launcher(
-        block, args.given("resume") || executor_flags_given(args) ? "executor" : "config.executor",
-        opts.data_dir);
+    const std::string path =
+        args.given("resume") || executor_flags_given(args) ? "executor" : "config.executor";
+    slurm = experiment::read_executor(block, path).kind == "slurm";
+    // The experiment keeps the block (the service stores it), so that --resume runs it
+    // where it ran; the service builds its launcher (and fails here without sbatch).
+    opts.executor = block;
     // Jobs in flight; each is watched by a thread that mostly sleeps.
-    if (opts.launcher && opts.concurrency <= 0) opts.concurrency = kSlurmJobsInFlight;
+    if (slurm && opts.concurrency > 0) opts.jobs_in_flight = opts.concurrency;
     if (args.given("resume")) {
       service = std::make_unique<experiment::ExperimentService>(opts);
       id = args.get_int("resume");
+      if (!block.empty()) service->set_executor(id, block, path);
       service->start(id);
       resumed = true;
     } else {
       experiment::parse_config(config);  // refuse a bad config before opening anything
       service = std::make_unique<experiment::ExperimentService>(opts);
-      id = args.get_flag("new") ? service->create(config)
-                                : service->create_or_resume(config, &resumed);
+      nlohmann::json with_block = config;
+      if (!block.empty()) with_block["executor"] = block;
+      id = args.get_flag("new") ? service->create(with_block)
+                                : service->create_or_resume(with_block, &resumed);
     }
-    if (!block.empty()) service->store().set_experiment_executor(id, block.dump());
   } catch (const experiment::ConfigError& e) {
     std::fprintf(stderr, "gwrl run: invalid config: %s\n", e.what());
     return 2;
@@ -179,9 +183,9 @@ int run(const std::vector<std::string>& argv) {
   }
   if (g_interrupted) {
     service.reset();  // interrupts running stages; they resume from their checkpoints
-    std::fprintf(
-        stderr, "\ninterrupted: run the same command again (or --resume %lld) to continue%s\n",
-        (long long)id, opts.launcher ? "; the Slurm jobs run on, and it re-attaches to them" : "");
+    std::fprintf(stderr,
+                 "\ninterrupted: run the same command again (or --resume %lld) to continue%s\n",
+                 (long long)id, slurm ? "; the Slurm jobs run on, and it re-attaches to them" : "");
     return 130;
   }
   sum = service->summary(id);

@@ -95,10 +95,13 @@ int serve(const std::vector<std::string>& args) {
   server::BackendOptions backend_options;
   backend_options.data_dir = p.get("data");
   backend_options.jobs = int(jobs);
-  // --executor slurm: the launched experiments' stages become batch jobs; --jobs then
+  // --executor slurm: the default of experiments launched without an executor block of
+  // their own (the launch form offers the choice when sbatch is found); --jobs then also
   // bounds the jobs in flight (256 unless given).
-  backend_options.launcher = stage_launcher(p, nlohmann::json(), backend_options.data_dir);
-  if (backend_options.launcher && !p.given("jobs")) backend_options.jobs = 256;
+  backend_options.executor = executor_block(p, nlohmann::json(), nlohmann::json::object());
+  const bool slurm =
+      experiment::read_executor(backend_options.executor, "executor").kind == "slurm";
+  if (slurm && p.given("jobs")) backend_options.jobs_in_flight = int(jobs);
   auto backend = server::make_pipeline_backend(backend_options);
   server::ServerOptions options;
   options.web_root = p.get("web-root");

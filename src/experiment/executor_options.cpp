@@ -127,4 +127,11 @@ ExecutorChoice read_executor(const json& j, const std::string& path) {
   return c;
 }
 
+json overlay_executor(json base, const json& over) {
+  if (!base.is_object() || !over.is_object()) return over.is_object() ? over : base;
+  if (over.contains("kind") && over["kind"] != base.value("kind", json("local"))) return over;
+  for (auto it = over.begin(); it != over.end(); ++it) base[it.key()] = it.value();
+  return base;
+}
+
 }  // namespace gwrl::experiment

@@ -30,4 +30,9 @@ struct ExecutorChoice {
 // Validates the block at JSON path `path`; throws SettingError naming the field.
 ExecutorChoice read_executor(const nlohmann::json& j, const std::string& path);
 
+// `over`'s fields over `base`'s (a resumed experiment's stored block, a server's default);
+// an `over` naming another "kind" starts afresh (a local block has none of the slurm
+// fields). Not validated.
+nlohmann::json overlay_executor(nlohmann::json base, const nlohmann::json& over);
+
 }  // namespace gwrl::experiment

@@ -76,8 +76,8 @@ Runner::Runner(store::RunStore& store, RunnerOptions options)
 
 Runner::~Runner() { shutdown(); }
 
-int Runner::parallel_stages() const {
-  return options_.launcher ? 0 : std::min(options_.concurrency, options_.cores);
+int Runner::parallel_stages(bool launched) const {
+  return launched ? 0 : std::min(options_.concurrency, options_.cores);
 }
 
 void Runner::shutdown() {
@@ -100,7 +100,7 @@ void Runner::shutdown() {
   cv_.notify_all();
 }
 
-void Runner::start(int64_t id) {
+void Runner::start(int64_t id, std::shared_ptr<StageLauncher> launcher) {
   auto rec = store_.experiment(id);
   if (!rec) throw std::runtime_error("no experiment " + std::to_string(id));
   std::lock_guard lk(mu_);
@@ -114,6 +114,14 @@ void Runner::start(int64_t id) {
   store_.set_experiment_status(id, "running");
   auto exp = std::make_shared<Active>();
   exp->id = id;
+  exp->launcher = std::move(launcher);
+  if (exp->launcher && !job_watchers_) {
+    // Each launched stage holds a thread that watches its job, so they get threads of
+    // their own beside the `concurrency` ones that run stages here.
+    job_watchers_ = true;
+    for (int i = 0; i < std::max(1, options_.jobs_in_flight); ++i)
+      workers_.emplace_back([this] { worker_loop(); });
+  }
   exp->stages = store_.stages(id);
   for (size_t i = 0; i < exp->stages.size(); ++i) exp->index[exp->stages[i].key] = i;
   for (const auto& st : exp->stages) {
@@ -216,6 +224,10 @@ bool Runner::pick(Pick& out) {
     }
     maybe_finish(exp);  // everything left may just have become blocked
     if (!active_.count(exp->id)) continue;
+    // Stages run here take one of `concurrency` slots, launched ones one of the others.
+    const bool full = exp->launcher ? running_total_ - running_here_ >= options_.jobs_in_flight
+                                    : running_here_ >= options_.concurrency;
+    if (full) continue;
     for (size_t i = 0; i < exp->stages.size(); ++i) {
       const auto& s = exp->stages[i];
       if (s.status != "pending" || running_hashes_.count(s.hash)) continue;
@@ -275,6 +287,7 @@ void Runner::worker_loop() {
     s.status = "running";
     p.exp->running++;
     running_total_++;
+    if (!p.exp->launcher) running_here_++;
     running_hashes_.insert(s.hash);
     for (size_t d : p.exp->deps[p.stage]) ++readers_[p.exp->stages[d].hash];
     lk.unlock();
@@ -295,6 +308,7 @@ void Runner::worker_loop() {
     lk.lock();
     p.exp->running--;
     running_total_--;
+    if (!p.exp->launcher) running_here_--;
     const auto& ran = p.exp->stages[p.stage];
     running_hashes_.erase(ran.hash);
     for (size_t d : p.exp->deps[p.stage]) --readers_[p.exp->stages[d].hash];
@@ -422,7 +436,7 @@ StageOutput Runner::launch(const Pick& p, StageContext& ctx) {
       // a state shown in the dashboard: the next change writes it again
     }
   };
-  return options_.launcher->run(
+  return p.exp->launcher->run(
       ctx, [exp = p.exp] { return exp->cancel.load(); }, job_state);
 }
 
@@ -433,8 +447,9 @@ void Runner::execute(const Pick& p) {
     std::lock_guard lk(mu_);
     s = p.exp->stages[p.stage];
     // Every core no other running stage holds (at least one): the nn kernels give the same
-    // bits whatever their thread count, so this changes speed only, never a result.
-    threads = std::max(1, options_.cores - threads_in_use_);
+    // bits whatever their thread count, so this changes speed only, never a result. A
+    // launched stage's threads are its job's (the launcher's resources), none of these.
+    threads = p.exp->launcher ? 0 : std::max(1, options_.cores - threads_in_use_);
     threads_in_use_ += threads;
   }
   struct ReleaseThreads {
@@ -487,7 +502,7 @@ void Runner::execute(const Pick& p) {
     ctx.out_dir = partial.string();
     ctx.threads = threads;
     ctx.metrics = store_.metrics_sink(s.id);
-    if (options_.launcher) {
+    if (p.exp->launcher) {
       // Imported from the job's metrics file, maybe again after a restart (metrics_import.h).
       ctx.metrics = once_per_point(store_.metric_keys(s.id), ctx.metrics);
       ctx.flush_metrics = [this] { store_.flush_metrics(); };
@@ -500,7 +515,7 @@ void Runner::execute(const Pick& p) {
       store_.set_stage_progress(id, std::clamp(f, 0.0, 1.0));
     };
     ctx.cancelled = [this, exp = p.exp] { return exp->cancel.load() || stopping_flag(); };
-    const StageOutput out = options_.launcher ? launch(p, ctx) : run_here(ctx);
+    const StageOutput out = p.exp->launcher ? launch(p, ctx) : run_here(ctx);
     if (fs::exists(final_dir)) fs::remove_all(final_dir);
     fs::rename(partial, final_dir);
     c.status = "done";

@@ -1,5 +1,7 @@
 // The job runner: executes the stages of experiments on a pool of worker threads, at
-// most `concurrency` at a time, each as soon as its inputs are done. A stage whose hash
+// most `concurrency` at a time, each as soon as its inputs are done; an experiment started
+// with a launcher has its stages done elsewhere (Slurm jobs, at most `jobs_in_flight`),
+// beside the others. A stage whose hash
 // was already computed (by any experiment) reuses that output instead of running.
 // Crash recovery: start() on an experiment left by a dead process puts its interrupted
 // stages back to pending; they run again from their partial directory (checkpoints),
@@ -27,11 +29,12 @@ namespace gwrl::experiment {
 
 struct RunnerOptions {
   std::string data_dir = "gwrl-data";
-  int concurrency = 0;  // stages at once; 0 = the number of cores
+  int concurrency = 0;  // stages run here at once; 0 = the number of cores
   int cores = 0;        // threads shared by the running stages; 0 = the number of cores
+  // Stages of experiments started with a launcher (Slurm jobs in flight) at once; their
+  // watcher threads, which mostly sleep, start with the first such experiment.
+  int jobs_in_flight = 256;
   ExecutorMap executors;
-  // Where stages' work is done; null: on this process's threads, by `executors`.
-  std::shared_ptr<StageLauncher> launcher;
 };
 
 class Runner {
@@ -41,9 +44,11 @@ class Runner {
   Runner(const Runner&) = delete;
   Runner& operator=(const Runner&) = delete;
 
-  // Takes experiment `id` into this process and schedules its unfinished stages.
+  // Takes experiment `id` into this process and schedules its unfinished stages, done by
+  // `launcher` (a Slurm one: slurm_launcher.h), or on this process's threads by
+  // `executors` if null. Experiments with and without one run side by side.
   // Throws std::runtime_error if another live process is running it.
-  void start(int64_t id);
+  void start(int64_t id, std::shared_ptr<StageLauncher> launcher = nullptr);
   // Stops an experiment: running stages are interrupted (status cancelled), nothing new
   // starts. start() again resumes it.
   void cancel(int64_t id);
@@ -60,7 +65,7 @@ class Runner {
   // How many stages really advance at once, for estimates of the time left: here, the
   // stages share `cores` threads, so at most min(concurrency, cores); with a launcher
   // (Slurm) the cluster's queue decides and this process cannot know it: 0.
-  int parallel_stages() const;
+  int parallel_stages(bool launched) const;
 
  private:
   struct Active {
@@ -70,6 +75,7 @@ class Runner {
     std::vector<std::vector<size_t>> deps;  // positions of each stage's inputs
     std::atomic<bool> cancel{false};
     int running = 0;
+    std::shared_ptr<StageLauncher> launcher;  // null: its stages run here
   };
   struct Pick {
     std::shared_ptr<Active> exp;
@@ -101,7 +107,9 @@ class Runner {
   // once a reader finds it intact, or a true one when its experiment is started again.
   std::map<std::string, bool> damaged_;
   int running_total_ = 0;
-  int threads_in_use_ = 0;  // nn threads given to the running stages
+  int running_here_ = 0;       // of which on this process's threads (at most concurrency)
+  bool job_watchers_ = false;  // the jobs_in_flight threads for launched stages started
+  int threads_in_use_ = 0;     // nn threads given to the running stages
   bool stopping_ = false;
   std::atomic<bool> stop_flag_{false};  // stopping_, readable without mu_
   bool stopping_flag() const { return stop_flag_.load(); }

@@ -3,8 +3,10 @@
 
 #include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
 
+#include "experiment/executor_options.h"
 #include "experiment/executors.h"
 #include "experiment/results.h"
 #include "experiment/stages.h"
@@ -17,23 +19,77 @@ using nlohmann::json;
 ExperimentService::ExperimentService(ServiceOptions options) : options_(std::move(options)) {
   fs::create_directories(options_.data_dir);
   store_ = std::make_unique<store::RunStore>((fs::path(options_.data_dir) / "gwrl.db").string());
+  if (!options_.executor.is_object()) options_.executor = json::object();
+  launcher_of(options_.executor);  // a default that cannot be used fails before anything runs
   RunnerOptions ro;
   ro.data_dir = options_.data_dir;
   ro.concurrency = options_.concurrency;
   ro.cores = options_.cores;
+  ro.jobs_in_flight = options_.jobs_in_flight;
   ro.executors = options_.executors ? *options_.executors : default_executors();
-  ro.launcher = options_.launcher;
   runner_ = std::make_unique<Runner>(*store_, std::move(ro));
   if (options_.resume_interrupted)
     for (const auto& e : store_->experiments())
       if ((e.status == "running" || e.status == "interrupted") &&
           !(e.owner_pid && process_alive(e.owner_pid) && e.owner_pid != getpid())) {
         try {
-          runner_->start(e.id);
-        } catch (const std::exception&) {
-          // owned by another live process: leave it to that one
+          start(e.id);  // where it ran: re-attached to its Slurm jobs if it had some
+        } catch (const std::exception& ex) {
+          // owned by another live process (leave it to that one), or its executor is not
+          // usable here (a Slurm block without sbatch): it stays interrupted
+          std::fprintf(stderr, "gwrl: experiment %lld not resumed: %s\n", (long long)e.id,
+                       ex.what());
         }
       }
+}
+
+json ExperimentService::executor_of(const store::ExperimentRecord& e) const {
+  if (!e.executor.empty()) {
+    try {
+      const json block = json::parse(e.executor);
+      if (block.is_object() && !block.empty()) return block;
+    } catch (const json::exception&) {
+      // a damaged block: the default decides
+    }
+  }
+  return options_.executor;
+}
+
+bool ExperimentService::launched(const json& block) const {
+  return block.empty() ? options_.launcher != nullptr : block.value("kind", "local") == "slurm";
+}
+
+std::shared_ptr<StageLauncher> ExperimentService::launcher_of(const json& block) {
+  if (block.empty()) return options_.launcher;
+  const ExecutorChoice choice = read_executor(block, "config.executor");
+  if (choice.kind != "slurm") return nullptr;
+  std::lock_guard lk(launchers_mu_);
+  auto& l = launchers_[block.dump()];
+  if (!l) {
+    SlurmOptions o = choice.slurm;
+    o.data_dir = options_.data_dir;
+    try {
+      l = make_slurm_launcher(o);
+    } catch (const std::runtime_error& e) {  // sbatch, squeue or scancel is missing
+      launchers_.erase(block.dump());
+      throw ExecutorUnavailable(e.what());
+    }
+  }
+  return l;
+}
+
+int ExperimentService::parallel_stages(int64_t id) {
+  const auto e = store_->experiment(id);
+  return runner_->parallel_stages(e && launched(executor_of(*e)));
+}
+
+int ExperimentService::parallel_stages_of(const json& block) {
+  return runner_->parallel_stages(launched(overlay_executor(options_.executor, block)));
+}
+
+void ExperimentService::set_executor(int64_t id, const json& block, const std::string& path) {
+  read_executor(block, path);
+  store_->set_experiment_executor(id, block.dump());
 }
 
 ExperimentService::~ExperimentService() {
@@ -42,7 +98,12 @@ ExperimentService::~ExperimentService() {
   store_.reset();
 }
 
-int64_t ExperimentService::insert(const ExperimentConfig& config, bool start) {
+int64_t ExperimentService::insert(const ExperimentConfig& config, const json& executor,
+                                  bool start) {
+  // The block it will run with, stored with it; its launcher first, so that an executor
+  // this process cannot use stores nothing.
+  const json block = overlay_executor(options_.executor, executor);
+  auto launcher = launcher_of(block);
   const auto specs = expand_stages(config);
   store::ExperimentRecord e;
   e.name = config.name;
@@ -59,26 +120,45 @@ int64_t ExperimentService::insert(const ExperimentConfig& config, bool start) {
     stages.push_back(r);
   }
   const int64_t id = store_->create_experiment(e, stages);
-  if (start) runner_->start(id);
+  // Stored even when local, so that a later default (gwrl serve --executor slurm) does not
+  // move it; with no block at all and a launcher given directly, there is nothing to store.
+  const json stored = block.empty() && !options_.launcher ? json{{"kind", "local"}} : block;
+  if (!stored.empty()) store_->set_experiment_executor(id, stored.dump());
+  if (start) runner_->start(id, launcher);
   return id;
 }
 
+namespace {
+json executor_field(const json& config) {
+  return config.is_object() && config.contains("executor") ? config["executor"] : json::object();
+}
+}  // namespace
+
 int64_t ExperimentService::create(const json& config, bool start) {
-  return insert(parse_config(config), start);
+  return insert(parse_config(config), executor_field(config), start);
 }
 
 int64_t ExperimentService::create_or_resume(const json& config, bool* resumed) {
   const auto c = parse_config(config);
   if (auto e = store_->find_unfinished(store::sha256_hex(c.canonical()))) {
-    runner_->start(e->id);
+    if (!executor_field(config).empty()) {
+      const json block = overlay_executor(executor_of(*e), executor_field(config));
+      launcher_of(block);  // usable here, before it is stored
+      store_->set_experiment_executor(e->id, block.dump());
+    }
+    start(e->id);
     if (resumed) *resumed = true;
     return e->id;
   }
   if (resumed) *resumed = false;
-  return insert(c, true);
+  return insert(c, executor_field(config), true);
 }
 
-void ExperimentService::start(int64_t id) { runner_->start(id); }
+void ExperimentService::start(int64_t id) {
+  const auto e = store_->experiment(id);
+  if (!e) throw std::runtime_error("no experiment " + std::to_string(id));
+  runner_->start(id, launcher_of(executor_of(*e)));
+}
 void ExperimentService::cancel(int64_t id) { runner_->cancel(id); }
 bool ExperimentService::is_running(int64_t id) { return runner_->is_active(id); }
 void ExperimentService::wait(int64_t id) { runner_->wait(id); }

@@ -17,9 +17,12 @@
 // until it does, for server-sent events.
 #pragma once
 
+#include <map>
 #include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -33,11 +36,23 @@ namespace gwrl::experiment {
 
 struct ServiceOptions {
   std::string data_dir = "gwrl-data";
-  int concurrency = 0;              // stages at once (0 = the number of cores)
+  int concurrency = 0;              // stages run here at once (0 = the number of cores)
   int cores = 0;                    // threads shared by running stages (0 = the number of cores)
+  int jobs_in_flight = 256;         // stages launched elsewhere (Slurm jobs) at once
   bool resume_interrupted = false;  // on construction, resume experiments a dead process left
-  std::optional<ExecutorMap> executors;     // default: default_executors()
-  std::shared_ptr<StageLauncher> launcher;  // null: stages run in this process
+  std::optional<ExecutorMap> executors;  // default: default_executors()
+  // Where an experiment's stages run. Each experiment keeps the executor block it was
+  // created with (its config's "executor", else this default; executor_options.h) in the
+  // run store, and runs there whenever it is started, here or after a restart: this
+  // block's launcher (built at construction: a missing sbatch fails here), or, when the
+  // block is empty, `launcher` (null: stages run in this process).
+  nlohmann::json executor = nlohmann::json::object();
+  std::shared_ptr<StageLauncher> launcher;
+};
+
+// An executor block this process cannot use (a Slurm block without sbatch in PATH).
+struct ExecutorUnavailable : std::runtime_error {
+  using std::runtime_error::runtime_error;
 };
 
 // Counts of an experiment's stages by status, and overall progress in [0, 1].
@@ -54,13 +69,27 @@ class ExperimentService {
   ~ExperimentService();  // interrupts running stages; they resume on the next start
 
   // Validates (throws ConfigError naming the field), expands into stages, stores the
-  // experiment and, if `start`, schedules it. Returns its id.
+  // experiment with its executor block and, if `start`, schedules it. Returns its id.
+  // Throws ExecutorUnavailable (nothing stored) if its executor cannot be used here (a
+  // Slurm block without sbatch in PATH).
   int64_t create(const nlohmann::json& config, bool start = true);
   // Like create, but if an unfinished experiment with the same canonical config exists,
-  // resumes that one instead (`resumed` tells which happened).
+  // resumes that one instead (`resumed` tells which happened), with the config's
+  // executor block if it has one.
   int64_t create_or_resume(const nlohmann::json& config, bool* resumed = nullptr);
 
-  void start(int64_t id);   // (re)start an unfinished experiment; its finished stages stay
+  // (Re)starts an unfinished experiment where its stored executor block says (its
+  // finished stages stay); set_executor() first to move it.
+  void start(int64_t id);
+  // Stores the executor block experiment `id` runs with from its next start (validated:
+  // throws ConfigError naming `path`).
+  void set_executor(int64_t id, const nlohmann::json& block, const std::string& path);
+  // How many of the experiment's stages advance at once, for the time left
+  // (Runner::parallel_stages): 0 when they run as Slurm jobs. parallel_stages_of: the
+  // same for an experiment that would be created with this executor block ({}: the
+  // default).
+  int parallel_stages(int64_t id);
+  int parallel_stages_of(const nlohmann::json& executor_block);
   void cancel(int64_t id);  // interrupts it; start() resumes later
   // Deletes the experiment and its rows; refuses a running one (std::runtime_error).
   // Shared cache directories stay (other experiments may use them; collect_garbage in
@@ -96,9 +125,18 @@ class ExperimentService {
   Runner& runner() { return *runner_; }
 
  private:
-  int64_t insert(const ExperimentConfig& config, bool start);
+  int64_t insert(const ExperimentConfig& config, const nlohmann::json& executor, bool start);
+  // The block an experiment runs with: its stored one, else the default.
+  nlohmann::json executor_of(const store::ExperimentRecord& e) const;
+  // The launcher of a block (null: here), one per distinct block, so that experiments on
+  // the same cluster settings share one squeue poller; throws ExecutorUnavailable if
+  // Slurm's tools are missing.
+  std::shared_ptr<StageLauncher> launcher_of(const nlohmann::json& block);
+  bool launched(const nlohmann::json& block) const;
 
   ServiceOptions options_;
+  std::mutex launchers_mu_;
+  std::map<std::string, std::shared_ptr<StageLauncher>> launchers_;  // block's JSON -> launcher
   std::unique_ptr<store::RunStore> store_;
   std::unique_ptr<Runner> runner_;
 };

@@ -455,6 +455,12 @@ SealedVerdict sealed_verdict(const std::string& state, double end_time, double s
                                                                  : SealedVerdict::kReject;
 }
 
+bool slurm_tools_found() {
+  for (const char* tool : {"sbatch", "squeue", "scancel"})
+    if (!in_path(tool)) return false;
+  return true;
+}
+
 std::shared_ptr<StageLauncher> make_slurm_launcher(SlurmOptions o) {
   for (const char* tool : {"sbatch", "squeue", "scancel"})
     if (!in_path(tool))

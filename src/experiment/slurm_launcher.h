@@ -76,7 +76,10 @@ std::vector<std::string> sbatch_array_arguments(const SlurmOptions& o, const std
 enum class SealedVerdict { kAdopt, kWait, kReject };
 SealedVerdict sealed_verdict(const std::string& state, double end_time, double sealed_at);
 
-// Throws std::runtime_error if sbatch or squeue is not in PATH.
+// Whether sbatch, squeue and scancel are in PATH (a Slurm login node).
+bool slurm_tools_found();
+
+// Throws std::runtime_error if sbatch, squeue or scancel is not in PATH.
 std::shared_ptr<StageLauncher> make_slurm_launcher(SlurmOptions options);
 
 }  // namespace gwrl::experiment

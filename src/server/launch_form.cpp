@@ -8,6 +8,7 @@
 
 #include "envs/env_spec.h"
 #include "experiment/config.h"
+#include "experiment/executor_options.h"
 #include "experiment/presets.h"
 #include "rl/sensor.h"
 #include "server/api_backend.h"
@@ -285,6 +286,13 @@ json launch_form_options() {
           {"settings", settings_tables()}};
 }
 
+json executor_form(bool slurm_found, const json& default_block) {
+  const json block = default_block.is_object() ? default_block : json::object();
+  return {{"slurm", slurm_found},
+          {"default", block.empty() ? json{{"kind", "local"}} : block},
+          {"settings", experiment::executor_settings().describe({})}};
+}
+
 json build_config(const json& request) {
   const std::string name = request.value("name", "");
   if (!request.contains("preset")) {
@@ -304,7 +312,8 @@ json build_config(const json& request) {
   config["name"] = name.empty() ? preset : name;
   const json overrides = request.value("config", json::object());
   std::vector<std::string> allowed = list_keys;
-  for (const char* k : {"seeds", "eval_episodes", "seed", "robustness"}) allowed.push_back(k);
+  for (const char* k : {"seeds", "eval_episodes", "seed", "robustness", "executor"})
+    allowed.push_back(k);
   allowed.insert(allowed.end(), families.begin(), families.end());
   for (const auto& [key, value] : overrides.items()) {
     if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
@@ -361,6 +370,8 @@ json build_config(const json& request) {
   }
   config["environments"] = envs;
   if (overrides.contains("robustness")) apply_robustness(config, overrides["robustness"], shown);
+  // Where it runs, checked with the config (errors name config.executor.<field>).
+  if (overrides.contains("executor")) config["executor"] = overrides["executor"];
   for (const char* key :
        {"regimes", "representations", "train_modalities", "seeds", "eval_episodes", "seed"})
     if (overrides.contains(key)) config[key] = overrides[key];

@@ -14,10 +14,17 @@ using json = nlohmann::json;
 // choices and numbers (the form's fields; see docs/api.md).
 json launch_form_options();
 
+// GET /api/options "executor": where the launched experiment's stages run. `slurm`: whether
+// this server found sbatch (the form then offers local or slurm); `default`: the block of
+// an experiment launched without one (gwrl serve --executor ...); `settings`: the executor
+// table (experiment/executor_options.h), whose fields the form shows for slurm.
+json executor_form(bool slurm_found, const json& default_block);
+
 // POST /api/experiments body -> a pipeline config (unvalidated). With a "preset", the
 // optional "config" holds overrides in the form's vocabulary (environments, regimes,
-// representations, train_modalities, algorithms, seeds, eval_episodes, seed, and the
-// families dataset/vae/gw/avae/ppo/a2c applied to every environment); without one,
+// representations, train_modalities, algorithms, seeds, eval_episodes, seed, robustness,
+// executor, and the families dataset/vae/gw/avae/ppo/a2c applied to every environment);
+// without one,
 // "config" is a complete pipeline config. Throws ApiError (400, naming the field).
 json build_config(const json& request);
 

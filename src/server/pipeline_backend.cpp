@@ -18,6 +18,7 @@
 #include "experiment/results.h"
 #include "experiment/robustness_figure.h"
 #include "experiment/service.h"
+#include "experiment/slurm_launcher.h"
 #include "experiment/stages.h"
 #include "experiment/time_left.h"
 #include "server/change_publisher.h"
@@ -37,11 +38,13 @@ using experiment::ExperimentService;
 
 class PipelineBackend : public ApiBackend {
  public:
-  explicit PipelineBackend(const BackendOptions& options) : run_(options.run_experiments) {
+  explicit PipelineBackend(const BackendOptions& options)
+      : run_(options.run_experiments), default_executor_(options.executor) {
     experiment::ServiceOptions so;
     so.data_dir = options.data_dir;
     so.concurrency = options.jobs;
-    so.launcher = options.launcher;
+    so.jobs_in_flight = options.jobs_in_flight;
+    so.executor = options.executor;
     so.resume_interrupted = true;
     service_ = std::make_unique<ExperimentService>(so);
     data_dir_ = fs::weakly_canonical(fs::absolute(options.data_dir));
@@ -55,7 +58,11 @@ class PipelineBackend : public ApiBackend {
     service_.reset();
   }
 
-  json options() override { return launch_form_options(); }
+  json options() override {
+    json o = launch_form_options();
+    o["executor"] = executor_form(experiment::slurm_tools_found(), default_executor_);
+    return o;
+  }
 
   json list_experiments() override {
     json out = json::array();
@@ -70,6 +77,9 @@ class PipelineBackend : public ApiBackend {
       return experiment_view(id);
     } catch (const experiment::ConfigError& e) {
       throw ApiError(400, e.field + ": " + e.message, form_field(e.field, request));
+    } catch (const experiment::ExecutorUnavailable& e) {
+      // Its executor cannot be used by this server (slurm without sbatch): nothing stored.
+      throw ApiError(400, std::string("config.executor.kind: ") + e.what(), "config.executor.kind");
     }
   }
 
@@ -93,7 +103,7 @@ class PipelineBackend : public ApiBackend {
       records.push_back(r);
     }
     const auto costs = stage_costs();
-    const int slots = service_->runner().parallel_stages();
+    const int slots = service_->parallel_stages_of(config.value("executor", json::object()));
     const auto t = experiment::experiment_time_left(records, costs, slots, store::now_seconds());
     int reused = 0;
     for (const auto& r : records) reused += costs.estimate(r) == std::optional<double>(0.0);
@@ -136,7 +146,7 @@ class PipelineBackend : public ApiBackend {
                         const auto records = service_->stages(eid);
                         std::map<std::string, int64_t> id_of_key;
                         for (const auto& s : records) id_of_key[s.key] = s.id;
-                        const auto left = time_left(records);
+                        const auto left = time_left(eid, records);
                         json out = json::array();
                         for (const auto& s : records) out.push_back(stage_json(s, id_of_key, left));
                         return out;
@@ -341,9 +351,10 @@ class PipelineBackend : public ApiBackend {
     return costs_;
   }
 
-  experiment::ExperimentTimeLeft time_left(const std::vector<store::StageRecord>& stages) {
-    return experiment::experiment_time_left(
-        stages, stage_costs(), service_->runner().parallel_stages(), store::now_seconds());
+  experiment::ExperimentTimeLeft time_left(int64_t id,
+                                           const std::vector<store::StageRecord>& stages) {
+    return experiment::experiment_time_left(stages, stage_costs(), service_->parallel_stages(id),
+                                            store::now_seconds());
   }
 
   static bool active(const std::string& status) {
@@ -371,7 +382,7 @@ class PipelineBackend : public ApiBackend {
     return views_.get("experiment/" + std::to_string(e.id), stamp.str(), active(e.status), [&] {
       const auto s = service_->summary(e.id);
       return experiment_json(s, active(s.experiment.status)
-                                    ? time_left_json(time_left(service_->stages(e.id)))
+                                    ? time_left_json(time_left(e.id, service_->stages(e.id)))
                                     : json());
     });
   }
@@ -429,6 +440,7 @@ class PipelineBackend : public ApiBackend {
   }
 
   bool run_ = true;
+  json default_executor_;
   LatentExplorer explorer_;
   std::mutex costs_mutex_;
   experiment::StageCosts costs_;

@@ -63,6 +63,7 @@ json time_left_json(const experiment::ExperimentTimeLeft& t) {
 json experiment_json(const experiment::ExperimentSummary& s, const json& time_left) {
   const auto& e = s.experiment;
   const json config = json::parse(e.config);
+  const json executor = e.executor.empty() ? json() : json::parse(e.executor, nullptr, false);
   return {{"id", std::to_string(e.id)},
           {"name", e.name},
           {"preset", matching_preset(config)},
@@ -79,6 +80,8 @@ json experiment_json(const experiment::ExperimentSummary& s, const json& time_le
             {"failed", s.failed},
             {"cached", s.cached}}},
           {"time_left", time_left},
+          // Where its stages run (experiment/executor_options.h); null: never chosen.
+          {"executor", executor.is_discarded() ? json(nullptr) : executor},
           {"config", config}};
 }
 

@@ -111,8 +111,11 @@ async function main() {
   const data = mkdtempSync(join(tmpdir(), "gwrl-e2e-data-"));
   const downloads = mkdtempSync(join(tmpdir(), "gwrl-e2e-downloads-"));
   const port = await freePort();
+  // A server without Slurm's tools in PATH (it runs no other program): the form offers no
+  // executor choice (tests/slurm drives that choice through the API on a real cluster).
+  const emptyPath = mkdtempSync(join(scratch, "path-"));
   const server = spawn(binary, ["serve", "--host", "127.0.0.1", "--port", String(port), "--data", data, "--jobs", "2"],
-                       { stdio: ["ignore", "pipe", "pipe"]});
+                       { stdio: ["ignore", "pipe", "pipe"], env: { ...process.env, PATH: emptyPath } });
   children.push({ child: server, kill: () => server.kill("SIGKILL") });
   let serverLog = "";
   server.stdout.on("data", (c) => { serverLog += c; });
@@ -180,7 +183,11 @@ async function main() {
     }
     check(["switch_steps", "flicker", "noise"].every((g) => fields.includes(`config.robustness.${g}`)),
           `no robustness grid fields: ${fields.filter((f) => f.startsWith("config.robustness"))}`);
-    log(`launch form: ${fields.length} fields in "All settings", as /api/options lists them`);
+    check(options.executor && options.executor.slurm === false && options.executor.default.kind === "local",
+          `/api/options executor without sbatch: ${JSON.stringify(options.executor && { ...options.executor, settings: undefined })}`);
+    check(await page.eval(`!document.querySelector("#executor-kind") && !document.querySelector('[data-field^="config.executor"]')`),
+          "the form offers an executor choice although the server has no sbatch");
+    log(`launch form: ${fields.length} fields in "All settings", as /api/options lists them; no executor choice without sbatch`);
     await page.eval(`document.querySelector("#preset").value = ${JSON.stringify(TINY_EXPERIMENT.preset)};
                      document.querySelector("#preset").dispatchEvent(new Event("change")); true`);
     // A bad value first: the form must say what is wrong next to the field.

@@ -460,7 +460,9 @@ TEST(Runner, AStageGetsTheCoresNoOtherStageHolds) {
 }
 
 // The slots time-left estimates replay: stages beyond the cores share them, so they do not
-// advance faster; with a launcher the cluster's queue decides (unknown: 0).
+// advance faster; with a launcher the cluster's queue decides (unknown: 0). Each
+// experiment has its own: one whose executor block says local runs here beside one on the
+// default launcher.
 TEST(Runner, ParallelStagesAreTheCoresOrUnknownOnABatchQueue) {
   struct NeverLaunches final : StageLauncher {
     std::string name() const override { return "never"; }
@@ -472,12 +474,26 @@ TEST(Runner, ParallelStagesAreTheCoresOrUnknownOnABatchQueue) {
   auto o = test::fixture_options(dir.str());
   o.cores = 6;
   o.concurrency = 2;
-  EXPECT_EQ(ExperimentService(o).runner().parallel_stages(), 2);
+  EXPECT_EQ(ExperimentService(o).parallel_stages_of({}), 2);
   o.cores = 2;
   o.concurrency = 256;
-  EXPECT_EQ(ExperimentService(o).runner().parallel_stages(), 2);
+  EXPECT_EQ(ExperimentService(o).parallel_stages_of({}), 2);
   o.launcher = std::make_shared<NeverLaunches>();
-  EXPECT_EQ(ExperimentService(o).runner().parallel_stages(), 0);
+  ExperimentService s(o);
+  EXPECT_EQ(s.parallel_stages_of({}), 0);
+  EXPECT_EQ(s.parallel_stages_of({{"kind", "local"}}), 2);
+  const int64_t launched = s.create(tiny(), false);
+  auto here = tiny();
+  here["name"] = "here";
+  here["executor"] = {{"kind", "local"}};
+  const int64_t local = s.create(here, false);
+  EXPECT_EQ(s.parallel_stages(launched), 0);
+  EXPECT_EQ(s.parallel_stages(local), 2);
+  EXPECT_EQ(s.store().experiment(local)->executor, R"({"kind":"local"})");
+  // Started, the local one runs here to the end although the default launcher never runs.
+  s.start(local);
+  s.wait(local);
+  EXPECT_EQ(s.get(local)->status, "done");
 }
 
 TEST(Runner, InvalidConfigIsRefusedBeforeAnythingIsStored) {

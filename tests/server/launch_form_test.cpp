@@ -168,6 +168,31 @@ TEST(LaunchForm, RobustnessGridsFromTheForm) {
   }
 }
 
+// Where the stages run: the form's executor block goes into the config as it is (the
+// config's validation names its fields), and /api/options describes the choice.
+TEST(LaunchForm, ExecutorBlockAndChoice) {
+  const json block = {
+      {"kind", "slurm"}, {"partition", "cpu"}, {"stages", {{"vae", {{"cpus", 16}}}}}};
+  const json config = build_config({{"preset", "smoke"}, {"config", {{"executor", block}}}});
+  EXPECT_EQ(config["executor"], block);
+  experiment::parse_config(config);  // valid
+  try {
+    experiment::parse_config(build_config(
+        {{"preset", "smoke"}, {"config", {{"executor", {{"kind", "slurm"}, {"cpus", 0}}}}}}));
+    FAIL() << "cpus 0 was accepted";
+  } catch (const experiment::ConfigError& e) {
+    EXPECT_EQ(e.field, "config.executor.cpus");
+  }
+  const json off = executor_form(false, json::object());
+  EXPECT_EQ(off["slurm"], false);
+  EXPECT_EQ(off["default"], json({{"kind", "local"}}));
+  const json on = executor_form(true, {{"kind", "slurm"}, {"partition", "gpu"}});
+  EXPECT_EQ(on["default"]["partition"], "gpu");
+  bool stages = false;
+  for (const auto& s : on["settings"]) stages |= s["name"] == "stages" && s["type"] == "table";
+  EXPECT_TRUE(stages);
+}
+
 TEST(LaunchForm, BadOverridesNameTheFormField) {
   auto field_of = [](const json& request) {
     try {

@@ -1,10 +1,11 @@
 // The launch form, built from /api/options: a preset, then the environments, regimes,
-// representations, algorithms, seeds and step budgets it sets (all editable), and every
-// other setting of the tables (settings_fields.js). Messages
+// representations, algorithms, seeds and step budgets it sets (all editable), every
+// other setting of the tables (settings_fields.js), and, when the server found sbatch,
+// where the stages run (local or slurm, with the executor table's fields). Messages
 // appear next to the field they are about, from the checks here or from the server's
 // validation (its error names the field path, e.g. "config.seeds").
 import { api, clear, el, errorBanner, formatDuration } from "../util.js";
-import { settingsFields } from "./settings_fields.js";
+import { settingsFields, tableFields } from "./settings_fields.js";
 
 const idOf = (v) => (typeof v === "object" ? v.id : v);
 const labelOf = (v) => (typeof v === "object" ? v.label || v.id : v);
@@ -63,6 +64,28 @@ export async function launchView() {
   form.append(el("div", { class: "label" }, "All settings"),
     el("div", { class: "field" }, all.node,
        el("div", { class: "hint" }, "Empty: the preset's value. A value given applies to every chosen environment.")));
+  // Where the stages run: offered only when the server found sbatch (/api/options
+  // "executor"); local runs them on the server's cores, slurm as one batch job each, with
+  // the executor table's settings (empty: the server's default block, else the table's).
+  let executor = null;
+  if (options.executor && options.executor.slurm) {
+    const ex = options.executor;
+    const kind = ex.settings.find((x) => x.name === "kind");
+    const kindSelect = el("select", { id: "executor-kind", name: "executor.kind", "data-field": "config.executor.kind" },
+      kind.choices.map((c) => el("option", { value: c }, c)));
+    kindSelect.value = (ex.default && ex.default.kind) || "local";
+    const fields = tableFields(ex.settings, "config.executor", errorSlot, ["kind"],
+                               ex.default && ex.default.kind === "slurm" ? ex.default : {});
+    const slurmBlock = el("div", { class: "executor-slurm", id: "executor-slurm" }, fields.node);
+    const sync = () => { slurmBlock.hidden = kindSelect.value !== "slurm"; };
+    kindSelect.addEventListener("change", sync);
+    sync();
+    form.append(el("label", { for: "executor-kind" }, "Where stages run"),
+      el("div", { class: "field" }, kindSelect,
+         el("div", { class: "hint" }, "local: on this server's cores; slurm: each stage a batch job (sbatch found on this server; docs/cluster.md)"),
+         errorSlot("config.executor.kind"), slurmBlock));
+    executor = { kindSelect, fields };
+  }
   const submit = el("button", { type: "submit", id: "launch" }, "Launch");
   form.append(el("span"), el("div", { class: "row" }, submit, el("span", { class: "hint" }, "The job runner starts it as soon as a slot is free.")));
 
@@ -149,6 +172,11 @@ export async function launchView() {
       setPath(config, number.key, v);
     }
     if (!all.collect(config, showError)) ok = false;
+    if (executor) {
+      const block = executor.fields.collect(showError);
+      if (block === null) ok = false;
+      else config.executor = executor.kindSelect.value === "slurm" ? { kind: "slurm", ...block } : { kind: "local" };
+    }
     return ok ? config : null;
   };
 

@@ -101,3 +101,48 @@ export function settingsFields(options, skip, errorSlot) {
   return { node: el("div", { class: "all-settings" }, groups), collect, showPreset };
 }
 
+// The fields of one settings table at JSON path `path` (a nested table as a group of its
+// own), for a block such as the executor's; `skip`: names the caller shows itself;
+// `shown`: the values an empty field stands for (the server's default block), as
+// placeholders. collect(showError) returns the object of the values typed, or null (with a
+// message by each wrong field).
+export function tableFields(settings, path, errorSlot, skip = [], shown = {}) {
+  const parts = [];
+  const rows = [], nested = [];
+  for (const s of settings) {
+    if (skip.includes(s.name)) continue;
+    const p = `${path}.${s.name}`;
+    const own = shown && typeof shown === "object" ? shown[s.name] : undefined;
+    if (s.type === "table") {
+      const sub = tableFields(s.settings, p, errorSlot, [], own || {});
+      parts.push({ name: s.name, sub });
+      nested.push(el("details", { class: "settings", "data-table": p }, el("summary", {}, s.name), sub.node));
+      continue;
+    }
+    const input = inputFor(s, p, own === undefined ? "(default)" : `(server: ${show(own)})`);
+    parts.push({ name: s.name, setting: s, input, path: p });
+    const def = show(s.default);
+    rows.push(el("label", {}, s.name, input,
+      el("span", { class: "hint" }, `${s.help}; ${rangeText(s)}; default ${def === "" ? "none" : def}`),
+      errorSlot(p)));
+  }
+  const collect = (showError) => {
+    const out = {};
+    let ok = true;
+    for (const part of parts) {
+      if (part.sub) {
+        const v = part.sub.collect(showError);
+        if (v === null) ok = false;
+        else if (Object.keys(v).length) out[part.name] = v;
+        continue;
+      }
+      const text = part.input.value.trim();
+      if (!text) continue;
+      const { value, error } = valueOf(part.setting, text);
+      if (error) { showError(part.path, error); ok = false; continue; }
+      out[part.name] = value;
+    }
+    return ok ? out : null;
+  };
+  return { node: el("div", {}, el("div", { class: "budgets" }, rows), nested), collect };
+}
