@@ -95,6 +95,8 @@ class SlurmLauncher : public StageLauncher {
     } else if (auto out = finished_unwatched(ctx, jd)) {
       std::fprintf(stderr, "gwrl: %s: adopting the output of slurm job %s\n", ctx.key.c_str(),
                    first_line(read_text(jd / "job_id")).c_str());
+      // The metrics it wrote while no controller watched (from where the last one stopped).
+      MetricsImporter(jd, ctx.metrics, ctx.flush_metrics).import();
       return *out;
     } else {
       job = submit(ctx, jd);

@@ -15,12 +15,20 @@
    ended (its status file: cancelled or done) is printed.
 3. Real time limits: a policy gets USR1 before its limit, requeues and resumes from its
    checkpoint; another hits its limit without requeue and fails with Slurm's TIMEOUT.
-4. The daemons are stopped by pid whatever happens; skipped (exit 77) only when munged,
+4. `gwrl serve` (the dashboard's API): /api/options offers the slurm executor since sbatch
+   is found (and a server without Slurm's tools in PATH neither offers nor takes it); an
+   experiment launched through the API with an executor block of its own runs as Slurm
+   jobs beside the server's local default; the server stopped while its policy job runs
+   and started again re-attaches to that job (the block is stored with the experiment);
+   cancelling the experiment through the API scancels the job: Slurm says CANCELLED, the
+   stage and the experiment read cancelled, nothing of it stays queued.
+5. The daemons are stopped by pid whatever happens; skipped (exit 77) only when munged,
    slurmctld or slurmd is not installed.
 
   slurm_test.py --gwrl build/bin/gwrl [--keep]
 """
-import argparse, json, os, shutil, signal, sqlite3, subprocess, sys, tempfile, time
+import argparse, json, os, re, shutil, signal, sqlite3, subprocess, sys, tempfile, time
+import urllib.error, urllib.request
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import cluster  # noqa: E402
@@ -128,7 +136,10 @@ def check_kill_and_resume(gwrl, env, work):
         def mid_run():
             if not os.path.exists(os.path.join(data, "gwrl.db")):
                 return False
-            done = db_rows(data, "SELECT count(*) FROM stages WHERE status='done'")[0][0]
+            try:
+                done = db_rows(data, "SELECT count(*) FROM stages WHERE status='done'")[0][0]
+            except sqlite3.OperationalError:  # the store is still creating its tables
+                return False
             live = [j for j in our_jobs(env, data) if j[2] in ("RUNNING", "PENDING")]
             return done >= 4 and live
         wait_until(mid_run, "4 stages done and a job queued", 400, p)
@@ -370,6 +381,146 @@ def check_time_limits(gwrl, env, work):
           f"the other policy failed with \"{error}\"; {time.monotonic() - t0:.0f} s")
 
 
+class Server:
+    """`gwrl serve --port 0` on `data`, stopped by pid (TERM, then KILL) on exit."""
+
+    def __init__(self, gwrl, env, data, log_path):
+        self.log_path = log_path
+        self.log = open(log_path, "a")
+        self.p = subprocess.Popen([gwrl, "serve", "--port", "0", "--data", data, "--jobs", "2"],
+                                  env=env, stdout=subprocess.PIPE, stderr=self.log, text=True)
+        line = self.p.stdout.readline()  # "gwrl: serving http://127.0.0.1:PORT/ on ..."
+        m = re.search(r"serving (http://[^ ]+/) ", line)
+        if not m:
+            self.stop()
+            fail(f"gwrl serve did not start: {line!r}\n{open(log_path).read()[-2000:]}")
+        self.base = m.group(1).rstrip("/")
+
+    def api(self, path, body=None, method=None):
+        data = None if body is None else json.dumps(body).encode()
+        req = urllib.request.Request(self.base + path, data=data, method=method or
+                                     ("POST" if data is not None else "GET"),
+                                     headers={"Content-Type": "application/json"})
+        try:
+            with urllib.request.urlopen(req, timeout=30) as r:
+                return r.status, json.load(r)
+        except urllib.error.HTTPError as e:
+            return e.code, json.load(e)
+
+    def stop(self):
+        if self.p.poll() is None:
+            self.p.terminate()
+            try:
+                self.p.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                self.p.kill()
+                self.p.wait()
+        self.p.stdout.close()
+        self.log.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+
+
+def scontrol_state(env, job):
+    r = subprocess.run(["scontrol", "show", "job", job], env=env, capture_output=True, text=True)
+    m = re.search(r"JobState=(\S+)", r.stdout)
+    return m.group(1) if m else None
+
+
+def check_serve_cancel(gwrl, env, work):
+    t0 = time.monotonic()
+    # Without Slurm's tools in PATH the server neither offers the choice nor takes it.
+    no_slurm = dict(env, PATH=os.path.join(work, "empty-path"))
+    os.makedirs(no_slurm["PATH"])
+    with Server(gwrl, no_slurm, os.path.join(work, "serve-local"), os.path.join(work, "serve0.log")) as srv:
+        _, options = srv.api("/api/options")
+        if options["executor"]["slurm"] is not False:
+            fail(f"a server without sbatch in PATH offers slurm: {options['executor']}")
+        code, err = srv.api("/api/experiments", {"config": {**json.load(open(os.path.join(work, "cancel.json"))),
+                                                            "executor": {"kind": "slurm"}}})
+        if code != 400 or err.get("field") != "config.executor.kind":
+            fail(f"a slurm experiment on a server without sbatch: {code} {err}")
+        _, listed = srv.api("/api/experiments")
+        if listed["experiments"]:
+            fail(f"the refused experiment was stored: {listed}")
+
+    data = os.path.join(work, "serve")
+    config = os.path.join(work, "serve.json")
+    small_config(config, seed=4, seeds=1, timesteps=20_000_000)
+    with open(config) as f:
+        cfg = json.load(f)
+    cfg["executor"] = {"kind": "slurm", "poll_seconds": 0.5}
+    log_path = os.path.join(work, "serve.log")
+    srv = Server(gwrl, env, data, log_path)
+    try:
+        _, options = srv.api("/api/options")
+        ex = options["executor"]
+        if ex["slurm"] is not True or ex["default"] != {"kind": "local"} or \
+                not any(s["name"] == "partition" for s in ex["settings"]):
+            fail(f"/api/options does not offer the slurm executor: {ex}")
+        code, created = srv.api("/api/experiments", {"config": cfg})
+        if code != 201:
+            fail(f"launching a slurm experiment: {code} {created}")
+        eid = created["id"]
+        if created["executor"] != cfg["executor"]:
+            fail(f"the experiment's executor block: {created['executor']}")
+
+        def running_policy():
+            _, st = srv.api(f"/api/experiments/{eid}/stages")
+            for s in st["stages"]:
+                if s["kind"] == "policy" and s["status"] == "running" and \
+                        (s["job"] or "").endswith(" RUNNING") and progress(data, s["job"].split()[1]) > 0:
+                    return s
+            return None
+        wait_until(running_policy, "the policy's job to run (launched through the API)", 200, srv.p)
+        stage = running_policy()
+        job = stage["job"].split()[1]
+        if scontrol_state(env, job) != "RUNNING":
+            fail(f"job {job}: scontrol says {scontrol_state(env, job)}")
+
+        # Stopped while the job runs (the job runs on), started again: it re-attaches.
+        srv.stop()
+        if scontrol_state(env, job) != "RUNNING":
+            fail(f"job {job} did not run on after the server stopped: {scontrol_state(env, job)}")
+        srv = Server(gwrl, env, data, log_path)
+
+        def reattached():
+            if f"re-attached to slurm job {job}" not in open(log_path).read():
+                return False
+            _, st = srv.api(f"/api/experiments/{eid}/stages")
+            s = next(s for s in st["stages"] if s["id"] == stage["id"])
+            return s["status"] == "running" and s["job"] == f"slurm {job} RUNNING"
+        wait_until(reattached, f"the restarted server to re-attach to job {job}", 60, srv.p)
+
+        code, after = srv.api(f"/api/experiments/{eid}/cancel", {})
+        if code != 200:
+            fail(f"cancel through the API: {code} {after}")
+
+        def ended():
+            _, e = srv.api(f"/api/experiments/{eid}")
+            return e["status"] == "cancelled" and scontrol_state(env, job) == "CANCELLED"
+        wait_until(ended, f"the experiment cancelled and job {job} CANCELLED", 60, srv.p)
+        _, st = srv.api(f"/api/experiments/{eid}/stages")
+        s = next(s for s in st["stages"] if s["id"] == stage["id"])
+        if s["status"] != "cancelled" or s["job"] != f"slurm {job} CANCELLED":
+            fail(f"the cancelled stage reads {s['status']} / {s['job']}")
+        live = [j for j in our_jobs(env, data) if j[2] in ("RUNNING", "PENDING", "COMPLETING")]
+        if live:
+            fail(f"jobs left after the cancel: {live}")
+        subs = submissions(data)
+        if [d for d, ids in subs.items() if d.startswith("policy-") and len(ids) != 1]:
+            fail(f"the policy was submitted again after the restart: {subs}")
+    finally:
+        srv.stop()
+    print(f"serve: launched with the slurm executor through the API; the restarted server "
+          f"re-attached to job {job}; cancel through the API: Slurm says CANCELLED, the stage "
+          f"and experiment read cancelled; {time.monotonic() - t0:.0f} s")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--gwrl", required=True)
@@ -392,6 +543,7 @@ def main():
             try:
                 check_kill_and_resume(gwrl, env, work)
                 check_scancel(gwrl, env, work)
+                check_serve_cancel(gwrl, env, work)
                 check_time_limits(gwrl, env, work)
             except AssertionError as e:
                 print("FAIL:", e)
