@@ -113,7 +113,11 @@ export async function launchView() {
   const reportError = (field, message) => {
     // The closest field we have a slot for: "config.seeds[0]" -> "config.seeds".
     let path = field || "";
-    while (path && !errors.has(path)) path = path.replace(/(\.[^.]*|\[[^\]]*\])$/, "");
+    // (an index first, then a name; a path with neither left ends the search)
+    while (path && !errors.has(path)) {
+      const up = path.replace(/\[[^\]]*\]$|\.[^.[]*$/, "");
+      path = up === path ? "" : up;
+    }
     if (path && errors.has(path)) {
       errors.get(path).textContent = message;
       for (const n of form.querySelectorAll(`[data-field="${path}"]`)) n.classList.add("invalid");
