@@ -120,10 +120,9 @@ int64_t ExperimentService::insert(const ExperimentConfig& config, const json& ex
     stages.push_back(r);
   }
   const int64_t id = store_->create_experiment(e, stages);
-  // Stored even when local, so that a later default (gwrl serve --executor slurm) does not
-  // move it; with no block at all and a launcher given directly, there is nothing to store.
-  const json stored = block.empty() && !options_.launcher ? json{{"kind", "local"}} : block;
-  if (!stored.empty()) store_->set_experiment_executor(id, stored.dump());
+  // Nothing to store when no block was given anywhere: it then runs where the process
+  // that starts it says by default, as it always did.
+  if (!block.empty()) store_->set_experiment_executor(id, block.dump());
   if (start) runner_->start(id, launcher);
   return id;
 }
