@@ -279,7 +279,10 @@ def main():
         out["vae_steps"] = steps
         runs = []
         for pair in range(args.pairs):
-            for loaded in (False, True):
+            # ABBA order: the machine's speed drifts over minutes (the same stage's CPU
+            # seconds fell 40% over four runs on an idle VM), so alternate which run of a
+            # pair goes first and a linear drift cancels out of the mean.
+            for loaded in (False, True) if pair % 2 == 0 else (True, False):
                 port += 1
                 r, _ = train_once(args.gwrl, work, port, steps,
                                   {"rate": args.rate, "connections": conns, "perf": args.perf}

@@ -240,16 +240,23 @@ async function main() {
     const timed = [...estimates].filter((e) => /[\u2248\u2265] \d/.test(e.split(" | ")[0]));
     const stageTimed = [...estimates].filter((e) => /time left [\u2248\u2265] \d/.test(e.split(" | ")[1] || ""));
     log(`time left seen ${timed.length} times, e.g.`, JSON.stringify(timed.slice(-3)));
-    // A stage's own estimate needs its progress read twice; on a fast machine the tiny
-    // experiment can end within a poll or two, so the stage estimate is required only when
-    // the page saw a running stage often enough for one (the estimator itself is unit-tested
-    // in tests/experiment/time_left_test.cpp).
-    const stageSamples = [...(await page.eval(`window.__estimates || []`))].filter((e) => (e.split(" | ")[1] || "") !== "").length;
+    // A stage of a kind this store has not timed gets an estimate of its own once it has run
+    // 2 s (its progress rate; src/experiment/time_left.cpp), and the server's view of a running
+    // experiment may be a second old; the tiny experiment's stages often end sooner. So the
+    // stage estimate is required only when the page saw one stage running in 8 samples (4 s)
+    // or more; several short stages seen in turn do not count (the estimator itself is
+    // unit-tested in tests/experiment/time_left_test.cpp).
+    const perStage = new Map();
+    for (const e of await page.eval(`window.__estimates || []`)) {
+      const stage = e.split(" | ")[1] || "";
+      if (stage) perStage.set(stage.split(":")[0], (perStage.get(stage.split(":")[0]) || 0) + 1);
+    }
+    const stageSamples = Math.max(0, ...perStage.values());
     check(timed.length > 0, `no experiment time-left estimate shown: ${[...estimates].slice(0, 8).join("; ")}`);
-    if (stageSamples >= 6)
+    if (stageSamples >= 8)
       check(stageTimed.length > 0, `no stage time-left estimate in ${stageSamples} samples: ${[...estimates].slice(0, 8).join("; ")}`);
     else
-      log(`a running stage was seen in only ${stageSamples} samples: too quick for a stage estimate`);
+      log(`no stage was seen running in more than ${stageSamples} samples: too quick for a stage estimate`);
     await shot(page, "experiment-ended");
     if (!/done/.test(status)) {
       const errors = await page.eval(`[...document.querySelectorAll("#stage-graph g.node title")].map((t) => t.textContent).filter((t) => /failed|blocked/.test(t)).slice(0, 5)`);
