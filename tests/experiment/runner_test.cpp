@@ -215,44 +215,68 @@ TEST(Runner, ResumeAdoptsAnOutputLeftInPlaceByADeadRun) {
   EXPECT_FALSE(s.artifacts(policy).empty());
 }
 
+namespace {
+
+// A tiny experiment run to the end, then its first GW policy's output truncated and the
+// eval stage that reads it (and the report) set back to pending, as if the run had stopped
+// before them while the policy's file was damaged since it finished.
+struct DamagedEvalInput {
+  int64_t id = 0;
+  store::StageRecord policy, eval;
+  std::vector<store::ResultRow> before;  // the undamaged run's rows
+  fs::path output;                       // the policy's damaged file
+  std::string good;                      // its content before the damage
+};
+
+void damage_an_eval_input(const std::string& dir, DamagedEvalInput& d) {
+  {
+    ExperimentService s(test::fixture_options(dir));
+    d.id = s.create(tiny());
+    s.wait(d.id);
+    ASSERT_EQ(s.get(d.id)->status, "done");
+    d.before = s.results(d.id);
+    for (const auto& st : s.stages(d.id))
+      if (st.kind == "policy" && st.key.find("/gw/") != std::string::npos && d.policy.id == 0)
+        d.policy = st;
+    for (const auto& st : s.stages(d.id))
+      if (st.kind == "eval" && st.deps.find(d.policy.key) != std::string::npos) d.eval = st;
+    ASSERT_NE(d.eval.id, 0) << d.policy.key;
+  }
+  const fs::path data(dir);
+  {
+    store::Database db((data / "gwrl.db").string());
+    db.exec("UPDATE stages SET status='pending' WHERE id=" + std::to_string(d.eval.id) +
+            " OR kind='report'");
+    db.exec("DELETE FROM cache WHERE hash IN (SELECT hash FROM stages WHERE id=" +
+            std::to_string(d.eval.id) + " OR kind='report')");
+    db.exec("UPDATE experiments SET status='interrupted' WHERE id=" + std::to_string(d.id));
+  }
+  fs::remove_all(data / d.eval.dir);
+  d.output = data / d.policy.dir / "output.txt";
+  d.good = test::read_file(d.output);
+  fs::resize_file(d.output, d.good.size() / 2);
+}
+
+// Mean return by row, to compare a run's results with the undamaged run's.
+std::map<std::string, double> returns_by_row(const std::vector<store::ResultRow>& rows) {
+  std::map<std::string, double> m;
+  for (const auto& r : rows)
+    m[r.model + "/" + r.regime + "/" + r.train_modality + "/" + r.test_modality + "/" +
+      std::to_string(r.seed)] = r.mean_return;
+  return m;
+}
+
+}  // namespace
+
 // A done stage's output damaged after it finished (a truncated file under its directory)
 // is found when a dependent is about to read it: the damaged stage is computed again
 // first, then the dependent runs on the repaired output, and the results are those of an
 // undamaged run.
 TEST(Runner, ADamagedInputIsComputedAgainBeforeItsDependentReadsIt) {
   test::TempDir dir("runner");
-  int64_t id = 0;
-  store::StageRecord policy, eval;
-  std::vector<store::ResultRow> before;
-  {
-    ExperimentService s(test::fixture_options(dir.str()));
-    id = s.create(tiny());
-    s.wait(id);
-    ASSERT_EQ(s.get(id)->status, "done");
-    before = s.results(id);
-    for (const auto& st : s.stages(id))
-      if (st.kind == "policy" && st.key.find("/gw/") != std::string::npos && policy.id == 0)
-        policy = st;
-    for (const auto& st : s.stages(id))
-      if (st.kind == "eval" && st.deps.find(policy.key) != std::string::npos) eval = st;
-    ASSERT_NE(eval.id, 0) << policy.key;
-  }
-  const fs::path data(dir.str());
-  // The eval stage (and the report after it) as if the run had stopped before them...
-  {
-    store::Database db((data / "gwrl.db").string());
-    db.exec("UPDATE stages SET status='pending' WHERE id=" + std::to_string(eval.id) +
-            " OR kind='report'");
-    db.exec("DELETE FROM cache WHERE hash IN (SELECT hash FROM stages WHERE id=" +
-            std::to_string(eval.id) + " OR kind='report')");
-    db.exec("UPDATE experiments SET status='interrupted' WHERE id=" + std::to_string(id));
-  }
-  fs::remove_all(data / eval.dir);
-  // ...and the policy it reads damaged since it finished.
-  const fs::path output = data / policy.dir / "output.txt";
-  const std::string good = test::read_file(output);
-  fs::resize_file(output, good.size() / 2);
-
+  DamagedEvalInput d;
+  ASSERT_NO_FATAL_FAILURE(damage_an_eval_input(dir.str(), d));
+  const auto& [id, policy, eval, before, output, good] = d;
   ExperimentService s(test::fixture_options(dir.str()));
   s.start(id);
   s.wait(id);
@@ -261,14 +285,7 @@ TEST(Runner, ADamagedInputIsComputedAgainBeforeItsDependentReadsIt) {
   EXPECT_EQ(s.stage(policy.id)->status, "done");
   EXPECT_EQ(s.stage(policy.id)->error, "");
   EXPECT_EQ(test::read_file(output), good);
-  auto returns = [](const std::vector<store::ResultRow>& rows) {
-    std::map<std::string, double> m;
-    for (const auto& r : rows)
-      m[r.model + "/" + r.regime + "/" + r.train_modality + "/" + r.test_modality + "/" +
-        std::to_string(r.seed)] = r.mean_return;
-    return m;
-  };
-  EXPECT_EQ(returns(s.results(id)), returns(before));
+  EXPECT_EQ(returns_by_row(s.results(id)), returns_by_row(before));
 }
 
 namespace {
@@ -307,36 +324,10 @@ class DamagingLauncher final : public StageLauncher {
 // undamaged run does.
 TEST(Runner, AnInputDamagedAgainAfterItsRecomputeFailsItsDependentClearly) {
   test::TempDir dir("runner");
-  int64_t id = 0;
-  store::StageRecord policy, eval;
-  std::vector<store::ResultRow> before;
-  {
-    ExperimentService s(test::fixture_options(dir.str()));
-    id = s.create(tiny());
-    s.wait(id);
-    ASSERT_EQ(s.get(id)->status, "done");
-    before = s.results(id);
-    for (const auto& st : s.stages(id))
-      if (st.kind == "policy" && st.key.find("/gw/") != std::string::npos && policy.id == 0)
-        policy = st;
-    for (const auto& st : s.stages(id))
-      if (st.kind == "eval" && st.deps.find(policy.key) != std::string::npos) eval = st;
-    ASSERT_NE(eval.id, 0) << policy.key;
-  }
+  DamagedEvalInput d;
+  ASSERT_NO_FATAL_FAILURE(damage_an_eval_input(dir.str(), d));
+  const auto& [id, policy, eval, before, output, good] = d;
   const fs::path data(dir.str());
-  {
-    store::Database db((data / "gwrl.db").string());
-    db.exec("UPDATE stages SET status='pending' WHERE id=" + std::to_string(eval.id) +
-            " OR kind='report'");
-    db.exec("DELETE FROM cache WHERE hash IN (SELECT hash FROM stages WHERE id=" +
-            std::to_string(eval.id) + " OR kind='report')");
-    db.exec("UPDATE experiments SET status='interrupted' WHERE id=" + std::to_string(id));
-  }
-  fs::remove_all(data / eval.dir);
-  const fs::path output = data / policy.dir / "output.txt";
-  const std::string good = test::read_file(output);
-  fs::resize_file(output, good.size() / 2);
-
   auto options = test::fixture_options(dir.str());
   options.launcher = std::make_shared<DamagingLauncher>(policy.key, 1);
   ExperimentService s(options);
@@ -360,14 +351,7 @@ TEST(Runner, AnInputDamagedAgainAfterItsRecomputeFailsItsDependentClearly) {
   ASSERT_EQ(s.get(id)->status, "done") << s.get(id)->error;
   EXPECT_EQ(s.store().stage_runs(policy.id).size(), 3u);
   EXPECT_EQ(test::read_file(output), good);
-  auto returns = [](const std::vector<store::ResultRow>& rows) {
-    std::map<std::string, double> m;
-    for (const auto& r : rows)
-      m[r.model + "/" + r.regime + "/" + r.train_modality + "/" + r.test_modality + "/" +
-        std::to_string(r.seed)] = r.mean_return;
-    return m;
-  };
-  EXPECT_EQ(returns(s.results(id)), returns(before));
+  EXPECT_EQ(returns_by_row(s.results(id)), returns_by_row(before));
 }
 
 TEST(OutputVerifier, NamesTheDamagedFileAndSeesChangesThatKeepSizeAndMtime) {
