@@ -10,6 +10,7 @@
 #include "cli/command.h"
 #include "experiment/config.h"
 #include "experiment/presets.h"
+#include "experiment/stage_record.h"
 #include "experiment/stages.h"
 #include "experiment/time_left.h"
 #include "store/run_store.h"
@@ -35,13 +36,8 @@ int run_bench_views(const std::vector<std::string>& args) {
   experiment::StageCosts costs;
   bool running = false;
   for (const auto& s : specs) {
-    store::StageRecord r;
+    store::StageRecord r = experiment::pending_stage_record(s);
     r.id = int64_t(records.size()) + 1;
-    r.key = s.key;
-    r.kind = s.kind;
-    r.hash = s.hash;
-    r.config = s.config.dump();
-    r.deps = nlohmann::json(s.deps).dump();
     if (s.kind == "dataset" || s.kind == "vae") {
       r.status = "done";
       r.started_at = now - 1000;

@@ -9,6 +9,7 @@
 #include "experiment/executor_options.h"
 #include "experiment/executors.h"
 #include "experiment/results.h"
+#include "experiment/stage_record.h"
 #include "experiment/stages.h"
 #include "store/sha256.h"
 
@@ -111,13 +112,7 @@ int64_t ExperimentService::insert(const ExperimentConfig& config, const json& ex
   e.config_hash = store::sha256_hex(e.config);
   std::vector<store::StageRecord> stages;
   for (const auto& s : specs) {
-    store::StageRecord r;
-    r.key = s.key;
-    r.kind = s.kind;
-    r.hash = s.hash;
-    r.config = s.config.dump();
-    r.deps = json(s.deps).dump();
-    stages.push_back(r);
+    stages.push_back(pending_stage_record(s));
   }
   const int64_t id = store_->create_experiment(e, stages);
   // Nothing to store when no block was given anywhere: it then runs where the process

@@ -19,6 +19,7 @@
 #include "experiment/robustness_figure.h"
 #include "experiment/service.h"
 #include "experiment/slurm_launcher.h"
+#include "experiment/stage_record.h"
 #include "experiment/stages.h"
 #include "experiment/time_left.h"
 #include "server/change_publisher.h"
@@ -93,13 +94,8 @@ class PipelineBackend : public ApiBackend {
     }
     std::vector<store::StageRecord> records;
     for (const auto& s : specs) {
-      store::StageRecord r;
+      store::StageRecord r = experiment::pending_stage_record(s);
       r.id = int64_t(records.size()) + 1;
-      r.key = s.key;
-      r.kind = s.kind;
-      r.hash = s.hash;
-      r.config = s.config.dump();
-      r.deps = json(s.deps).dump();
       records.push_back(r);
     }
     const auto costs = stage_costs();
