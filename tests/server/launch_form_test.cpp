@@ -11,6 +11,19 @@
 namespace gwrl::server {
 namespace {
 
+// Which form field a launch request's error names ("api:..." when build_config refuses it,
+// "config:..." when the config's validator does), or "accepted".
+std::string refused_field(const json& request) {
+  try {
+    experiment::parse_config(build_config(request));
+  } catch (const ApiError& e) {
+    return "api:" + e.field;
+  } catch (const experiment::ConfigError& e) {
+    return "config:" + form_field(e.field, request);
+  }
+  return "accepted";
+}
+
 TEST(LaunchForm, OptionsCoverEveryPresetAndField) {
   const json options = launch_form_options();
   ASSERT_EQ(options["presets"].size(), experiment::preset_names().size());
@@ -140,15 +153,7 @@ TEST(LaunchForm, RobustnessGridsFromTheForm) {
   EXPECT_EQ(smoke["noise"], json({1}));
   EXPECT_EQ(smoke["episodes"], 2);
   auto field_of = [](const json& robustness) {
-    const json request = {{"preset", "smoke"}, {"config", {{"robustness", robustness}}}};
-    try {
-      experiment::parse_config(build_config(request));
-    } catch (const ApiError& e) {
-      return "api:" + e.field;
-    } catch (const experiment::ConfigError& e) {
-      return "config:" + form_field(e.field, request);
-    }
-    return std::string("accepted");
+    return refused_field({{"preset", "smoke"}, {"config", {{"robustness", robustness}}}});
   };
   EXPECT_EQ(field_of({{"settings", {"flicker"}}, {"flicker", {0.2, 1.5}}}),
             "config:config.robustness.flicker[1]");
@@ -194,16 +199,7 @@ TEST(LaunchForm, ExecutorBlockAndChoice) {
 }
 
 TEST(LaunchForm, BadOverridesNameTheFormField) {
-  auto field_of = [](const json& request) {
-    try {
-      experiment::parse_config(build_config(request));
-    } catch (const ApiError& e) {
-      return "api:" + e.field;
-    } catch (const experiment::ConfigError& e) {
-      return "config:" + form_field(e.field, request);
-    }
-    return std::string("accepted");
-  };
+  const auto field_of = refused_field;
   EXPECT_EQ(field_of({{"preset", "nope"}}), "api:preset");
   EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"colour", 1}}}}), "api:config.colour");
   EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"regimes", "full"}}}}),
