@@ -117,7 +117,7 @@ class PipelineBackend : public ApiBackend {
   json cancel_experiment(const std::string& id) override {
     const int64_t eid = experiment_id(id);
     const auto e = service_->get(eid);
-    if (e->status == "done" || e->status == "failed" || e->status == "cancelled")
+    if (store::experiment_ended(e->status))
       throw ApiError(409, "experiment " + id + " has already ended (" + e->status + ")");
     service_->cancel(eid);
     return experiment_view(eid);
@@ -369,7 +369,7 @@ class PipelineBackend : public ApiBackend {
   json experiment_view(const store::ExperimentRecord& e,
                        std::optional<uint64_t> version = std::nullopt) {
     const uint64_t v = version ? *version : service_->version();
-    const bool ended = e.status == "done" || e.status == "failed" || e.status == "cancelled";
+    const bool ended = store::experiment_ended(e.status);
     std::ostringstream stamp;
     stamp.precision(17);
     stamp << e.status << '|' << e.name << '|' << e.config_hash << '|' << e.created_at << '|'

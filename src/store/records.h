@@ -10,6 +10,12 @@ namespace gwrl::store {
 // Experiment status: pending -> running -> done | failed | cancelled.
 // Stage status: pending -> running -> done | failed | cancelled; a stage whose input
 // failed becomes "blocked". Stages left "running" by a dead process go back to pending.
+// Whether an experiment in `status` has ended (done, failed or cancelled): its record no
+// longer changes until it is started again.
+inline bool experiment_ended(const std::string& status) {
+  return status == "done" || status == "failed" || status == "cancelled";
+}
+
 struct ExperimentRecord {
   int64_t id = 0;
   std::string name;

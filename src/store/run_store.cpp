@@ -228,7 +228,7 @@ void RunStore::set_experiment_status(int64_t id, const std::string& status,
   {
     std::lock_guard lk(mu_);
     const double t = now_seconds();
-    const bool ended = status == "done" || status == "failed" || status == "cancelled";
+    const bool ended = experiment_ended(status);
     stmt(
         "UPDATE experiments SET status=?, error=?, "
         "started_at=CASE WHEN ?='running' AND started_at=0 THEN ? ELSE started_at END, "
