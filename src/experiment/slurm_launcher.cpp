@@ -457,17 +457,23 @@ SealedVerdict sealed_verdict(const std::string& state, double end_time, double s
                                                                  : SealedVerdict::kReject;
 }
 
-bool slurm_tools_found() {
+namespace {
+
+// The first of the tools the launcher runs that is not in PATH, or null.
+const char* missing_slurm_tool() {
   for (const char* tool : {"sbatch", "squeue", "scancel"})
-    if (!in_path(tool)) return false;
-  return true;
+    if (!in_path(tool)) return tool;
+  return nullptr;
 }
 
+}  // namespace
+
+bool slurm_tools_found() { return missing_slurm_tool() == nullptr; }
+
 std::shared_ptr<StageLauncher> make_slurm_launcher(SlurmOptions o) {
-  for (const char* tool : {"sbatch", "squeue", "scancel"})
-    if (!in_path(tool))
-      throw std::runtime_error(std::string("--executor slurm: ") + tool +
-                               " is not in PATH (is this a Slurm login node?)");
+  if (const char* tool = missing_slurm_tool())
+    throw std::runtime_error(std::string("--executor slurm: ") + tool +
+                             " is not in PATH (is this a Slurm login node?)");
   if (o.data_dir.empty()) throw std::invalid_argument("slurm launcher: no data directory");
   o.data_dir = fs::absolute(o.data_dir).lexically_normal().string();
   while (o.data_dir.size() > 1 && o.data_dir.back() == '/') o.data_dir.pop_back();
