@@ -90,6 +90,7 @@ int ExperimentService::parallel_stages_of(const json& block) {
 
 void ExperimentService::set_executor(int64_t id, const json& block, const std::string& path) {
   read_executor(block, path);
+  launcher_of(block);  // usable here, before it is stored
   store_->set_experiment_executor(id, block.dump());
 }
 
@@ -111,9 +112,7 @@ int64_t ExperimentService::insert(const ExperimentConfig& config, const json& ex
   e.config = config.canonical();
   e.config_hash = store::sha256_hex(e.config);
   std::vector<store::StageRecord> stages;
-  for (const auto& s : specs) {
-    stages.push_back(pending_stage_record(s));
-  }
+  for (const auto& s : specs) stages.push_back(pending_stage_record(s));
   const int64_t id = store_->create_experiment(e, stages);
   // Nothing to store when no block was given anywhere: it then runs where the process
   // that starts it says by default, as it always did.
@@ -135,11 +134,9 @@ int64_t ExperimentService::create(const json& config, bool start) {
 int64_t ExperimentService::create_or_resume(const json& config, bool* resumed) {
   const auto c = parse_config(config);
   if (auto e = store_->find_unfinished(store::sha256_hex(c.canonical()))) {
-    if (!executor_field(config).empty()) {
-      const json block = overlay_executor(executor_of(*e), executor_field(config));
-      launcher_of(block);  // usable here, before it is stored
-      store_->set_experiment_executor(e->id, block.dump());
-    }
+    if (!executor_field(config).empty())
+      set_executor(e->id, overlay_executor(executor_of(*e), executor_field(config)),
+                   "config.executor");
     start(e->id);
     if (resumed) *resumed = true;
     return e->id;

@@ -82,7 +82,8 @@ class ExperimentService {
   // finished stages stay); set_executor() first to move it.
   void start(int64_t id);
   // Stores the executor block experiment `id` runs with from its next start (validated:
-  // throws ConfigError naming `path`).
+  // throws ConfigError naming `path`, or ExecutorUnavailable if this process cannot use
+  // it; then nothing is stored).
   void set_executor(int64_t id, const nlohmann::json& block, const std::string& path);
   // How many of the experiment's stages advance at once, for the time left
   // (Runner::parallel_stages): 0 when they run as Slurm jobs. parallel_stages_of: the
