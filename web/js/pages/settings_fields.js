@@ -56,6 +56,22 @@ function valueOf(s, text) {
   return { value: list ? numbers : numbers[0] };
 }
 
+// One field's row: its name, input, help, range and `defaultHint`, and its message slot.
+function fieldRow(s, input, path, defaultHint, errorSlot) {
+  return el("label", {}, s.name, input,
+    el("span", { class: "hint" }, `${s.help}; ${rangeText(s)}; ${defaultHint}`), errorSlot(path));
+}
+
+// The value typed in `input` for `s`: undefined when empty, null (with a message by the
+// field at `path`) when wrong.
+function typedValue(s, input, path, showError) {
+  const text = input.value.trim();
+  if (!text) return undefined;
+  const { value, error } = valueOf(s, text);
+  if (error) { showError(path, error); return null; }
+  return value;
+}
+
 // `skip`: "family.name" keys the form already has a field for; `errorSlot(path)` makes the
 // element a message for that field goes in.
 export function settingsFields(options, skip, errorSlot) {
@@ -70,9 +86,7 @@ export function settingsFields(options, skip, errorSlot) {
       const path = `config.${family}.${s.name}`;
       const input = inputFor(s, path);
       fields.push({ family, setting: s, input });
-      rows.push(el("label", {}, s.name, input,
-        el("span", { class: "hint" }, `${s.help}; ${rangeText(s)}; ${defaultText(options, s)}`),
-        errorSlot(path)));
+      rows.push(fieldRow(s, input, path, defaultText(options, s), errorSlot));
     }
     if (rows.length)
       groups.push(el("details", { class: "settings", "data-family": family },
@@ -82,11 +96,9 @@ export function settingsFields(options, skip, errorSlot) {
   const collect = (config, showError) => {
     let ok = true;
     for (const { family, setting, input } of fields) {
-      const text = input.value.trim();
-      if (!text) continue;
-      const { value, error } = valueOf(setting, text);
-      if (error) { showError(`config.${family}.${setting.name}`, error); ok = false; continue; }
-      (config[family] ||= {})[setting.name] = value;
+      const value = typedValue(setting, input, `config.${family}.${setting.name}`, showError);
+      if (value === null) ok = false;
+      else if (value !== undefined) (config[family] ||= {})[setting.name] = value;
     }
     return ok;
   };
@@ -122,9 +134,7 @@ export function tableFields(settings, path, errorSlot, skip = [], shown = {}) {
     const input = inputFor(s, p, own === undefined ? "(default)" : `(server: ${show(own)})`);
     parts.push({ name: s.name, setting: s, input, path: p });
     const def = show(s.default);
-    rows.push(el("label", {}, s.name, input,
-      el("span", { class: "hint" }, `${s.help}; ${rangeText(s)}; default ${def === "" ? "none" : def}`),
-      errorSlot(p)));
+    rows.push(fieldRow(s, input, p, `default ${def === "" ? "none" : def}`, errorSlot));
   }
   const collect = (showError) => {
     const out = {};
@@ -136,11 +146,9 @@ export function tableFields(settings, path, errorSlot, skip = [], shown = {}) {
         else if (Object.keys(v).length) out[part.name] = v;
         continue;
       }
-      const text = part.input.value.trim();
-      if (!text) continue;
-      const { value, error } = valueOf(part.setting, text);
-      if (error) { showError(part.path, error); ok = false; continue; }
-      out[part.name] = value;
+      const value = typedValue(part.setting, part.input, part.path, showError);
+      if (value === null) ok = false;
+      else if (value !== undefined) out[part.name] = value;
     }
     return ok ? out : null;
   };
