@@ -30,9 +30,15 @@ set_tests_properties(faults_disk PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 LABE
 add_subdirectory(static)
 
 # The Slurm executor against a one-node cluster the test starts in a temporary directory
-# (munged, slurmctld, slurmd as root; skipped, exit 77, when they are not installed).
+# (munged, slurmctld, slurmd as root; skipped, exit 77, when they are not installed), and
+# the launch form's executor block in headless Chromium when node and chromium are found
+# (GWRL_NODE and GWRL_CHROMIUM: found by e2e/, added above).
+set(GWRL_SLURM_BROWSER)
+if(GWRL_NODE AND GWRL_CHROMIUM)
+  set(GWRL_SLURM_BROWSER --node ${GWRL_NODE} --chromium ${GWRL_CHROMIUM})
+endif()
 add_test(NAME slurm COMMAND ${GWRL_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/slurm/slurm_test.py
-                            --gwrl $<TARGET_FILE:gwrl>)
+                            --gwrl $<TARGET_FILE:gwrl> ${GWRL_SLURM_BROWSER})
 set_tests_properties(slurm PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 LABELS slurm)
 
 # Every tracked .cpp/.h as .clang-format lays it out (Debian's clang-format 14).

@@ -369,8 +369,11 @@ class SlurmLauncher : public StageLauncher {
         if (ended_at < 0) ended_at = now;
         // A job ended by Slurm (scancel, time limit, node failure) writes no status, or
         // "cancelled" on its SIGTERM; a finished one's status may reach this node late.
-        if ((terminal_state(state) && status == "cancelled") || now - ended_at > o_.grace_seconds)
-          throw std::runtime_error(describe_end(job, it == jobs.end() ? nullptr : &it->second));
+        if ((terminal_state(state) && status == "cancelled") || now - ended_at > o_.grace_seconds) {
+          const SlurmJob* j = it == jobs.end() ? nullptr : &it->second;
+          if (!j && removed_while_pending(job, shown)) job_state("slurm " + job + " CANCELLED");
+          throw std::runtime_error(describe_end(job, j, shown));
+        }
       } else {
         ended_at = -1;
       }
@@ -383,7 +386,17 @@ class SlurmLauncher : public StageLauncher {
                           status.value("sealed_at", -1.0));
   }
 
-  static std::string describe_end(const std::string& job, const SlurmJob* j) {
+  // scancel of a pending array task removes it from its array's record: Slurm keeps no
+  // trace of it, where a cancelled job or started task stays listed as CANCELLED.
+  static bool removed_while_pending(const std::string& job, const std::string& last_state) {
+    return last_state == "PENDING" && job.find('_') != std::string::npos;
+  }
+
+  // last_state: what squeue said of the job when it still listed it.
+  static std::string describe_end(const std::string& job, const SlurmJob* j,
+                                  const std::string& last_state = "") {
+    if (!j && removed_while_pending(job, last_state))
+      return "slurm job " + job + " CANCELLED (removed from the queue before it started)";
     if (!j) return "slurm job " + job + " is no longer known to Slurm and left no status";
     std::string s = "slurm job " + job + " " + j->state;
     if (!j->reason.empty() && j->reason != "None") s += " (" + j->reason + ")";

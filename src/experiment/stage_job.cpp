@@ -147,6 +147,11 @@ int run_stage_job(const std::string& data_dir, const std::string& stage_ref,
       // Near the time limit: the checkpoints stay in the partial directory; the job goes
       // back to the queue and its next run resumes from them.
       write_status(jd, "requeued", "requeued before the time limit");
+      // The requeue makes Slurm end this run with SIGTERM to all its processes, scontrol
+      // among them, possibly before scontrol has read the reply; ignored here (and so in
+      // the child, which inherits SIG_IGN across exec), it cannot turn a done requeue into
+      // a failure.
+      signal(SIGTERM, SIG_IGN);
       const auto r = run_command({"scontrol", "requeue", job_id()});
       if (r.ok()) return 0;
       write_status(jd, "failed", "the time limit is near and scontrol requeue failed: " + r.err);

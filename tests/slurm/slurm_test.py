@@ -7,12 +7,13 @@
    the jobs still queued or running (by job id, name and comment, array tasks too) and
    submits no stage twice; no stage finished before the kill runs again; the policies and
    evaluations that became ready together went out as job arrays.
-2. One job of a small experiment is `scancel`led as soon as it runs: its stage fails with
-   Slurm's state (CANCELLED), its dependents are blocked, every other stage finishes. A
-   cancel within ~50 ms of a job's start loses its SIGTERM (Slurm signals no process yet),
-   so the job runs on and seals its outputs: the stage must fail all the same (the
-   controller adopts outputs only if sealed before Slurm ended the job); which way the job
-   ended (its status file: cancelled or done) is printed.
+2. Two tasks of a small experiment's policy array are `scancel`led, one as soon as it runs
+   and one still pending (a pending task's cancel leaves no trace in Slurm): their stages
+   fail with Slurm's state (CANCELLED), their dependents are blocked, every other stage
+   finishes. A cancel within ~50 ms of a job's start loses its SIGTERM (Slurm signals no
+   process yet), so the job runs on and seals its outputs: the stage must fail all the same
+   (the controller adopts outputs only if sealed before Slurm ended the job); which way the
+   job ended (its status file: cancelled or done) is printed.
 3. Real time limits: a policy gets USR1 before its limit, requeues and resumes from its
    checkpoint; another hits its limit without requeue and fails with Slurm's TIMEOUT.
 4. `gwrl serve` (the dashboard's API): /api/options offers the slurm executor since sbatch
@@ -21,11 +22,14 @@
    jobs beside the server's local default; the server stopped while its policy job runs
    and started again re-attaches to that job (the block is stored with the experiment);
    cancelling the experiment through the API scancels the job: Slurm says CANCELLED, the
-   stage and the experiment read cancelled, nothing of it stays queued.
+   stage and the experiment read cancelled, nothing of it stays queued. With --node, the
+   launch form in headless Chromium (tests/e2e/launch_slurm.mjs) offers the executor
+   block, refuses a bad field by its name, launches as Slurm jobs, and the experiment page
+   shows the running stage's job id and state.
 5. The daemons are stopped by pid whatever happens; skipped (exit 77) only when munged,
    slurmctld or slurmd is not installed.
 
-  slurm_test.py --gwrl build/bin/gwrl [--keep]
+  slurm_test.py --gwrl build/bin/gwrl [--keep] [--node /usr/bin/node]
 """
 import argparse, json, os, re, shutil, signal, sqlite3, subprocess, sys, tempfile, time
 import urllib.error, urllib.request
@@ -103,13 +107,14 @@ def progress(data, job):
         return 0.0
 
 
-def wait_until(cond, what, timeout, proc=None):
+def wait_until(cond, what, timeout, proc=None, log=None):
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
         if cond():
             return
         if proc is not None and proc.poll() is not None:
-            fail(f"the controller exited ({proc.returncode}) while waiting for {what}")
+            tail = f":\n{open(log).read()[-3000:]}" if log else ""
+            fail(f"the controller exited ({proc.returncode}) while waiting for {what}{tail}")
         time.sleep(0.2)
     fail(f"timed out after {timeout} s waiting for {what}")
 
@@ -224,65 +229,82 @@ def small_config(path, seed, seeds, timesteps):
 
 
 def check_scancel(gwrl, env, work):
+    """scancel from outside, of a running policy task and of a pending one (the array is
+    throttled to 1 of its 3 tasks): both stages fail with Slurm's CANCELLED, their evals
+    and the report are blocked, the rest is done. A pending task cancelled while another
+    one pends beside it leaves no trace in Slurm (scontrol: "not found"; the last pending
+    task is the array's own record and stays listed), so the controller names it from
+    what it last saw."""
     data = os.path.join(work, "cancel")
     config = os.path.join(work, "cancel.json")
     small_config(config, seed=1, seeds=3, timesteps=163840)
     log = open(os.path.join(work, "controller3.log"), "w")
     p = subprocess.Popen([gwrl, "run", "--config", config, "--data", data, "--quiet",
                           "--executor", "slurm", "--slurm-poll", "0.5", "--slurm-array-throttle",
-                          "2"], env=env, stdout=log, stderr=subprocess.STDOUT)
-    cancelled = None
+                          "1"], env=env, stdout=log, stderr=subprocess.STDOUT)
+    cancelled = {}  # job id -> its state at scancel
+    vanished = set()  # cancelled jobs Slurm no longer knows
     try:
         deadline = time.monotonic() + 300
-        while cancelled is None and time.monotonic() < deadline and p.poll() is None:
-            for jid, name, state in our_jobs(env, data):
-                # As soon as it runs: the job may end before the signal reaches it, or never
-                # get the signal; either way the stage must fail.
-                if name.startswith("gwrl-policy-") and state == "RUNNING":
-                    r = subprocess.run(["scancel", jid], env=env, capture_output=True, text=True)
-                    if r.returncode == 0:
-                        cancelled = (jid, name)
-                        break
+        while not cancelled and time.monotonic() < deadline and p.poll() is None:
+            jobs = {st: jid for jid, name, st in our_jobs(env, data)
+                    if name.startswith("gwrl-policy-")}
+            # As soon as one runs: the job may end before the signal reaches it, or never
+            # get the signal; either way the stage must fail. The pending one first, so
+            # that it has not started by then.
+            if "RUNNING" in jobs and "PENDING" in jobs:
+                for st in ("PENDING", "RUNNING"):
+                    r = subprocess.run(["scancel", jobs[st]], env=env, capture_output=True)
+                    if r.returncode != 0:
+                        fail(f"scancel {jobs[st]} ({st}) failed: {r.stderr}")
+                    cancelled[jobs[st]] = st
+                    if scontrol_state(env, jobs[st]) is None:
+                        vanished.add(jobs[st])
             time.sleep(0.02)
-        if cancelled is None:
-            fail("no running policy job to scancel")
+        if not cancelled:
+            fail("no running and pending policy jobs to scancel")
         code = p.wait(timeout=300)
     finally:
         if p.poll() is None:
             p.kill()
             p.wait()
     text = open(os.path.join(work, "controller3.log")).read()
-    sdir = stage_dir_of(data, cancelled[0])
     if code != 1:
-        jd = os.path.join(data, "cache", sdir, ".job")
-        job_files = {f: open(os.path.join(jd, f)).read()[-500:] for f in os.listdir(jd)
-                     if f in ("status.json", "submissions") or f.startswith("slurm-")}
-        fail(f"the controller exited {code}, not 1 (a failed experiment), after scancel of job "
-             f"{cancelled}:\n{text[-3000:]}\n{job_files}")
+        fail(f"the controller exited {code}, not 1 (a failed experiment), after scancel of jobs "
+             f"{cancelled}:\n{text[-3000:]}")
     stages = db_rows(data, "SELECT key, kind, hash, status, error FROM stages")
     by_hash = {h: (k, s, e) for k, kind, h, s, e in stages}
-    key, status, error = by_hash[sdir[len("policy-"):].removesuffix(".partial")]
-    if status != "failed" or f"slurm job {cancelled[0]} CANCELLED" not in error:
-        fail(f"{key}: status {status}, error {error!r}: expected failed with Slurm's CANCELLED")
-    eval_key = "eval/" + key[len("policy/"):]
+    failed_keys, notes = set(), []
+    for jid, at in cancelled.items():
+        sdir = stage_dir_of(data, jid)
+        key, status, error = by_hash[sdir[len("policy-"):].removesuffix(".partial")]
+        want = f"slurm job {jid} CANCELLED" + \
+            (" (removed from the queue before it started)" if jid in vanished else "")
+        if status != "failed" or want not in error:
+            fail(f"{key} (job {jid}, {at} at scancel): status {status}, error {error!r}: "
+                 f"expected failed with {want!r}")
+        failed_keys.add(key)
+        # cancelled: it got the SIGTERM; done: the signal was lost and it sealed its
+        # outputs after the cancel; none: killed before it wrote a status, or never ran.
+        try:
+            with open(os.path.join(data, "cache", sdir, ".job", "status.json")) as f:
+                job_status = json.load(f)["status"]
+        except FileNotFoundError:
+            job_status = "none"
+        notes.append(f"job {jid} ({at}, {key}, its status file: {job_status}) failed with "
+                     f"\"{error}\"")
+    blocked = {"eval/" + k[len("policy/"):] for k in failed_keys} | {"report"}
     for k, kind, h, s, e in stages:
-        want = "failed" if k == key else "blocked" if k in (eval_key, "report") else "done"
+        want = "failed" if k in failed_keys else "blocked" if k in blocked else "done"
         if s != want:
             fail(f"{k}: {s} ({e}), expected {want}")
-    # cancelled: it got the SIGTERM; done: the signal was lost and it sealed its outputs
-    # after the cancel; none: killed before it wrote a status.
-    try:
-        with open(os.path.join(data, "cache", sdir, ".job", "status.json")) as f:
-            job_status = json.load(f)["status"]
-    except FileNotFoundError:
-        job_status = "none"
     # The three policies went out as one throttled array, each stage its own task.
     policy_jobs = sorted(ids[0] for d, ids in submissions(data).items() if d.startswith("policy-"))
     if len(policy_jobs) != 3 or len({j.split("_")[0] for j in policy_jobs}) != 1 or \
             any("_" not in j for j in policy_jobs):
         fail(f"expected the 3 policies as tasks of one job array, got jobs {policy_jobs}")
-    print(f"scancel: job {cancelled[0]} ({key}, its status file: {job_status}) failed with \"{error}\"; "
-          f"{sum(1 for s in stages if s[3] == 'done')} other stages done, its eval and the report blocked")
+    print(f"scancel: {'; '.join(notes)}; {sum(1 for s in stages if s[3] == 'done')} other stages "
+          "done, their evals and the report blocked")
 
 
 def start_controller(gwrl, env, work, name, seed, timesteps, *flags):
@@ -303,7 +325,7 @@ def check_time_limits(gwrl, env, work):
       before the policy's first checkpoint; so the job starts with a 10-minute limit that
       the test lowers to 1 minute once the policy is past a checkpoint. The USR1 then comes
       at Slurm's next check; the policy stops, keeps its checkpoint and requeues its job;
-      the test lets the requeued job start at once with 10 minutes again (Slurm would hold
+      the test lets the requeued job start 2 s later with 10 minutes again (Slurm would hold
       it back 121 s), and its next run resumes from the checkpoint.
     - "timeout": no requeue (--slurm-requeue-before 0): the job is ended at its limit and
       its stage fails with Slurm's TIMEOUT; its eval and the report are blocked."""
@@ -328,7 +350,7 @@ def check_time_limits(gwrl, env, work):
                     job = jid
                     return True
             return False
-        wait_until(past_checkpoint, "the policy to pass its first checkpoint", 150, pa)
+        wait_until(past_checkpoint, "the policy to pass its first checkpoint", 150, pa, log_a)
         subprocess.run(["scontrol", "update", f"JobId={job}", "TimeLimit=1"], env=env,
                        check=True, capture_output=True)
 
@@ -345,8 +367,11 @@ def check_time_limits(gwrl, env, work):
                     except (OSError, ValueError, KeyError):
                         pass
             return False
-        wait_until(requeued, "the policy's job to be requeued before its time limit", 150, pa)
-        subprocess.run(["scontrol", "update", f"JobId={job}", "StartTime=now", "TimeLimit=10"],
+        wait_until(requeued, "the policy's job to be requeued before its time limit", 150, pa,
+                   log_a)
+        # Not "now": slurmd refuses a launch whose credential is from the second in which
+        # the job's last run was revoked ("Job credential revoked"), and the job fails.
+        subprocess.run(["scontrol", "update", f"JobId={job}", "StartTime=now+2", "TimeLimit=10"],
                        env=env, check=True, capture_output=True)
         code_a = pa.wait(timeout=480)
         code_b = pb.wait(timeout=300)
@@ -521,10 +546,49 @@ def check_serve_cancel(gwrl, env, work):
           f"and experiment read cancelled; {time.monotonic() - t0:.0f} s")
 
 
+def check_form_launch(gwrl, env, work, node, chromium):
+    """The dashboard's launch form in headless Chromium (tests/e2e/launch_slurm.mjs) on a
+    server that found sbatch: the executor block as /api/options lists it, a value out of
+    range refused by its field, the tiny experiment launched as Slurm jobs, the running
+    stage shown with its job; then cancelled through the API, nothing left queued."""
+    t0 = time.monotonic()
+    data = os.path.join(work, "form")
+    srv = Server(gwrl, env, data, os.path.join(work, "form.log"))
+    try:
+        script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "e2e", "launch_slurm.mjs")
+        r = subprocess.run([node, "--experimental-websocket", script, srv.base], env=dict(env, CHROMIUM=chromium),
+                           capture_output=True, text=True, timeout=300)
+        if r.returncode != 0:
+            fail(f"the launch form with slurm (exit {r.returncode}):\n{r.stdout[-2000:]}\n{r.stderr[-3000:]}")
+        shown = json.loads(r.stdout.strip().splitlines()[-1])
+        eid, job = shown["id"], shown["job"].split()[1]
+        _, e = srv.api(f"/api/experiments/{eid}")
+        if e["executor"] != {"kind": "slurm", "poll_seconds": 0.5}:
+            fail(f"the form's experiment has executor {e['executor']}")
+        if job not in [j[0] for j in our_jobs(env, data)]:
+            fail(f"job {job}, shown on the experiment page, is not this data directory's in squeue")
+        code, after = srv.api(f"/api/experiments/{eid}/cancel", {})
+        if code != 200:
+            fail(f"cancel through the API: {code} {after}")
+
+        def ended():
+            _, e = srv.api(f"/api/experiments/{eid}")
+            live = [j for j in our_jobs(env, data) if j[2] in ("RUNNING", "PENDING", "COMPLETING")]
+            return e["status"] == "cancelled" and not live
+        wait_until(ended, "the form's experiment cancelled with no job left", 60, srv.p)
+    finally:
+        srv.stop()
+    print(f"form: \"Where stages run\" offered with the executor table's fields; "
+          f"\"{shown['refused']}\" by a bad poll_seconds; launched as Slurm jobs, the page showed "
+          f"\"{shown['job']}\"; cancelled; {time.monotonic() - t0:.0f} s")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--gwrl", required=True)
     ap.add_argument("--keep", action="store_true", help="keep the cluster and data directories")
+    ap.add_argument("--node", help="node, for the launch form's check in headless Chromium")
+    ap.add_argument("--chromium", default="/usr/bin/chromium")
     args = ap.parse_args()
     gwrl = os.path.abspath(args.gwrl)
     # A stop by signal (ctest's interrupt, a shell's TERM) runs the finally blocks below too,
@@ -544,6 +608,10 @@ def main():
                 check_kill_and_resume(gwrl, env, work)
                 check_scancel(gwrl, env, work)
                 check_serve_cancel(gwrl, env, work)
+                if args.node and os.path.exists(args.chromium):
+                    check_form_launch(gwrl, env, work, args.node, args.chromium)
+                else:
+                    print("form: not checked (needs --node and chromium, as the browser test does)")
                 check_time_limits(gwrl, env, work)
             except AssertionError as e:
                 print("FAIL:", e)

@@ -93,7 +93,9 @@ export async function experimentView(id) {
             el("dt", {}, "time left"), el("dd", { id: "time-left", "data-time-left": "" }, timeLeftText()))),
       el("ul", { class: "running-stages", id: "running-stages" },
          stages.filter((s) => s.status === "running").map((s) => el("li", { "data-stage": s.id },
-           `${s.label || s.id}: ${Math.round((s.progress || 0) * 100)}%, time left `, el("span", { "data-stage-left": s.id }, stageLeftText(s))))),
+           `${s.label || s.id}: ${Math.round((s.progress || 0) * 100)}%, `,
+           s.job ? el("span", { class: "stage-job", "data-stage-job": s.id }, s.job) : null, s.job ? ", " : null,
+           "time left ", el("span", { "data-stage-left": s.id }, stageLeftText(s))))),
       ...(e.error ? [el("div", { class: "banner error" }, e.error)] : []));
   };
   // Estimates from the server (progress rates, measured stage times), counted down here
