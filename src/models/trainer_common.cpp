@@ -75,6 +75,22 @@ int64_t run_train_loop(const TrainLoop& loop, const TrainOptions& options) {
     window.clear();
     window_steps = 0;
   };
+  // The metrics sink may throw to stop the run (a cancelled stage): a checkpoint of the
+  // step reached is written first, so the resumed run loses no step.
+  auto report = [&](int64_t at) {
+    try {
+      flush_metrics(at);
+    } catch (...) {
+      if (!ckpt.empty()) {
+        try {
+          loop.save(ckpt, step);
+        } catch (const std::exception& e) {
+          std::fprintf(stderr, "%s: no checkpoint at the stop: %s\n", loop.model.c_str(), e.what());
+        }
+      }
+      throw;
+    }
+  };
   std::string status;
   while (step < end) {
     const StepLosses losses = loop.step(step);
@@ -87,13 +103,13 @@ int64_t run_train_loop(const TrainLoop& loop, const TrainOptions& options) {
     ++window_steps;
     ++step;
     if (!losses.empty()) status = losses[0].first + " " + format_loss(losses[0].second);
-    if (step % std::max<int64_t>(1, options.log_every) == 0) flush_metrics(step);
+    if (step % std::max<int64_t>(1, options.log_every) == 0) report(step);
     if (!ckpt.empty() && options.checkpoint_every > 0 && step % options.checkpoint_every == 0 &&
         step < end)
       loop.save(ckpt, step);
     bar.update(step, status);
   }
-  flush_metrics(step);
+  report(step);
   if (!ckpt.empty()) loop.save(ckpt, step);
   bar.finish(status);
   return step;

@@ -1,6 +1,7 @@
 // train_policy: OnPolicyTrainer + checkpoints + resume + progress bar.
 #include "rl/train.h"
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -69,23 +70,28 @@ TrainResult train_policy(const envs::Env& prototype, ObservationEncoder& encoder
           ? (start_steps / options.checkpoint_every + 1) * options.checkpoint_every
           : INT64_MAX;
   const auto start = std::chrono::steady_clock::now();
+  // A cancel is honoured between iterations, the only points a resume can start from (a
+  // rollout's environments move on before its update), with a checkpoint there: a stage
+  // stopped before its time limit (or interrupted) loses no finished iteration.
+  std::atomic<bool> stop{false};
   auto after = [&](const OnPolicyTrainer& t) {
     char status[96];
     std::snprintf(status, sizeof status, "ep_rew_mean %.1f", t.mean_episode_return());
     bar.update(std::min(t.num_timesteps(), options.total_steps), status);
-    if (!path.empty() && t.num_timesteps() >= next_checkpoint &&
+    const bool cancelled = options.cancel && options.cancel->load();
+    if (!path.empty() && (t.num_timesteps() >= next_checkpoint || cancelled) &&
         t.num_timesteps() < options.total_steps) {
       save_policy_checkpoint(path, snapshot(t, prototype, encoder, options.total_steps, true));
       while (next_checkpoint <= t.num_timesteps()) next_checkpoint += options.checkpoint_every;
     }
+    if (cancelled) stop = true;
   };
-  result.completed = trainer.learn(options.total_steps, options.metrics, after, options.cancel);
+  result.completed = trainer.learn(options.total_steps, options.metrics, after, &stop);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.steps_per_second =
       static_cast<double>(trainer.num_timesteps() - start_steps) / std::max(result.seconds, 1e-9);
   result.ep_rew_mean = trainer.mean_episode_return();
-  // A cancelled run stopped inside a rollout: its trainer state is not a resumable point,
-  // so the last periodic checkpoint on disk stays as it is.
+  // Cancelled: the checkpoint of the last iteration is on disk already.
   result.checkpoint = snapshot(trainer, prototype, encoder, options.total_steps, result.completed);
   if (!path.empty() && result.completed) save_policy_checkpoint(path, result.checkpoint);
   bar.finish(result.completed ? "done" : "cancelled");

@@ -1,5 +1,6 @@
 // The policy-training entry point the CLI, the experiment pipeline and the server call:
-// builds the SB3-style trainer, runs it with periodic checkpoints, resumes from one.
+// builds the SB3-style trainer, runs it with periodic checkpoints (and one where a cancel
+// stops it), resumes from one.
 //
 //   auto env = envs::make_env("simple-shapes");
 //   auto enc = make_observation_encoder("attr", *env, {});
@@ -32,13 +33,15 @@ struct TrainOptions {
   int64_t checkpoint_every = 0;  // steps between checkpoints; 0: only at the end
   bool resume = false;           // continue from checkpoint_path when it exists
   bool progress = false;         // terminal progress bar
-  const std::atomic<bool>* cancel = nullptr;  // set to stop after the current step
+  // Set to stop: at the end of the current iteration (rollout and update), checkpointed
+  // there when checkpoint_path is set.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 struct TrainResult {
   // The final policy (with trainer state; written to checkpoint_path). When cancelled: the
-  // policy of the last completed iteration, without trainer state, and nothing is written
-  // (the last periodic checkpoint stays the resume point).
+  // policy of the last completed iteration, without trainer state (the checkpoint of that
+  // iteration, written when cancelled, is the resume point).
   PolicyCheckpoint checkpoint;
   bool completed = false;  // false when cancelled
   bool resumed = false;

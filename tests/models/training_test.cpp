@@ -225,6 +225,38 @@ TEST(Training, ResumeEqualsUninterrupted) {
   }
 }
 
+// A run stopped by its metrics sink (a cancelled stage throws from it) checkpoints the step
+// it reached first: resumed, it ends as the uninterrupted run, with no step done twice.
+TEST(Training, AStopFromTheMetricsSinkCheckpointsWhereItStopped) {
+  const auto& data = testing::tiny_shapes_dataset();
+  GwConfig c = tiny_gw(GwVariant::kGw, Regime::kLow, 30);
+  c.lr_schedule = "cosine";
+  const GwModel straight = train_gw(tiny_latents(), data, c, quiet_options(7));
+  gwrl::test::TempDir dir("models_stop_gw");
+  TrainOptions o = quiet_options(7);
+  o.checkpoint_dir = dir.str();
+  o.checkpoint_every = 10;
+  o.log_every = 5;
+  struct Stop {};
+  int64_t stopped_at = -1;
+  o.metrics = [&](int64_t step, std::string_view, double) {
+    if (step == 15 && stopped_at < 0) {
+      stopped_at = step;
+      throw Stop{};
+    }
+  };
+  EXPECT_THROW(train_gw(tiny_latents(), data, c, o), Stop);
+  EXPECT_EQ(stopped_at, 15);
+  o.resume = true;
+  int64_t first_step = -1;
+  o.metrics = [&](int64_t step, std::string_view, double) {
+    if (first_step < 0) first_step = step;
+  };
+  const GwModel resumed = train_gw(tiny_latents(), data, c, o);
+  EXPECT_EQ(first_step, 20);  // the resumed run starts at step 15, not at the checkpoint of 10
+  EXPECT_EQ(module_fingerprint(straight.module()), module_fingerprint(resumed.module()));
+}
+
 TEST(Training, ResumeRefusesAnotherConfig) {
   const auto& data = testing::tiny_shapes_dataset();
   gwrl::test::TempDir dir("models_resume_cfg");

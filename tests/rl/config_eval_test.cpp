@@ -2,6 +2,7 @@
 // checkpoints, and resuming train_policy from its checkpoint file.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -244,6 +245,42 @@ TEST(PolicyCheckpoint, RoundTripAndResumeThroughTheFile) {
   other.seed = 5;
   EXPECT_THROW(train_policy(env, *enc, cfg, other), std::invalid_argument);
   std::filesystem::remove_all(dir);
+}
+
+// A cancel is honoured at the end of the iteration it came in, with a checkpoint there
+// (no periodic one is due): resumed, the run ends as the uninterrupted one.
+TEST(PolicyCheckpoint, ACancelledRunCheckpointsItsLastIterationAndResumesExactly) {
+  const gwrl::test::TempDir temp("rl_ckpt_cancel");
+  const std::string path = temp.str() + "/p.ckpt";
+  SignEnv env(false, 7);
+  auto enc = make_observation_encoder("attr", env, {});
+  AlgoConfig cfg = ppo_defaults();
+  cfg.n_steps = 64;
+  cfg.n_envs = 2;
+  cfg.batch_size = 32;
+  cfg.n_epochs = 2;
+  TrainOptions full;
+  full.seed = 4;
+  full.total_steps = 5 * 128;
+  const TrainResult uninterrupted = train_policy(env, *enc, cfg, full);
+
+  TrainOptions first = full;
+  first.checkpoint_path = path;
+  std::atomic<bool> cancel{false};
+  first.cancel = &cancel;
+  first.metrics = [&](int64_t step, std::string_view, double) {
+    if (step > 2 * 128) cancel = true;  // during the third iteration
+  };
+  const TrainResult stopped = train_policy(env, *enc, cfg, first);
+  EXPECT_FALSE(stopped.completed);
+  EXPECT_EQ(load_policy_checkpoint(path).num_timesteps, 3 * 128);
+
+  TrainOptions again = full;
+  again.checkpoint_path = path;
+  again.resume = true;
+  const TrainResult resumed = train_policy(env, *enc, cfg, again);
+  EXPECT_TRUE(resumed.resumed);
+  EXPECT_EQ(resumed.checkpoint.policy->params(), uninterrupted.checkpoint.policy->params());
 }
 
 TEST(PolicyCheckpoint, RejectsOtherFiles) {

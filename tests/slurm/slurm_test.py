@@ -324,7 +324,7 @@ def check_time_limits(gwrl, env, work):
       (it checks limits about every 30 s), with a 1-minute limit as soon as the job starts,
       before the policy's first checkpoint; so the job starts with a 10-minute limit that
       the test lowers to 1 minute once the policy is past a checkpoint. The USR1 then comes
-      at Slurm's next check; the policy stops, keeps its checkpoint and requeues its job;
+      at Slurm's next check; the policy checkpoints its iteration, stops, requeues its job;
       the test lets the requeued job start 2 s later with 10 minutes again (Slurm would hold
       it back 121 s), and its next run resumes from the checkpoint.
     - "timeout": no requeue (--slurm-requeue-before 0): the job is ended at its limit and
