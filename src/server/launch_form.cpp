@@ -207,19 +207,22 @@ void apply_robustness(json& config, const json& r, const json& shown) {
         400,
         path + ": must be {\"settings\": [names], and grids of " + join_names(table.names()) + "}",
         path);
-  for (const auto& [key, value] : r.items())
-    if (key != "settings" && !table.find(key))
+  const json& chosen = r["settings"];
+  json grids = r;  // the request's fields but its choice of settings
+  grids.erase("settings");
+  for (const auto& [key, value] : grids.items())
+    if (!table.find(key))
       throw ApiError(400,
                      path + "." + key + ": unknown field (expected settings or one of " +
                          join_names(table.names()) + ")",
                      path + "." + key);
-  const json& chosen = r["settings"];
   json block = config.value("robustness", json::object());
   if (chosen.empty()) {
-    for (const auto& [key, value] : r.items())
-      if (key != "settings")
-        throw ApiError(400, path + "." + key + ": given, but no failing-sensor setting is chosen",
-                       path + "." + key);
+    if (!grids.empty())
+      throw ApiError(
+          400,
+          path + "." + grids.begin().key() + ": given, but no failing-sensor setting is chosen",
+          path + "." + grids.begin().key());
     config.erase("robustness");
     return;
   }
@@ -235,8 +238,7 @@ void apply_robustness(json& config, const json& r, const json& shown) {
       if (!used) block.erase(grid);
     }
   }
-  for (const auto& [key, value] : r.items())
-    if (key != "settings") block[key] = value;
+  block.update(grids);
   config["robustness"] = block;
 }
 
