@@ -205,27 +205,37 @@ TEST(LiveEpisode, StepsFrameByFrameUntilTheTimeLimit) {
   EXPECT_THROW(live.step(), std::logic_error);
 }
 
+// PPO on the sign task in iterations of 128 steps (2 environments x 64), for the
+// checkpoint tests: a straight run, and runs through a checkpoint file.
+struct SignRun {
+  SignEnv env{false, 7};
+  std::unique_ptr<ObservationEncoder> enc = make_observation_encoder("attr", env, {});
+  AlgoConfig cfg = [] {
+    AlgoConfig c = ppo_defaults();
+    c.n_steps = 64;
+    c.n_envs = 2;
+    c.batch_size = 32;
+    c.n_epochs = 2;
+    return c;
+  }();
+  TrainResult train(const TrainOptions& o) { return train_policy(env, *enc, cfg, o); }
+  // `steps` from seed 4, with the checkpoint file `path` (none if empty), resumed from it.
+  static TrainOptions options(int64_t steps, const std::string& path = "", bool resume = false) {
+    TrainOptions o;
+    o.seed = 4;
+    o.total_steps = steps;
+    o.checkpoint_path = path;
+    o.resume = resume;
+    return o;
+  }
+};
+
 TEST(PolicyCheckpoint, RoundTripAndResumeThroughTheFile) {
   const gwrl::test::TempDir temp("rl_ckpt");
-  const std::string dir = temp.str();
-  const std::string path = dir + "/p.ckpt";
-  std::filesystem::remove(path);
-  SignEnv env(false, 7);
-  auto enc = make_observation_encoder("attr", env, {});
-  AlgoConfig cfg = ppo_defaults();
-  cfg.n_steps = 64;
-  cfg.n_envs = 2;
-  cfg.batch_size = 32;
-  cfg.n_epochs = 2;
-  TrainOptions full;
-  full.seed = 4;
-  full.total_steps = 4 * 128;
-  const TrainResult uninterrupted = train_policy(env, *enc, cfg, full);
-
-  TrainOptions first = full;
-  first.total_steps = 2 * 128;
-  first.checkpoint_path = path;
-  train_policy(env, *enc, cfg, first);
+  const std::string path = temp.str() + "/p.ckpt";
+  SignRun run;
+  const TrainResult uninterrupted = run.train(SignRun::options(4 * 128));
+  run.train(SignRun::options(2 * 128, path));
   const PolicyCheckpoint saved = load_policy_checkpoint(path);
   EXPECT_EQ(saved.env, "sign");
   EXPECT_EQ(saved.repr, "attr");
@@ -233,18 +243,14 @@ TEST(PolicyCheckpoint, RoundTripAndResumeThroughTheFile) {
   ASSERT_TRUE(saved.trainer.has_value());
   EXPECT_EQ(saved.trainer->slots.size(), 2u);
 
-  TrainOptions again = full;
-  again.checkpoint_path = path;
-  again.resume = true;
-  const TrainResult resumed = train_policy(env, *enc, cfg, again);
+  const TrainResult resumed = run.train(SignRun::options(4 * 128, path, true));
   EXPECT_TRUE(resumed.resumed);
   EXPECT_EQ(resumed.checkpoint.policy->params(), uninterrupted.checkpoint.policy->params());
 
   // Another seed or config may not resume this file.
-  TrainOptions other = again;
+  TrainOptions other = SignRun::options(4 * 128, path, true);
   other.seed = 5;
-  EXPECT_THROW(train_policy(env, *enc, cfg, other), std::invalid_argument);
-  std::filesystem::remove_all(dir);
+  EXPECT_THROW(run.train(other), std::invalid_argument);
 }
 
 // A cancel is honoured at the end of the iteration it came in, with a checkpoint there
@@ -252,33 +258,18 @@ TEST(PolicyCheckpoint, RoundTripAndResumeThroughTheFile) {
 TEST(PolicyCheckpoint, ACancelledRunCheckpointsItsLastIterationAndResumesExactly) {
   const gwrl::test::TempDir temp("rl_ckpt_cancel");
   const std::string path = temp.str() + "/p.ckpt";
-  SignEnv env(false, 7);
-  auto enc = make_observation_encoder("attr", env, {});
-  AlgoConfig cfg = ppo_defaults();
-  cfg.n_steps = 64;
-  cfg.n_envs = 2;
-  cfg.batch_size = 32;
-  cfg.n_epochs = 2;
-  TrainOptions full;
-  full.seed = 4;
-  full.total_steps = 5 * 128;
-  const TrainResult uninterrupted = train_policy(env, *enc, cfg, full);
-
-  TrainOptions first = full;
-  first.checkpoint_path = path;
+  SignRun run;
+  const TrainResult uninterrupted = run.train(SignRun::options(5 * 128));
+  TrainOptions first = SignRun::options(5 * 128, path);
   std::atomic<bool> cancel{false};
   first.cancel = &cancel;
   first.metrics = [&](int64_t step, std::string_view, double) {
     if (step > 2 * 128) cancel = true;  // during the third iteration
   };
-  const TrainResult stopped = train_policy(env, *enc, cfg, first);
-  EXPECT_FALSE(stopped.completed);
+  EXPECT_FALSE(run.train(first).completed);
   EXPECT_EQ(load_policy_checkpoint(path).num_timesteps, 3 * 128);
 
-  TrainOptions again = full;
-  again.checkpoint_path = path;
-  again.resume = true;
-  const TrainResult resumed = train_policy(env, *enc, cfg, again);
+  const TrainResult resumed = run.train(SignRun::options(5 * 128, path, true));
   EXPECT_TRUE(resumed.resumed);
   EXPECT_EQ(resumed.checkpoint.policy->params(), uninterrupted.checkpoint.policy->params());
 }
