@@ -11,7 +11,7 @@
 2. Exhaustion: 256 open event streams plus 128 idle and 128 half-open connections; the
    time /api/health takes to answer while they are open.
 
-  tools/load_test.py --gwrl build/bin/gwrl [--seconds 60] [--rate 300] [--pairs 2]
+  tools/load_test.py --gwrl build/bin/gwrl [--seconds 60] [--rate 300] [--pairs 2] [--vae-width 8]
 
 Everything runs on 127.0.0.1, is started here and stopped by pid; the figures come
 with the machine's load average, since the machine may be shared.
@@ -252,16 +252,20 @@ def main():
                     help="wrk connections (0: the rate times 0.1 s, at least 16)")
     ap.add_argument("--pairs", type=int, default=2, help="alone/loaded runs of the stage")
     ap.add_argument("--steps", type=int, default=0, help="VAE steps (0: sized to train --seconds)")
+    ap.add_argument("--vae-width", type=int, default=8,
+                    help="the stage's VAE width (8: a small one, whose second thread barely pays; "
+                         "64: the one quick and standard train)")
     ap.add_argument("--port", type=int, default=18419)
     ap.add_argument("--skip-exhaustion", action="store_true")
     ap.add_argument("--perf", default="", help="perf record the server under load into this file")
     args = ap.parse_args()
+    VAE_CONFIG["environments"]["simple-shapes"]["vae"]["width"] = args.vae_width
     if not shutil.which("wrk"):
         sys.exit("needs wrk (apt-get install wrk)")
     conns = args.connections or max(16, args.rate // 10)
     work = tempfile.mkdtemp(prefix="gwrl_load_")
     out = {"loadavg_before": open("/proc/loadavg").read().split()[:3],
-           "rate_asked": args.rate, "connections": conns}
+           "rate_asked": args.rate, "connections": conns, "vae_width": args.vae_width}
     port = args.port
     try:
         if not args.skip_exhaustion:
