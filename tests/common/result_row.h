@@ -1,8 +1,11 @@
 // A result row as an eval or robust stage writes it, for the tests of aggregation, tables
-// and figures: the normalised return given, the mean return derived from it.
+// and figures: the normalised return given, the mean return derived from it; and rows by
+// their key, to compare two runs' results.
 #pragma once
 
+#include <map>
 #include <string>
+#include <vector>
 
 #include "store/records.h"
 
@@ -24,6 +27,18 @@ inline store::ResultRow result_row(const std::string& model, const std::string& 
   r.mean_return = norm + random_return;
   r.normalised_return = norm;
   return r;
+}
+
+// Each row's `field` (the mean return, or the normalised one) by
+// "model/regime/train/test/seed".
+inline std::map<std::string, double> returns_by_row(
+    const std::vector<store::ResultRow>& rows,
+    double store::ResultRow::*field = &store::ResultRow::mean_return) {
+  std::map<std::string, double> m;
+  for (const auto& r : rows)
+    m[r.model + "/" + r.regime + "/" + r.train_modality + "/" + r.test_modality + "/" +
+      std::to_string(r.seed)] = r.*field;
+  return m;
 }
 
 }  // namespace gwrl::test

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <map>
 
+#include "common/result_row.h"
 #include "stage_fixtures.h"
 #include "store/run_store.h"
 
@@ -54,11 +55,7 @@ pid_t spawn_gwrl(const std::vector<std::string>& args, const std::string& log) {
 
 std::map<std::string, double> results_of(const std::string& data) {
   store::RunStore s(data + "/gwrl.db");
-  std::map<std::string, double> m;
-  for (const auto& r : s.results(s.experiments().at(0).id))
-    m[r.model + "/" + r.regime + "/" + r.train_modality + "/" + r.test_modality + "/" +
-      std::to_string(r.seed)] = r.mean_return;
-  return m;
+  return test::returns_by_row(s.results(s.experiments().at(0).id));
 }
 
 }  // namespace

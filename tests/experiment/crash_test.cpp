@@ -9,6 +9,7 @@
 
 #include <map>
 
+#include "common/result_row.h"
 #include "experiment/service.h"
 #include "stage_fixtures.h"
 
@@ -31,11 +32,7 @@ json tiny() {
 }
 
 std::map<std::string, double> result_map(ExperimentService& s, int64_t id) {
-  std::map<std::string, double> m;
-  for (const auto& r : s.results(id))
-    m[r.model + "/" + r.regime + "/" + r.train_modality + "/" + r.test_modality + "/" +
-      std::to_string(r.seed)] = r.normalised_return;
-  return m;
+  return test::returns_by_row(s.results(id), &store::ResultRow::normalised_return);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <map>
 #include <mutex>
 
+#include "common/result_row.h"
 #include "experiment/results.h"
 #include "experiment/service.h"
 #include "experiment/stage_files.h"
@@ -257,15 +258,6 @@ void damage_an_eval_input(const std::string& dir, DamagedEvalInput& d) {
   fs::resize_file(d.output, d.good.size() / 2);
 }
 
-// Mean return by row, to compare a run's results with the undamaged run's.
-std::map<std::string, double> returns_by_row(const std::vector<store::ResultRow>& rows) {
-  std::map<std::string, double> m;
-  for (const auto& r : rows)
-    m[r.model + "/" + r.regime + "/" + r.train_modality + "/" + r.test_modality + "/" +
-      std::to_string(r.seed)] = r.mean_return;
-  return m;
-}
-
 }  // namespace
 
 // A done stage's output damaged after it finished (a truncated file under its directory)
@@ -285,7 +277,7 @@ TEST(Runner, ADamagedInputIsComputedAgainBeforeItsDependentReadsIt) {
   EXPECT_EQ(s.stage(policy.id)->status, "done");
   EXPECT_EQ(s.stage(policy.id)->error, "");
   EXPECT_EQ(test::read_file(output), good);
-  EXPECT_EQ(returns_by_row(s.results(id)), returns_by_row(before));
+  EXPECT_EQ(test::returns_by_row(s.results(id)), test::returns_by_row(before));
 }
 
 namespace {
@@ -351,7 +343,7 @@ TEST(Runner, AnInputDamagedAgainAfterItsRecomputeFailsItsDependentClearly) {
   ASSERT_EQ(s.get(id)->status, "done") << s.get(id)->error;
   EXPECT_EQ(s.store().stage_runs(policy.id).size(), 3u);
   EXPECT_EQ(test::read_file(output), good);
-  EXPECT_EQ(returns_by_row(s.results(id)), returns_by_row(before));
+  EXPECT_EQ(test::returns_by_row(s.results(id)), test::returns_by_row(before));
 }
 
 TEST(OutputVerifier, NamesTheDamagedFileAndSeesChangesThatKeepSizeAndMtime) {
