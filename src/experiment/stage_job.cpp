@@ -144,8 +144,8 @@ int run_stage_job(const std::string& data_dir, const std::string& stage_ref,
     return 0;
   } catch (const StageCancelled&) {
     if (g_signal == SIGUSR1 && !job_id().empty()) {
-      // Near the time limit: the checkpoints stay in the partial directory; the job goes
-      // back to the queue and its next run resumes from them.
+      // Near the time limit: the stage checkpointed where it stopped, in its partial
+      // directory; the job goes back to the queue and its next run resumes from there.
       write_status(jd, "requeued", "requeued before the time limit");
       // The requeue makes Slurm end this run with SIGTERM to all its processes, scontrol
       // among them, possibly before scontrol has read the reply; ignored here (and so in
