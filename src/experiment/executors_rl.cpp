@@ -155,11 +155,13 @@ void run_eval(StageContext& ctx) {
     throw std::runtime_error("the random baseline was run on other episodes");
   json out = json::object();
   const auto& tests = c.at("test_modalities");
+  std::shared_ptr<const rl::LoadedModels> loaded;  // loaded once for all test modalities
   for (size_t i = 0; i < tests.size(); ++i) {
     ctx.check_cancelled();
     const std::string test = tests[i];
     const std::string repr = repr_name(c.at("representation"), test);
-    auto encoder = rl::make_observation_encoder(repr, *env, model_paths(ctx));
+    if (i == 0) loaded = rl::load_models(repr, *env, model_paths(ctx));
+    auto encoder = rl::make_observation_encoder_on(repr, *env, loaded);
     const rl::NormalisedEval n =
         rl::evaluate_normalised(*policy.policy, *env, *encoder, o, random_return);
     ctx.results.push_back(eval_result_row(c, test, n.eval.mean_return, random_return));
@@ -183,10 +185,12 @@ void run_robust(StageContext& ctx) {
   const std::string train = c.at("train_modality");
   const std::string other = train == "v" ? "attr" : "v";
   const std::string rep = c.at("representation");
-  auto trained = rl::make_observation_encoder(repr_name(rep, train), *env, model_paths(ctx));
+  // One load of the models for both modalities' encoders.
+  const auto loaded = rl::load_models(repr_name(rep, train), *env, model_paths(ctx));
+  auto trained = rl::make_observation_encoder_on(repr_name(rep, train), *env, loaded);
   std::unique_ptr<rl::ObservationEncoder> other_encoder;
   if (!is_unimodal(rep))
-    other_encoder = rl::make_observation_encoder(repr_name(rep, other), *env, model_paths(ctx));
+    other_encoder = rl::make_observation_encoder_on(repr_name(rep, other), *env, loaded);
   json out = json::array();
   const auto& conditions = c.at("conditions");
   for (size_t i = 0; i < conditions.size(); ++i) {

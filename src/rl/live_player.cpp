@@ -25,10 +25,13 @@ std::string acting_repr(const std::string& trained, const std::string& modality)
 LivePlayer::LivePlayer(PolicyCheckpoint policy, const ModelPaths& models,
                        const std::string& modality, uint64_t seed, bool deterministic)
     : policy_(std::move(policy)), modality_(modality), env_(envs::make_env(policy_.env)) {
-  encoder_ = make_observation_encoder(acting_repr(policy_.repr, modality), *env_, models);
+  const std::string acting = acting_repr(policy_.repr, modality);
+  // One load of the models for both modalities' encoders and the reconstructions.
+  const std::shared_ptr<const LoadedModels> loaded = load_models(acting, *env_, models);
+  encoder_ = make_observation_encoder_on(acting, *env_, loaded);
   const std::string other = modality == "v" ? "attr" : "v";
   if (!encoder_->spec().unimodal())
-    other_ = make_observation_encoder(acting_repr(policy_.repr, other), *env_, models);
+    other_ = make_observation_encoder_on(acting_repr(policy_.repr, other), *env_, loaded);
   live_ = std::make_unique<LiveEpisode>(
       *policy_.policy, *env_,
       std::make_unique<SensorModel>(*encoder_, other_.get(), SensorCondition{}), seed,

@@ -87,67 +87,49 @@ class AttrEncoder final : public ObservationEncoder {
   int dim_;
 };
 
+}  // namespace
+
+struct LoadedModels {
+  std::string model;  // the representation's model: "vae", gw, gw_nocycle, clip or avae
+  ModelPaths paths;   // the files read (recorded in policy checkpoints)
+  std::optional<models::VaeModel> vae;
+  std::optional<models::GwModel> gw;
+  std::optional<models::AvaeModel> avae;
+};
+
+namespace {
+
 // v, gw*_attr, gw*_v, clip_*: a VAE and optionally a GW on top.
 class VaeGwEncoder final : public ObservationEncoder {
  public:
-  VaeGwEncoder(ReprSpec spec, const envs::Env& env, const ModelPaths& paths)
-      : spec_(std::move(spec)), paths_(paths) {
-    const bool need_vae = spec_.modality == "v" || spec_.model != "vae";
-    if (need_vae) {
-      if (paths.vae.empty() && paths.allow_untrained) {
-        vae_.emplace(models::vae_preset(env.name(), "cpu"));
-      } else {
-        paths_.vae = model_file(paths.vae, "vae.gwck", "the image VAE (--vae)");
-        vae_.emplace(models::VaeModel::load(paths_.vae));
-        check_env(vae_->env(), env, "the VAE " + paths_.vae);
-      }
-      image_size_ = vae_->image_size();
-    }
-    if (spec_.model != "vae") {
-      const models::GwVariant variant = models::gw_variant(spec_.model);
-      if (paths.model.empty() && paths.allow_untrained) {
-        gw_.emplace(models::gw_preset(env.name(), "cpu", variant, models::Regime::kFull),
-                    vae_->latent_dim());
-      } else {
-        paths_.model =
-            model_file(paths.model, "gw.gwck", "the " + spec_.model + " model (--model)");
-        gw_.emplace(models::GwModel::load(paths_.model));
-        if (gw_->config().variant != variant)
-          throw std::runtime_error("the model " + paths_.model + " is a '" +
-                                   models::gw_variant_name(gw_->config().variant) +
-                                   "' model, the observation '" + spec_.name + "' needs '" +
-                                   spec_.model + "'");
-        if (gw_->config().env != env.name())
-          throw std::runtime_error("the model " + paths_.model + " was trained for '" +
-                                   gw_->config().env + "', the environment is '" + env.name() +
-                                   "'");
-        if (gw_->v_dim() != vae_->latent_dim())
-          throw std::runtime_error("the model " + paths_.model + " expects " +
-                                   std::to_string(gw_->v_dim()) + "-d VAE latents, the VAE gives " +
-                                   std::to_string(vae_->latent_dim()));
-      }
-      dim_ = gw_->gw_dim();
-    } else {
-      dim_ = vae_->latent_dim();
-    }
+  VaeGwEncoder(ReprSpec spec, std::shared_ptr<const LoadedModels> models)
+      : spec_(std::move(spec)),
+        models_(std::move(models)),
+        vae_(*models_->vae),
+        gw_(models_->gw ? &*models_->gw : nullptr) {
+    image_size_ = vae_.image_size();
+    dim_ = gw_ ? gw_->gw_dim() : vae_.latent_dim();
   }
   const ReprSpec& spec() const override { return spec_; }
   int dim() const override { return dim_; }
-  ModelPaths model_paths() const override { return {paths_.vae, paths_.model, false}; }
-  bool translates() const override { return gw_.has_value(); }
+  ModelPaths model_paths() const override {
+    return {models_->paths.vae, models_->paths.model, false};
+  }
+  const LoadedModels* models() const override { return models_.get(); }
+  bool translates() const override { return gw_ != nullptr; }
   nn::Tensor image_from_attr(const nn::Tensor& attr) const override {
     if (!gw_) return ObservationEncoder::image_from_attr(attr);
-    return vae_->decode(gw_->translate(models::Modality::kAttr, models::Modality::kV, attr));
+    return vae_.decode(gw_->translate(models::Modality::kAttr, models::Modality::kV, attr));
   }
   nn::Tensor attr_from_image(const nn::Tensor& images) const override {
     if (!gw_) return ObservationEncoder::attr_from_image(images);
-    return gw_->translate(models::Modality::kV, models::Modality::kAttr, vae_->encode_mean(images));
+    return gw_->translate(models::Modality::kV, models::Modality::kAttr, vae_.encode_mean(images));
   }
   void encode(const envs::Observation* const* obs, int n, float* out) override {
     if (n == 0) return;
     nn::Tensor z;
     if (spec_.modality == "v") {
-      z = vae_->encode_mean(image_tensor(obs, n, image_size_));
+      z = vae_.encode_mean(image_tensor(obs, n, image_size_));
       if (gw_) z = gw_->encode(models::Modality::kV, z);
     } else {
       z = gw_->encode(models::Modality::kAttr, attr_tensor(obs, n, gw_->attr_dim()));
@@ -157,52 +139,88 @@ class VaeGwEncoder final : public ObservationEncoder {
 
  private:
   ReprSpec spec_;
-  ModelPaths paths_;
-  std::optional<models::VaeModel> vae_;
-  std::optional<models::GwModel> gw_;
+  std::shared_ptr<const LoadedModels> models_;
+  const models::VaeModel& vae_;
+  const models::GwModel* gw_;
   int image_size_ = 0, dim_ = 0;
 };
 
 class AvaeEncoder final : public ObservationEncoder {
  public:
-  AvaeEncoder(ReprSpec spec, const envs::Env& env, const ModelPaths& paths)
-      : spec_(std::move(spec)), paths_(paths) {
-    if (paths.model.empty() && paths.allow_untrained) {
-      avae_.emplace(models::avae_preset(env.name(), "cpu"));
-    } else {
-      paths_.model = model_file(paths.model, "avae.gwck", "the AVAE model (--model)");
-      avae_.emplace(models::AvaeModel::load(paths_.model));
-      if (avae_->config().env != env.name())
-        throw std::runtime_error("the AVAE " + paths_.model + " was trained for '" +
-                                 avae_->config().env + "', the environment is '" + env.name() +
-                                 "'");
-    }
-  }
+  AvaeEncoder(ReprSpec spec, std::shared_ptr<const LoadedModels> models)
+      : spec_(std::move(spec)), models_(std::move(models)), avae_(*models_->avae) {}
   const ReprSpec& spec() const override { return spec_; }
-  int dim() const override { return avae_->latent_dim(); }
-  ModelPaths model_paths() const override { return {"", paths_.model, false}; }
+  int dim() const override { return avae_.latent_dim(); }
+  ModelPaths model_paths() const override { return {"", models_->paths.model, false}; }
+  const LoadedModels* models() const override { return models_.get(); }
   bool translates() const override { return true; }
   nn::Tensor image_from_attr(const nn::Tensor& attr) const override {
-    return avae_->decode(models::Modality::kV, avae_->encode_mean(models::Modality::kAttr, attr));
+    return avae_.decode(models::Modality::kV, avae_.encode_mean(models::Modality::kAttr, attr));
   }
   nn::Tensor attr_from_image(const nn::Tensor& images) const override {
-    return avae_->decode(models::Modality::kAttr, avae_->encode_mean(models::Modality::kV, images));
+    return avae_.decode(models::Modality::kAttr, avae_.encode_mean(models::Modality::kV, images));
   }
   void encode(const envs::Observation* const* obs, int n, float* out) override {
     if (n == 0) return;
     const nn::Tensor z =
         spec_.modality == "v"
-            ? avae_->encode_mean(models::Modality::kV, image_tensor(obs, n, avae_->image_size()))
-            : avae_->encode_mean(models::Modality::kAttr,
-                                 attr_tensor(obs, n, avae_->attr_layout().dim()));
+            ? avae_.encode_mean(models::Modality::kV, image_tensor(obs, n, avae_.image_size()))
+            : avae_.encode_mean(models::Modality::kAttr,
+                                attr_tensor(obs, n, avae_.attr_layout().dim()));
     copy_out(z, n, dim(), out);
   }
 
  private:
   ReprSpec spec_;
-  ModelPaths paths_;
-  std::optional<models::AvaeModel> avae_;
+  std::shared_ptr<const LoadedModels> models_;
+  const models::AvaeModel& avae_;
 };
+
+// The image VAE of v, gw*, clip: `paths.vae`, or the untrained `cpu` preset.
+void load_vae(LoadedModels& m, const envs::Env& env, const ModelPaths& paths) {
+  if (paths.vae.empty() && paths.allow_untrained) {
+    m.vae.emplace(models::vae_preset(env.name(), "cpu"));
+    return;
+  }
+  m.paths.vae = model_file(paths.vae, "vae.gwck", "the image VAE (--vae)");
+  m.vae.emplace(models::VaeModel::load(m.paths.vae));
+  check_env(m.vae->env(), env, "the VAE " + m.paths.vae);
+}
+
+// The GW of gw, gw_nocycle, clip on the VAE's latents, checked against `spec`.
+void load_gw(LoadedModels& m, const ReprSpec& spec, const envs::Env& env, const ModelPaths& paths) {
+  const models::GwVariant variant = models::gw_variant(spec.model);
+  if (paths.model.empty() && paths.allow_untrained) {
+    m.gw.emplace(models::gw_preset(env.name(), "cpu", variant, models::Regime::kFull),
+                 m.vae->latent_dim());
+    return;
+  }
+  m.paths.model = model_file(paths.model, "gw.gwck", "the " + spec.model + " model (--model)");
+  m.gw.emplace(models::GwModel::load(m.paths.model));
+  if (m.gw->config().variant != variant)
+    throw std::runtime_error(
+        "the model " + m.paths.model + " is a '" + models::gw_variant_name(m.gw->config().variant) +
+        "' model, the observation '" + spec.name + "' needs '" + spec.model + "'");
+  if (m.gw->config().env != env.name())
+    throw std::runtime_error("the model " + m.paths.model + " was trained for '" +
+                             m.gw->config().env + "', the environment is '" + env.name() + "'");
+  if (m.gw->v_dim() != m.vae->latent_dim())
+    throw std::runtime_error("the model " + m.paths.model + " expects " +
+                             std::to_string(m.gw->v_dim()) + "-d VAE latents, the VAE gives " +
+                             std::to_string(m.vae->latent_dim()));
+}
+
+void load_avae(LoadedModels& m, const envs::Env& env, const ModelPaths& paths) {
+  if (paths.model.empty() && paths.allow_untrained) {
+    m.avae.emplace(models::avae_preset(env.name(), "cpu"));
+    return;
+  }
+  m.paths.model = model_file(paths.model, "avae.gwck", "the AVAE model (--model)");
+  m.avae.emplace(models::AvaeModel::load(m.paths.model));
+  if (m.avae->config().env != env.name())
+    throw std::runtime_error("the AVAE " + m.paths.model + " was trained for '" +
+                             m.avae->config().env + "', the environment is '" + env.name() + "'");
+}
 
 }  // namespace
 
@@ -241,13 +259,39 @@ bool same_representation_space(const ReprSpec& trained, const ReprSpec& evaluate
   return !trained.unimodal() && trained.model == evaluated.model;
 }
 
+std::shared_ptr<const LoadedModels> load_models(const std::string& repr, const envs::Env& env,
+                                                const ModelPaths& paths) {
+  const ReprSpec spec = parse_repr(repr);
+  if (spec.name == "attr") return nullptr;
+  auto m = std::make_shared<LoadedModels>();
+  m->model = spec.model;
+  m->paths = paths;
+  m->paths.allow_untrained = false;
+  if (spec.model == "avae") {
+    load_avae(*m, env, paths);
+  } else {
+    load_vae(*m, env, paths);
+    if (spec.model != "vae") load_gw(*m, spec, env, paths);
+  }
+  return m;
+}
+
+std::unique_ptr<ObservationEncoder> make_observation_encoder_on(
+    const std::string& repr, const envs::Env& env, std::shared_ptr<const LoadedModels> models) {
+  const ReprSpec spec = parse_repr(repr);
+  if (spec.name == "attr") return std::make_unique<AttrEncoder>(env.attr_dim());
+  if (!models || models->model != spec.model)
+    throw std::invalid_argument("the observation '" + spec.name + "' needs the " + spec.model +
+                                " models, given " +
+                                (models ? "the " + models->model + " ones" : "none"));
+  if (spec.model == "avae") return std::make_unique<AvaeEncoder>(spec, std::move(models));
+  return std::make_unique<VaeGwEncoder>(spec, std::move(models));
+}
+
 std::unique_ptr<ObservationEncoder> make_observation_encoder(const std::string& repr,
                                                              const envs::Env& env,
                                                              const ModelPaths& models) {
-  const ReprSpec spec = parse_repr(repr);
-  if (spec.name == "attr") return std::make_unique<AttrEncoder>(env.attr_dim());
-  if (spec.model == "avae") return std::make_unique<AvaeEncoder>(spec, env, models);
-  return std::make_unique<VaeGwEncoder>(spec, env, models);
+  return make_observation_encoder_on(repr, env, load_models(repr, env, models));
 }
 
 }  // namespace gwrl::rl

@@ -39,6 +39,10 @@ struct ModelPaths {
   bool allow_untrained = false;
 };
 
+// The models behind one representation's encoders (the VAE, and for gw*/clip the GW on its
+// latents; or the AVAE), loaded once and shared by the encoders of both modalities.
+struct LoadedModels;
+
 class ObservationEncoder {
  public:
   virtual ~ObservationEncoder() = default;
@@ -49,6 +53,9 @@ class ObservationEncoder {
   virtual void encode(const envs::Observation* const* obs, int n, float* out) = 0;
   // The model files used, recorded in policy checkpoints.
   virtual ModelPaths model_paths() const { return {}; }
+  // The models this encoder runs (null for attr): encoders built from one load_models()
+  // share them.
+  virtual const LoadedModels* models() const { return nullptr; }
 
   // The cross-modal translations of the multimodal model behind this encoder, run on the
   // models it already holds (the dashboard's reconstructions). Unimodal encoders have none
@@ -60,8 +67,16 @@ class ObservationEncoder {
   virtual nn::Tensor attr_from_image(const nn::Tensor& images) const;
 };
 
-// Builds the encoder of `repr` for `env` (throws std::invalid_argument for an unknown
-// name, std::runtime_error for a model file that is missing or belongs to another env).
+// Loads the models the representation `repr` needs for `env`, for the encoders of either
+// modality (none for attr). Throws std::invalid_argument for an unknown name,
+// std::runtime_error for a model file that is missing or belongs to another env or model.
+std::shared_ptr<const LoadedModels> load_models(const std::string& repr, const envs::Env& env,
+                                                const ModelPaths& paths);
+// The encoder of `repr` on models load_models() loaded for `repr` or for the other modality
+// of the same model (throws std::invalid_argument for models of another representation).
+std::unique_ptr<ObservationEncoder> make_observation_encoder_on(
+    const std::string& repr, const envs::Env& env, std::shared_ptr<const LoadedModels> models);
+// Loads the models and builds the encoder of `repr` on them.
 std::unique_ptr<ObservationEncoder> make_observation_encoder(const std::string& repr,
                                                              const envs::Env& env,
                                                              const ModelPaths& models);

@@ -43,9 +43,15 @@ TEST(ObservationEncoder, GwEncodersMatchTheModels) {
   env->set_render(true);
   ModelPaths untrained;
   untrained.allow_untrained = true;
-  auto gw_attr = make_observation_encoder("gw_attr", *env, untrained);
-  auto gw_v = make_observation_encoder("gw_v", *env, untrained);
+  // Both modalities' encoders on one load of the models, as the eval, robust and live
+  // paths build them.
+  const std::shared_ptr<const LoadedModels> loaded = load_models("gw_v", *env, untrained);
+  auto gw_attr = make_observation_encoder_on("gw_attr", *env, loaded);
+  auto gw_v = make_observation_encoder_on("gw_v", *env, loaded);
+  EXPECT_EQ(gw_attr->models(), loaded.get());
+  EXPECT_EQ(gw_v->models(), loaded.get());
   auto v = make_observation_encoder("v", *env, untrained);
+  EXPECT_NE(v->models(), loaded.get());
   EXPECT_EQ(gw_attr->dim(), 12);
   EXPECT_EQ(gw_v->dim(), 12);
   EXPECT_EQ(v->dim(), 12);
@@ -84,6 +90,22 @@ TEST(ObservationEncoder, GwEncodersMatchTheModels) {
   no_image.image.clear();
   const envs::Observation* p = &no_image;
   EXPECT_THROW(gw_v->encode(&p, 1, one.data()), std::runtime_error);
+}
+
+TEST(ObservationEncoder, LoadedModelsServeOnlyTheirRepresentation) {
+  auto env = envs::make_env("simple-shapes");
+  ModelPaths untrained;
+  untrained.allow_untrained = true;
+  const auto gw = load_models("gw_attr", *env, untrained);
+  EXPECT_THROW(make_observation_encoder_on("clip_v", *env, gw), std::invalid_argument);
+  EXPECT_THROW(make_observation_encoder_on("avae_attr", *env, gw), std::invalid_argument);
+  EXPECT_THROW(make_observation_encoder_on("v", *env, gw), std::invalid_argument);
+  EXPECT_THROW(make_observation_encoder_on("gw_v", *env, std::shared_ptr<const LoadedModels>()),
+               std::invalid_argument);
+  EXPECT_EQ(load_models("attr", *env, untrained), nullptr);
+  EXPECT_EQ(make_observation_encoder_on("attr", *env, gw)->models(), nullptr);
+  const auto avae = load_models("avae_v", *env, untrained);
+  EXPECT_EQ(make_observation_encoder_on("avae_attr", *env, avae)->models(), avae.get());
 }
 
 }  // namespace
