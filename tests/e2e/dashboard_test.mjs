@@ -6,7 +6,7 @@
 import { spawn } from "node:child_process";
 import { existsSync, mkdirSync, mkdtempSync, readdirSync, readFileSync, rmSync } from "node:fs";
 import { createServer } from "node:net";
-import { tmpdir } from "node:os";
+import { cpus, tmpdir } from "node:os";
 import { join } from "node:path";
 import { launchChromium, Page } from "./cdp.mjs";
 import { TINY_EXPERIMENT } from "./tiny_experiment.mjs";
@@ -113,8 +113,9 @@ async function main() {
   const port = await freePort();
   // A server without Slurm's tools in PATH (it runs no other program): the form offers no
   // executor choice (tests/slurm drives that choice through the API on a real cluster).
+  // Its job runner as a user gets it: no --jobs.
   const emptyPath = mkdtempSync(join(scratch, "path-"));
-  const server = spawn(binary, ["serve", "--host", "127.0.0.1", "--port", String(port), "--data", data, "--jobs", "2"],
+  const server = spawn(binary, ["serve", "--host", "127.0.0.1", "--port", String(port), "--data", data],
                        { stdio: ["ignore", "pipe", "pipe"], env: { ...process.env, PATH: emptyPath } });
   children.push({ child: server, kill: () => server.kill("SIGKILL") });
   let serverLog = "";
@@ -188,6 +189,11 @@ async function main() {
     check(await page.eval(`!document.querySelector("#executor-kind") && !document.querySelector('[data-field^="config.executor"]')`),
           "the form offers an executor choice although the server has no sbatch");
     log(`launch form: ${fields.length} fields in "All settings", as /api/options lists them; no executor choice without sbatch`);
+    // serve's default runs as many stages at once as `gwrl run` does: one per core.
+    const defaults = await (await fetch(`${base}/api/estimate`, { method: "POST", headers: { "Content-Type": "application/json" },
+                                                                   body: JSON.stringify({ preset: TINY_EXPERIMENT.preset }) })).json();
+    check(defaults.concurrency === cpus().length, `serve without --jobs runs ${defaults.concurrency} stages at once on ${cpus().length} cores`);
+    log(`serve without --jobs: ${defaults.concurrency} stages at once, ${cpus().length} cores`);
     await page.eval(`document.querySelector("#preset").value = ${JSON.stringify(TINY_EXPERIMENT.preset)};
                      document.querySelector("#preset").dispatchEvent(new Event("change")); true`);
     // A bad value first: the form must say what is wrong next to the field.
@@ -223,40 +229,38 @@ async function main() {
     const launched = await (await fetch(`${base}/api/experiments/${id}`)).json();
     check(JSON.stringify(launched.config.robustness.flicker) === JSON.stringify([0.2, 0.6]),
           `the flicker grid typed in the form: ${JSON.stringify(launched.config.robustness)}`);
+    check(launched.config.environments["simple-shapes"].avae.steps === TINY_EXPERIMENT.numbers["avae.steps"],
+          `the AVAE steps typed in the form: ${JSON.stringify(launched.config.environments["simple-shapes"].avae)}`);
 
     // 2. Watch its progress reach done on the experiment page.
     await page.waitFor(`document.querySelector("#stage-graph svg g.node")`, { what: "the stage graph" });
     await shot(page, "experiment-running");
     // While it runs, the header shows an estimate of the time left (from progress rates and,
     // for pending stages, stages of the same kind this store has timed).
-    const estimates = new Set();
+    // Each sample: the header's time left, then each running stage's line.
     const status = await page.waitFor(`(() => { const b = document.querySelector("#experiment-header .badge");
         const t = b ? b.textContent : ""; if (/done|failed|cancelled/.test(t)) return t;
-        const left = document.querySelector("#time-left"), stage = document.querySelector("#running-stages li");
-        window.__estimates = [...(window.__estimates || []), (left ? left.textContent : "") + " | " + (stage ? stage.textContent : "")];
+        const left = document.querySelector("#time-left");
+        const stages = [...document.querySelectorAll("#running-stages li")].map((li) => li.textContent);
+        window.__estimates = [...(window.__estimates || []), [left ? left.textContent : "", ...stages]];
         return ""; })()`,
         { timeout: TINY_EXPERIMENT.timeoutMs, interval: 500, what: "the experiment to finish" });
-    for (const e of await page.eval(`window.__estimates || []`)) estimates.add(e);
-    const timed = [...estimates].filter((e) => /[\u2248\u2265] \d/.test(e.split(" | ")[0]));
-    const stageTimed = [...estimates].filter((e) => /time left [\u2248\u2265] \d/.test(e.split(" | ")[1] || ""));
+    const samples = await page.eval(`window.__estimates || []`);
+    const timed = [...new Set(samples.map((x) => x[0]).filter((e) => /[\u2248\u2265] \d/.test(e)))];
     log(`time left seen ${timed.length} times, e.g.`, JSON.stringify(timed.slice(-3)));
     // A stage of a kind this store has not timed gets an estimate of its own once it has run
     // 2 s (its progress rate; src/experiment/time_left.cpp), and the server's view of a running
-    // experiment may be a second old; the tiny experiment's stages often end sooner. So the
-    // stage estimate is required only when the page saw one stage running in 8 samples (4 s)
-    // or more; several short stages seen in turn do not count (the estimator itself is
-    // unit-tested in tests/experiment/time_left_test.cpp).
-    const perStage = new Map();
-    for (const e of await page.eval(`window.__estimates || []`)) {
-      const stage = e.split(" | ")[1] || "";
-      if (stage) perStage.set(stage.split(":")[0], (perStage.get(stage.split(":")[0]) || 0) + 1);
-    }
-    const stageSamples = Math.max(0, ...perStage.values());
-    check(timed.length > 0, `no experiment time-left estimate shown: ${[...estimates].slice(0, 8).join("; ")}`);
-    if (stageSamples >= 8)
-      check(stageTimed.length > 0, `no stage time-left estimate in ${stageSamples} samples: ${[...estimates].slice(0, 8).join("; ")}`);
-    else
-      log(`no stage was seen running in more than ${stageSamples} samples: too quick for a stage estimate`);
+    // experiment may be a second old: the tiny experiment's long stage runs long enough for
+    // the page to show one (the estimator itself is unit-tested in
+    // tests/experiment/time_left_test.cpp).
+    const stageLines = samples.flatMap((x) => x.slice(1));
+    const stageTimed = [...new Set(stageLines.filter((e) => /time left [\u2248\u2265] \d/.test(e)))];
+    const perStage = {};
+    for (const line of stageLines) perStage[line.split(":")[0]] = (perStage[line.split(":")[0]] || 0) + 1;
+    check(timed.length > 0, `no experiment time-left estimate shown: ${samples.slice(0, 8).map((x) => x[0]).join("; ")}`);
+    check(stageTimed.length > 0, `no stage time-left estimate in ${samples.length} samples, stages seen ${JSON.stringify(perStage)}: ${stageLines.slice(-8).join("; ")}`);
+    const longTimed = stageTimed.filter((e) => e.startsWith(TINY_EXPERIMENT.longStage));
+    log(`stage time left seen ${stageTimed.length} times (${longTimed.length} for ${TINY_EXPERIMENT.longStage}) in ${samples.length} samples, e.g.`, JSON.stringify(stageTimed.slice(-2)));
     await shot(page, "experiment-ended");
     if (!/done/.test(status)) {
       const errors = await page.eval(`[...document.querySelectorAll("#stage-graph g.node title")].map((t) => t.textContent).filter((t) => /failed|blocked/.test(t)).slice(0, 5)`);
@@ -486,7 +490,19 @@ async function main() {
                                       { what: "the second experiment's page" });
     const ran = await page.waitFor(`fetch("/api/experiments/${second}").then((r) => r.json()).then((e) => e.status === "done" ? e.finished_at - e.started_at : 0)`,
                                    { timeout: TINY_EXPERIMENT.timeoutMs, interval: 500, what: "the second experiment" });
-    log(`second experiment: estimated ${estimate[0].toFixed(1)} s, took ${ran.toFixed(1)} s`);
+    // The estimate replays the stage times this store measured in the first experiment (its
+    // eval stages scaled by 4/3 for the episodes; 0 for the outputs it reuses: the dataset,
+    // VAE, GWs, AVAE and every policy) over one slot per core. The run adds what no stage
+    // time holds (the runner's bookkeeping of every stage, reused ones too, and the
+    // experiment's start: tens of ms a stage) and whatever load came or went between the two
+    // runs on this shared machine (up to a factor 3 seen). So a factor 3 either way plus 2 s
+    // cannot fail by noise, while counting the reused stages at their cost (the first run's
+    // AVAE alone takes seconds), or milliseconds for seconds, falls outside.
+    const firstStages = (await (await fetch(`${base}/api/experiments/${id}/stages`)).json()).stages;
+    const longRan = firstStages.filter((s) => s.key.startsWith(TINY_EXPERIMENT.longStage)).map((s) => s.finished_at - s.started_at)[0];
+    log(`second experiment: estimated ${estimate[0].toFixed(2)} s, took ${ran.toFixed(2)} s (the first's ${TINY_EXPERIMENT.longStage} took ${longRan.toFixed(1)} s)`);
+    check(estimate[0] <= 3 * ran + 2 && ran <= 3 * estimate[0] + 2,
+          `the launch form's estimate ${estimate[0].toFixed(2)} s against the run's ${ran.toFixed(2)} s: ${estimate[1]}`);
     await page.eval(`location.hash = "#/compare/${id}/${second}"; true`);
     const compared = await page.waitFor(`(() => { const r = document.querySelectorAll("#compare-table tbody tr"); return r.length ? r.length : 0; })()`,
                                         { what: "the comparison table" });

@@ -1,16 +1,22 @@
 // The experiment the browser test launches: the `smoke` preset cut down to one
-// environment and regime, so the whole test stays well under three minutes on two cores.
+// environment and regime, with quick's six representations, so that Figure 3 has quick's
+// panel, and an AVAE long enough (its steps) that the page sees it running with a time
+// left from its progress rate: the whole test takes about 20 s on two idle cores.
 export const TINY_EXPERIMENT = {
   preset: "smoke",
-  choices: { environments: ["simple-shapes"], regimes: ["full"], representations: ["attr", "v", "gw"],
+  choices: { environments: ["simple-shapes"], regimes: ["full"], representations: ["attr", "v", "gw", "gw_nocycle", "clip", "avae"],
              train_modalities: ["attr", "v"], algorithms: ["ppo"], "robustness.settings": ["switch", "flicker"] },
-  numbers: { seeds: 2, eval_episodes: 3 },
+  numbers: { seeds: 2, eval_episodes: 3, "avae.steps": 700 },
+  // The stage that runs long enough to be sampled with an estimate from its rate (which
+  // needs 2 s of it; the server's view may be a second old).
+  longStage: "avae/",
   // Typed into the robustness block's grid fields (smoke has none: the defaults otherwise).
   grids: { flicker: "0.2,0.6" },
   badField: "seeds",
   episodePolicy: { representation: "gw", train: "attr" },
   episodeModality: "v",
-  // Policy settings (seeds apart): attr, v, and GW trained on attr and on v.
-  policySettings: 4,
+  // Policy settings (seeds apart): attr, v, and each of the four multimodal ones (GW, GW
+  // without cycles, CLIP-like, AVAE) trained on attr and on v.
+  policySettings: 10,
   timeoutMs: 150000,
 };
