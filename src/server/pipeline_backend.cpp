@@ -5,6 +5,7 @@
 // changes become events (change_publisher.h).
 #include "server/pipeline_backend.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -152,14 +153,15 @@ class PipelineBackend : public ApiBackend {
   json metrics(const std::string& id, const std::string& stage, bool full) override {
     json out = json::object();
     for (const auto& s : chosen_stages(id, stage))
-      out[std::to_string(s.id)] = stage_metrics(s.id, full);
+      out[std::to_string(s.id)] = stage_metrics(metrics_source(s), full);
     return out;
   }
 
   std::string metrics_csv(const std::string& id, const std::string& stage) override {
     json stages = json::object();
     for (const auto& s : chosen_stages(id, stage))
-      stages[std::to_string(s.id)] = {{"key", s.key}, {"metrics", stage_metrics(s.id, true)}};
+      stages[std::to_string(s.id)] = {{"key", s.key},
+                                      {"metrics", stage_metrics(metrics_source(s), true)}};
     return server::metrics_csv(stages);
   }
 
@@ -414,6 +416,25 @@ class PipelineBackend : public ApiBackend {
     return out;
   }
 
+  // The stage whose points are a stage's curves: itself, or for a reused output (cached) the
+  // newest stage that computed it (the same hash, done, not cached), since a reused stage
+  // records none of its own. The map is rebuilt when the run store changes.
+  int64_t metrics_source(const store::StageRecord& s) {
+    if (!s.cached) return s.id;
+    std::lock_guard lock(sources_mutex_);
+    const uint64_t version = service_->version();  // before reading, as for the views
+    if (version != sources_version_) {
+      sources_.clear();
+      for (const auto& e : service_->list())
+        for (const auto& st : service_->stages(e.id))
+          if (st.status == "done" && !st.cached)
+            sources_[st.hash] = std::max(sources_[st.hash], st.id);
+      sources_version_ = version;
+    }
+    const auto it = sources_.find(s.hash);
+    return it == sources_.end() ? s.id : it->second;
+  }
+
   json stage_metrics(int64_t stage_id, bool full) {
     std::map<std::string, json> series;
     for (const auto& m : service_->metrics(stage_id, 0, 10000000))
@@ -441,6 +462,9 @@ class PipelineBackend : public ApiBackend {
   std::mutex costs_mutex_;
   experiment::StageCosts costs_;
   double costs_read_at_ = -1e9;
+  std::mutex sources_mutex_;
+  std::map<std::string, int64_t> sources_;  // output hash -> the stage that computed it
+  uint64_t sources_version_ = ~uint64_t(0);
   std::unique_ptr<ExperimentService> service_;
   fs::path data_dir_;
   std::mutex sink_mutex_;

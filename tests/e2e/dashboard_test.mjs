@@ -113,10 +113,13 @@ async function main() {
   const port = await freePort();
   // A server without Slurm's tools in PATH (it runs no other program): the form offers no
   // executor choice (tests/slurm drives that choice through the API on a real cluster).
-  // Its job runner as a user gets it: no --jobs.
+  // Its job runner as a user gets it: no --jobs. OpenMP's threads sleep when they wait
+  // (OMP_WAIT_POLICY=passive): on this shared 2-core machine, under other work, spinning
+  // made the AVAE's two threads up to 7 times slower than one (84 s against 12 s), and the
+  // test's run time a lottery; results do not depend on it.
   const emptyPath = mkdtempSync(join(scratch, "path-"));
   const server = spawn(binary, ["serve", "--host", "127.0.0.1", "--port", String(port), "--data", data],
-                       { stdio: ["ignore", "pipe", "pipe"], env: { ...process.env, PATH: emptyPath } });
+                       { stdio: ["ignore", "pipe", "pipe"], env: { ...process.env, PATH: emptyPath, OMP_WAIT_POLICY: "passive" } });
   children.push({ child: server, kill: () => server.kill("SIGKILL") });
   let serverLog = "";
   server.stdout.on("data", (c) => { serverLog += c; });
@@ -291,6 +294,24 @@ async function main() {
     check(curveSvg.includes("<path"), "a curve as SVG");
     const vaeStage = await page.eval(`document.querySelector("#stage-picker").value`);
     log("metrics CSV:", metricsCsv.length - 1, "points");
+    // The same points as JSON, every stage's and the selected stage's alone: each CSV row
+    // (stage, key, metric, step, value) is a point of the JSON.
+    const csvPoints = metricsCsv.slice(1).map((l) => l.split(","));
+    const sameAsCsv = (json, rows, what) => {
+      const points = new Map();
+      for (const [stage, series] of Object.entries(json.metrics))
+        for (const [metric, pts] of Object.entries(series)) for (const [step, value] of pts) points.set(`${stage}|${metric}|${step}`, value);
+      check(points.size === rows.length && rows.length > 0, `${what}: ${points.size} points, the CSV ${rows.length}`);
+      for (const [stage, , metric, step, value] of rows) {
+        const v = points.get(`${stage}|${metric}|${step}`);
+        check(v !== undefined && Math.abs(v - Number(value)) <= 1e-9 * Math.max(1, Math.abs(v)), `${what}: ${stage} ${metric} at ${step}: ${v}, the CSV ${value}`);
+      }
+    };
+    sameAsCsv(JSON.parse(await download("#metrics-all-json", ".json", `gwrl-${id}-metrics.json`)), csvPoints, "every stage's metrics JSON");
+    const stageMetrics = JSON.parse(await download("#metrics-json", ".json", `-stage${vaeStage}-metrics.json`));
+    check(JSON.stringify(Object.keys(stageMetrics.metrics)) === JSON.stringify([vaeStage]), `stage metrics JSON of stages ${Object.keys(stageMetrics.metrics)}`);
+    sameAsCsv(stageMetrics, csvPoints.filter((r) => r[0] === vaeStage), "the VAE stage's metrics JSON");
+    log("metrics JSON: every stage's and the VAE stage's, point for point the CSV's");
     log("experiment done:", stageStates.length, "stages");
     await shot(page, "experiment-done");
 
@@ -519,6 +540,24 @@ async function main() {
     check(compareCsv.length - 1 === tableRows && compareCsv[0].includes("difference"), `compare CSV ${compareCsv[0]}`);
     await shot(page, "compare");
     log("compare:", compared, "rows,", changed.join(","), "differs");
+
+    // 9. Curves of both experiments overlaid: each setting's seeds once per experiment, and
+    // the chart as SVG, parsed, with the same series.
+    await page.eval(`location.hash = "#/curves?experiments=${id},${second}"; true`);
+    const both = await page.waitFor(`(() => { const s = [...document.querySelectorAll("#curves-chart svg g.series")].map((g) => g.dataset.series);
+        return s.length >= ${2 * settings} ? s : null; })()`, { what: "the curves of both experiments" });
+    for (const e of [id, second]) {
+      const mine = both.filter((l) => l.startsWith(`#${e} `));
+      check(mine.length === settings && mine.every((l) => l.includes(`(${TINY_EXPERIMENT.numbers.seeds} seeds)`)), `experiment ${e}'s curves: ${mine.join("; ")}`);
+    }
+    check(both.length === 2 * settings, `curves of both experiments: ${both.join("; ")}`);
+    const bothSvg = await download("#curves-svg", ".svg");
+    const svgSeries = await page.eval(`(() => { const d = new DOMParser().parseFromString(${JSON.stringify(bothSvg)}, "image/svg+xml");
+        if (d.querySelector("parsererror") || d.documentElement.localName !== "svg") return null;
+        return [...d.querySelectorAll("g.series")].map((g) => g.getAttribute("data-series")); })()`);
+    check(svgSeries && JSON.stringify(svgSeries) === JSON.stringify(both), `curves SVG series: ${svgSeries}`);
+    await shot(page, "curves-two-experiments");
+    log("curves of both experiments:", both.length, "series; their SVG parsed,", bothSvg.length, "bytes");
 
     check(page.errors.length === 0, `page errors: ${page.errors.join("\n")}`);
     log("PASS");
