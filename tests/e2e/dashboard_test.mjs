@@ -470,21 +470,32 @@ async function main() {
         { what: "the three latent spaces decoded" });
     const spaces = await page.eval(`[...document.querySelectorAll(".latent-space")].map((p) => p.dataset.space + ":" + p.querySelectorAll("input[type=range]").length)`);
     check(spaces.some((x) => x.startsWith("gw:")) && spaces.some((x) => x.startsWith("attr:")) && spaces.some((x) => x.startsWith("vae:")), `spaces ${spaces}`);
-    for (const space of ["gw", "attr", "vae"]) {
-      const ms = await page.eval(`new Promise((resolve) => {
+    // Moves the first slider of a space to its far end: [ms to the new picture, whether the
+    // picture changed, whether the decoded attributes beside it changed].
+    const moveSlider = (space) => page.eval(`new Promise((resolve) => {
         const panel = document.querySelector('.latent-space[data-space="${space}"]');
         const before = +panel.querySelector(".decoded").dataset.decoded, src = panel.querySelector("img.image").src;
+        const values = () => { const t = panel.querySelector(".attrs table"); return t ? t.textContent : null; };
+        const attrs = values();
         const input = panel.querySelector("input[type=range]");
         input.value = String(input.value > 0 ? input.min : input.max);
         const t0 = performance.now();
         input.dispatchEvent(new Event("input"));
-        const poll = () => { if (+panel.querySelector(".decoded").dataset.decoded > before) resolve([performance.now() - t0, panel.querySelector("img.image").src !== src]); else setTimeout(poll, 5); };
+        const poll = () => { if (+panel.querySelector(".decoded").dataset.decoded > before) resolve([performance.now() - t0, panel.querySelector("img.image").src !== src, values() !== attrs]); else setTimeout(poll, 5); };
         poll(); })`);
+    // The slider latency is recorded, never asserted (timings belong in gwrl bench).
+    const latencies = [];
+    for (const space of ["gw", "attr", "vae"]) {
+      const ms = await moveSlider(space);
       check(ms[1], `moving a ${space} slider changed no picture`);
-      log(`latents: ${space} slider -> new picture in ${ms[0].toFixed(0)} ms`);
+      latencies.push(`gw/${space} ${ms[0].toFixed(0)} ms`);
+      // The image domain's latent: the image decoded and the attributes the GW reads from it.
+      if (space === "vae") check(ms[2], "moving a GW's vae slider changed none of the attributes the GW reads from the image");
     }
-    const attrImage = await page.eval(`(() => { const i = document.querySelector("#decoded-gw-attr"); return i && i.naturalWidth > 0; })()`);
-    check(attrImage, "the GW state's attributes drawn beside its image");
+    for (const space of ["gw", "vae"]) {
+      const drawn = await page.eval(`(() => { const i = document.querySelector("#decoded-${space}-attr"); return i && i.complete && i.naturalWidth > 0; })()`);
+      check(drawn, `the ${space} space's attributes drawn beside its image`);
+    }
     const itemBefore = await page.eval(`document.querySelector("#latent-item").value`);
     await page.click("#latent-random");
     await page.waitFor(`document.querySelector("#latent-item").value !== ${JSON.stringify(itemBefore)} && document.querySelector("#latent-original").complete`,
@@ -493,6 +504,24 @@ async function main() {
     await page.eval(`location.hash = "#/latents/${id}/${vaeStage}"; true`);
     await page.waitFor(`(() => { const p = [...document.querySelectorAll(".latent-space")]; return p.length === 1 && +p[0].querySelector(".decoded").dataset.decoded >= 1; })()`,
                        { what: "the VAE's latent decoded" });
+    // The AVAE: its latent (image and attributes decoded from it) and the attribute vector
+    // (the image it imagines from them).
+    const avaeStage = await page.eval(`fetch("/api/experiments/${id}/stages").then((r) => r.json())
+        .then((j) => j.stages.find((s) => s.kind === "avae").id)`);
+    await page.eval(`location.hash = "#/latents/${id}/${avaeStage}"; true`);
+    await page.waitFor(`(() => { const p = [...document.querySelectorAll(".latent-space")];
+        return p.length === 2 && p.map((x) => x.dataset.space).join() === "avae,attr" &&
+               p.every((x) => +x.querySelector(".decoded").dataset.decoded >= 1 && x.querySelector("img.image").naturalWidth > 0); })()`,
+        { what: "the AVAE's two spaces decoded" });
+    for (const space of ["avae", "attr"]) {
+      const ms = await moveSlider(space);
+      check(ms[1] && ms[2], `moving an AVAE ${space} slider: picture changed ${ms[1]}, attributes changed ${ms[2]}`);
+      latencies.push(`avae/${space} ${ms[0].toFixed(0)} ms`);
+    }
+    const avaeAttr = await page.eval(`(() => { const i = document.querySelector("#decoded-avae-attr"); return i && i.complete && i.naturalWidth > 0; })()`);
+    check(avaeAttr, "the attributes decoded from the AVAE latent drawn beside its image");
+    await shot(page, "latents-avae");
+    log("latents: slider -> new picture in", latencies.join(", "));
 
     // 8. Compare: a second experiment, the same but for the evaluation episodes (so its
     // models and policies come from the cache), side by side with the first.
