@@ -563,8 +563,12 @@ async function main() {
     check(changed.includes("eval_episodes") && changed.every((p) => p === "eval_episodes" || p === "name"), `config differences: ${changed}`);
     const figs = await page.eval(`[...document.querySelectorAll("#compare-figures > div")].map((d) => d.querySelectorAll("g.bar").length)`);
     check(figs.length === 2 && figs.every((n) => n === bars), `compare figures ${figs}`);
-    const compareClashes = await page.eval(LABEL_CLASHES("#compare-figures svg"));
-    check(compareClashes.length === 0, `compare figure labels: ${compareClashes.slice(0, 4).join("; ")}`);
+    for (const width of [1366, 1000, 760, 420]) {
+      await setWidth(page, width);
+      const clashes = await page.eval(LABEL_CLASHES("#compare-figures svg"));
+      check(clashes.length === 0, `compare figure labels at ${width} px: ${clashes.slice(0, 6).join("; ")}`);
+    }
+    await setWidth(page, 1366);
     const compareCsv = (await download("#compare-csv", ".csv")).trim().split(/\r?\n/);
     check(compareCsv.length - 1 === tableRows && compareCsv[0].includes("difference"), `compare CSV ${compareCsv[0]}`);
     await shot(page, "compare");
