@@ -70,12 +70,21 @@ const COLUMN_DECIMALS = (selector) => `(() => {
   const out = {};
   heads.forEach((h, c) => {
     if (!h.classList.contains("num")) return;
-    const used = new Set(rows.map((r) => r.children[c].textContent.trim()).filter((t) => /^[-\u2212]?\\d/.test(t))
+    const used = new Set(rows.map((r) => r.children[c].textContent.trim()).filter((t) => /^[-+\u2212]?\\d/.test(t))
                              .map((t) => (t.split(".")[1] || "").length));
     out[h.textContent] = [...used];
   });
   return out;
 })()`;
+
+// Checks that each numeric column of the table has one precision, and that `columns` are
+// among them with numbers in them; returns {column: decimals}.
+async function oneDecimalsPerColumn(page, selector, columns) {
+  const decimals = await page.eval(COLUMN_DECIMALS(selector));
+  for (const [column, used] of Object.entries(decimals)) check(used.length <= 1, `${selector} column ${column} mixes ${used} decimals`);
+  for (const column of columns) check(decimals[column] && decimals[column].length === 1, `${selector}: no one precision read from column ${column}: ${JSON.stringify(decimals)}`);
+  return Object.fromEntries(Object.entries(decimals).map(([k, v]) => [k, v[0]]));
+}
 
 // A PNG's signature and a non-empty IHDR; returns the bytes with width and height set.
 function checkPng(bytes, what) {
@@ -287,6 +296,8 @@ async function main() {
     const probeRows = await page.waitFor(`(() => { const rows = [...document.querySelectorAll("#probe-table tbody tr")];
         return rows.length ? rows.map((r) => r.dataset.metric) : null; })()`, { what: "the VAE's probe table" });
     check(probeRows.includes("class_accuracy") && probeRows.includes("x_px"), `probe rows: ${probeRows}`);
+    const probeDecimals = await oneDecimalsPerColumn(page, "#probe-table", ["probe", "constant", "ideal code"]);
+    log("probe table decimals", JSON.stringify(probeDecimals));
     await shot(page, "experiment-vae-evaluation");
     const metricsCsv = (await download("#metrics-all-csv", ".csv", "-metrics.csv")).trim().split(/\r?\n/);
     check(metricsCsv[0] === "stage,stage_key,metric,step,value" && metricsCsv.length > 10, `metrics CSV: ${metricsCsv.slice(0, 3)}`);
@@ -345,10 +356,9 @@ async function main() {
     }
     await setWidth(page, 1366);
     // One precision per column of the results table.
-    const decimals = await page.eval(COLUMN_DECIMALS("#results-table"));
-    for (const [column, used] of Object.entries(decimals)) check(used.length <= 1, `column ${column} mixes ${used} decimals`);
-    check(decimals["Return \u2212 random"].length === 1, `no returns read from the table: ${JSON.stringify(decimals)}`);
-    log("figure 3 labels clear at 4 widths; table decimals", JSON.stringify(decimals));
+    const decimals = await oneDecimalsPerColumn(page, "#results-table", ["Return \u2212 random"]);
+    const seedDecimals = await oneDecimalsPerColumn(page, "#seed-table", ["return \u2212 random", "return", "random"]);
+    log("figure 3 labels clear at 4 widths; table decimals", JSON.stringify(decimals), "per-seed table", JSON.stringify(seedDecimals));
     await shot(page, "results");
     await shot(page, "results-robustness", ".chart.robustness");
     await shot(page, "results-figure", "#figure3 .chart");
@@ -558,6 +568,7 @@ async function main() {
                                         { what: "the comparison table" });
     check(compared === tableRows, `compare rows ${compared}, bars ${tableRows}`);
     const diffs = await page.eval(`[...document.querySelectorAll("#compare-table [data-difference]")].map((c) => c.dataset.difference)`);
+    await oneDecimalsPerColumn(page, "#compare-table", ["A", "B", "B \u2212 A"]);
     check(diffs.every((d) => d !== "" && Number.isFinite(Number(d))), `differences: ${diffs}`);
     const changed = await page.eval(`[...document.querySelectorAll("#config-diff tr[data-path]")].map((r) => r.dataset.path)`);
     check(changed.includes("eval_episodes") && changed.every((p) => p === "eval_episodes" || p === "name"), `config differences: ${changed}`);

@@ -27,14 +27,16 @@ function evaluationView(data) {
   const others = Object.keys(data).filter((k) => !k.startsWith("probe") && typeof data[k] === "number");
   const out = [];
   if (probe.length) {
-    const rows = probe.map((m) => {
+    // The probe, its constant baseline and the reference code, each metric a row. One
+    // precision for the whole table, so that each column reads with one: the finest any row
+    // needs for 3 significant digits of its largest value (an accuracy's 2 decimals rather
+    // than the degrees' 0), so no row loses digits.
+    const values = probe.map((m) => [data[`probe/${m}`], data[`probe_constant/${m}`], data[`probe_reference/${m}`]]);
+    const digits = Math.max(0, ...values.map((v) => decimalsFor(v, 3)));
+    const rows = probe.map((m, i) => {
       const [label, unit] = metricLabel(m);
-      // The probe, its constant baseline and the reference code with the same decimals,
-      // so they read side by side.
-      const values = [data[`probe/${m}`], data[`probe_constant/${m}`], data[`probe_reference/${m}`]];
-      const digits = decimalsFor(values, 3);
       return el("tr", { "data-metric": m }, el("td", {}, label),
-                values.map((v) => el("td", { class: "num" }, formatFixed(v, digits))), el("td", {}, unit));
+                values[i].map((v) => el("td", { class: "num" }, formatFixed(v, digits))), el("td", {}, unit));
     });
     out.push(el("h3", {}, "Linear probe of the latent"),
              el("p", { class: "muted" }, `Ridge regression from the posterior mean, fitted on ${formatValue(data["probe_items/train"])} training items, ` +
