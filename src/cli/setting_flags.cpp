@@ -17,6 +17,11 @@ std::string range_text(const Setting& s) {
       return "true or false";
     case Setting::Type::kIntList:
       return "sizes, e.g. 64,64";
+    case Setting::Type::kNumberList: {
+      std::ostringstream os;
+      os << "comma-separated, each in [" << s.min << ", " << s.max << "]";
+      return os.str();
+    }
     case Setting::Type::kString:
       return s.pattern_help.empty() ? "a string" : s.pattern_help;
     case Setting::Type::kStringList:

@@ -27,9 +27,13 @@ using Params = std::map<std::string, double>;
 // envs::dataset_settings, models::vae_settings, ..., rl::ppo_settings, rl::a2c_settings.
 const SettingTable& family_settings(const std::string& family);
 const std::vector<std::string>& families();  // dataset, vae, gw, avae, ppo, a2c
-// The config's own numbers: seed, seeds (a count; or a list of seeds in seed's range),
-// eval_episodes.
+// The config's own fields: name, seed, seeds (a count; or a list of distinct seeds),
+// eval_episodes, the lists (environments, regimes, representations, train_modalities),
+// the robustness block (rl::robustness_settings) and the executor block.
 const SettingTable& experiment_settings();
+// An environment's object in config.environments: its algorithms (rl's `algo` choices)
+// and each family's table, at that environment's defaults.
+const SettingTable& environment_settings();
 
 struct EnvConfig {
   std::string name;                     // "simple-shapes" | "factory"
@@ -74,7 +78,7 @@ ExperimentConfig parse_config_text(const std::string& text);
 const std::vector<std::string>& known_environments();
 const std::vector<std::string>& known_regimes();
 const std::vector<std::string>& known_representations();
-const std::vector<std::string>& known_algorithms();
+const std::vector<std::string>& known_algorithms();   // rl's `algo` choices
 bool is_unimodal(const std::string& representation);  // attr, v
 
 }  // namespace gwrl::experiment

@@ -253,38 +253,27 @@ const SettingTable& robustness_settings() {
   using T = Setting::Type;
   static const SettingTable t(
       "robustness",
-      {{"episodes",
+      {Setting::choice_list("settings", sensor_setting_names(), sensor_setting_names(),
+                            "the failing-sensor settings every policy is also evaluated under"),
+       {"episodes",
         T::kInt,
         0,
         1e7,
         0,
         {},
         "episodes per grid point: the first N evaluation episodes (0: all eval_episodes)"},
-       {"switch_steps",
-        T::kInt,
-        0,
-        1e6,
-        0,
-        {},
-        "a step k of the grid of switch, switch_back and fused_cut (k >= the time limit: no "
-        "switch)"},
-       {"flicker", T::kNumber, 0, 1, 0, {}, "a probability p of the flicker grid"},
-       {"noise",
-        T::kNumber,
-        0,
-        10,
-        0,
-        {},
-        "a noise scale s of the noise grid (attribute units; image pixels in [0, 1])"}});
+       Setting::int_list("switch_steps", 0, 1e6, {10, 25, 50},
+                         "a step k of the grid of switch, switch_back and fused_cut (k >= the "
+                         "time limit: no switch)")
+           .distinct_values(),
+       Setting::number_list("flicker", 0, 1, {0.1, 0.25, 0.5},
+                            "a probability p of the flicker grid")
+           .distinct_values(),
+       Setting::number_list(
+           "noise", 0, 10, {0.05, 0.1, 0.2},
+           "a noise scale s of the noise grid (attribute units; image pixels in [0, 1])")
+           .distinct_values()});
   return t;
-}
-
-const std::vector<double>& robustness_default_grid(const std::string& grid) {
-  static const std::map<std::string, std::vector<double>> g = {
-      {"switch_steps", {10, 25, 50}}, {"flicker", {0.1, 0.25, 0.5}}, {"noise", {0.05, 0.1, 0.2}}};
-  const auto it = g.find(grid);
-  if (it == g.end()) throw std::invalid_argument("unknown robustness grid '" + grid + "'");
-  return it->second;
 }
 
 std::string robustness_grid_of(const std::string& setting) {

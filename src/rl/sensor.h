@@ -105,11 +105,11 @@ envs::Observation dead_sensor(const envs::Observation& obs, const std::string& m
 envs::Observation with_noise(const envs::Observation& obs, const std::string& modality, double s,
                              Rng& rng);
 
-// The `robustness` block of an experiment config: the value ranges and help of its grids,
-// and the episodes per grid point (docs/pipeline.md).
+// The `robustness` block of an experiment config: its settings (default: all), the grids
+// (switch_steps, flicker, noise: lists of distinct values, each with its range and the
+// values taken when the block leaves it out) and the episodes per grid point
+// (docs/pipeline.md).
 const SettingTable& robustness_settings();
-// A grid's values when the block leaves it out: switch_steps, flicker or noise.
-const std::vector<double>& robustness_default_grid(const std::string& grid);
 // The grid a setting reads its levels from ("" for fused: one level, 0.5).
 std::string robustness_grid_of(const std::string& setting);
 

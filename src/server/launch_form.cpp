@@ -75,16 +75,19 @@ json settings_tables() {
   out["experiment"] = experiment::experiment_settings().describe(experiment::known_environments());
   for (const auto& family : experiment::families())
     out[family] = experiment::family_settings(family).describe(experiment::known_environments());
-  // The robustness block's episodes and grids: a grid is a list of values of its setting's
-  // type and range ("list": true), by default rl's default grid (the form itself offers the
-  // block's settings as a choice).
-  json robustness = rl::robustness_settings().describe(experiment::known_environments());
-  for (auto& s : robustness) {
-    const std::string name = s["name"];
-    if (name == "episodes") continue;
-    s["list"] = true;
-    s["default"] = rl::robustness_default_grid(name);
-    s.erase("defaults");
+  // The robustness block's episodes and grids: a grid is a list of values of the type and
+  // range shown ("list": true), by default the table's grid (the form itself offers the
+  // block's settings as a choice, so they are left out here).
+  json robustness = json::array();
+  for (json s : rl::robustness_settings().describe(experiment::known_environments())) {
+    if (s["name"] == "settings") continue;
+    if (s["type"] == "int_list" || s["type"] == "number_list") {
+      s["type"] = s["type"] == "int_list" ? "int" : "number";
+      s["list"] = true;
+      s.erase("defaults");
+      s.erase("distinct");
+    }
+    robustness.push_back(s);
   }
   out["robustness"] = robustness;
   return out;
@@ -202,20 +205,22 @@ bool same_names(json a, json b) {
 void apply_robustness(json& config, const json& r, const json& shown) {
   const std::string path = "config.robustness";
   const SettingTable& table = rl::robustness_settings();
-  if (!r.is_object() || !r.contains("settings") || !is_string_list(r["settings"]))
+  if (!r.is_object() || !r.contains("settings") || !is_string_list(r["settings"])) {
+    std::vector<std::string> others = table.names();
+    others.erase(std::remove(others.begin(), others.end(), "settings"), others.end());
     throw ApiError(
-        400,
-        path + ": must be {\"settings\": [names], and grids of " + join_names(table.names()) + "}",
+        400, path + ": must be {\"settings\": [names], and grids of " + join_names(others) + "}",
         path);
+  }
   const json& chosen = r["settings"];
   json grids = r;  // the request's fields but its choice of settings
   grids.erase("settings");
   for (const auto& [key, value] : grids.items())
     if (!table.find(key))
-      throw ApiError(400,
-                     path + "." + key + ": unknown field (expected settings or one of " +
-                         join_names(table.names()) + ")",
-                     path + "." + key);
+      throw ApiError(
+          400,
+          path + "." + key + ": unknown field (expected one of " + join_names(table.names()) + ")",
+          path + "." + key);
   json block = config.value("robustness", json::object());
   if (chosen.empty()) {
     if (!grids.empty())

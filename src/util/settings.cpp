@@ -13,11 +13,11 @@ using nlohmann::json;
 SettingError::SettingError(std::string f, std::string m)
     : std::invalid_argument(f + ": " + m), field(std::move(f)), message(std::move(m)) {}
 
-namespace {
-
 std::string field_path(const std::string& path, const std::string& name) {
   return path.empty() ? name : path + "." + name;
 }
+
+namespace {
 
 // Integral values as integers (so 64 is written 64, not 64.0).
 json number_json(double v) {
@@ -94,7 +94,82 @@ Setting Setting::choice_list(std::string name, std::vector<std::string> choices,
   return s;
 }
 
+Setting Setting::number_list(std::string name, double min, double max,
+                             std::vector<double> default_value, std::string help) {
+  Setting s = make(std::move(name), Type::kNumberList, nullptr, std::move(help));
+  for (double v : default_value) s.value.push_back(number_json(v));
+  s.min = min;
+  s.max = max;
+  return s;
+}
+
+Setting Setting::distinct_values() const {
+  if (type != Type::kIntList && type != Type::kNumberList)
+    throw std::logic_error(name + ": only an int or number list has distinct values");
+  Setting s = *this;
+  s.distinct = true;
+  return s;
+}
+
+Setting Setting::or_else(Setting other) const {
+  Setting s = *this;
+  s.alternative = std::make_shared<const Setting>(std::move(other));
+  return s;
+}
+
 namespace {
+
+// The JSON kind a setting's values have, for choosing between a setting and its
+// alternative, and for the error when a value has neither's.
+enum class Kind { kNumber, kBool, kString, kList, kObject, kOther };
+
+Kind setting_kind(Setting::Type t) {
+  switch (t) {
+    case Setting::Type::kInt:
+    case Setting::Type::kNumber:
+      return Kind::kNumber;
+    case Setting::Type::kBool:
+      return Kind::kBool;
+    case Setting::Type::kChoice:
+    case Setting::Type::kString:
+      return Kind::kString;
+    case Setting::Type::kIntList:
+    case Setting::Type::kStringList:
+    case Setting::Type::kChoiceList:
+    case Setting::Type::kNumberList:
+      return Kind::kList;
+    case Setting::Type::kTable:
+      return Kind::kObject;
+  }
+  return Kind::kOther;
+}
+
+Kind json_kind(const json& j) {
+  if (j.is_number()) return Kind::kNumber;
+  if (j.is_boolean()) return Kind::kBool;
+  if (j.is_string()) return Kind::kString;
+  if (j.is_array()) return Kind::kList;
+  if (j.is_object()) return Kind::kObject;
+  return Kind::kOther;
+}
+
+std::string kind_text(Kind k) {
+  switch (k) {
+    case Kind::kNumber:
+      return "a number";
+    case Kind::kBool:
+      return "true or false";
+    case Kind::kString:
+      return "a string";
+    case Kind::kList:
+      return "a list";
+    case Kind::kObject:
+      return "an object";
+    case Kind::kOther:
+      break;
+  }
+  return "?";
+}
 
 // A string value of a kString or kStringList setting, checked at `path`.
 json check_string(const Setting& s, const json& j, const std::string& path, bool unset_ok) {
@@ -130,6 +205,7 @@ json Setting::default_json(const std::string& env) const {
     case Type::kString:
     case Type::kStringList:
     case Type::kChoiceList:
+    case Type::kNumberList:
       return value;
     case Type::kTable:
       return table->defaults_json(env);
@@ -138,6 +214,14 @@ json Setting::default_json(const std::string& env) const {
 }
 
 json Setting::check(const json& j, const std::string& path) const {
+  if (alternative) {
+    const Kind own = setting_kind(type), other = setting_kind(alternative->type),
+               given = json_kind(j);
+    if (given == other && given != own) return alternative->check(j, path);
+    if (given != own)
+      throw SettingError(path, "must be " + kind_text(own) + " or " + kind_text(other) + " (got " +
+                                   show_json(j) + ")");
+  }
   switch (type) {
     case Type::kInt:
     case Type::kNumber:
@@ -152,13 +236,21 @@ json Setting::check(const json& j, const std::string& path) const {
         throw SettingError(path,
                            "must be one of " + join_names(choices) + " (got " + show_json(j) + ")");
       return j;
-    case Type::kIntList: {
+    case Type::kIntList:
+    case Type::kNumberList: {
+      const bool ints = type == Type::kIntList;
       if (!j.is_array() || j.empty())
-        throw SettingError(path, "must be a non-empty list of integers (got " + show_json(j) + ")");
+        throw SettingError(path, std::string("must be a non-empty list of ") +
+                                     (ints ? "integers" : "numbers") + " (got " + show_json(j) +
+                                     ")");
       json out = json::array();
-      for (size_t i = 0; i < j.size(); ++i)
-        out.push_back(
-            number_json(read_number(j[i], path + "[" + std::to_string(i) + "]", min, max, true)));
+      for (size_t i = 0; i < j.size(); ++i) {
+        out.push_back(number_json(read_number(j[i], item_path(path, i), min, max, ints)));
+        if (distinct)
+          for (size_t k = 0; k < i; ++k)
+            if (out[k] == out[i])
+              throw SettingError(item_path(path, i), show_json(j[i]) + " is listed twice");
+      }
       return out;
     }
     case Type::kTable:
@@ -201,7 +293,8 @@ json Setting::parse_text(const std::string& text) const {
       if (!item.empty()) list.push_back(item);
     return list;
   }
-  if (type == Type::kIntList && !text.empty() && text.front() != '[') {
+  if ((type == Type::kIntList || type == Type::kNumberList) && !text.empty() &&
+      text.front() != '[') {
     json list = json::array();
     std::stringstream ss(text);
     std::string item;
@@ -237,6 +330,8 @@ std::string Setting::type_name() const {
       return "string_list";
     case Type::kChoiceList:
       return "choice_list";
+    case Type::kNumberList:
+      return "number_list";
   }
   return "?";
 }
@@ -326,30 +421,41 @@ std::map<std::string, double> SettingTable::read_override(
   return settings_numbers(read_override_json(name_value, path, settings_json(base)));
 }
 
+namespace {
+
+json describe_setting(const Setting& s, const std::vector<std::string>& envs) {
+  json d = {{"name", s.name}, {"type", s.type_name()}, {"help", s.help}};
+  if (s.type == Setting::Type::kTable) {
+    d["settings"] = s.table->describe(envs);
+    return d;
+  }
+  if (s.type == Setting::Type::kChoice || s.type == Setting::Type::kChoiceList) {
+    d["choices"] = s.choices;
+  } else if (s.type == Setting::Type::kString || s.type == Setting::Type::kStringList) {
+    d["pattern"] = s.pattern;
+    d["pattern_help"] = s.pattern_help;
+  } else {
+    d["min"] = s.min;
+    d["max"] = s.max;
+  }
+  if (s.distinct) d["distinct"] = true;
+  if (s.alternative) {  // its kind and range; the default is the setting's own
+    d["or"] = describe_setting(*s.alternative, {});
+    d["or"].erase("default");
+    d["or"].erase("defaults");
+  }
+  d["default"] = s.default_json("");
+  json defaults = json::object();
+  for (const auto& env : envs) defaults[env] = s.default_json(env);
+  d["defaults"] = defaults;
+  return d;
+}
+
+}  // namespace
+
 json SettingTable::describe(const std::vector<std::string>& envs) const {
   json out = json::array();
-  for (const auto& s : settings_) {
-    json d = {{"name", s.name}, {"type", s.type_name()}, {"help", s.help}};
-    if (s.type == Setting::Type::kTable) {
-      d["settings"] = s.table->describe(envs);
-      out.push_back(d);
-      continue;
-    }
-    if (s.type == Setting::Type::kChoice || s.type == Setting::Type::kChoiceList) {
-      d["choices"] = s.choices;
-    } else if (s.type == Setting::Type::kString || s.type == Setting::Type::kStringList) {
-      d["pattern"] = s.pattern;
-      d["pattern_help"] = s.pattern_help;
-    } else {
-      d["min"] = s.min;
-      d["max"] = s.max;
-    }
-    d["default"] = s.default_json("");
-    json defaults = json::object();
-    for (const auto& env : envs) defaults[env] = s.default_json(env);
-    d["defaults"] = defaults;
-    out.push_back(d);
-  }
+  for (const auto& s : settings_) out.push_back(describe_setting(s, envs));
   return out;
 }
 

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
@@ -30,8 +31,11 @@ struct Setting {
   // kString matches `pattern` (whole, ECMAScript; none: any string; "" is always taken when
   // the default is "", meaning not set); kChoice is one of `choices`; kIntList a non-empty
   // list of ints in [min, max]; kStringList a list of strings that each match `pattern`;
-  // kChoiceList a non-empty list of distinct `choices`; kTable an object read by `table`.
-  // The non-numeric types take their default from `value`.
+  // kChoiceList a non-empty list of distinct `choices`; kNumberList a non-empty list of
+  // numbers in [min, max]; kTable an object read by `table`. `distinct` int and number
+  // lists refuse a value listed twice. The non-numeric types take their default from
+  // `value`. A setting with an `alternative` also takes a value of that setting's JSON kind
+  // (a count or a list of seeds), read by it.
   enum class Type {
     kInt,
     kNumber,
@@ -41,7 +45,8 @@ struct Setting {
     kTable,
     kString,
     kStringList,
-    kChoiceList
+    kChoiceList,
+    kNumberList
   };
   std::string name;
   Type type = Type::kNumber;
@@ -56,6 +61,8 @@ struct Setting {
   const SettingTable* table = nullptr;    // kTable
   std::string pattern = {};               // kString, kStringList
   std::string pattern_help = {};          // what matches, for errors: "a Slurm time (H:M:S)"
+  bool distinct = false;                  // kIntList, kNumberList
+  std::shared_ptr<const Setting> alternative = nullptr;
 
   static Setting boolean(std::string name, bool default_value, std::string help);
   static Setting choice(std::string name, std::vector<std::string> choices,
@@ -69,6 +76,12 @@ struct Setting {
                              std::string pattern, std::string pattern_help, std::string help);
   static Setting choice_list(std::string name, std::vector<std::string> choices,
                              std::vector<std::string> default_value, std::string help);
+  static Setting number_list(std::string name, double min, double max,
+                             std::vector<double> default_value, std::string help);
+  // This setting, refusing a value listed twice (an int or number list).
+  Setting distinct_values() const;
+  // This setting, also taking a value of `other`'s JSON kind, read by `other`.
+  Setting or_else(Setting other) const;
 
   bool numeric() const {
     return type == Type::kInt || type == Type::kNumber || type == Type::kBool;
@@ -80,7 +93,8 @@ struct Setting {
   // A command-line word ("3e-4", "true", "linear", "[64,64]" or "64,64"; a string list's
   // words apart by spaces: "--qos=x --exclusive") as this setting's JSON.
   nlohmann::json parse_text(const std::string& text) const;
-  // int, number, bool, choice, int_list, table, string, string_list, choice_list
+  // int, number, bool, choice, int_list, table, string, string_list, choice_list,
+  // number_list
   std::string type_name() const;
 };
 
@@ -116,8 +130,9 @@ class SettingTable {
 
   // For /api/options: [{name, type, min, max, default, defaults: {env: value}, help}], with
   // `choices` for a choice or choice list, `pattern` and `pattern_help` for a string or
-  // string list (instead of min and max), and `settings` (the same, of the nested table)
-  // for a table.
+  // string list (instead of min and max), `settings` (the same, of the nested table) for a
+  // table, `distinct` for a list that refuses repeats, and `or` (the alternative's
+  // description) for a setting with an alternative.
   nlohmann::json describe(const std::vector<std::string>& envs) const;
 
   // A table of some of these settings (in `names`' order), with other defaults where
@@ -132,6 +147,9 @@ class SettingTable {
 
 // A setting's copy with another default (a JSON value of its type).
 Setting with_default(Setting s, const nlohmann::json& value);
+
+// "path.name", or "name" for an empty path: a field's JSON path in errors.
+std::string field_path(const std::string& path, const std::string& name);
 
 // Shared by every reader of settings and of the experiment config, so their errors agree.
 // A value checked as a number in [min, max] (an integer if `integer`).

@@ -105,7 +105,7 @@ TEST(Config, ErrorsNameTheField) {
 
   j = minimal();
   j["seeds"] = {0, 1, 1};
-  EXPECT_EQ(error_of(j), "config.seeds[2]: seed 1 listed twice");
+  EXPECT_EQ(error_of(j), "config.seeds[2]: 1 is listed twice");
 
   j = minimal();
   j["representations"] = {"gw", 3};

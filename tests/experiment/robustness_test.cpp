@@ -69,7 +69,7 @@ TEST(RobustnessConfig, ErrorsNameTheField) {
   EXPECT_NE(with(json::array()).find("config.robustness: must be an object"), std::string::npos);
   EXPECT_NE(with({{"setings", {"flicker"}}}).find("config.robustness.setings: unknown field"),
             std::string::npos);
-  EXPECT_NE(with({{"settings", {"swap"}}}).find("config.robustness.settings[0]: unknown setting"),
+  EXPECT_NE(with({{"settings", {"swap"}}}).find("config.robustness.settings[0]: must be one of"),
             std::string::npos);
   EXPECT_NE(with({{"flicker", {1.5}}}).find("config.robustness.flicker[0]"), std::string::npos);
   EXPECT_NE(with({{"flicker", json::array()}}).find("non-empty list"), std::string::npos);

@@ -213,3 +213,29 @@ TEST(Settings, StringsAndListsOfStringsOrChoices) {
   EXPECT_THROW(SettingTable("bad", {Setting::string("m", "x", "\\d+", "digits", "")}),
                std::logic_error);
 }
+
+// Lists of numbers, lists that refuse a repeat, and a setting that also takes a value of
+// another kind (a count or a list of seeds).
+TEST(Settings, NumberListsDistinctValuesAndAlternatives) {
+  const SettingTable t(
+      "c", {Setting::number_list("grid", 0, 1, {0.1, 0.5}, "probabilities").distinct_values(),
+            Setting{"seeds", Setting::Type::kInt, 1, 10, 2, {}, "a count"}.or_else(
+                Setting::int_list("seeds", 0, 100, {0}, "seeds").distinct_values())});
+  EXPECT_EQ(t.defaults_json("")["grid"], json({0.1, 0.5}));
+  EXPECT_EQ(error_of(t, {{"grid", {0.2, 1}}, {"seeds", 3}}), "");
+  EXPECT_EQ(error_of(t, {{"grid", {0.2, 1.5}}}), "c.grid[1]: must be in [0, 1] (got 1.5)");
+  EXPECT_EQ(error_of(t, {{"grid", {0.2, 0.2}}}), "c.grid[1]: 0.2 is listed twice");
+  EXPECT_EQ(error_of(t, {{"grid", json::array()}}),
+            "c.grid: must be a non-empty list of numbers (got [])");
+  EXPECT_EQ(error_of(t, {{"seeds", {4, 7}}}), "");
+  EXPECT_EQ(error_of(t, {{"seeds", 11}}), "c.seeds: must be in [1, 10] (got 11)");
+  EXPECT_EQ(error_of(t, {{"seeds", {4, 4}}}), "c.seeds[1]: 4 is listed twice");
+  EXPECT_EQ(error_of(t, {{"seeds", "two"}}), "c.seeds: must be a number or a list (got \"two\")");
+  EXPECT_EQ(t.read_override_json("grid=0.3,0.4", "--set", t.defaults_json(""))["grid"],
+            json({0.3, 0.4}));
+  const json d = t.describe({});
+  EXPECT_EQ(d[0]["type"], "number_list");
+  EXPECT_EQ(d[0]["distinct"], true);
+  EXPECT_EQ(d[1]["or"]["type"], "int_list");
+  EXPECT_EQ(d[1]["or"]["max"], 100);
+}
