@@ -107,7 +107,7 @@ ExecutorChoice read_executor(const json& j, const std::string& path) {
   if (c.kind == "local") {
     for (const auto& [name, value] : given.items())
       if (name != "kind")
-        throw SettingError(path.empty() ? name : path + "." + name, "only for \"kind\": \"slurm\"");
+        throw SettingError(field_path(path, name), "only for \"kind\": \"slurm\"");
     return c;
   }
   const json v = executor_settings().read_json(j, path, executor_settings().defaults_json(""));

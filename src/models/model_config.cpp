@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "models/model_settings.h"
+#include "util/config_reader.h"
 
 namespace gwrl::models {
 
@@ -101,21 +102,19 @@ AvaeConfig avae_preset(const std::string& env, const std::string& preset) {
 }
 
 json current_names(const json& j) {
-  if (!j.is_object()) return j;
-  static const std::map<std::string, std::string> former = {{"latent_dim", "latent"},
-                                                            {"gw_dim", "size"},
-                                                            {"attr_hidden", "hidden"},
-                                                            {"cross_kl", "lambda"}};
-  json out = json::object();
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    const auto f = former.find(it.key());
-    if (it.key() == "lr_schedule" && (*it == "cosine" || *it == "constant"))
-      out["cosine_lr"] = *it == "cosine" ? 1 : 0;
-    else if (it.key() == "config")
-      out["config"] = current_names(*it);
-    else
-      out[f == former.end() ? it.key() : f->second] = *it;
+  static const FormerNames former = {{"latent_dim", "latent"},
+                                     {"gw_dim", "size"},
+                                     {"attr_hidden", "hidden"},
+                                     {"cross_kl", "lambda"}};
+  json out = with_current_names(j, former);
+  if (!out.is_object()) return out;
+  // The GW's schedule was a string before it became the cosine_lr setting.
+  if (out.contains("lr_schedule") &&
+      (out["lr_schedule"] == "cosine" || out["lr_schedule"] == "constant")) {
+    out["cosine_lr"] = out["lr_schedule"] == "cosine" ? 1 : 0;
+    out.erase("lr_schedule");
   }
+  if (out.contains("config")) out["config"] = current_names(out["config"]);  // a checkpoint's
   return out;
 }
 

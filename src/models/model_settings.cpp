@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "envs/env_spec.h"
+#include "util/config_reader.h"
 
 namespace gwrl::models {
 namespace {
@@ -249,21 +250,10 @@ void avae_fields(C& c, Visit&& visit) {
   visit("steps", c.steps);
 }
 
-auto json_writer(json& j) {
-  return [&j](const char* name, const auto& value) { j[name] = value; };
-}
-
-// From values the table has checked.
-auto json_reader(const json& j) {
-  return [&j](const char* name, auto& value) {
-    value = j.at(name).get<std::remove_reference_t<decltype(value)>>();
-  };
-}
-
 // The rules beyond a setting's range, as the table words its errors.
 void require(bool ok, const std::string& path, const std::string& name,
              const std::string& message) {
-  if (!ok) throw SettingError(path.empty() ? name : path + "." + name, message);
+  if (!ok) throw SettingError(field_path(path, name), message);
 }
 
 template <class Config>
@@ -299,47 +289,52 @@ json to_json(const AvaeConfig& c) {
   return j;
 }
 
-void validate(const VaeConfig& c, const std::string& path) {
-  vae_config_settings().read_json(to_json(c), path, json::object());
-  check_image_vae(c, path);
-}
+namespace {
 
-void validate(const GwConfig& c, const std::string& path) {
-  gw_config_settings().read_json(to_json(c), path, json::object());
-  require(c.lr_schedule == "constant" || c.lr_schedule == "cosine", path, "lr_schedule",
-          "must be constant or cosine (got " + c.lr_schedule + ")");
-  require(c.batch_size >= 2, path, "batch_size",
-          "must be >= 2 (got " + std::to_string(c.batch_size) + ")");
-}
+// Each config's reader: its table, its fields and the rules that join them.
+const ConfigReader<VaeConfig> vae_reader = {
+    vae_config_settings, [](const VaeConfig& c) { return to_json(c); },
+    [](const json& v, VaeConfig& c) { vae_fields(c, json_reader(v)); }, check_image_vae<VaeConfig>,
+    current_names};
 
-void validate(const AvaeConfig& c, const std::string& path) {
-  avae_config_settings().read_json(to_json(c), path, json::object());
-  check_image_vae(c, path);
-}
+const ConfigReader<GwConfig> gw_reader = {
+    gw_config_settings, [](const GwConfig& c) { return to_json(c); },
+    [](const json& v, GwConfig& c) {
+      gw_fields(c, json_reader(v));
+      coefficient_fields(c.coefficients, json_reader(v.at("coefficients")));
+      c.variant = gw_variant(v.at("variant"));
+      c.regime = regime(v.at("regime"));
+      c.lr_schedule = v.at("cosine_lr") == 1 ? "cosine" : "constant";
+    },
+    [](const GwConfig& c, const std::string& path) {
+      require(c.lr_schedule == "constant" || c.lr_schedule == "cosine", path, "lr_schedule",
+              "must be constant or cosine (got " + c.lr_schedule + ")");
+      require(c.batch_size >= 2, path, "batch_size",
+              "must be >= 2 (got " + std::to_string(c.batch_size) + ")");
+    },
+    current_names};
+
+const ConfigReader<AvaeConfig> avae_reader = {
+    avae_config_settings, [](const AvaeConfig& c) { return to_json(c); },
+    [](const json& v, AvaeConfig& c) { avae_fields(c, json_reader(v)); },
+    check_image_vae<AvaeConfig>, current_names};
+
+}  // namespace
+
+void validate(const VaeConfig& c, const std::string& path) { vae_reader.validate(c, path); }
+void validate(const GwConfig& c, const std::string& path) { gw_reader.validate(c, path); }
+void validate(const AvaeConfig& c, const std::string& path) { avae_reader.validate(c, path); }
 
 VaeConfig vae_config_from_json(const json& j, VaeConfig c, const std::string& path) {
-  const json v = vae_config_settings().read_json(current_names(j), path, to_json(c));
-  vae_fields(c, json_reader(v));
-  validate(c, path);
-  return c;
+  return vae_reader.from_json(j, std::move(c), path);
 }
 
 GwConfig gw_config_from_json(const json& j, GwConfig c, const std::string& path) {
-  const json v = gw_config_settings().read_json(current_names(j), path, to_json(c));
-  gw_fields(c, json_reader(v));
-  coefficient_fields(c.coefficients, json_reader(v.at("coefficients")));
-  c.variant = gw_variant(v.at("variant"));
-  c.regime = regime(v.at("regime"));
-  c.lr_schedule = v.at("cosine_lr") == 1 ? "cosine" : "constant";
-  validate(c, path);
-  return c;
+  return gw_reader.from_json(j, std::move(c), path);
 }
 
 AvaeConfig avae_config_from_json(const json& j, AvaeConfig c, const std::string& path) {
-  const json v = avae_config_settings().read_json(current_names(j), path, to_json(c));
-  avae_fields(c, json_reader(v));
-  validate(c, path);
-  return c;
+  return avae_reader.from_json(j, std::move(c), path);
 }
 
 // ---- From a stage's settings ----

@@ -2,12 +2,11 @@
 // defaults are SB3 2.2's PPO, the presets overrides over them; docs/design.md section 7).
 #include "rl/rl_config.h"
 
-#include <map>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
-#include <type_traits>
 
 #include "rl/rl_settings.h"
+#include "util/config_reader.h"
 
 namespace gwrl::rl {
 namespace {
@@ -47,21 +46,26 @@ void algo_fields(C& c, Visit&& visit) {
 
 // The names these fields had before they took the settings table's, read so that policy
 // checkpoints written then still load.
-const std::map<std::string, std::string>& former_names() {
-  static const std::map<std::string, std::string> m = {
+const FormerNames& former_names() {
+  static const FormerNames m = {
       {"learning_rate", "lr"}, {"n_epochs", "epochs"}, {"clip_range", "clip"}};
   return m;
 }
 
-json current_names(const json& j) {
-  if (!j.is_object()) return j;
-  json out = json::object();
-  for (const auto& [given, value] : j.items()) {
-    const auto former = former_names().find(given);
-    out[former == former_names().end() ? given : former->second] = value;
-  }
-  return out;
-}
+json current_names(const json& j) { return with_current_names(j, former_names()); }
+
+const ConfigReader<AlgoConfig> reader = {
+    rl_settings, algo_config_to_json,
+    [](const json& v, AlgoConfig& c) {
+      algo_fields(c, json_reader(v));
+      c.algo = parse_algo(v.at("algo"));
+    },
+    [](const AlgoConfig& c, const std::string& path) {
+      if (c.algo == Algo::ppo && static_cast<long long>(c.n_steps) * c.n_envs <= 1)
+        throw SettingError(field_path(path, "n_steps"),
+                           "n_steps * n_envs must be > 1 for PPO (advantage normalisation)");
+    },
+    current_names};
 
 }  // namespace
 
@@ -73,12 +77,7 @@ Algo parse_algo(const std::string& name) {
 
 std::string algo_name(Algo algo) { return algo == Algo::ppo ? "ppo" : "a2c"; }
 
-void AlgoConfig::validate(const std::string& path) const {
-  rl_settings().read_json(algo_config_to_json(*this), path, json::object());
-  if (algo == Algo::ppo && static_cast<long long>(n_steps) * n_envs <= 1)
-    throw SettingError(path.empty() ? "n_steps" : path + ".n_steps",
-                       "n_steps * n_envs must be > 1 for PPO (advantage normalisation)");
-}
+void AlgoConfig::validate(const std::string& path) const { reader.validate(*this, path); }
 
 AlgoConfig ppo_defaults() { return algo_preset("ppo"); }
 AlgoConfig a2c_defaults() { return algo_preset("a2c"); }
@@ -93,26 +92,19 @@ AlgoConfig algo_preset(const std::string& name) {
 }
 
 AlgoConfig algo_config_from_json(const json& j, AlgoConfig base, const std::string& path) {
-  const json v = rl_settings().read_json(current_names(j), path, algo_config_to_json(base));
-  algo_fields(base, [&v](const char* name, auto& field) {
-    field = v.at(name).get<std::remove_reference_t<decltype(field)>>();
-  });
-  base.algo = parse_algo(v.at("algo"));
-  base.validate(path);
-  return base;
+  return reader.from_json(j, std::move(base), path);
 }
 
 json algo_config_to_json(const AlgoConfig& config) {
   json j = {{"algo", algo_name(config.algo)}};
-  algo_fields(config, [&j](const char* name, const auto& field) { j[name] = field; });
+  algo_fields(config, json_writer(j));
   return j;
 }
 
 void apply_override(AlgoConfig& config, const std::string& key_value, const std::string& path) {
   const auto eq = key_value.find('=');
   const std::string key = eq == std::string::npos ? key_value : key_value.substr(0, eq);
-  const auto former = former_names().find(key);
-  const std::string name = former == former_names().end() ? key : former->second;
+  const std::string name = current_name(key, former_names());
   const json v = rl_settings().read_override_json(
       eq == std::string::npos ? key_value : name + key_value.substr(eq), path,
       algo_config_to_json(config));
