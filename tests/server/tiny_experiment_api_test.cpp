@@ -4,6 +4,8 @@
 // ctest runs each test in its own process and the experiment should run only once.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <map>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -437,6 +439,32 @@ void check_latents(httplib::Client& c, const std::string& id) {
   EXPECT_EQ(decode(vae, {{"space", "vae"}, {"latent", z}})->status, 200);
 }
 
+// The same experiment again reuses the first's outputs; a reused stage records no points,
+// so its series are those of the stage that computed its output, in the JSON and the CSV.
+void check_reused_metrics(httplib::Client& c, const std::string& id) {
+  const std::string again = run_tiny_experiment(c);
+  std::map<std::string, std::string> first_of_key;
+  const json first_stages = parse(c.Get("/api/experiments/" + id + "/stages"))["stages"];
+  for (const auto& s : first_stages) first_of_key[s["key"]] = s["id"];
+  const json first = parse(c.Get("/api/experiments/" + id + "/metrics?full=true"))["metrics"];
+  const json second = parse(c.Get("/api/experiments/" + again + "/metrics?full=true"))["metrics"];
+  int reused_with_points = 0;
+  const json second_stages = parse(c.Get("/api/experiments/" + again + "/stages"))["stages"];
+  for (const auto& s : second_stages) {
+    if (!s["cached"].get<bool>()) continue;
+    const json& own = second.at(s["id"].get<std::string>());
+    EXPECT_EQ(own, first.at(first_of_key.at(s["key"]))) << s["key"];
+    reused_with_points += !own.empty();
+  }
+  EXPECT_GT(reused_with_points, 0);
+  auto csv = c.Get("/api/experiments/" + again + "/metrics.csv");
+  ASSERT_TRUE(csv);
+  size_t rows = 0;
+  for (const auto& [stage, series] : second.items())
+    for (const auto& [name, points] : series.items()) rows += points.size();
+  EXPECT_EQ(size_t(std::count(csv->body.begin(), csv->body.end(), '\n')), rows + 1);
+}
+
 TEST(TinyExperimentApi, ResultsPoliciesAndLiveEpisodes) {
   auto c = shared_server().client();
   const std::string id = run_tiny_experiment(c);
@@ -485,6 +513,10 @@ TEST(TinyExperimentApi, ResultsPoliciesAndLiveEpisodes) {
     ASSERT_TRUE(ok);
     EXPECT_EQ(ok->status, 201) << ok->body;
     EXPECT_TRUE(json::parse(ok->body)["frame"]["reconstruction"].is_null());
+  }
+  {
+    SCOPED_TRACE("a reused stage's metrics");
+    check_reused_metrics(c, id);
   }
   EXPECT_TRUE(parse(c.Get("/api/health"))["ok"].get<bool>());
 }
