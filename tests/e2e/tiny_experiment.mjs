@@ -1,7 +1,8 @@
 // The experiment the browser test launches: the `smoke` preset cut down to one
 // environment and regime, with quick's six representations, so that Figure 3 has quick's
-// panel, and an AVAE long enough (its steps) that the page sees it running with a time
-// left from its progress rate: the whole test takes about 20 s on two idle cores.
+// panel, and an AVAE long enough (its steps: about 5 s of one core) that the page sees it
+// running with a time left from its progress rate. The whole test took 47-53 s on the
+// 2-core machine with other work beside it (load average 7), the AVAE 26-35 s of it.
 export const TINY_EXPERIMENT = {
   preset: "smoke",
   choices: { environments: ["simple-shapes"], regimes: ["full"], representations: ["attr", "v", "gw", "gw_nocycle", "clip", "avae"],
