@@ -256,7 +256,7 @@ async function main() {
         const stages = [...document.querySelectorAll("#running-stages li")].map((li) => li.textContent);
         window.__estimates = [...(window.__estimates || []), [left ? left.textContent : "", ...stages]];
         return ""; })()`,
-        { timeout: TINY_EXPERIMENT.timeoutMs, interval: 500, what: "the experiment to finish" });
+        { timeout: TINY_EXPERIMENT.timeoutMs, interval: 250, what: "the experiment to finish" });
     const samples = await page.eval(`window.__estimates || []`);
     const timed = [...new Set(samples.map((x) => x[0]).filter((e) => /[\u2248\u2265] \d/.test(e)))];
     log(`time left seen ${timed.length} times, e.g.`, JSON.stringify(timed.slice(-3)));
