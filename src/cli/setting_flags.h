@@ -1,7 +1,8 @@
 // Command-line flags for the settings of a table (util/settings.h): one flag each, its help
 // and range from the table, read through the table's reader, so a flag is checked like the
-// same field of a JSON config. `gwrl train policy` (rl's table) and the --executor/--slurm-*
-// flags (the executor block's) use them.
+// same field of a JSON config. `gwrl train policy` (rl's table), `gwrl train vae|gw|avae`
+// (the model stages' tables) and the --executor/--slurm-* flags (the executor block's) use
+// them.
 #pragma once
 
 #include <nlohmann/json.hpp>

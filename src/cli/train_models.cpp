@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "cli/command.h"
+#include "cli/setting_flags.h"
 #include "envs/dataset.h"
 #include "models/latents.h"
 #include "models/model_config.h"
@@ -31,7 +32,7 @@ void common_options(ArgParser& p) {
   p.option("env", "", "environment: simple-shapes | factory", true)
       .option("data", "", "dataset directory (from `gwrl dataset`)", true)
       .option("out", "", "output directory", true)
-      .option("preset", "cpu", "size preset: cpu | paper")
+      .option("preset", "cpu", "size preset: " + join_names(preset_names()))
       .option("config", "", "JSON file overriding preset fields")
       .option("seed", "0", "seed of initialisation, batches and noise")
       .option("threads", "0", "compute threads (0: every core)")
@@ -88,9 +89,7 @@ Common read_common(const ArgParser& p, const std::string& command) {
   c.out = p.get("out");
   c.preset = p.get("preset");
   try {
-    env_kind(c.env);
-    if (c.preset != "cpu" && c.preset != "paper")
-      throw std::invalid_argument("unknown preset '" + c.preset + "' (known: cpu, paper)");
+    check_preset(c.env, c.preset);
   } catch (const std::invalid_argument& e) {
     throw UsageError(command + ": " + e.what());
   }
@@ -107,21 +106,7 @@ Common read_common(const ArgParser& p, const std::string& command) {
 
 // One flag per setting of the model's table (--width, --steps...), under the table's name.
 void setting_options(ArgParser& p, const SettingTable& table) {
-  for (const auto& s : table.settings()) p.option(s.name, "", s.help + " (default: the preset's)");
-}
-
-// The setting flags given, read by the stage's table.
-nlohmann::json setting_flags(const ArgParser& p, const std::string& command,
-                             const SettingTable& table) {
-  nlohmann::json flags = nlohmann::json::object();
-  try {
-    for (const auto& setting : table.settings())
-      if (p.given(setting.name))
-        flags = table.read_override_json(setting.name + "=" + p.get(setting.name), "", flags);
-  } catch (const SettingError& e) {
-    throw UsageError(command + ": --" + e.field + ": " + e.message);
-  }
-  return flags;
+  add_setting_flags(p, table, flags_named_as_settings(table), "default: the preset's");
 }
 
 // The full GW's cycle weights of its regime (--cycles_full, --cycles_low) as coefficients.
@@ -139,7 +124,8 @@ Config final_config(const ArgParser& p, const std::string& command, Config confi
                     FromJson from_json, const SettingTable& table) {
   if (p.given("config"))
     config = from_json(read_json_file(p.get("config")), config, p.get("config"));
-  nlohmann::json flags = setting_flags(p, command, table);
+  nlohmann::json flags = read_setting_flags(p, table, flags_named_as_settings(table),
+                                            nlohmann::json::object(), command);
   if constexpr (std::is_same_v<Config, GwConfig>) cycles_as_coefficients(flags, config);
   try {
     return from_json(flags, config, "");

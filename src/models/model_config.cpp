@@ -3,6 +3,7 @@
 // model_settings.cpp's, through the settings tables.
 #include "models/model_config.h"
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -70,16 +71,13 @@ GwCoefficients paper_coefficients(EnvKind kind, GwVariant variant, Regime r) {
 
 std::vector<std::string> preset_names() { return {"cpu", "paper"}; }
 
-namespace {
-
-// A known preset for a known environment (env_kind throws naming the known ones).
 void check_preset(const std::string& env, const std::string& preset) {
-  if (preset != "cpu" && preset != "paper")
-    throw std::invalid_argument("unknown preset '" + preset + "' (known: cpu, paper)");
-  env_kind(env);
+  const auto names = preset_names();
+  if (std::find(names.begin(), names.end(), preset) == names.end())
+    throw std::invalid_argument("unknown preset '" + preset + "' (known: " + join_names(names) +
+                                ")");
+  env_kind(env);  // throws naming the known environments
 }
-
-}  // namespace
 
 // `cpu` is the settings tables' defaults, `paper` their paper overrides (model_settings.cpp).
 VaeConfig vae_preset(const std::string& env, const std::string& preset) {

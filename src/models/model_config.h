@@ -100,6 +100,8 @@ AvaeConfig default_avae_config(const std::string& env);
 // Presets: "cpu" (the default, sized to train in minutes on two cores: the defaults of the
 // settings tables, model_settings.h) and "paper".
 std::vector<std::string> preset_names();
+// Throws std::invalid_argument naming the known ones for an unknown preset or environment.
+void check_preset(const std::string& env, const std::string& preset);
 VaeConfig vae_preset(const std::string& env, const std::string& preset);
 GwConfig gw_preset(const std::string& env, const std::string& preset, GwVariant variant,
                    Regime regime);

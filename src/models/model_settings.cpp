@@ -175,8 +175,7 @@ const SettingTable& avae_config_settings() {
 
 json preset_overrides(const std::string& family, const std::string& env,
                       const std::string& preset) {
-  if (preset != "cpu" && preset != "paper")
-    throw std::invalid_argument("unknown preset '" + preset + "' (known: cpu, paper)");
+  check_preset(env, preset);
   const bool shapes = env_kind(env) == EnvKind::kSimpleShapes;
   if (family != "vae" && family != "gw" && family != "avae")
     throw std::invalid_argument("unknown model family '" + family + "'");

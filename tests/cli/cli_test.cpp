@@ -58,6 +58,12 @@ TEST(Cli, TrainFlagsAreTheStageSettings) {
   EXPECT_NE(c.out.find("--cosine_lr: must be in [0, 1] (got 3)"), std::string::npos) << c.out;
   auto h = run_gwrl("train avae --help");
   EXPECT_NE(h.out.find("--lambda"), std::string::npos) << h.out;
+  // The flags' help is the table's, with the range (cli/setting_flags.h).
+  auto v = run_gwrl("train vae --help");
+  EXPECT_NE(v.out.find("[4, 4096] (default: the preset's)"), std::string::npos) << v.out;
+  auto p = run_gwrl("train vae" + common + " --preset tiny");
+  EXPECT_EQ(p.code, 2);
+  EXPECT_NE(p.out.find("unknown preset 'tiny' (known: cpu, paper)"), std::string::npos) << p.out;
 }
 
 }  // namespace
