@@ -40,11 +40,7 @@ nlohmann::json load_config(const ArgParser& args) {
   if (!in) throw std::runtime_error("cannot read config file " + args.get("config"));
   std::stringstream ss;
   ss << in.rdbuf();
-  try {
-    return nlohmann::json::parse(ss.str());
-  } catch (const nlohmann::json::exception& e) {  // also out_of_range: a number like 2e308
-    throw experiment::ConfigError("config", std::string("not valid JSON: ") + e.what());
-  }
+  return experiment::parse_config_json(ss.str());
 }
 
 // The store's measured stage times, re-read every 30 s (they change as stages finish).

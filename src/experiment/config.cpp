@@ -227,14 +227,12 @@ ExperimentConfig parse_config(const json& j) {
   return c;
 }
 
-ExperimentConfig parse_config_text(const std::string& text) {
-  nlohmann::json j;
+json parse_config_json(const std::string& text) {
   try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::exception& e) {  // also out_of_range: a number like 2e308
+    return json::parse(text);
+  } catch (const json::exception& e) {  // also out_of_range: a number like 2e308
     throw ConfigError("config", std::string("not valid JSON: ") + e.what());
   }
-  return parse_config(j);
 }
 
 nlohmann::json ExperimentConfig::to_json() const {

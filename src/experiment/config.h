@@ -72,8 +72,9 @@ struct ExperimentConfig {
 
 // Validates and fills defaults; throws ConfigError naming the first bad field.
 ExperimentConfig parse_config(const nlohmann::json& j);
-// Parses JSON text first (a syntax error is a ConfigError on "config").
-ExperimentConfig parse_config_text(const std::string& text);
+// A config file's text as JSON, not yet checked (a syntax error, or a number JSON cannot
+// hold, is a ConfigError on "config").
+nlohmann::json parse_config_json(const std::string& text);
 
 const std::vector<std::string>& known_environments();
 const std::vector<std::string>& known_regimes();

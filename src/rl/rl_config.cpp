@@ -80,9 +80,7 @@ std::string algo_name(Algo algo) { return algo == Algo::ppo ? "ppo" : "a2c"; }
 void AlgoConfig::validate(const std::string& path) const { reader.validate(*this, path); }
 
 AlgoConfig ppo_defaults() { return algo_preset("ppo"); }
-AlgoConfig a2c_defaults() { return algo_preset("a2c"); }
 AlgoConfig authors_ppo() { return algo_preset("authors-ppo"); }
-PolicyConfig default_policy_config() { return ppo_defaults().policy; }
 
 AlgoConfig algo_preset(const std::string& name) {
   const json overrides = algo_preset_overrides(name);

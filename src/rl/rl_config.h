@@ -16,7 +16,7 @@ std::string algo_name(Algo algo);
 
 // The configs hold no defaults of their own: every default is rl_settings()'s (SB3 2.2's
 // PPO, the actor-critic of net_arch dict(pi=[64, 64], vf=[64, 64]) with Tanh), and
-// ppo_defaults() / default_policy_config() below build one from it. A config
+// algo_preset() below builds one from it. A config
 // value-initialised here is all zeros, which validate() refuses.
 struct PolicyConfig {
   std::vector<int> pi_hidden;
@@ -57,10 +57,9 @@ struct AlgoConfig {
 
 // The presets of rl_settings.h: the settings table's defaults with the preset's overrides.
 AlgoConfig ppo_defaults();  // SB3 PPO defaults: every setting of rl_settings() at its default
-PolicyConfig default_policy_config();  // ppo_defaults().policy
-AlgoConfig a2c_defaults();             // SB3 A2C defaults (n_steps 5, lr 7e-4, RMSprop, lambda 1)
-AlgoConfig authors_ppo();              // PPO with n_steps 4096, batch 128, gamma 0.9
-// "ppo" | "a2c" | "authors-ppo"
+AlgoConfig authors_ppo();   // PPO with n_steps 4096, batch 128, gamma 0.9
+// "ppo" (ppo_defaults()), "a2c" (SB3 A2C: n_steps 5, lr 7e-4, RMSprop, lambda 1),
+// "authors-ppo" (authors_ppo())
 AlgoConfig algo_preset(const std::string& name);
 
 // Applies the fields present in `j` (an object, names of rl_settings()) on top of `base`

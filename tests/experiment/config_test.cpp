@@ -64,7 +64,7 @@ TEST(Config, DefaultsAreTheLibrariesDefaults) {
               gwrl::rl::algo_config_to_json(gwrl::rl::ppo_defaults()));
     EXPECT_EQ(gwrl::rl::algo_config_to_json(
                   gwrl::rl::algo_config(gwrl::rl::Algo::a2c, e.algorithm_params.at("a2c"))),
-              gwrl::rl::algo_config_to_json(gwrl::rl::a2c_defaults()));
+              gwrl::rl::algo_config_to_json(gwrl::rl::algo_preset("a2c")));
   }
 }
 
@@ -124,7 +124,7 @@ TEST(Config, ErrorsNameTheField) {
 
 TEST(Config, BadJsonTextIsAConfigError) {
   try {
-    parse_config_text("{\"environments\": [");
+    parse_config_json("{\"environments\": [");
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_EQ(e.field, "config");

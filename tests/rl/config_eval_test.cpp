@@ -33,7 +33,7 @@ std::string error_of(const nlohmann::json& j) {
 }
 
 TEST(RlConfig, PresetsMatchSb3AndTheAuthors) {
-  const AlgoConfig ppo = ppo_defaults(), a2c = a2c_defaults(), au = authors_ppo();
+  const AlgoConfig ppo = ppo_defaults(), a2c = algo_preset("a2c"), au = authors_ppo();
   EXPECT_EQ(ppo.n_steps, 2048);
   EXPECT_EQ(ppo.batch_size, 64);
   EXPECT_EQ(ppo.n_epochs, 10);
@@ -134,7 +134,7 @@ TEST(RlConfig, DefaultsAreTheTable) {
   EXPECT_EQ(c.rms_alpha, d("rms_alpha"));
   EXPECT_EQ(c.rms_eps, d("rms_eps"));
   EXPECT_EQ(c.stats_window, d("stats_window"));
-  const PolicyConfig p = default_policy_config();
+  const PolicyConfig p = ppo_defaults().policy;
   EXPECT_EQ(nlohmann::json(p.pi_hidden), d("pi_hidden"));
   EXPECT_EQ(nlohmann::json(p.vf_hidden), d("vf_hidden"));
   EXPECT_EQ(p.ortho_init, d("ortho_init"));
@@ -175,7 +175,7 @@ TEST(Evaluation, RandomBaselineAndPolicyOnTheSameEpisodes) {
   EXPECT_EQ(random_policy_return(env, o1).returns, r.returns);
 
   Rng rng(0);
-  ActorCriticPolicy p(2, env.action_space(), default_policy_config(), rng);
+  ActorCriticPolicy p(2, env.action_space(), ppo_defaults().policy, rng);
   auto enc = make_observation_encoder("attr", env, {});
   EvalOptions d = o;
   d.deterministic = true;
@@ -188,7 +188,7 @@ TEST(Evaluation, RandomBaselineAndPolicyOnTheSameEpisodes) {
 TEST(LiveEpisode, StepsFrameByFrameUntilTheTimeLimit) {
   SignEnv env(true, 4);
   Rng rng(0);
-  ActorCriticPolicy p(2, env.action_space(), default_policy_config(), rng);
+  ActorCriticPolicy p(2, env.action_space(), ppo_defaults().policy, rng);
   auto enc = make_observation_encoder("attr", env, {});
   LiveEpisode live(p, env, *enc, 5, false);
   EXPECT_EQ(live.frame().step, 0);

@@ -34,7 +34,7 @@ TEST(OrthogonalInit, RowsOrColumnsAreOrthonormalTimesGain) {
 
 TEST(Policy, Sb3LayoutAndInitialisation) {
   Rng rng(0);
-  ActorCriticPolicy p(11, envs::ActionSpace{true, 7}, default_policy_config(), rng);
+  ActorCriticPolicy p(11, envs::ActionSpace{true, 7}, ppo_defaults().policy, rng);
   // pi: 11*64+64 + 64*64+64 ; vf: same ; action_net 64*7+7 ; value_net 64+1
   EXPECT_EQ(p.num_params(), size_t(2 * (11 * 64 + 64 + 64 * 64 + 64) + 64 * 7 + 7 + 64 + 1));
   const auto& info = p.param_info();
@@ -52,7 +52,7 @@ TEST(Policy, Sb3LayoutAndInitialisation) {
     EXPECT_NEAR(std::sqrt(sq), 0.01, 1e-5);
   }
   Rng rng2(0);
-  ActorCriticPolicy c(3, envs::ActionSpace{false, 2, -1, 1}, default_policy_config(), rng2);
+  ActorCriticPolicy c(3, envs::ActionSpace{false, 2, -1, 1}, ppo_defaults().policy, rng2);
   EXPECT_EQ(c.param_info().back().name, "log_std");
   EXPECT_EQ(c.log_std()[0], 0.0f);
 }
@@ -102,7 +102,7 @@ double ppo_total(const ActorCriticPolicy& p, const std::vector<float>& obs,
 
 void check_gradient(bool discrete) {
   Rng rng(7);
-  PolicyConfig pc = default_policy_config();
+  PolicyConfig pc = ppo_defaults().policy;
   pc.pi_hidden = {8, 6};
   pc.vf_hidden = {5};
   const int obs_dim = 3, n = 6;
@@ -149,7 +149,7 @@ TEST(Policy, BackwardMatchesFiniteDifferencesContinuous) { check_gradient(false)
 
 TEST(Policy, DeterministicActIsArgmaxOrMean) {
   Rng rng(2);
-  ActorCriticPolicy p(2, envs::ActionSpace{false, 2, -1, 1}, default_policy_config(), rng);
+  ActorCriticPolicy p(2, envs::ActionSpace{false, 2, -1, 1}, ppo_defaults().policy, rng);
   const float obs[2] = {0.3f, -0.2f};
   PolicyWorkspace ws;
   float a[2], v, lp;

@@ -93,7 +93,7 @@ std::vector<float> flat_grad(const rl::ActorCriticPolicy& p, std::map<std::strin
 }
 
 void check_policy(const envs::ActionSpace& space) {
-  rl::PolicyConfig cfg = rl::default_policy_config();
+  rl::PolicyConfig cfg = rl::ppo_defaults().policy;
   cfg.pi_hidden = {7, 6};
   cfg.vf_hidden = {8};
   cfg.log_std_init = -0.3f;

@@ -20,7 +20,7 @@ struct Fixture {
   Rng init{3};
   // Random weights (not saturating the box), so the fresh policy's actions follow its features.
   ActorCriticPolicy policy = [&] {
-    ActorCriticPolicy p(attr->dim(), env->action_space(), default_policy_config(), init);
+    ActorCriticPolicy p(attr->dim(), env->action_space(), ppo_defaults().policy, init);
     for (float& w : p.params()) w = init.normal(0.0f, 0.2f);
     return p;
   }();
@@ -36,7 +36,7 @@ struct Fixture {
   // Fresh models' codes hardly depend on their input, so the exact limits are checked on
   // the raw attributes, whose other modality is a dead sensor (zeros).
   std::unique_ptr<ObservationEncoder> raw = make_observation_encoder("attr", *env, {});
-  ActorCriticPolicy raw_policy{raw->dim(), env->action_space(), default_policy_config(), init};
+  ActorCriticPolicy raw_policy{raw->dim(), env->action_space(), ppo_defaults().policy, init};
 
   std::vector<double> returns(ObservationEncoder& trained, ObservationEncoder* other,
                               SensorSetting s, double level, const EvalOptions& o) {

@@ -113,7 +113,7 @@ TEST(Trainer, PpoLearnsTheContinuousToyTask) {
 TEST(Trainer, A2cLearnsTheDiscreteToyTask) {
   SignEnv env(true, 10);
   auto enc = make_observation_encoder("attr", env, {});
-  AlgoConfig cfg = a2c_defaults();
+  AlgoConfig cfg = algo_preset("a2c");
   cfg.n_envs = 4;
   OnPolicyTrainer t(env, *enc, cfg, 3);
   ASSERT_TRUE(t.learn(8000, {}));
@@ -125,7 +125,7 @@ TEST(Trainer, ResumeEqualsUninterrupted) {
   for (Algo algo : {Algo::ppo, Algo::a2c}) {
     SignEnv env(false, 7);  // episodes of 7 steps straddle the rollout boundaries
     auto enc = make_observation_encoder("attr", env, {});
-    AlgoConfig cfg = algo == Algo::ppo ? ppo_defaults() : a2c_defaults();
+    AlgoConfig cfg = algo == Algo::ppo ? ppo_defaults() : algo_preset("a2c");
     cfg.n_envs = 2;
     cfg.n_steps = algo == Algo::ppo ? 64 : 5;
     cfg.batch_size = 32;
