@@ -6,6 +6,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "envs/env_spec.h"
 #include "models/gw_losses.h"
 #include "models/image_batch.h"
 #include "nn/losses.h"
@@ -76,7 +77,7 @@ void add_attribute_errors(Metrics& out, const std::string& prefix, EnvKind kind,
     return mean_over(
         [&](int64_t i) { return std::abs(at(predicted, i, k) - at(target, i, k)) * scale; });
   };
-  constexpr double kTurn = 2.0 * std::numbers::pi, kHalfTurn = std::numbers::pi;
+  constexpr double kTurn = 2.0 * std::numbers::pi;
   auto angle_err = [&](int64_t kc, int64_t ks, double period) {
     return mean_over([&](int64_t i) {
       return angle_error_deg(at(predicted, i, kc), at(predicted, i, ks), at(target, i, kc),
@@ -90,21 +91,22 @@ void add_attribute_errors(Metrics& out, const std::string& prefix, EnvKind kind,
              scale;
     });
   };
-  if (kind == EnvKind::kSimpleShapes) {
-    out.emplace_back(p + "x_px", abs_err(0, kShapesPositionPx));
-    out.emplace_back(p + "y_px", abs_err(1, kShapesPositionPx));
-    out.emplace_back(p + "size_px", abs_err(2, kShapesSizePx));
-    out.emplace_back(p + "rotation_deg", angle_err(3, 4, kTurn));
-    out.emplace_back(
-        p + "colour_255",
-        (abs_err(5, kColour255) + abs_err(6, kColour255) + abs_err(7, kColour255)) / 3.0);
-  } else {
-    // The hue angle is 2 pi h, so 360 degrees = the hue circle.
-    out.emplace_back(p + "robot_pos_m", dist_err(0, 1, kFactoryMetres));
-    out.emplace_back(p + "robot_heading_deg", angle_err(2, 3, kTurn));
-    out.emplace_back(p + "table_pos_m", dist_err(4, 5, kFactoryMetres));
-    out.emplace_back(p + "table_rotation_deg", angle_err(6, 7, kHalfTurn));  // in [0, 90]
-    out.emplace_back(p + "hue_deg", angle_err(8, 9, kTurn));
+  using Kind = envs::AttrQuantity::Kind;
+  for (const envs::AttrQuantity& q : envs::env_spec(kind).attr_quantities) {
+    if (q.kind == Kind::kPoint) {
+      out.emplace_back(p + q.name + "_pos_" + q.unit, dist_err(q.first, q.first + 1, q.scale));
+    } else if (q.kind == Kind::kAngle) {
+      out.emplace_back(p + q.name + "_" + q.unit,
+                       angle_err(q.first, q.first + 1, q.period_turns * kTurn));
+    } else if (!q.value_names.empty()) {
+      for (int k = 0; k < q.count; ++k)
+        out.emplace_back(p + q.value_names[size_t(k)] + "_" + q.unit,
+                         abs_err(q.first + k, q.scale));
+    } else {
+      double sum = 0;
+      for (int k = 0; k < q.count; ++k) sum += abs_err(q.first + k, q.scale);
+      out.emplace_back(p + q.name + "_" + q.unit, sum / double(q.count));
+    }
   }
   double mse = 0;
   for (int64_t i = 0; i < n; ++i)

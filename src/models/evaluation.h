@@ -24,18 +24,10 @@ using Metrics = std::vector<std::pair<std::string, double>>;
 nlohmann::json metrics_json(const Metrics& m);
 double metric(const Metrics& m, const std::string& name);  // throws if absent
 
-// Attribute units -> the environment's units: Simple Shapes x, y span 18 px and size 7 px
-// over [-1, 1], colours 0..255 (docs/design.md section 2); Factory positions are metres / 4
-// (FactoryEnv::encode).
-inline constexpr double kShapesPositionPx = 9.0;
-inline constexpr double kShapesSizePx = 3.5;
-inline constexpr double kColour255 = 127.5;
-inline constexpr double kFactoryMetres = 4.0;
-
-// Errors of predicted attribute vectors against true ones, in the environment's units,
-// prefixed with `prefix` + "/". Simple Shapes: class_accuracy, x_px, y_px, size_px,
-// rotation_deg, colour_255 (mean absolute errors; rotation the wrapped angle). Factory:
-// robot_pos_m, robot_heading_deg, table_pos_m, table_rotation_deg, hue_deg (Euclidean
+// Errors of predicted attribute vectors against true ones, in the environment's units
+// (envs::EnvSpec::attr_quantities), prefixed with `prefix` + "/". Simple Shapes: class_accuracy,
+// x_px, y_px, size_px, rotation_deg, colour_255 (mean absolute errors; rotation the wrapped angle).
+// Factory: robot_pos_m, robot_heading_deg, table_pos_m, table_rotation_deg, hue_deg (Euclidean
 // distance for positions). Every env also gets mse (over the continuous values).
 void add_attribute_errors(Metrics& out, const std::string& prefix, EnvKind kind,
                           const nn::Tensor& predicted, const nn::Tensor& target);

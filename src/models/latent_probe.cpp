@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "envs/env.h"
+#include "envs/env_spec.h"
 #include "models/image_batch.h"
 
 namespace gwrl::models {
@@ -168,11 +169,22 @@ ProbeGroup point_group(std::string name, int first, double scale, const std::str
   return g;
 }
 
+// Where a Factory attribute row keeps the robot's position and heading and the table's
+// position (envs::EnvSpec::attr_quantities; no class block).
+struct ViewColumns {
+  int robot, heading, table;
+};
+ViewColumns view_columns(const envs::EnvSpec& spec) {
+  return {spec.attr_quantity("robot").first, spec.attr_quantity("robot_heading").first,
+          spec.attr_quantity("table").first};
+}
+
 // The table's position in the robot's frame, (ahead, left), from a Factory attribute row
-// `a` (robot x, y, cos, sin; table x, y, ...), the offsets scaled by `scale`.
-void table_in_view(const float* a, double scale, double* ahead_left) {
-  const double dx = (double(a[4]) - a[0]) * scale, dy = (double(a[5]) - a[1]) * scale;
-  const double c = a[2], s = a[3];
+// `a`, the offsets scaled by `scale`.
+void table_in_view(const float* a, const ViewColumns& v, double scale, double* ahead_left) {
+  const double dx = (double(a[v.table]) - a[v.robot]) * scale,
+               dy = (double(a[v.table + 1]) - a[v.robot + 1]) * scale;
+  const double c = a[v.heading], s = a[v.heading + 1];
   ahead_left[0] = c * dx + s * dy;
   ahead_left[1] = -s * dx + c * dy;
 }
@@ -180,10 +192,12 @@ void table_in_view(const float* a, double scale, double* ahead_left) {
 // The Factory table in the robot's frame (metres ahead, metres to the left), which is what
 // the camera shows; the world position adds a rotation by the heading that no linear map
 // of a view-based code can undo.
-ProbeGroup table_view_group() {
+ProbeGroup table_view_group(const envs::EnvSpec& spec) {
   ProbeGroup g = point_group("table_view", 0, 1.0, "m");
   g.metrics = {"table_ahead_m", "table_left_m", "table_view_pos_m"};
-  g.encode = [](const float* a, double* t) { table_in_view(a, kFactoryMetres, t); };
+  const ViewColumns v = view_columns(spec);
+  const double scale = spec.attr_quantity("table").scale;
+  g.encode = [v, scale](const float* a, double* t) { table_in_view(a, v, scale, t); };
   return g;
 }
 
@@ -245,21 +259,31 @@ std::vector<double> ridge_alphas() {
 }
 
 std::vector<ProbeGroup> probe_groups(EnvKind kind) {
-  const AttrLayout layout = attr_layout(kind);
-  if (kind == EnvKind::kSimpleShapes) {
-    const int c = layout.classes;  // then x, y, size, cos, sin, r, g, b
-    return {class_group(c), linear_group("position", c, 2, kShapesPositionPx, {"x_px", "y_px"}),
-            linear_group("size", c + 2, 1, kShapesSizePx, {"size_px"}),
-            circle_group("rotation", c + 3, "rotation_deg"),
-            linear_group("colour", c + 5, 3, kColour255, {"colour_255"}, true)};
+  using Kind = envs::AttrQuantity::Kind;
+  const envs::EnvSpec& spec = envs::env_spec(kind);
+  const int c = spec.attr_classes;
+  std::vector<ProbeGroup> groups;
+  if (c > 0) groups.push_back(class_group(c));
+  for (const envs::AttrQuantity& q : spec.attr_quantities) {
+    const int first = c + q.first;
+    if (q.kind == Kind::kPoint) {
+      groups.push_back(point_group(q.name, first, q.scale, q.unit));
+    } else if (q.kind == Kind::kAngle) {
+      const std::string metric = q.name + "_" + q.unit;
+      groups.push_back(q.period_turns == 1 ? circle_group(q.name, first, metric)
+                                           : axis_group(q.name, first, metric));
+    } else if (!q.value_names.empty()) {
+      std::vector<std::string> metrics;
+      for (const auto& v : q.value_names) metrics.push_back(v + "_" + q.unit);
+      groups.push_back(linear_group(q.name, first, q.count, q.scale, std::move(metrics)));
+    } else {
+      groups.push_back(
+          linear_group(q.name, first, q.count, q.scale, {q.name + "_" + q.unit}, true));
+    }
+    // The Factory camera sees the table relative to the robot: probed after its position.
+    if (kind == EnvKind::kFactory && q.name == "table") groups.push_back(table_view_group(spec));
   }
-  // FactoryEnv::encode: robot x, y, cos, sin; table x, y, cos, sin; hue cos, sin.
-  return {point_group("robot", 0, kFactoryMetres, "m"),
-          circle_group("robot_heading", 2, "robot_heading_deg"),
-          point_group("table", 4, kFactoryMetres, "m"),
-          table_view_group(),
-          axis_group("table_rotation", 6, "table_rotation_deg"),
-          circle_group("hue", 8, "hue_deg")};
+  return groups;
 }
 
 Metrics linear_probe(EnvKind kind, const nn::Tensor& train_z, const nn::Tensor& train_attrs,
@@ -315,21 +339,23 @@ nn::Tensor view_factors(EnvKind kind, const nn::Tensor& attrs) {
     throw std::invalid_argument("view_factors: expected attributes [N, " +
                                 std::to_string(attr_dim) + "]");
   if (kind != EnvKind::kFactory) return attrs;
+  const envs::EnvSpec& spec = envs::env_spec(kind);
+  const ViewColumns vc = view_columns(spec);
+  const int rot = spec.attr_quantity("table_rotation").first, hue = spec.attr_quantity("hue").first;
   constexpr int kFactors = 10;
   const int64_t n = attrs.dim(0);
   nn::Tensor out({n, kFactors});  // [N, 10]
   for (int64_t i = 0; i < n; ++i) {
-    const float* a =
-        attrs.data() + i * attr_dim;  // robot x, y, cos, sin; table x, y, cos, sin; hue
+    const float* a = attrs.data() + i * attr_dim;
     float* f = out.data() + i * kFactors;
-    const double c = a[2], s = a[3];
+    const double c = a[vc.heading], s = a[vc.heading + 1];
     double view[2];  // the table ahead and to the left, in normalised units
-    table_in_view(a, 1.0, view);
+    table_in_view(a, vc, 1.0, view);
     // The table's rotation t relative to the heading h: cos(t - h), sin(t - h), doubled
     // since the table is symmetric under a half turn.
-    const double rc = a[6] * c + a[7] * s, rs = a[7] * c - a[6] * s;
-    const double v[kFactors] = {a[0],        a[1], c,   s, view[0], view[1], rc * rc - rs * rs,
-                                2 * rc * rs, a[8], a[9]};
+    const double rc = a[rot] * c + a[rot + 1] * s, rs = a[rot + 1] * c - a[rot] * s;
+    const double v[kFactors] = {a[vc.robot], a[vc.robot + 1],   c,           s,      view[0],
+                                view[1],     rc * rc - rs * rs, 2 * rc * rs, a[hue], a[hue + 1]};
     for (int k = 0; k < kFactors; ++k) f[k] = float(v[k]);
   }
   return out;
