@@ -59,7 +59,7 @@ file(GLOB GWRL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(gwrl src/main.cpp ${GWRL_CLI_SOURCES})
 target_include_directories(gwrl PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(gwrl PRIVATE gwrl_server gwrl_experiment gwrl_store gwrl_rl gwrl_models
-                                   gwrl_envs gwrl_nn gwrl_util)
+                                   gwrl_envs gwrl_nn gwrl_util nlohmann_json::nlohmann_json)
 target_compile_definitions(gwrl PRIVATE GWRL_VERSION="${PROJECT_VERSION}")
 if(GWRL_STATIC_LINK)
   # One file that runs on any x86-64 Linux: glibc, libstdc++, libgcc and libgomp included.

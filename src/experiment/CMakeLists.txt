@@ -1,1 +1,2 @@
-gwrl_library(gwrl_experiment gwrl_rl gwrl_models gwrl_envs gwrl_store gwrl_nn gwrl_util)
+gwrl_library(gwrl_experiment gwrl_rl gwrl_models gwrl_envs gwrl_store gwrl_nn gwrl_util
+              nlohmann_json::nlohmann_json)
