@@ -8,10 +8,12 @@
 
 #include <omp.h>
 
-#include <Eigen/QR>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
+#include "nn/init.h"
+#include "nn/tensor.h"
 #include "rl/distributions.h"
 
 namespace gwrl::rl {
@@ -50,23 +52,9 @@ void ensure_size(RowMatrix& m, int rows, int cols) {
 }  // namespace
 
 void orthogonal_init(float* w, int rows, int cols, float gain, Rng& rng) {
-  const bool transpose = rows < cols;
-  const int m = transpose ? cols : rows, k = transpose ? rows : cols;
-  Eigen::MatrixXd a(m, k);
-  // Drawn row-major over the [rows, cols] matrix like torch's normal_, then transposed.
-  Eigen::MatrixXd flat(rows, cols);
-  for (int i = 0; i < rows; ++i)
-    for (int j = 0; j < cols; ++j) flat(i, j) = rng.normal();
-  a = transpose ? Eigen::MatrixXd(flat.transpose()) : flat;
-  Eigen::HouseholderQR<Eigen::MatrixXd> qr(a);
-  Eigen::MatrixXd q = qr.householderQ() * Eigen::MatrixXd::Identity(m, k);
-  const Eigen::VectorXd d = qr.matrixQR().diagonal();
-  for (int j = 0; j < k; ++j)
-    if (d(j) < 0) q.col(j) *= -1.0;
-  for (int i = 0; i < rows; ++i)
-    for (int j = 0; j < cols; ++j)
-      w[static_cast<size_t>(i) * cols + j] =
-          static_cast<float>(gain * (transpose ? q(j, i) : q(i, j)));
+  nn::Tensor t({rows, cols});
+  nn::orthogonal(t, gain, rng);
+  std::copy(t.data(), t.data() + t.numel(), w);
 }
 
 ActorCriticPolicy::ActorCriticPolicy(int obs_dim, const envs::ActionSpace& space,

@@ -106,8 +106,8 @@ class ActorCriticPolicy {
   size_t log_std_offset_ = 0;
 };
 
-// torch.nn.init.orthogonal_ on a row-major [rows, cols] matrix (QR of a Gaussian matrix,
-// signs fixed by diag(R)), scaled by gain.
+// nn::orthogonal (torch.nn.init.orthogonal_) on a row-major [rows, cols] matrix of the flat
+// parameter vector: the same draws as on an nn::Tensor.
 void orthogonal_init(float* w, int rows, int cols, float gain, Rng& rng);
 
 }  // namespace gwrl::rl
