@@ -50,7 +50,6 @@ class Env {
   virtual StepResult step(std::span<const float> action) = 0;
   // Whether reset/step fill Observation::image.
   void set_render(bool render) { render_ = render; }
-  bool render_enabled() const { return render_; }
 
   // The current state as an observation (both modalities, image always rendered).
   virtual Observation observe() const = 0;

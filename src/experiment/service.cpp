@@ -151,7 +151,6 @@ void ExperimentService::start(int64_t id) {
   runner_->start(id, launcher_of(executor_of(*e)));
 }
 void ExperimentService::cancel(int64_t id) { runner_->cancel(id); }
-bool ExperimentService::is_running(int64_t id) { return runner_->is_active(id); }
 void ExperimentService::wait(int64_t id) { runner_->wait(id); }
 bool ExperimentService::wait_for(int64_t id, int timeout_ms) {
   return runner_->wait_for(id, timeout_ms);

@@ -96,7 +96,6 @@ class ExperimentService {
   // Shared cache directories stay (other experiments may use them; collect_garbage in
   // cache_gc.h removes those no experiment refers to).
   void remove(int64_t id);
-  bool is_running(int64_t id);
   // Running here, or in another live process that owns it (its heartbeat is fresh).
   bool is_running_anywhere(const store::ExperimentRecord& e);
   void wait(int64_t id);

@@ -40,7 +40,6 @@ class BatchSampler {
  public:
   BatchSampler(std::vector<int64_t> pool, int64_t batch_size, uint64_t seed);
   std::vector<int64_t> batch(int64_t step);
-  int64_t pool_size() const { return int64_t(pool_.size()); }
 
  private:
   const std::vector<int64_t>& permutation(int64_t epoch);

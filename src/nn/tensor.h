@@ -80,7 +80,6 @@ class Tensor {
   void scale_(float factor);
 
   std::vector<float> to_vector() const { return std::vector<float>(data_.begin(), data_.end()); }
-  bool same_shape(const Tensor& other) const { return shape_ == other.shape_; }
 
  private:
   Shape shape_;

@@ -29,7 +29,8 @@ struct EvalResult {
   double terminated_fraction = 0;  // episodes that ended by termination (success / crash)
 };
 
-// The reset seed of evaluation episode i (envs::episode_seed, as envs::random_policy_return).
+// The reset seed of evaluation episode i (envs::episode_seed; random_policy_return plays the
+// same episodes).
 uint64_t eval_episode_seed(uint64_t seed, int episode);
 
 // Runs the policy on options.episodes episodes of prototype's environment, observing it
