@@ -1,6 +1,6 @@
 // Named experiment configs: `quick` (Simple Shapes, minutes), `standard` (both
-// environments, about 2 h 10 min on 2 cores), `paper` (the paper's data and model sizes),
-// and `smoke` (a few seconds, for tests of the pipeline machinery).
+// environments, about 4 h on 2 cores with its robustness block), `paper` (the paper's data
+// and model sizes), and `smoke` (a few seconds, for tests of the pipeline machinery).
 #pragma once
 
 #include <nlohmann/json.hpp>
