@@ -50,7 +50,7 @@ Figures measure(const envs::Env& env, rl::ObservationEncoder& enc, const rl::Alg
 int run_bench_rl(const std::vector<std::string>& args) {
   ArgParser p("gwrl bench rl", "PPO environment steps/s on Simple Shapes (authors' settings)");
   p.option("obs", "attr,gw_v", "observations to measure, comma-separated")
-      .option("env", "simple-shapes", "environment")
+      .option("env", "simple-shapes", environment_help())
       .option("steps", "40960", "steps per end-to-end measurement (10 rollouts of 4096)")
       .option("image-steps", "8192", "steps for observations that need images")
       .option("threads", "2", "threads of the observation encoders (nn kernels)")

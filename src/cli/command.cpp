@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "envs/env.h"
 #include "util/args.h"
 
 #ifndef GWRL_VERSION
@@ -98,6 +99,13 @@ std::string existing_run_store(const std::string& data_dir) {
   const auto db = std::filesystem::path(data_dir) / "gwrl.db";
   if (!std::filesystem::exists(db)) throw std::runtime_error("no run store at " + db.string());
   return db.string();
+}
+
+std::string environment_help() {
+  std::string help = "environment:";
+  const std::vector<std::string> names = envs::env_names();
+  for (size_t i = 0; i < names.size(); ++i) help += (i ? " | " : " ") + names[i];
+  return help;
 }
 
 }  // namespace gwrl::cli

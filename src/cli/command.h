@@ -29,4 +29,8 @@ int run_cli(int argc, char** argv);
 // std::runtime_error if there is no run store there (rather than creating an empty one).
 std::string existing_run_store(const std::string& data_dir);
 
+// The help text of an --env flag: the registered environments (envs::env_names), so a new
+// environment shows up in every command's help without an edit here.
+std::string environment_help();
+
 }  // namespace gwrl::cli

@@ -12,7 +12,7 @@ namespace {
 
 int run_dataset(const std::vector<std::string>& args) {
   ArgParser p("gwrl dataset", "generate a dataset: images, attributes, states, U_v/U_attr/M");
-  p.option("env", "simple-shapes", "environment (simple-shapes, factory, ...)")
+  p.option("env", "simple-shapes", environment_help())
       .option("size", "", "training items (U_v = U_attr = all of them)", true)
       .option("paired-fraction", "1", "fraction of training items in M: 1 full, 0.01 low")
       .option("held-out", "1000", "extra items outside every training set")

@@ -16,7 +16,7 @@ namespace {
 
 int run_render(const std::vector<std::string>& args) {
   ArgParser p("gwrl render", "render random states of an environment to PNG files");
-  p.option("env", "simple-shapes", "environment")
+  p.option("env", "simple-shapes", environment_help())
       .option("seed", "0", "seed; state k is drawn as dataset item k of this seed")
       .option("count", "16", "number of images")
       .option("scale", "1", "integer upscaling of the written PNGs (nearest neighbour)")

@@ -29,7 +29,7 @@ using namespace gwrl::models;
 namespace fs = std::filesystem;
 
 void common_options(ArgParser& p) {
-  p.option("env", "", "environment: simple-shapes | factory", true)
+  p.option("env", "", environment_help(), true)
       .option("data", "", "dataset directory (from `gwrl dataset`)", true)
       .option("out", "", "output directory", true)
       .option("preset", "cpu", "size preset: " + join_names(preset_names()))

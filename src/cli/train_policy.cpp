@@ -82,7 +82,7 @@ int64_t read_timesteps(const ArgParser& p) {
 int run_train_policy(const std::vector<std::string>& args) {
   ArgParser p("gwrl train policy",
               "train a PPO/A2C policy on one observation representation (SB3 semantics)");
-  p.option("env", "simple-shapes", "environment")
+  p.option("env", "simple-shapes", environment_help())
       .option("obs", "attr", "observation: attr, v, gw_attr, gw_v, gw_nocycle_*, clip_*, avae_*")
       .option("algo", "ppo", "ppo or a2c")
       .option("preset", "",
