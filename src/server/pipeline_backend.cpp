@@ -5,7 +5,6 @@
 // changes become events (change_publisher.h).
 #include "server/pipeline_backend.h"
 
-#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -418,21 +417,10 @@ class PipelineBackend : public ApiBackend {
 
   // The stage whose points are a stage's curves: itself, or for a reused output (cached) the
   // newest stage that computed it (the same hash, done, not cached), since a reused stage
-  // records none of its own. The map is rebuilt when the run store changes.
+  // records none of its own.
   int64_t metrics_source(const store::StageRecord& s) {
     if (!s.cached) return s.id;
-    std::lock_guard lock(sources_mutex_);
-    const uint64_t version = service_->version();  // before reading, as for the views
-    if (version != sources_version_) {
-      sources_.clear();
-      for (const auto& e : service_->list())
-        for (const auto& st : service_->stages(e.id))
-          if (st.status == "done" && !st.cached)
-            sources_[st.hash] = std::max(sources_[st.hash], st.id);
-      sources_version_ = version;
-    }
-    const auto it = sources_.find(s.hash);
-    return it == sources_.end() ? s.id : it->second;
+    return service_->store().stage_that_computed(s.hash).value_or(s.id);
   }
 
   json stage_metrics(int64_t stage_id, bool full) {
@@ -462,9 +450,6 @@ class PipelineBackend : public ApiBackend {
   std::mutex costs_mutex_;
   experiment::StageCosts costs_;
   double costs_read_at_ = -1e9;
-  std::mutex sources_mutex_;
-  std::map<std::string, int64_t> sources_;  // output hash -> the stage that computed it
-  uint64_t sources_version_ = ~uint64_t(0);
   std::unique_ptr<ExperimentService> service_;
   fs::path data_dir_;
   std::mutex sink_mutex_;

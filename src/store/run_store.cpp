@@ -289,6 +289,14 @@ std::optional<StageRecord> RunStore::stage(int64_t stage_id) {
       read_stage);
 }
 
+std::optional<int64_t> RunStore::stage_that_computed(const std::string& hash) {
+  std::lock_guard lk(mu_);
+  auto& s = stmt(
+      "SELECT id FROM stages WHERE hash=? AND status='done' AND cached=0 ORDER BY id DESC "
+      "LIMIT 1");
+  return first_row(s.bind(1, hash), [](Statement& r) { return r.column_int(0); });
+}
+
 int64_t RunStore::start_stage(int64_t stage_id, int64_t pid) {
   int64_t run_id;
   {

@@ -53,6 +53,9 @@ class RunStore {
   // --- stages
   std::vector<StageRecord> stages(int64_t experiment_id);
   std::optional<StageRecord> stage(int64_t stage_id);
+  // The newest stage that computed the output of config hash `hash` itself (done, not
+  // reused from the cache), in any experiment: where a reused stage's metrics are.
+  std::optional<int64_t> stage_that_computed(const std::string& hash);
   // Marks a stage running, counts the attempt and opens a stage_runs row (returned).
   int64_t start_stage(int64_t stage_id, int64_t pid);
   // Ends a run: done (with its artifacts, result rows and cache entry, atomically),

@@ -231,6 +231,31 @@ TEST(RunStore, StageLifecycleAndAtomicCompletion) {
   EXPECT_EQ(runs[0].pid, 42);
 }
 
+// A reused output's metrics are those of the newest stage that computed it: done and not
+// cached, in any experiment; none while only reused or unfinished stages hold the hash.
+TEST(RunStore, StageThatComputedIsTheNewestDoneStageNotReused) {
+  StoreDir t;
+  RunStore store(t.db());
+  auto finish = [&](int64_t stage_id, bool cached) {
+    RunStore::Completion c;
+    c.status = "done";
+    c.cached = cached;
+    store.finish_stage(stage_id, cached ? 0 : store.start_stage(stage_id, 1), c);
+  };
+  const auto first = store.stages(make_experiment(store));
+  EXPECT_FALSE(store.stage_that_computed("ha"));  // pending
+  finish(first[0].id, true);
+  EXPECT_FALSE(store.stage_that_computed("ha"));  // only reused
+  finish(first[1].id, false);
+  EXPECT_EQ(store.stage_that_computed("hb"), first[1].id);
+  const auto second = store.stages(make_experiment(store));
+  finish(second[0].id, false);
+  finish(second[1].id, true);
+  EXPECT_EQ(store.stage_that_computed("ha"), second[0].id);
+  EXPECT_EQ(store.stage_that_computed("hb"), first[1].id);  // the second only reused it
+  EXPECT_FALSE(store.stage_that_computed("hc"));
+}
+
 TEST(RunStore, ResetPutsInterruptedStagesBackToPending) {
   StoreDir t;
   RunStore store(t.db());
