@@ -10,6 +10,7 @@
 #include "experiment/figures.h"
 #include "experiment/results.h"
 #include "experiment/robustness_figure.h"
+#include "nn/threads.h"
 
 namespace gwrl::experiment {
 namespace fs = std::filesystem;
@@ -63,6 +64,13 @@ void run_report(StageContext& ctx) {
 }
 
 }  // namespace
+
+void use_stage_threads(const StageContext& ctx) {
+  if (ctx.threads_now)
+    nn::follow_num_threads(ctx.threads_now);
+  else
+    nn::set_num_threads(ctx.threads);
+}
 
 ExecutorMap default_executors() {
   ExecutorMap m;

@@ -12,6 +12,10 @@ using models::kGwFile;
 using models::kVaeFile;
 inline constexpr const char* kPolicyFile = "policy.ckpt";
 
+// The nn kernels of the calling thread follow the stage's cores: the runner's changing
+// count when it gives one, else the fixed ctx.threads (a job on a cluster node).
+void use_stage_threads(const StageContext& ctx);  // executors.cpp
+
 void run_vae(StageContext& ctx);  // executors_models.cpp
 void run_gw(StageContext& ctx);
 void run_avae(StageContext& ctx);

@@ -7,7 +7,6 @@
 #include "models/model_config.h"
 #include "models/model_dir.h"
 #include "models/model_settings.h"
-#include "nn/threads.h"
 
 namespace gwrl::experiment {
 using nlohmann::json;
@@ -47,7 +46,7 @@ constexpr int64_t kEvalItems = 1000;  // held-out items of each stage's eval.jso
 
 void run_vae(StageContext& ctx) {
   const auto& c = ctx.config;
-  nn::set_num_threads(ctx.threads);
+  use_stage_threads(ctx);
   const models::VaeConfig config =
       models::vae_config(c.at("env"), stage_settings(c, models::vae_settings()));
   models::validate(config);
@@ -57,7 +56,7 @@ void run_vae(StageContext& ctx) {
 
 void run_gw(StageContext& ctx) {
   const auto& c = ctx.config;
-  nn::set_num_threads(ctx.threads);
+  use_stage_threads(ctx);
   const auto variant = models::gw_variant(c.at("variant"));
   const auto regime = models::regime(c.at("regime"));
   models::GwConfig config =
@@ -75,7 +74,7 @@ void run_gw(StageContext& ctx) {
 
 void run_avae(StageContext& ctx) {
   const auto& c = ctx.config;
-  nn::set_num_threads(ctx.threads);
+  use_stage_threads(ctx);
   const models::AvaeConfig config =
       models::avae_config(c.at("env"), stage_settings(c, models::avae_settings()));
   models::validate(config);

@@ -12,7 +12,6 @@
 #include "experiment/config.h"
 #include "experiment/executors_impl.h"
 #include "experiment/results.h"
-#include "nn/threads.h"
 #include "rl/evaluation.h"
 #include "rl/observation.h"
 #include "rl/policy_checkpoint.h"
@@ -82,7 +81,7 @@ void run_random(StageContext& ctx) {
 
 void run_policy(StageContext& ctx) {
   const auto& c = ctx.config;
-  nn::set_num_threads(ctx.threads);
+  use_stage_threads(ctx);
   auto env = envs::make_env(c.at("env"));
   const std::string repr = repr_name(c.at("representation"), c.at("train_modality"));
   auto encoder = rl::make_observation_encoder(repr, *env, model_paths(ctx));
@@ -126,7 +125,7 @@ struct EvalInputs {
 
 EvalInputs load_eval_inputs(StageContext& ctx) {
   const auto& c = ctx.config;
-  nn::set_num_threads(ctx.threads);
+  use_stage_threads(ctx);
   EvalInputs in{envs::make_env(c.at("env")),
                 rl::load_policy_checkpoint(ctx.input("policy") + "/" + kPolicyFile),
                 read_json(fs::path(ctx.input("random")) / "random.json"),

@@ -14,6 +14,8 @@
 #include "experiment/results.h"
 #include "experiment/stage_files.h"
 #include "experiment/stages.h"
+#include "nn/memory.h"
+#include "nn/threads.h"
 #include "store/sha256.h"
 
 namespace gwrl::experiment {
@@ -440,26 +442,42 @@ StageOutput Runner::launch(const Pick& p, StageContext& ctx) {
       ctx, [exp = p.exp] { return exp->cancel.load(); }, job_state);
 }
 
+void Runner::share_cores() {
+  const int n = int(stage_cores_.size());
+  for (int i = 0; i < n; ++i)
+    stage_cores_[i]->store(std::max(1, options_.cores / n + (i < options_.cores % n ? 1 : 0)));
+}
+
 void Runner::execute(const Pick& p) {
   store::StageRecord s;
-  int threads;
+  // Every stage running here gets an even share of the cores, changed as stages start and
+  // end (share_cores): the nn kernels give the same bits whatever their thread count, so
+  // this changes speed only, never a result. A launched stage's threads are its job's (the
+  // launcher's resources), none of these.
+  std::shared_ptr<std::atomic<int>> cores;
   {
     std::lock_guard lk(mu_);
     s = p.exp->stages[p.stage];
-    // Every core no other running stage holds (at least one): the nn kernels give the same
-    // bits whatever their thread count, so this changes speed only, never a result. A
-    // launched stage's threads are its job's (the launcher's resources), none of these.
-    threads = p.exp->launcher ? 0 : std::max(1, options_.cores - threads_in_use_);
-    threads_in_use_ += threads;
-  }
-  struct ReleaseThreads {
-    Runner& r;
-    int n;
-    ~ReleaseThreads() {
-      std::lock_guard lk(r.mu_);
-      r.threads_in_use_ -= n;
+    if (!p.exp->launcher) {
+      cores = std::make_shared<std::atomic<int>>(1);
+      stage_cores_.push_back(cores);
+      share_cores();
     }
-  } release{*this, threads};
+  }
+  struct ReleaseCores {
+    Runner& r;
+    std::shared_ptr<std::atomic<int>> cores;
+    ~ReleaseCores() {
+      if (!cores) return;
+      nn::follow_num_threads(nullptr);  // this thread's kernels no longer read `cores`
+      // The stage's parked buffers would hold the caches' shared limit against the stages
+      // still running (nn/memory.h: each thread parks its own).
+      nn::storage_release_cache();
+      std::lock_guard lk(r.mu_);
+      std::erase(r.stage_cores_, cores);
+      r.share_cores();
+    }
+  } release{*this, cores};
   auto set_status = [&](const store::RunStore::Completion& c) {
     std::lock_guard lk(mu_);
     auto& live = p.exp->stages[p.stage];
@@ -500,7 +518,8 @@ void Runner::execute(const Pick& p) {
       fill_inputs(*p.exp, s, ctx);
     }
     ctx.out_dir = partial.string();
-    ctx.threads = threads;
+    ctx.threads = cores ? cores->load() : 0;
+    ctx.threads_now = cores.get();
     ctx.metrics = store_.metrics_sink(s.id);
     if (p.exp->launcher) {
       // Imported from the job's metrics file, maybe again after a restart (metrics_import.h).

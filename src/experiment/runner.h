@@ -109,7 +109,11 @@ class Runner {
   int running_total_ = 0;
   int running_here_ = 0;       // of which on this process's threads (at most concurrency)
   bool job_watchers_ = false;  // the jobs_in_flight threads for launched stages started
-  int threads_in_use_ = 0;     // nn threads given to the running stages
+  // The cores of each stage running on this process's threads, in start order; shared
+  // out anew whenever one starts or ends (share_cores), never more threads than cores
+  // while the stages are no more than the cores.
+  std::vector<std::shared_ptr<std::atomic<int>>> stage_cores_;
+  void share_cores();  // under mu_
   bool stopping_ = false;
   std::atomic<bool> stop_flag_{false};  // stopping_, readable without mu_
   bool stopping_flag() const { return stop_flag_.load(); }

@@ -28,7 +28,11 @@ struct StageContext {
   std::map<std::string, std::string> inputs;            // role -> absolute output dir of that input
   std::map<std::string, nlohmann::json> input_configs;  // role -> that input's settings
   std::string out_dir;  // absolute; persists across crashes until the stage is done
-  int threads = 1;      // cores this stage may use
+  int threads = 1;      // cores this stage may use (at its start)
+  // Set by the job runner: the cores the stage may use now, which change as other stages
+  // start and end (the kernels give the same bits whatever the count). Executors follow it
+  // through use_stage_threads (executors_impl.h).
+  const std::atomic<int>* threads_now = nullptr;
   MetricsSink metrics = [](int64_t, std::string_view, double) {};
   std::function<void()> flush_metrics = [] {};  // makes the points given to `metrics` durable
   std::function<void(double)> progress = [](double) {};  // 0..1, cheap to call often

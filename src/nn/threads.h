@@ -4,11 +4,16 @@
 // only, never a bit of a result.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 
 namespace gwrl::nn {
 
-void set_num_threads(int n);
+void set_num_threads(int n);  // a fixed count for the calling thread (<= 0: every core)
+// The calling thread's count from now on is `*shared` (at least 1), read at each kernel,
+// so its owner may change it while the thread computes; nullptr goes back to the fixed
+// count. `*shared` must outlive its use (follow_num_threads(nullptr) or set_num_threads).
+void follow_num_threads(const std::atomic<int>* shared);
 int num_threads();
 
 // Splits [0, n) into one contiguous chunk per thread and calls f(begin, end) on each; runs

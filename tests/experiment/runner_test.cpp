@@ -8,6 +8,8 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <set>
+#include <thread>
 
 #include "common/result_row.h"
 #include "experiment/results.h"
@@ -398,41 +400,71 @@ TEST(Runner, FailureBlocksDependentsAndKeepsOthersRunning) {
   s.runner().shutdown();
 }
 
-// A stage starts with every core no running stage holds (at least one): the first stage
-// launched, which starts alone, gets all of them; stages side by side never hold more than the
-// cores plus one each beyond the first.
-TEST(Runner, AStageGetsTheCoresNoOtherStageHolds) {
+// The running stages share the cores evenly, anew whenever one starts or ends: a stage
+// alone has all 6, two side by side 3 each, and a running stage's count follows (the
+// kernels read ctx.threads_now at every call). A sampler watches the counts of the stages
+// inside their executors: they never add up to more than the cores (before, a stage that
+// started alone kept all of them and one beside it got one more), and some stage's count
+// moved while it ran.
+TEST(Runner, RunningStagesShareTheCoresAsTheyStartAndEnd) {
   test::TempDir dir("runner");
-  auto o = test::fixture_options(dir.str());
+  auto o = test::fixture_options(dir.str(), 20);
   o.cores = 6;
   std::mutex mu;
-  std::map<std::string, int> threads_of;  // stage key -> ctx.threads
-  int held = 0, most_held = 0;
+  std::map<std::string, const std::atomic<int>*> running;  // stage key -> its cores now
+  std::map<std::string, std::set<int>> seen;               // stage key -> counts seen
+  int most_held = 0;
+  auto sample = [&] {  // under mu
+    int held = 0;
+    for (const auto& [key, cores] : running) {
+      const int n = cores->load();
+      seen[key].insert(n);
+      held += n;
+    }
+    most_held = std::max(most_held, held);
+  };
   for (auto& [kind, executor] : *o.executors)
     executor = [&, inner = executor](StageContext& ctx) {
+      ASSERT_NE(ctx.threads_now, nullptr) << ctx.key;
+      EXPECT_EQ(ctx.threads, ctx.threads_now->load()) << ctx.key;
       {
         std::lock_guard lk(mu);
-        threads_of[ctx.key] = ctx.threads;
-        held += ctx.threads;
-        most_held = std::max(most_held, held);
+        running[ctx.key] = ctx.threads_now;
+        sample();
       }
       inner(ctx);
       std::lock_guard lk(mu);
-      held -= ctx.threads;
+      sample();
+      running.erase(ctx.key);
     };
+  std::atomic<bool> done{false};
+  std::thread sampler([&] {
+    while (!done) {
+      {
+        std::lock_guard lk(mu);
+        sample();
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  });
   ExperimentService s(o);
   const int64_t id = s.create(tiny());
   s.wait(id);
+  done = true;
+  sampler.join();
   EXPECT_EQ(s.get(id)->status, "done");
-  // The stage launched first holds all 6; one launched beside it may reach this executor
-  // first (the fresh-clone CI saw that), so look for the 6 among all stages, not the first.
-  int most_threads = 0;
-  for (const auto& [key, n] : threads_of) {
-    EXPECT_GE(n, 1) << key;
-    most_threads = std::max(most_threads, n);
+  bool alone = false, beside = false, moved = false;
+  for (const auto& [key, counts] : seen) {
+    EXPECT_GE(*counts.begin(), 1) << key;
+    EXPECT_LE(*counts.rbegin(), 6) << key;
+    alone |= counts.count(6) > 0;
+    beside |= counts.count(3) > 0;
+    moved |= counts.size() > 1;
   }
-  EXPECT_EQ(most_threads, 6);
-  EXPECT_LE(most_held, 6 + 1);  // concurrency 2: the second stage gets at least one
+  EXPECT_TRUE(alone);
+  EXPECT_TRUE(beside);
+  EXPECT_TRUE(moved);
+  EXPECT_LE(most_held, 6);
 }
 
 // The slots time-left estimates replay: stages beyond the cores share them, so they do not

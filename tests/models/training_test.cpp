@@ -2,8 +2,11 @@
 // a loud failure on NaN.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <map>
+#include <thread>
 
 #include "models/avae.h"
 #include "models/gw.h"
@@ -152,7 +155,8 @@ TEST(Training, SameSeedSameModel) {
 
 // The nn kernels split work by problem shape, never by thread count: a few VAE steps
 // (Simple Shapes from the dataset, Factory on random images) and GW steps at the cpu
-// preset's size give the same bits with 1, 2 and 3 threads.
+// preset's size give the same bits with 1, 2 and 3 threads, and with a count that another
+// thread keeps changing while they train (as the job runner does: nn::follow_num_threads).
 TEST(Training, ThreadCountDoesNotChangeTheModel) {
   const auto& data = testing::tiny_shapes_dataset();
   VaeConfig vc = tiny_vae(3);
@@ -169,8 +173,19 @@ TEST(Training, ThreadCountDoesNotChangeTheModel) {
   const Tensor images = Tensor::uniform({4, 3, 128, 128}, 0.0f, 1.0f, image_rng);
   const int threads = nn::num_threads();
   std::vector<uint64_t> first;
-  for (int t : {1, 2, 3}) {
-    nn::set_num_threads(t);
+  std::atomic<int> changing{1};
+  std::atomic<bool> stop{false};
+  std::thread changer([&] {
+    for (int i = 0; !stop; ++i) {
+      changing = 1 + i % 3;
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+  });
+  for (int t : {1, 2, 3, 0}) {
+    if (t > 0)
+      nn::set_num_threads(t);
+    else
+      nn::follow_num_threads(&changing);
     std::vector<uint64_t> got;
     got.push_back(module_fingerprint(train_vae(data, vc, quiet_options(1)).module()));
     got.push_back(
@@ -186,8 +201,11 @@ TEST(Training, ThreadCountDoesNotChangeTheModel) {
     got.push_back(module_fingerprint(factory.module()));
     if (first.empty()) first = got;
     for (size_t i = 0; i < got.size(); ++i)
-      EXPECT_EQ(got[i], first[i]) << "threads " << t << ", model " << i;
+      EXPECT_EQ(got[i], first[i]) << "threads " << (t ? std::to_string(t) : "changing")
+                                  << ", model " << i;
   }
+  stop = true;
+  changer.join();
   nn::set_num_threads(threads);
 }
 
