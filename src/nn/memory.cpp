@@ -1,6 +1,10 @@
-// Aligned allocation with a bounded recycling cache for large blocks. The cache evicts the
-// least recently parked block: a long-lived process (the experiment runner) would otherwise
-// keep the block sizes of finished stages and thrash the current stage's largest buffers.
+// Aligned allocation with a bounded recycling cache for large blocks, one per thread: a
+// block comes back to the thread that freed it, the most recently parked first, so it is
+// still in that core's cache. Shared, two stages training side by side in one process traded
+// their buffers across cores and each stepped about 40% slower than in its own process
+// (docs/benchmarks.md). The caches share one byte limit; each evicts its least recently
+// parked block: a long-lived process (the experiment runner) would otherwise keep the block
+// sizes of finished stages and thrash the current stage's largest buffers.
 #include "nn/memory.h"
 
 #include <malloc.h>
@@ -9,7 +13,6 @@
 #include <cstdlib>
 #include <list>
 #include <map>
-#include <mutex>
 
 namespace gwrl::nn {
 namespace {
@@ -22,35 +25,9 @@ struct Parked {
   void* block;
 };
 
-struct Cache {
-  std::mutex mutex;
-  std::list<Parked> order;                                     // oldest parked first
-  std::multimap<size_t, std::list<Parked>::iterator> by_size;  // rounded size -> entry
-  size_t bytes = 0;
-  size_t limit = size_t{1} << 30;  // at most 1 GiB parked by default
-  std::atomic<uint64_t> fresh{0};  // cacheable blocks that had to come from malloc
-
-  void erase(std::multimap<size_t, std::list<Parked>::iterator>::iterator it) {
-    bytes -= it->first;
-    order.erase(it->second);
-    by_size.erase(it);
-  }
-  void evict_oldest() {
-    const Parked oldest = order.front();
-    auto [lo, hi] = by_size.equal_range(oldest.size);
-    for (auto it = lo; it != hi; ++it)
-      if (it->second == order.begin()) {
-        erase(it);
-        break;
-      }
-    std::free(oldest.block);
-  }
-};
-
-Cache& cache() {
-  static Cache* c = new Cache();  // never destroyed: tensors may be freed during exit
-  return *c;
-}
+std::atomic<size_t> g_bytes{0};                // parked in every thread's cache
+std::atomic<size_t> g_limit{size_t{1} << 30};  // at most 1 GiB parked by default
+std::atomic<uint64_t> g_fresh{0};              // cacheable blocks that had to come from malloc
 
 // Eigen's GEMM allocates its packing buffers on every product; keep glibc from serving
 // those (and other mid-sized blocks) with fresh mmaps that page-fault on each use.
@@ -59,6 +36,73 @@ const bool g_malloc_tuned = [] {
   mallopt(M_TRIM_THRESHOLD, 512 << 20);
   return true;
 }();
+
+class ThreadCache {
+ public:
+  ~ThreadCache();
+  void* take(size_t size) {
+    auto [lo, hi] = by_size_.equal_range(size);
+    if (lo == hi) return nullptr;
+    auto newest = std::prev(hi);  // equal keys keep their insertion order
+    void* p = newest->second->block;
+    erase(newest);
+    return p;
+  }
+  // Parks `p` unless even an empty cache of this thread could not make room under the limit.
+  bool park(void* p, size_t size) {
+    while (g_bytes.load(std::memory_order_relaxed) + size > g_limit.load(std::memory_order_relaxed))
+      if (!evict_oldest()) return false;
+    order_.push_back({size, p});
+    by_size_.emplace(size, std::prev(order_.end()));
+    g_bytes.fetch_add(size, std::memory_order_relaxed);
+    return true;
+  }
+  void shrink_to(size_t limit) {
+    while (g_bytes.load(std::memory_order_relaxed) > limit)
+      if (!evict_oldest()) return;
+  }
+  void release() {
+    while (evict_oldest()) {
+    }
+  }
+
+ private:
+  void erase(std::multimap<size_t, std::list<Parked>::iterator>::iterator it) {
+    g_bytes.fetch_sub(it->first, std::memory_order_relaxed);
+    order_.erase(it->second);
+    by_size_.erase(it);
+  }
+  bool evict_oldest() {
+    if (order_.empty()) return false;
+    const Parked oldest = order_.front();
+    auto [lo, hi] = by_size_.equal_range(oldest.size);
+    for (auto it = lo; it != hi; ++it)
+      if (it->second == order_.begin()) {
+        erase(it);
+        break;
+      }
+    std::free(oldest.block);
+    return true;
+  }
+
+  std::list<Parked> order_;                                     // oldest parked first
+  std::multimap<size_t, std::list<Parked>::iterator> by_size_;  // rounded size -> entry
+};
+
+// Trivially destructible, so still readable while the thread's other objects are destroyed:
+// blocks freed after the cache is gone go straight to free().
+thread_local bool t_cache_gone = false;
+
+ThreadCache::~ThreadCache() {
+  release();
+  t_cache_gone = true;
+}
+
+ThreadCache* cache() {
+  if (t_cache_gone) return nullptr;
+  thread_local ThreadCache c;
+  return &c;
+}
 
 size_t rounded(size_t bytes) { return (bytes + 4095) & ~size_t{4095}; }
 
@@ -74,17 +118,9 @@ void* storage_allocate(size_t bytes) {
   if (bytes == 0) return nullptr;
   if (bytes < kMinCached) return raw_allocate(bytes);
   const size_t size = rounded(bytes);
-  Cache& c = cache();
-  {
-    std::lock_guard<std::mutex> lock(c.mutex);
-    auto it = c.by_size.find(size);
-    if (it != c.by_size.end()) {
-      void* p = it->second->block;
-      c.erase(it);
-      return p;
-    }
-  }
-  c.fresh.fetch_add(1, std::memory_order_relaxed);
+  if (ThreadCache* c = cache())
+    if (void* p = c->take(size)) return p;
+  g_fresh.fetch_add(1, std::memory_order_relaxed);
   return raw_allocate(size);
 }
 
@@ -95,46 +131,23 @@ void storage_deallocate(void* p, size_t bytes) {
     return;
   }
   const size_t size = rounded(bytes);
-  Cache& c = cache();
-  std::lock_guard<std::mutex> lock(c.mutex);
-  if (size > c.limit) {
-    std::free(p);
-    return;
-  }
-  while (c.bytes + size > c.limit) c.evict_oldest();
-  c.order.push_back({size, p});
-  c.by_size.emplace(size, std::prev(c.order.end()));
-  c.bytes += size;
+  ThreadCache* c = cache();
+  if (!c || size > g_limit.load(std::memory_order_relaxed) || !c->park(p, size)) std::free(p);
 }
 
-size_t storage_cached_bytes() {
-  Cache& c = cache();
-  std::lock_guard<std::mutex> lock(c.mutex);
-  return c.bytes;
-}
+size_t storage_cached_bytes() { return g_bytes.load(std::memory_order_relaxed); }
 
 void storage_release_cache() {
-  Cache& c = cache();
-  std::lock_guard<std::mutex> lock(c.mutex);
-  for (const Parked& b : c.order) std::free(b.block);
-  c.order.clear();
-  c.by_size.clear();
-  c.bytes = 0;
+  if (ThreadCache* c = cache()) c->release();
 }
 
 void set_storage_cache_limit(size_t bytes) {
-  Cache& c = cache();
-  std::lock_guard<std::mutex> lock(c.mutex);
-  c.limit = bytes;
-  while (c.bytes > c.limit) c.evict_oldest();
+  g_limit.store(bytes, std::memory_order_relaxed);
+  if (ThreadCache* c = cache()) c->shrink_to(bytes);
 }
 
-size_t storage_cache_limit() {
-  Cache& c = cache();
-  std::lock_guard<std::mutex> lock(c.mutex);
-  return c.limit;
-}
+size_t storage_cache_limit() { return g_limit.load(std::memory_order_relaxed); }
 
-uint64_t storage_fresh_allocations() { return cache().fresh.load(std::memory_order_relaxed); }
+uint64_t storage_fresh_allocations() { return g_fresh.load(std::memory_order_relaxed); }
 
 }  // namespace gwrl::nn

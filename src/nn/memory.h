@@ -1,6 +1,7 @@
 // Storage allocation for tensors: 64-byte aligned, not zero-filled unless asked, and large
-// blocks are recycled through a size-keyed cache. Training allocates the same tensor sizes
-// every step; recycling avoids the page faults and kernel zeroing of fresh mmap'd memory.
+// blocks are recycled through a size-keyed cache of the thread that freed them. Training
+// allocates the same tensor sizes every step; recycling avoids the page faults and kernel
+// zeroing of fresh mmap'd memory.
 #pragma once
 
 #include <cstddef>
@@ -13,11 +14,12 @@ namespace gwrl::nn {
 
 void* storage_allocate(size_t bytes);
 void storage_deallocate(void* p, size_t bytes);
-// Bytes currently parked in the recycling cache.
+// Bytes currently parked in the recycling caches (every thread's).
 size_t storage_cached_bytes();
-// Frees every cached block.
+// Frees every block the calling thread's cache parks.
 void storage_release_cache();
-// Most bytes the cache parks (default 1 GiB); lowering it evicts the oldest blocks.
+// Most bytes the caches park together (default 1 GiB); lowering it evicts the calling
+// thread's oldest blocks (the others' go as their threads free more).
 void set_storage_cache_limit(size_t bytes);
 size_t storage_cache_limit();
 // Blocks of a cacheable size (>= 256 KiB) that the cache could not serve, since start.

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <thread>
 #include <vector>
 
 namespace gwrl::nn {
@@ -67,6 +68,29 @@ TEST_F(StorageCache, StaleBlocksGoBeforeTheWorkingSet) {
   const uint64_t fresh = storage_fresh_allocations();
   for (int step = 0; step < 10; ++step) run_step(working_set);
   EXPECT_EQ(storage_fresh_allocations(), fresh);
+}
+
+// A freed block goes back to its thread: another thread asking for the size gets a fresh
+// one, and a thread's parked blocks are freed when it ends.
+TEST_F(StorageCache, EachThreadReusesItsOwnBlocks) {
+  void* a = storage_allocate(2 * kMiB);
+  storage_deallocate(a, 2 * kMiB);
+  ASSERT_EQ(storage_cached_bytes(), 2 * kMiB);
+  std::thread other([&] {
+    const uint64_t fresh = storage_fresh_allocations();
+    void* b = storage_allocate(2 * kMiB);
+    EXPECT_NE(b, a);
+    EXPECT_EQ(storage_fresh_allocations(), fresh + 1);
+    storage_deallocate(b, 2 * kMiB);
+    EXPECT_EQ(storage_cached_bytes(), 4 * kMiB);
+    void* again = storage_allocate(2 * kMiB);  // its own block, newest first
+    EXPECT_EQ(again, b);
+    storage_deallocate(again, 2 * kMiB);
+  });
+  other.join();
+  EXPECT_EQ(storage_cached_bytes(), 2 * kMiB);  // the other thread's block went with it
+  EXPECT_EQ(storage_allocate(2 * kMiB), a);
+  storage_deallocate(a, 2 * kMiB);
 }
 
 }  // namespace
