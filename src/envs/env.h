@@ -71,6 +71,14 @@ class Env {
     (void)state;
     return true;
   }
+  // The share of each pixel of that image ([H, W], row 0 at the top) that shows the object,
+  // in [0, 1]; false when the environment cannot tell (then `coverage` is untouched).
+  // Deterministic and not thread-safe, like object_visible.
+  virtual bool object_coverage(std::span<const float> state, float* coverage) const {
+    (void)state;
+    (void)coverage;
+    return false;
+  }
 
   virtual std::unique_ptr<Env> clone() const = 0;
 

@@ -211,6 +211,20 @@ bool FactoryEnv::object_visible(std::span<const float> state) const {
   return factory::table_may_be_visible(s) && factory::render(s, renderer_, nullptr) > 0;
 }
 
+bool FactoryEnv::object_coverage(std::span<const float> state, float* coverage) const {
+  const State s = from_raw_state(state);
+  const int size = renderer_.size(), k = renderer_.samples(), side = renderer_.internal_size();
+  std::fill(coverage, coverage + size * size, 0.0f);
+  if (!factory::table_may_be_visible(s) || factory::render(s, renderer_, nullptr) == 0) return true;
+  const std::vector<uint8_t>& objects = renderer_.objects();  // [side, side]
+  const float per_sample = 1.0f / float(k * k);
+  for (int r = 0; r < side; ++r)
+    for (int c = 0; c < side; ++c)
+      if (objects[size_t(r) * side + c] == factory::kTableObject)
+        coverage[(r / k) * size + c / k] += per_sample;
+  return true;
+}
+
 std::unique_ptr<Env> FactoryEnv::clone() const {
   auto copy = std::make_unique<FactoryEnv>(renderer_.samples());
   copy->state_ = state_;

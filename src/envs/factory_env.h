@@ -47,6 +47,8 @@ class FactoryEnv final : public Env {
   // Whether the table covers at least one output pixel of the view (re-rendered; every
   // dataset item passes, since sampling keeps only such views).
   bool object_visible(std::span<const float> state) const override;
+  // The table's share of each pixel's supersamples (re-rendered).
+  bool object_coverage(std::span<const float> state, float* coverage) const override;
   std::unique_ptr<Env> clone() const override;
 
   // Direct access to the world state (tests, tools); set_state restarts the step count.

@@ -132,6 +132,8 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
       json v = params_json(env.vae);
       v["env"] = e;
       v["seed"] = c.seed;
+      // Plain MSE (the default) keeps the hash a VAE had before the setting existed.
+      if (v.value("object_weight", 1.0) == 1.0) v.erase("object_weight");
       b.add(vae, "vae", v, {{"dataset", dataset}});
     }
     const std::string random = "random/" + e;

@@ -85,4 +85,20 @@ nn::Tensor gather_rows(const nn::Tensor& table, std::span<const int64_t> indices
   return out;
 }
 
+nn::Tensor object_weights(const envs::Env& env, const envs::Dataset& data,
+                          std::span<const int64_t> indices, float object_weight) {
+  const int size = data.image_size();
+  const int64_t pixels = int64_t(size) * size;
+  nn::Tensor w({int64_t(indices.size()), 1, size, size});  // [N, 1, H, W]
+  for (size_t i = 0; i < indices.size(); ++i) {
+    float* wi = w.data() + int64_t(i) * pixels;
+    const std::span<const float> state(data.state(indices[i]), size_t(data.state_dim()));
+    if (!env.object_coverage(state, wi))
+      throw std::invalid_argument("object_weight: environment '" + data.env_name() +
+                                  "' cannot tell where its object is");
+    for (int64_t p = 0; p < pixels; ++p) wi[p] = 1.0f + (object_weight - 1.0f) * wi[p];
+  }
+  return w;
+}
+
 }  // namespace gwrl::models

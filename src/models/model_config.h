@@ -57,6 +57,10 @@ struct VaeConfig {
   float lr{};
   int64_t batch_size{};
   int64_t steps{};
+  // Weight of the reconstruction error where the environment's object shows (its share of
+  // each pixel, Env::object_coverage); 1 = plain MSE. 1 here, so that a model file from
+  // before the setting reads as what it was trained with.
+  float object_weight = 1.0f;
 };
 
 struct GwConfig {

@@ -71,6 +71,9 @@ int64_t load_training_checkpoint(const std::string& path, const std::string& kin
   const nn::Checkpoint ckpt = nn::load_checkpoint(path);
   nlohmann::json meta = parse_metadata(path, ckpt.metadata, kind);
   meta["config"] = current_names(meta["config"]);
+  // A VAE checkpoint from before object_weight was plain MSE.
+  if (kind == "vae" && meta["config"].is_object() && !meta["config"].contains("object_weight"))
+    meta["config"]["object_weight"] = 1.0;
   const bool only_steps_differ = without_steps(meta["config"]) == without_steps(config);
   if (meta["config"] != config && !(steps_may_grow && only_steps_differ))
     throw std::runtime_error(

@@ -34,7 +34,15 @@ const SettingTable& vae_settings() {
        // which width encodes what").
        {"steps", kInt, 1, 1e8, 6000, {{"factory", 2000}}, "optimisation steps"},
        {"batch_size", kInt, 1, 65536, 64, {{"factory", 32}}, "images per step"},
-       {"lr", kNumber, 1e-7, 1, 1e-3, {}, "Adam learning rate"}});
+       {"lr", kNumber, 1e-7, 1, 1e-3, {}, "Adam learning rate"},
+       {"object_weight",
+        kNumber,
+        1,
+        1000,
+        1,
+        {},
+        "weight of the reconstruction error on the pixels showing the object (Factory: the "
+        "table); 1 = plain MSE"}});
   return t;
 }
 
@@ -212,6 +220,7 @@ void vae_fields(C& c, Visit&& visit) {
   visit("lr", c.lr);
   visit("batch_size", c.batch_size);
   visit("steps", c.steps);
+  visit("object_weight", c.object_weight);
 }
 
 template <class C, class Visit>

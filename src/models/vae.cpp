@@ -206,11 +206,15 @@ VaeModel VaeModel::load(const std::string& path) {
   return m;
 }
 
-VaeLosses vae_loss(const VaeModel& vae, const nn::Tensor& images, Rng& noise) {
+VaeLosses vae_loss(const VaeModel& vae, const nn::Tensor& images, Rng& noise,
+                   const nn::Tensor* pixel_weights) {
   nn::Var x(images);
   const Posterior q = vae.encode(x);
   const nn::Var z = reparameterise(q, noise);
-  const nn::Var recon = half_sse_per_item(vae.decode(z), x);
+  const nn::Var y = vae.decode(z);
+  const nn::Var recon = pixel_weights ? nn::sum(nn::square(y - x) * nn::Var(*pixel_weights)) *
+                                            float(0.5 / double(images.dim(0)))
+                                      : half_sse_per_item(y, x);
   const nn::Var kl = nn::mean(nn::gaussian_kl_standard(q.mean, q.logvar));
   return {recon + kl * vae.config().beta, recon, kl};
 }
@@ -233,15 +237,21 @@ VaeModel train_vae(const envs::Dataset& data, const VaeConfig& config,
   const std::vector<int64_t> pool(data.u_v().begin(), data.u_v().end());
   BatchSampler sampler(pool, config.batch_size, mix_seed(options.seed, kBatchStream));
   const nlohmann::json cfg = to_json(config);
+  // The object's pixels weigh object_weight (re-rendered from each item's raw state).
+  const std::unique_ptr<envs::Env> env =
+      config.object_weight != 1.0f ? envs::make_env(config.env) : nullptr;
 
   TrainLoop loop;
   loop.model = "vae";
   loop.total_steps = config.steps;
   loop.step = [&](int64_t step) -> StepLosses {
-    const nn::Tensor images = gather_images(data, sampler.batch(step));
+    const auto items = sampler.batch(step);
+    const nn::Tensor images = gather_images(data, items);
+    const nn::Tensor weights =
+        env ? object_weights(*env, data, items, config.object_weight) : nn::Tensor();
     Rng noise(mix_seed(mix_seed(options.seed, kNoiseStream), uint64_t(step)));
     optimiser.zero_grad();
-    const VaeLosses l = vae_loss(vae, images, noise);
+    const VaeLosses l = vae_loss(vae, images, noise, env ? &weights : nullptr);
     l.total.backward();
     optimiser.step();
     return {{"loss", l.total.item()}, {"recon", l.recon.item()}, {"kl", l.kl.item()}};

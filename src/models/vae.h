@@ -118,8 +118,10 @@ class VaeModel {
 struct VaeLosses {
   nn::Var total, recon, kl;  // scalars; recon = mean 0.5*SSE, kl = mean KL per image
 };
-// The beta-VAE loss of a batch with one reparameterised sample per image (current mode).
-VaeLosses vae_loss(const VaeModel& vae, const nn::Tensor& images, Rng& noise);
+// The beta-VAE loss of a batch with one reparameterised sample per image (current mode);
+// `pixel_weights` ([N, 1, H, W], object_weights) weigh each pixel's squared error, null = 1.
+VaeLosses vae_loss(const VaeModel& vae, const nn::Tensor& images, Rng& noise,
+                   const nn::Tensor* pixel_weights = nullptr);
 
 // Trains on the dataset's U_v (Adam), deterministic for options.seed, resumable.
 VaeModel train_vae(const envs::Dataset& data, const VaeConfig& config, const TrainOptions& options);

@@ -404,5 +404,43 @@ TEST(FactoryDataset, ObjectVisibleReadsTheRawStateAndRefusesBadOnes) {
   EXPECT_THROW(env.object_visible(nan_state), std::invalid_argument);
 }
 
+// The coverage map is the object buffer averaged per output pixel: its sum is the table's
+// samples / 4, its centroid the table's, its non-zero pixels what render() counts; empty
+// for a table behind the robot. The renderer's own pixel images never read it.
+TEST(FactoryDataset, ObjectCoverageIsTheTablesShareOfEachPixel) {
+  FactoryEnv env;
+  auto raw = [](const State& s) {
+    return std::vector<float>{s.robot_x, s.robot_y,        s.robot_heading, s.table_x,
+                              s.table_y, s.table_rotation, s.table_hue};
+  };
+  const int n = factory::kImageSize;
+  for (const State& s : {make_state(0, 0, 0, 2.5f, 0, 0), make_state(1, -1, 2.0f, 0.2f, 0.5f, 1.0f),
+                         make_state(-1, 1, 0.3f, 1.5f, 1.8f, 0.7f)}) {
+    std::vector<float> cov(size_t(n) * n, -1.0f);
+    ASSERT_TRUE(env.object_coverage(raw(s), cov.data()));
+    const TableView v = view_table(s);
+    double sum = 0, row = 0, col = 0;
+    int pixels = 0;
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const float c = cov[size_t(y) * n + x];
+        EXPECT_GE(c, 0.0f);
+        EXPECT_LE(c, 1.0f);
+        sum += c, row += c * (y + 0.5), col += c * (x + 0.5), pixels += c > 0;
+      }
+    EXPECT_DOUBLE_EQ(sum, v.samples / 4.0);
+    if (v.samples > 0) {
+      EXPECT_NEAR(row / sum, v.row, 0.5);
+      EXPECT_NEAR(col / sum, v.column, 0.5);
+    }
+    RasterRenderer renderer(n, 2);
+    EXPECT_EQ(pixels, factory::render(s, renderer, nullptr));
+  }
+  std::vector<float> cov(size_t(n) * n, -1.0f);
+  ASSERT_TRUE(env.object_coverage(raw(make_state(0, 0, 0, -2.5f, 0, 0.4f)), cov.data()));
+  EXPECT_EQ(*std::max_element(cov.begin(), cov.end()), 0.0f);
+  EXPECT_EQ(*std::min_element(cov.begin(), cov.end()), 0.0f);
+}
+
 }  // namespace
 }  // namespace gwrl::envs

@@ -85,7 +85,7 @@ std::vector<std::string> keys(const nlohmann::json& j) {
 TEST(ModelConfig, JsonHasEveryField) {
   using V = std::vector<std::string>;
   EXPECT_EQ(keys(to_json(VaeConfig{})),
-            (V{"batch_size", "beta", "env", "latent", "lr", "steps", "width"}));
+            (V{"batch_size", "beta", "env", "latent", "lr", "object_weight", "steps", "width"}));
   EXPECT_EQ(keys(to_json(AvaeConfig{})), (V{"attr_recon_weight", "batch_size", "beta", "env",
                                             "hidden", "lambda", "latent", "lr", "steps", "width"}));
   const auto gw = to_json(GwConfig{});
@@ -244,6 +244,16 @@ TEST(ModelConfig, FormerNamesStillRead) {
 }
 
 // The cycle warm-up ramps only the cycle coefficient, linearly, and only over its fraction.
+// A VAE file written before object_weight existed reads as plain MSE.
+TEST(ModelConfig, AVaeConfigWithoutObjectWeightIsPlainMse) {
+  nlohmann::json j = to_json(vae_preset("factory", "cpu"));
+  j.erase("object_weight");
+  EXPECT_EQ(vae_config_from_json(j, VaeConfig{}).object_weight, 1.0f);
+  VaeConfig weighted = vae_preset("factory", "cpu");
+  weighted.object_weight = 20;
+  EXPECT_EQ(vae_config_from_json(to_json(weighted), VaeConfig{}).object_weight, 20.0f);
+}
+
 TEST(ModelConfig, CycleWarmupRampsTheCycleTerm) {
   GwConfig c = gw_preset("simple-shapes", "cpu", GwVariant::kGw, Regime::kFull);
   c.steps = 1000;

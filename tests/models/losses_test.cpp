@@ -201,6 +201,60 @@ TEST(VaeLoss, HalfSumOfSquaresPlusBetaKl) {
   EXPECT_NEAR(l.total.item(), 0.5 * sse / 3.0 + 0.1 * kl / 3.0, 1e-3);
 }
 
+// Pixel weights [N, 1, H, W] scale each pixel's squared error in every channel.
+TEST(VaeLoss, PixelWeightsScaleEachPixelsSquaredError) {
+  const auto& data = testing::tiny_shapes_dataset();
+  const VaeModel vae(tiny_vae_config(), 1);
+  vae.set_training(false);
+  const std::vector<int64_t> idx = {0, 1, 2};
+  const Tensor x = gather_images(data, idx);
+  const int64_t h = x.dim(2), w = x.dim(3);
+  Rng wrng(5);
+  const Tensor weights = Tensor::uniform({3, 1, h, w}, 1.0f, 5.0f, wrng);
+  Rng noise_a(11), noise_b(11);
+  const VaeLosses l = vae_loss(vae, x, noise_a, &weights);
+  const Tensor recon = vae.decode(reparameterise(vae.encode(Var(x)), noise_b)).value();
+  double wsse = 0;
+  for (int64_t n = 0; n < 3; ++n)
+    for (int64_t c = 0; c < 3; ++c)
+      for (int64_t p = 0; p < h * w; ++p) {
+        const int64_t i = (n * 3 + c) * h * w + p;
+        wsse += weights[n * h * w + p] * std::pow(double(recon[i]) - x[i], 2);
+      }
+  EXPECT_NEAR(l.recon.item(), 0.5 * wsse / 3.0, 1e-3);
+}
+
+// object_weights: 1 + (w - 1) x the table's share of each pixel on Factory items; an
+// environment that cannot tell where its object is (Simple Shapes) is refused.
+TEST(VaeLoss, ObjectWeightsFollowTheObjectsCoverage) {
+  gwrl::test::TempDir dir("factory_weights");
+  const auto env = envs::make_env("factory");
+  envs::DatasetSpec spec;
+  spec.size = 4;
+  spec.held_out_size = 1;
+  spec.paired_fraction = 1.0;
+  spec.seed = 3;
+  envs::generate_dataset(*env, spec, dir.str(), false);
+  const envs::Dataset data(dir.str());
+  const std::vector<int64_t> idx = {0, 1, 2};
+  const Tensor wt = object_weights(*env, data, idx, 11.0f);
+  ASSERT_EQ(wt.shape(), (nn::Shape{3, 1, 128, 128}));
+  std::vector<float> cov(128 * 128);
+  for (int64_t n = 0; n < 3; ++n) {
+    ASSERT_TRUE(env->object_coverage(
+        std::span<const float>(data.state(idx[n]), size_t(data.state_dim())), cov.data()));
+    int covered = 0;
+    for (int64_t p = 0; p < 128 * 128; ++p) {
+      EXPECT_FLOAT_EQ(wt[n * 128 * 128 + p], 1.0f + 10.0f * cov[p]);
+      covered += cov[p] > 0;
+    }
+    EXPECT_GT(covered, 0);  // dataset items show the table
+  }
+  const auto shapes = envs::make_env("simple-shapes");
+  EXPECT_THROW(object_weights(*shapes, testing::tiny_shapes_dataset(), idx, 2.0f),
+               std::invalid_argument);
+}
+
 TEST(AvaeLoss, SumOfTermsWithSymmetricKl) {
   const auto& data = testing::tiny_shapes_dataset();
   AvaeConfig c = default_avae_config("simple-shapes");
