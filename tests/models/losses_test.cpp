@@ -229,13 +229,8 @@ TEST(VaeLoss, PixelWeightsScaleEachPixelsSquaredError) {
 TEST(VaeLoss, ObjectWeightsFollowTheObjectsCoverage) {
   gwrl::test::TempDir dir("factory_weights");
   const auto env = envs::make_env("factory");
-  envs::DatasetSpec spec;
-  spec.size = 4;
-  spec.held_out_size = 1;
-  spec.paired_fraction = 1.0;
-  spec.seed = 3;
-  envs::generate_dataset(*env, spec, dir.str(), false);
-  const envs::Dataset data(dir.str());
+  const auto dataset = testing::make_test_dataset("factory", 4, 1, 3, dir.str());
+  const envs::Dataset& data = *dataset;
   const std::vector<int64_t> idx = {0, 1, 2};
   const Tensor wt = object_weights(*env, data, idx, 11.0f);
   ASSERT_EQ(wt.shape(), (nn::Shape{3, 1, 128, 128}));

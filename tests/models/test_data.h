@@ -12,20 +12,25 @@
 
 namespace gwrl::models::testing {
 
+// A dataset of `env` (every item paired) generated into `dir`.
+inline std::unique_ptr<envs::Dataset> make_test_dataset(const std::string& env, int64_t size,
+                                                        int64_t held_out, uint64_t seed,
+                                                        const std::string& dir) {
+  envs::DatasetSpec spec;
+  spec.size = size;
+  spec.held_out_size = held_out;
+  spec.paired_fraction = 1.0;
+  spec.seed = seed;
+  envs::generate_dataset(*envs::make_env(env), spec, dir, false);
+  return std::make_unique<envs::Dataset>(dir);
+}
+
 // 256 training items (1% paired would be 3 of them: the low regime uses its own M),
 // 64 held out.
 inline const envs::Dataset& tiny_shapes_dataset() {
   static gwrl::test::TempDir dir("models_data");
-  static std::unique_ptr<envs::Dataset> data = [] {
-    const auto env = envs::make_env("simple-shapes");
-    envs::DatasetSpec spec;
-    spec.size = 256;
-    spec.held_out_size = 64;
-    spec.paired_fraction = 1.0;
-    spec.seed = 7;
-    envs::generate_dataset(*env, spec, dir.str(), false);
-    return std::make_unique<envs::Dataset>(dir.str());
-  }();
+  static std::unique_ptr<envs::Dataset> data =
+      make_test_dataset("simple-shapes", 256, 64, 7, dir.str());
   return *data;
 }
 
