@@ -213,15 +213,11 @@ bool FactoryEnv::object_visible(std::span<const float> state) const {
 
 bool FactoryEnv::object_coverage(std::span<const float> state, float* coverage) const {
   const State s = from_raw_state(state);
-  const int size = renderer_.size(), k = renderer_.samples(), side = renderer_.internal_size();
-  std::fill(coverage, coverage + size * size, 0.0f);
-  if (!factory::table_may_be_visible(s) || factory::render(s, renderer_, nullptr) == 0) return true;
-  const std::vector<uint8_t>& objects = renderer_.objects();  // [side, side]
-  const float per_sample = 1.0f / float(k * k);
-  for (int r = 0; r < side; ++r)
-    for (int c = 0; c < side; ++c)
-      if (objects[size_t(r) * side + c] == factory::kTableObject)
-        coverage[(r / k) * size + c / k] += per_sample;
+  if (!factory::table_may_be_visible(s) || factory::render(s, renderer_, nullptr) == 0) {
+    std::fill(coverage, coverage + renderer_.size() * renderer_.size(), 0.0f);
+    return true;
+  }
+  renderer_.object_coverage(factory::kTableObject, coverage);
   return true;
 }
 

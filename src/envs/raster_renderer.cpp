@@ -328,6 +328,15 @@ int RasterRenderer::count_object(uint8_t object) const {
   return int(std::count(object_.begin(), object_.end(), object));
 }
 
+void RasterRenderer::object_coverage(uint8_t object, float* coverage) const {
+  std::fill(coverage, coverage + size_t(size_) * size_, 0.0f);
+  const float per_sample = 1.0f / float(samples_ * samples_);
+  for (int r = 0; r < n_; ++r)
+    for (int c = 0; c < n_; ++c)
+      if (object_[size_t(r) * n_ + c] == object)
+        coverage[size_t(r / samples_) * size_ + c / samples_] += per_sample;
+}
+
 int RasterRenderer::count_object_pixels(uint8_t object) const {
   const int s = samples_;
 #if defined(__AVX512BW__)

@@ -82,6 +82,8 @@ class RasterRenderer {
   int count_object(uint8_t object) const;
   // Number of output pixels with at least one sample showing `object`.
   int count_object_pixels(uint8_t object) const;
+  // The share of each output pixel's samples showing `object`, into `coverage` [size, size].
+  void object_coverage(uint8_t object, float* coverage) const;
   // The object buffer, [internal_size, internal_size].
   const std::vector<uint8_t>& objects() const { return object_; }
 

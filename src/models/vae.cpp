@@ -110,8 +110,12 @@ void VaeNet::children(nn::ChildList& out) {
   out.emplace_back("decoder", &decoder);
 }
 
-nn::Var half_sse_per_item(const nn::Var& prediction, const nn::Var& target) {
-  return nn::sse_loss(prediction, target) * float(0.5 / double(prediction.dim(0)));
+nn::Var half_sse_per_item(const nn::Var& prediction, const nn::Var& target,
+                          const nn::Tensor* pixel_weights) {
+  const nn::Var sse = pixel_weights
+                          ? nn::sum(nn::square(prediction - target) * nn::Var(*pixel_weights))
+                          : nn::sse_loss(prediction, target);
+  return sse * float(0.5 / double(prediction.dim(0)));
 }
 
 nn::Var reparameterise(const Posterior& q, Rng& rng) {
@@ -211,10 +215,7 @@ VaeLosses vae_loss(const VaeModel& vae, const nn::Tensor& images, Rng& noise,
   nn::Var x(images);
   const Posterior q = vae.encode(x);
   const nn::Var z = reparameterise(q, noise);
-  const nn::Var y = vae.decode(z);
-  const nn::Var recon = pixel_weights ? nn::sum(nn::square(y - x) * nn::Var(*pixel_weights)) *
-                                            float(0.5 / double(images.dim(0)))
-                                      : half_sse_per_item(y, x);
+  const nn::Var recon = half_sse_per_item(vae.decode(z), x, pixel_weights);
   const nn::Var kl = nn::mean(nn::gaussian_kl_standard(q.mean, q.logvar));
   return {recon + kl * vae.config().beta, recon, kl};
 }

@@ -66,8 +66,10 @@ class EvalScope {
   bool was_training_;
 };
 
-// Per-image 0.5 * sum of squared errors, averaged over the batch.
-nn::Var half_sse_per_item(const nn::Var& prediction, const nn::Var& target);
+// Per-image 0.5 * sum of squared errors, averaged over the batch; `pixel_weights` ([N, 1, H, W],
+// object_weights) weigh each pixel's squared error in every channel, null = 1.
+nn::Var half_sse_per_item(const nn::Var& prediction, const nn::Var& target,
+                          const nn::Tensor* pixel_weights = nullptr);
 // mean + exp(logvar / 2) * noise, noise ~ N(0, I) from rng.
 nn::Var reparameterise(const Posterior& q, Rng& rng);
 
