@@ -31,7 +31,8 @@ EnvSpec simple_shapes_spec() {
        {"size", AttrQuantity::Kind::kValues, 2, 1, 7.0 / 2, 1, "px", {}},
        {"rotation", AttrQuantity::Kind::kAngle, 3, 2, 1, 1, "deg", {}},
        {"colour", AttrQuantity::Kind::kValues, 5, 3, 255.0 / 2, 1, "255", {}}},
-      {}};
+      {},
+      false};
 }
 
 EnvSpec factory_spec() {
@@ -53,7 +54,8 @@ EnvSpec factory_spec() {
            {"table", AttrQuantity::Kind::kPoint, 4, 2, factory::kHalfHall, 1, "m", {}},
            {"table_rotation", AttrQuantity::Kind::kAngle, 6, 2, 1, 0.5, "deg", {}},
            {"hue", AttrQuantity::Kind::kAngle, 8, 2, 1, 1, "deg", {}}},
-          {"factory/scene.json"}};
+          {"factory/scene.json"},
+          true};
 }
 
 void check(const EnvSpec& s, int attr_dim, int actions) {

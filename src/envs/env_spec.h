@@ -55,6 +55,9 @@ struct EnvSpec {
   // The embedded files (envs/assets.h) the environment is built from, e.g. the Factory
   // scene: a dataset's stage hash includes their digests, so editing them renders anew.
   std::vector<std::string> assets;
+  // Whether Env::object_coverage maps the object's pixels (Factory: the table), which the
+  // VAE's object_weight needs; an experiment config with that weight is refused without it.
+  bool maps_object_pixels;
 
   int attr_dim() const { return int(attr_names.size()); }
   int attr_continuous() const { return attr_dim() - attr_classes; }

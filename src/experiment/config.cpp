@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "envs/dataset_settings.h"
+#include "envs/env_spec.h"
 #include "experiment/executor_options.h"
 #include "models/model_settings.h"
 #include "rl/rl_settings.h"
@@ -30,6 +31,14 @@ void check_algorithm_blocks(const json& j, const EnvConfig& e, const std::string
                                                  "', which is not in " + path + ".algorithms");
 }
 
+// A weighted VAE loss needs the environment's map of its object's pixels (env_spec.h), so
+// that a config asking for it where there is none fails here, not at its VAE stage.
+void check_object_weight(const EnvConfig& e, const std::string& path) {
+  if (e.vae.at("object_weight") == 1.0 || envs::env_spec(e.name).maps_object_pixels) return;
+  throw ConfigError(field_path(path, "vae.object_weight"),
+                    "must be 1: environment '" + e.name + "' cannot tell where its object is");
+}
+
 // One environment's object (nullptr: all defaults), read by environment_settings() over
 // that environment's defaults.
 EnvConfig parse_env(const std::string& name, const json* j, const std::string& path) {
@@ -45,6 +54,7 @@ EnvConfig parse_env(const std::string& name, const json* j, const std::string& p
   e.avae = params_of(v.at("avae"));
   for (const auto& a : e.algorithms) e.algorithm_params[a] = params_of(v.at(a));
   if (j) check_algorithm_blocks(*j, e, path);
+  check_object_weight(e, path);
   return e;
 }
 

@@ -31,6 +31,11 @@ TEST(EnvSpec, AgreesWithTheEnvironment) {
     float ones = 0;
     for (int i = 0; i < spec.attr_classes; ++i) ones += attr[size_t(i)];
     EXPECT_EQ(ones, spec.attr_classes > 0 ? 1.0f : 0.0f);
+    // It maps its object's pixels exactly when its spec says so.
+    std::vector<float> state;
+    env->sample_dataset_item(rng, attr.data(), image.data(), &state);
+    std::vector<float> coverage(size_t(spec.image_size) * spec.image_size, -1.0f);
+    EXPECT_EQ(env->object_coverage(state, coverage.data()), spec.maps_object_pixels);
   }
 }
 

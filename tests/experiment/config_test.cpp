@@ -85,6 +85,14 @@ TEST(Config, ErrorsNameTheField) {
   EXPECT_EQ(error_of(j),
             "config.environments.simple-shapes.vae.width: must be an integer (got 3.5)");
 
+  // Only an environment that maps its object's pixels takes a weighted VAE loss.
+  j = json{{"environments", {{"simple-shapes", {{"vae", {{"object_weight", 20}}}}}}}};
+  EXPECT_EQ(error_of(j),
+            "config.environments.simple-shapes.vae.object_weight: must be 1: environment "
+            "'simple-shapes' cannot tell where its object is");
+  j = json{{"environments", {{"factory", {{"vae", {{"object_weight", 20}}}}}}}};
+  EXPECT_EQ(error_of(j), "");
+
   j = json{{"environments", {{"simple-shapes", {{"ppo", {{"gamma", 2}}}}}}}};
   EXPECT_EQ(error_of(j).rfind("config.environments.simple-shapes.ppo.gamma: must be in [0, 1]", 0),
             0u)
