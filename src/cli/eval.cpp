@@ -2,6 +2,7 @@
 // possibly another modality of the same model (zero-shot transfer), against the uniformly
 // random policy on the same episodes; prints per-seed rows and a bootstrap interval.
 #include <cstdio>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -10,6 +11,7 @@
 #include "envs/env.h"
 #include "nn/threads.h"
 #include "rl/bootstrap.h"
+#include "rl/episode_trace.h"
 #include "rl/evaluation.h"
 #include "rl/observation.h"
 #include "rl/policy_checkpoint.h"
@@ -27,6 +29,13 @@ std::vector<std::string> split_list(const std::string& s) {
   return out;
 }
 
+// The representation of the other modality of `repr`'s multimodal model ("" if unimodal).
+std::string other_modality_repr(const std::string& repr) {
+  const rl::ReprSpec spec = rl::parse_repr(repr);
+  if (spec.unimodal()) return "";
+  return spec.model + (spec.modality == "v" ? "_attr" : "_v");
+}
+
 int run_eval(const std::vector<std::string>& args) {
   ArgParser p("gwrl eval", "evaluate policies (normalised return, bootstrap CI over seeds)");
   p.option("policy", "", "policy checkpoint(s), comma-separated (one per seed)", true)
@@ -39,6 +48,8 @@ int run_eval(const std::vector<std::string>& args) {
       .option("confidence", "0.95", "bootstrap confidence level")
       .option("parallel", "64", "episodes stepped together (speed only)")
       .option("threads", "1", "threads of the observation encoders (nn kernels)")
+      .option("trace", "",
+              "write every step of every episode to this CSV file (rl/episode_trace.h)")
       .flag("deterministic", "argmax / mean actions instead of sampling")
       .flag("json", "print JSON instead of a table");
   if (!p.parse(args)) return 0;
@@ -52,6 +63,11 @@ int run_eval(const std::vector<std::string>& args) {
   eo.parallel_episodes = static_cast<int>(p.get_int("parallel"));
   if (eo.episodes < 1) throw UsageError("gwrl eval: --episodes must be >= 1");
   const bool json_out = p.get_flag("json");
+  std::ofstream trace_file;
+  if (p.given("trace")) {
+    trace_file.open(p.get("trace"));
+    if (!trace_file) throw std::runtime_error("gwrl eval: cannot write " + p.get("trace"));
+  }
 
   nlohmann::json rows = nlohmann::json::array();
   std::vector<double> normalised;
@@ -75,13 +91,24 @@ int run_eval(const std::vector<std::string>& args) {
     if (p.given("vae")) models.vae = p.get("vae");
     if (p.given("model")) models.model = p.get("model");
     const auto env = envs::make_env(ck.env);
-    auto encoder = rl::make_observation_encoder(repr, *env, models);
+    const auto loaded = rl::load_models(repr, *env, models);
+    auto encoder = rl::make_observation_encoder_on(repr, *env, loaded);
     if (!have_random) {
       random_mean = rl::random_policy_return(*env, eo).mean_return;
       have_random = true;
     }
+    std::unique_ptr<rl::ObservationEncoder> other;
+    std::unique_ptr<rl::EpisodeTrace> trace;
+    rl::EvalOptions policy_eo = eo;
+    if (trace_file.is_open()) {
+      const std::string other_repr = other_modality_repr(repr);
+      if (!other_repr.empty()) other = rl::make_observation_encoder_on(other_repr, *env, loaded);
+      trace = std::make_unique<rl::EpisodeTrace>(trace_file, *env, *ck.policy, other.get(), path);
+      if (&path == &paths.front()) trace->write_header();
+      policy_eo.on_step = [&](const rl::StepRecord& r) { trace->record(r); };
+    }
     const rl::NormalisedEval n =
-        rl::evaluate_normalised(*ck.policy, *env, *encoder, eo, random_mean);
+        rl::evaluate_normalised(*ck.policy, *env, *encoder, policy_eo, random_mean);
     const rl::EvalResult& r = n.eval;
     const double norm = n.normalised_return;
     normalised.push_back(norm);

@@ -38,7 +38,8 @@ void check_options(const EvalOptions& o) {
 }
 
 // Runs episodes in parallel slots; `choose(obs, steps, action_rngs, sensor_rngs, actions)`
-// fills the actions of the active slots (steps: actions taken so far in each episode).
+// fills the actions of the active slots (steps: actions taken so far in each episode) and
+// returns the features the policy read, [active, dim] (empty when it reads none).
 template <typename Choose>
 EvalResult run_episodes(const envs::Env& prototype, const EvalOptions& options, bool render,
                         Choose&& choose) {
@@ -71,16 +72,17 @@ EvalResult run_episodes(const envs::Env& prototype, const EvalOptions& options, 
     slot.ret = 0;
     slot.length = 0;
   };
+  const bool tracing = static_cast<bool>(options.on_step);
   for (auto& slot : s) {
     slot.env = prototype.clone();
-    slot.env->set_render(render);
+    slot.env->set_render(render || tracing);
     start(slot);
   }
   std::vector<Slot*> active;
   std::vector<const envs::Observation*> obs;
   std::vector<Rng*> rngs, sensors;
   std::vector<int> steps;
-  std::vector<float> actions, clipped(ad);
+  std::vector<float> actions, clipped(ad), state;
   for (;;) {
     active.clear();
     for (auto& slot : s)
@@ -97,7 +99,8 @@ EvalResult run_episodes(const envs::Env& prototype, const EvalOptions& options, 
       steps.push_back(slot->length);
     }
     actions.resize(active.size() * ad);
-    choose(obs, steps, rngs, sensors, actions.data());
+    const std::span<const float> features = choose(obs, steps, rngs, sensors, actions.data());
+    const size_t dim = features.size() / active.size();
     for (size_t i = 0; i < active.size(); ++i) {
       Slot& slot = *active[i];
       const float* a = actions.data() + i * ad;
@@ -105,7 +108,12 @@ EvalResult run_episodes(const envs::Env& prototype, const EvalOptions& options, 
         for (int k = 0; k < ad; ++k) clipped[k] = std::clamp(a[k], space.low, space.high);
         a = clipped.data();
       }
+      if (tracing) state = slot.env->state();
       envs::StepResult r = slot.env->step(std::span<const float>(a, ad));
+      if (tracing)
+        options.on_step({slot.episode, slot.length, &slot.obs, state,
+                         features.subspan(i * dim, dim), std::span<const float>(a, ad), r.reward,
+                         r.terminated, r.truncated});
       slot.ret += r.reward;
       ++slot.length;
       if (r.terminated || r.truncated) {
@@ -152,6 +160,7 @@ EvalResult evaluate_policy(const ActorCriticPolicy& policy, const envs::Env& pro
         for (int i = 0; i < n; ++i)
           policy.select_action(ws, i, options.deterministic, *rngs[i],
                                actions + static_cast<size_t>(i) * ad);
+        return std::span<const float>(features.data(), features.size());
       });
 }
 
@@ -163,6 +172,7 @@ EvalResult random_policy_return(const envs::Env& prototype, const EvalOptions& o
                           const std::vector<Rng*>& rngs, const std::vector<Rng*>&, float* actions) {
                         for (size_t i = 0; i < obs.size(); ++i)
                           envs::sample_uniform_action(space, *rngs[i], actions + i * ad);
+                        return std::span<const float>();
                       });
 }
 

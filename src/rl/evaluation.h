@@ -6,6 +6,8 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <span>
 #include <vector>
 
 #include "envs/env.h"
@@ -15,11 +17,27 @@
 
 namespace gwrl::rl {
 
+// One step of an evaluated episode, as EvalOptions::on_step sees it.
+struct StepRecord {
+  int episode = 0;
+  int step = 0;                            // actions taken before this one
+  const envs::Observation* obs = nullptr;  // what was observed (its image always rendered)
+  std::span<const float> state;            // the raw state it shows (env.state_names())
+  std::span<const float> features;         // what the policy read [dim]; empty for random
+  std::span<const float> action;           // the action taken, clipped to the box
+  float reward = 0;
+  bool terminated = false, truncated = false;
+};
+
 struct EvalOptions {
   int episodes = 1000;
   uint64_t seed = 0;
   bool deterministic = false;  // argmax / mean actions instead of sampling
   int parallel_episodes = 64;  // episodes stepped together (batched encoding); no effect on results
+  // Called after every step, in the order steps are taken (episodes interleave when
+  // parallel_episodes > 1), for traces (rl/episode_trace.h). Images are then rendered
+  // whatever the observation; results do not change.
+  std::function<void(const StepRecord&)> on_step;
 };
 
 struct EvalResult {

@@ -6,10 +6,12 @@
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "common/temp_dir.h"
 #include "envs/simple_shapes.h"
 #include "rl/bootstrap.h"
+#include "rl/episode_trace.h"
 #include "rl/evaluation.h"
 #include "rl/policy_checkpoint.h"
 #include "rl/rl_config.h"
@@ -183,6 +185,49 @@ TEST(Evaluation, RandomBaselineAndPolicyOnTheSameEpisodes) {
   d.parallel_episodes = 7;
   EXPECT_EQ(evaluate_policy(p, env, *enc, d).returns, a.returns);
   EXPECT_EQ(a.returns.size(), 400u);
+}
+
+// A trace leaves the results as they are and holds every step: its rewards sum to each
+// episode's return, and its read features are the attribute the policy saw.
+TEST(Evaluation, TraceRecordsEveryStepWithoutChangingResults) {
+  SignEnv env(true, 6);
+  Rng rng(0);
+  ActorCriticPolicy p(2, env.action_space(), ppo_defaults().policy, rng);
+  auto enc = make_observation_encoder("attr", env, {});
+  EvalOptions o;
+  o.episodes = 9;
+  o.seed = 5;
+  o.parallel_episodes = 4;
+  const EvalResult plain = evaluate_policy(p, env, *enc, o);
+  std::ostringstream csv;
+  EpisodeTrace trace(csv, env, p, nullptr, "pi");
+  trace.write_header();
+  o.on_step = [&](const StepRecord& r) { trace.record(r); };
+  const EvalResult traced = evaluate_policy(p, env, *enc, o);
+  EXPECT_EQ(traced.returns, plain.returns);
+
+  std::istringstream in(csv.str());
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line,
+            "policy,episode,step,x,t,object_visible,action_0,reward,terminated,truncated,"
+            "read_0,read_1,mean_action_read_0");
+  std::vector<double> sums(9, 0.0);
+  int rows = 0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+    ASSERT_EQ(f.size(), 13u);
+    EXPECT_EQ(f[0], "pi");
+    EXPECT_FLOAT_EQ(std::stof(f[10]), std::stof(f[3]));  // read_0: the attribute x
+    sums[size_t(std::stoi(f[1]))] += std::stod(f[7]);
+    ++rows;
+  }
+  int steps = 0;
+  for (int l : plain.lengths) steps += l;
+  EXPECT_EQ(rows, steps);
+  for (size_t e = 0; e < sums.size(); ++e) EXPECT_NEAR(sums[e], plain.returns[e], 1e-4);
 }
 
 TEST(LiveEpisode, StepsFrameByFrameUntilTheTimeLimit) {
