@@ -24,10 +24,11 @@ json gw_coefficients(const Params& gw, const std::string& variant, const std::st
   return {1.0, 0.1, cycles, cycles};
 }
 
-json params_json(const Params& p) {
+// A family's settings as a stage hashes them (SettingTable::hashed_json).
+json params_json(const Params& p, const std::string& family, const std::string& env) {
   json j = json::object();
   for (const auto& [k, v] : p) j[k] = v;
-  return j;
+  return family_settings(family).hashed_json(std::move(j), env);
 }
 
 // The sha256 of each embedded file the environment is built from (the Factory scene), by
@@ -121,7 +122,7 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
     const std::string e = env.name;
     // One dataset per environment: the low regime pairs a seeded subset of its items
     // (models::training_sets), so both regimes share the items and the VAE.
-    json ds = params_json(env.dataset);
+    json ds = params_json(env.dataset, "dataset", e);
     ds["env"] = e;
     ds["seed"] = c.seed;
     if (!envs::env_spec(e).assets.empty()) ds["assets"] = asset_digests(e);
@@ -129,11 +130,9 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
     b.add(dataset, "dataset", ds, {});
     const std::string vae = "vae/" + e;
     if (needs_vae) {
-      json v = params_json(env.vae);
+      json v = params_json(env.vae, "vae", e);
       v["env"] = e;
       v["seed"] = c.seed;
-      // Plain MSE (the default) keeps the hash a VAE had before the setting existed.
-      if (v.value("object_weight", 1.0) == 1.0) v.erase("object_weight");
       b.add(vae, "vae", v, {{"dataset", dataset}});
     }
     const std::string random = "random/" + e;
@@ -144,7 +143,7 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
       const double fraction = regime == "full" ? 1.0 : env.low_paired_fraction();
       for (const auto& m : reps) {
         if (is_unimodal(m)) continue;
-        json mc = params_json(m == "avae" ? env.avae : env.gw);
+        json mc = m == "avae" ? params_json(env.avae, "avae", e) : params_json(env.gw, "gw", e);
         mc["env"] = e;
         mc["regime"] = regime;
         mc["paired_fraction"] = fraction;
@@ -164,7 +163,7 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
 
     // Policies and their evaluations.
     for (const auto& algo : env.algorithms) {
-      const json ap = params_json(env.algorithm_params.at(algo));
+      const json ap = params_json(env.algorithm_params.at(algo), algo, e);
       for (const auto& m : reps) {
         const bool uni = is_unimodal(m);
         const std::vector<std::string> regimes = uni ? std::vector<std::string>{"all"} : c.regimes;

@@ -35,14 +35,15 @@ const SettingTable& vae_settings() {
        {"steps", kInt, 1, 1e8, 6000, {{"factory", 2000}}, "optimisation steps"},
        {"batch_size", kInt, 1, 65536, 64, {{"factory", 32}}, "images per step"},
        {"lr", kNumber, 1e-7, 1, 1e-3, {}, "Adam learning rate"},
-       {"object_weight",
-        kNumber,
-        1,
-        1000,
-        1,
-        {},
-        "weight of the reconstruction error on the pixels showing the object (Factory: the "
-        "table); 1 = plain MSE"}});
+       Setting{"object_weight",
+               kNumber,
+               1,
+               1000,
+               1,
+               {},
+               "weight of the reconstruction error on the pixels showing the object (Factory: "
+               "the table); 1 = plain MSE"}
+           .added_later()});
   return t;
 }
 

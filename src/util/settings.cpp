@@ -111,6 +111,12 @@ Setting Setting::distinct_values() const {
   return s;
 }
 
+Setting Setting::added_later() const {
+  Setting s = *this;
+  s.hashed_at_default = false;
+  return s;
+}
+
 Setting Setting::or_else(Setting other) const {
   Setting s = *this;
   s.alternative = std::make_shared<const Setting>(std::move(other));
@@ -457,6 +463,13 @@ json SettingTable::describe(const std::vector<std::string>& envs) const {
   json out = json::array();
   for (const auto& s : settings_) out.push_back(describe_setting(s, envs));
   return out;
+}
+
+nlohmann::json SettingTable::hashed_json(nlohmann::json values, const std::string& env) const {
+  for (const Setting& s : settings_)
+    if (!s.hashed_at_default && values.contains(s.name) && values[s.name] == s.default_json(env))
+      values.erase(s.name);
+  return values;
 }
 
 SettingTable SettingTable::select(std::string family, const std::vector<std::string>& names,

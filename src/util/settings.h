@@ -62,6 +62,9 @@ struct Setting {
   std::string pattern = {};               // kString, kStringList
   std::string pattern_help = {};          // what matches, for errors: "a Slurm time (H:M:S)"
   bool distinct = false;                  // kIntList, kNumberList
+  // False for a setting added after stages were stored: a stage's canonical config leaves
+  // it out while it holds its default, so that those stages keep their hashes.
+  bool hashed_at_default = true;
   std::shared_ptr<const Setting> alternative = nullptr;
 
   static Setting boolean(std::string name, bool default_value, std::string help);
@@ -80,6 +83,8 @@ struct Setting {
                              std::vector<double> default_value, std::string help);
   // This setting, refusing a value listed twice (an int or number list).
   Setting distinct_values() const;
+  // This setting, left out of a stage's hash at its default (hashed_at_default).
+  Setting added_later() const;
   // This setting, also taking a value of `other`'s JSON kind, read by `other`.
   Setting or_else(Setting other) const;
 
@@ -135,6 +140,9 @@ class SettingTable {
   // description) for a setting with an alternative.
   nlohmann::json describe(const std::vector<std::string>& envs) const;
 
+  // `values` (this table's settings, by name) without the added_later() ones that hold
+  // their default for `env`: what a stage hashes.
+  nlohmann::json hashed_json(nlohmann::json values, const std::string& env) const;
   // A table of some of these settings (in `names`' order), with other defaults where
   // `defaults` gives them: a stage's view of a trainer's settings.
   SettingTable select(std::string family, const std::vector<std::string>& names,

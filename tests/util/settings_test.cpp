@@ -162,6 +162,22 @@ TEST(Settings, SelectsSettingsWithOtherDefaults) {
   EXPECT_THROW(typed().defaults(""), std::logic_error);  // numbers only
 }
 
+// A setting added later stays out of what a stage hashes while it holds its default (for
+// that environment), and is hashed once it differs; the others are always hashed.
+TEST(Settings, HashedJsonLeavesOutLaterSettingsAtTheirDefault) {
+  const SettingTable t(
+      "stage",
+      {{"width", Setting::Type::kInt, 1, 64, 8, {}, "width"},
+       Setting{"weight", Setting::Type::kNumber, 1, 10, 1, {{"big", 2}}, "weight"}.added_later()});
+  EXPECT_EQ(t.hashed_json(t.defaults_json(""), ""), (json{{"width", 8}}));
+  EXPECT_EQ(t.hashed_json(json{{"width", 8}, {"weight", 1.0}}, ""), (json{{"width", 8}}));
+  EXPECT_EQ(t.hashed_json(json{{"width", 8}, {"weight", 3}}, ""),
+            (json{{"width", 8}, {"weight", 3}}));
+  EXPECT_EQ(t.hashed_json(json{{"width", 8}, {"weight", 1}}, "big"),
+            (json{{"width", 8}, {"weight", 1}}));
+  EXPECT_EQ(t.hashed_json(t.defaults_json("big"), "big"), (json{{"width", 8}}));
+}
+
 namespace {
 
 std::string error_of(const SettingTable& t, const json& j) {
