@@ -16,6 +16,8 @@ int run_dataset(const std::vector<std::string>& args) {
       .option("size", "", "training items (U_v = U_attr = all of them)", true)
       .option("paired-fraction", "1", "fraction of training items in M: 1 full, 0.01 low")
       .option("held-out", "1000", "extra items outside every training set")
+      .option("out-of-view", "0",
+              "share of items with the object out of view (Factory); 0 = the paper's")
       .option("seed", "0", "generation seed")
       .option("threads", "1", "worker threads (the data does not depend on it)")
       .option("out", "", "output directory", true)
@@ -25,6 +27,7 @@ int run_dataset(const std::vector<std::string>& args) {
   spec.size = p.get_int("size");
   spec.held_out_size = p.get_int("held-out");
   spec.paired_fraction = p.get_double("paired-fraction");
+  spec.out_of_view = p.get_double("out-of-view");
   spec.seed = uint64_t(p.get_int("seed"));
   spec.threads = int(p.get_int("threads"));
   if (spec.size <= 0) throw UsageError("gwrl dataset: --size must be positive");

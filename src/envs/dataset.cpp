@@ -28,6 +28,13 @@ namespace gwrl::envs {
 namespace {
 
 constexpr uint64_t kPairedStream = 0x50414952ULL;  // "PAIR": the stream that picks M
+constexpr uint64_t kHiddenStream = 0x48494445ULL;  // "HIDE": picks the out-of-view items
+
+// Whether item i is drawn with its object out of view (DatasetSpec::out_of_view).
+bool item_hides_object(uint64_t seed, int64_t i, double out_of_view) {
+  if (out_of_view <= 0) return false;  // no draw: datasets from before the setting stay
+  return Rng(mix_seed(mix_seed(seed, kHiddenStream), uint64_t(i))).uniform() < out_of_view;
+}
 
 using Header = DatasetHeader;
 
@@ -38,15 +45,19 @@ std::string join_names(const std::vector<std::string>& names) {
 }
 
 // Fills items [begin, end) of the mapped file, each from its own seeded stream.
-void fill_items(const Env& env, uint64_t seed, uint8_t* base, const Header& h, int64_t begin,
-                int64_t end, int64_t stride, std::atomic<int64_t>& done,
+void fill_items(const Env& env, uint64_t seed, double out_of_view, uint8_t* base, const Header& h,
+                int64_t begin, int64_t end, int64_t stride, std::atomic<int64_t>& done,
                 const std::atomic<bool>& stop) {
   const size_t image_bytes = size_t(h.image_size) * h.image_size * 3;
   std::vector<float> state;
   for (int64_t i = begin; i < end && !stop.load(std::memory_order_relaxed); i += stride) {
     Rng rng(mix_seed(seed, uint64_t(i)));
     auto* attr = reinterpret_cast<float*>(base + h.off_attrs) + i * h.attr_dim;
-    env.sample_dataset_item(rng, attr, base + h.off_images + i * image_bytes, &state);
+    uint8_t* image = base + h.off_images + i * image_bytes;
+    if (item_hides_object(seed, i, out_of_view))
+      env.sample_hidden_object_item(rng, attr, image, &state);
+    else
+      env.sample_dataset_item(rng, attr, image, &state);
     if (int(state.size()) != h.state_dim)
       throw std::logic_error(env.name() + ": sample_dataset_item gave a state of the wrong size");
     std::copy(state.begin(), state.end(),
@@ -118,6 +129,11 @@ void generate_dataset(const Env& env, const DatasetSpec& spec, const std::string
   const std::vector<std::string> names = env.state_names();
   const std::string name_blob = join_names(names);
   if (env.name().size() >= 32) throw std::invalid_argument("env name too long for the header");
+  if (!(spec.out_of_view >= 0 && spec.out_of_view <= 1))
+    throw std::invalid_argument("dataset: out_of_view must be in [0, 1]");
+  if (spec.out_of_view > 0 && !env.spec().object_can_leave_view)
+    throw std::invalid_argument("dataset: out_of_view must be 0: the object of '" + env.name() +
+                                "' never leaves the view");
 
   Header h{};
   std::memcpy(h.magic, kDatasetMagic, sizeof(kDatasetMagic));
@@ -180,7 +196,8 @@ void generate_dataset(const Env& env, const DatasetSpec& spec, const std::string
   for (int t = 0; t < threads; ++t)
     workers.emplace_back([&, t] {
       try {
-        fill_items(*clones[size_t(t)], spec.seed, base, h, t, h.count, threads, done, failed);
+        fill_items(*clones[size_t(t)], spec.seed, spec.out_of_view, base, h, t, h.count, threads,
+                   done, failed);
       } catch (...) {
         errors[size_t(t)] = std::current_exception();
         failed = true;

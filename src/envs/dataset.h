@@ -24,6 +24,10 @@ struct DatasetSpec {
   double paired_fraction = 1.0;  // |M| = round(F * size); 1 = full regime, 0.01 = low
   uint64_t seed = 0;
   int threads = 1;  // generation workers; the result does not depend on it
+  // Beyond the paper: the share of items drawn with the object out of view (item i is one
+  // when a draw of its own stream falls below it), for environments whose object can leave
+  // the view (EnvSpec::object_can_leave_view). 0 keeps every item as before.
+  double out_of_view = 0.0;
 };
 
 // Draws spec.size + spec.held_out_size items with env.sample_dataset_item (item i from

@@ -14,7 +14,18 @@ const SettingTable& dataset_settings() {
         20000,
         {},
         "items rendered per environment, held-out ones included"},
-       {"held_out", T::kInt, 0, 1e6, 1000, {}, "items kept out of training, for the evaluations"}});
+       {"held_out", T::kInt, 0, 1e6, 1000, {}, "items kept out of training, for the evaluations"},
+       // Beyond the paper, which keeps the Factory table in view in every item
+       // (docs/datasets.md, "Objects out of view").
+       Setting{"out_of_view",
+               T::kNumber,
+               0,
+               1,
+               0,
+               {},
+               "share of items drawn with the object out of view (environments whose object "
+               "can leave the view: Factory); 0 = always in view, as the paper"}
+           .added_later()});
   return t;
 }
 

@@ -62,6 +62,10 @@ class Env {
   // only views with the table visible), writes its attributes, image and raw state.
   virtual void sample_dataset_item(Rng& rng, float* attr, uint8_t* image,
                                    std::vector<float>* state) const = 0;
+  // The same draw for a state whose object is out of view, for environments whose spec
+  // says object_can_leave_view; the others throw std::logic_error.
+  virtual void sample_hidden_object_item(Rng& rng, float* attr, uint8_t* image,
+                                         std::vector<float>* state) const;
   // Decodes an attribute vector (for example one a model produced) and renders it.
   virtual void render_attributes(std::span<const float> attr, uint8_t* image) const = 0;
   // Whether the object the attributes describe (Simple Shapes: the shape, always drawn;

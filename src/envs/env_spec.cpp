@@ -32,6 +32,7 @@ EnvSpec simple_shapes_spec() {
        {"rotation", AttrQuantity::Kind::kAngle, 3, 2, 1, 1, "deg", {}},
        {"colour", AttrQuantity::Kind::kValues, 5, 3, 255.0 / 2, 1, "255", {}}},
       {},
+      false,
       false};
 }
 
@@ -55,6 +56,7 @@ EnvSpec factory_spec() {
            {"table_rotation", AttrQuantity::Kind::kAngle, 6, 2, 1, 0.5, "deg", {}},
            {"hue", AttrQuantity::Kind::kAngle, 8, 2, 1, 1, "deg", {}}},
           {"factory/scene.json"},
+          true,
           true};
 }
 

@@ -58,6 +58,10 @@ struct EnvSpec {
   // Whether Env::object_coverage maps the object's pixels (Factory: the table), which the
   // VAE's object_weight needs; an experiment config with that weight is refused without it.
   bool maps_object_pixels;
+  // Whether a state can leave the object out of view (Factory: the table behind the
+  // camera), so that a dataset may hold such items (Env::sample_hidden_object_item, the
+  // dataset's out_of_view); a config asking for them is refused without it.
+  bool object_can_leave_view;
 
   int attr_dim() const { return int(attr_names.size()); }
   int attr_continuous() const { return attr_dim() - attr_classes; }

@@ -174,6 +174,16 @@ State FactoryEnv::decode(std::span<const float> attr) {
 
 void FactoryEnv::sample_dataset_item(Rng& rng, float* attr, uint8_t* image,
                                      std::vector<float>* state) const {
+  sample_item(rng, true, attr, image, state);
+}
+
+void FactoryEnv::sample_hidden_object_item(Rng& rng, float* attr, uint8_t* image,
+                                           std::vector<float>* state) const {
+  sample_item(rng, false, attr, image, state);
+}
+
+void FactoryEnv::sample_item(Rng& rng, bool table_in_view, float* attr, uint8_t* image,
+                             std::vector<float>* state) const {
   State s;
   for (int i = 0; i < kMaxDraws; ++i) {
     draw_table(rng, s);
@@ -183,15 +193,20 @@ void FactoryEnv::sample_dataset_item(Rng& rng, float* attr, uint8_t* image,
       s.robot_y = rng.uniform(-factory::kHalfHall, factory::kHalfHall);
     } while (factory::robot_collides(s.robot_x, s.robot_y) || factory::robot_reached_table(s));
     s.robot_heading = rng.uniform(0.0f, kTwoPi);
-    if (!factory::table_may_be_visible(s)) continue;
-    if (factory::render(s, renderer_, image) == 0) continue;
+    // The frustum test first: most views that cannot show the table need no render.
+    const bool may_show = factory::table_may_be_visible(s);
+    if (table_in_view && !may_show) continue;
+    const bool shows = may_show && factory::render(s, renderer_, image) > 0;
+    if (shows != table_in_view) continue;
+    if (!may_show) factory::render(s, renderer_, image);
     if (attr) encode(s, attr);
     if (state)
       *state = {s.robot_x, s.robot_y,        s.robot_heading, s.table_x,
                 s.table_y, s.table_rotation, s.table_hue};
     return;
   }
-  throw std::runtime_error("factory: no view with the table visible found");
+  throw std::runtime_error(std::string("factory: no view with the table ") +
+                           (table_in_view ? "visible" : "out of view") + " found");
 }
 
 void FactoryEnv::render_attributes(std::span<const float> attr, uint8_t* image) const {
@@ -213,10 +228,13 @@ bool FactoryEnv::object_visible(std::span<const float> state) const {
 
 bool FactoryEnv::object_coverage(std::span<const float> state, float* coverage) const {
   const State s = from_raw_state(state);
-  if (!factory::table_may_be_visible(s) || factory::render(s, renderer_, nullptr) == 0) {
+  // Nothing is rendered for a view that cannot show the table; any other view is, and the
+  // renderer's map is all zeros when no table sample came out.
+  if (!factory::table_may_be_visible(s)) {
     std::fill(coverage, coverage + renderer_.size() * renderer_.size(), 0.0f);
     return true;
   }
+  factory::render(s, renderer_, nullptr);
   renderer_.object_coverage(factory::kTableObject, coverage);
   return true;
 }

@@ -41,6 +41,8 @@ class FactoryEnv final : public Env {
   Observation observe() const override;
   std::vector<float> state() const override;
   std::vector<std::string> state_names() const override;
+  void sample_hidden_object_item(Rng& rng, float* attr, uint8_t* image,
+                                 std::vector<float>* state) const override;
   void sample_dataset_item(Rng& rng, float* attr, uint8_t* image,
                            std::vector<float>* state) const override;
   void render_attributes(std::span<const float> attr, uint8_t* image) const override;
@@ -70,6 +72,10 @@ class FactoryEnv final : public Env {
   static factory::State sample_reset_state(Rng& rng);
 
  private:
+  // A dataset item whose table is in view or, if not table_in_view, out of it.
+  void sample_item(Rng& rng, bool table_in_view, float* attr, uint8_t* image,
+                   std::vector<float>* state) const;
+
   factory::State state_;
   int steps_ = 0;
   mutable RasterRenderer renderer_;

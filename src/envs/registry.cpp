@@ -1,4 +1,5 @@
-// make_env / env_names: the constructor of every environment in env_specs().
+// make_env / env_names: the constructor of every environment in env_specs(); and the Env
+// defaults that need code.
 #include <stdexcept>
 
 #include "envs/env.h"
@@ -19,6 +20,10 @@ std::unique_ptr<Env> construct(EnvId id) {
 }
 
 }  // namespace
+
+void Env::sample_hidden_object_item(Rng&, float*, uint8_t*, std::vector<float>*) const {
+  throw std::logic_error(name() + ": its object never leaves the view");
+}
 
 std::unique_ptr<Env> make_env(const std::string& name) { return construct(env_spec(name).id); }
 

@@ -39,6 +39,13 @@ void check_object_weight(const EnvConfig& e, const std::string& path) {
                     "must be 1: environment '" + e.name + "' cannot tell where its object is");
 }
 
+// Items without the object in view need an environment whose object can leave it.
+void check_out_of_view(const EnvConfig& e, const std::string& path) {
+  if (e.dataset.at("out_of_view") == 0.0 || envs::env_spec(e.name).object_can_leave_view) return;
+  throw ConfigError(field_path(path, "dataset.out_of_view"),
+                    "must be 0: the object of environment '" + e.name + "' never leaves the view");
+}
+
 // One environment's object (nullptr: all defaults), read by environment_settings() over
 // that environment's defaults.
 EnvConfig parse_env(const std::string& name, const json* j, const std::string& path) {
@@ -55,6 +62,7 @@ EnvConfig parse_env(const std::string& name, const json* j, const std::string& p
   for (const auto& a : e.algorithms) e.algorithm_params[a] = params_of(v.at(a));
   if (j) check_algorithm_blocks(*j, e, path);
   check_object_weight(e, path);
+  check_out_of_view(e, path);
   return e;
 }
 

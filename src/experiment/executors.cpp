@@ -38,6 +38,7 @@ void run_dataset(StageContext& ctx) {
   envs::DatasetSpec spec;
   spec.size = iparam(c, "size");
   spec.held_out_size = iparam(c, "held_out");
+  spec.out_of_view = c.value("out_of_view", 0.0);  // left out of the config at its default
   spec.paired_fraction = 1.0;  // the low regime's pairs are chosen when training
   spec.seed = c.at("seed");
   spec.threads = ctx.threads;

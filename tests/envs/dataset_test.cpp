@@ -124,6 +124,25 @@ TEST(Dataset, DeterministicForASeedWhateverTheThreads) {
   EXPECT_NE(fa, read_all(c.str() + "/" + kDatasetFile));
 }
 
+// out_of_view draws that share of items with the object out of view (Factory), from each
+// item's own stream; Simple Shapes, whose shape is always drawn, refuses it.
+TEST(Dataset, OutOfViewItemsShowNoObject) {
+  test::TempDir dir("dataset_test");
+  const auto factory = make_env("factory");
+  DatasetSpec spec{64, 0, 1.0, 4, 2};
+  spec.out_of_view = 0.5;
+  generate_dataset(*factory, spec, dir.str(), false);
+  const Dataset ds(dir.str());
+  int hidden = 0;
+  for (int64_t i = 0; i < ds.size(); ++i)
+    hidden += factory->object_visible({ds.state(i), size_t(ds.state_dim())}) ? 0 : 1;
+  EXPECT_GT(hidden, 16);
+  EXPECT_LT(hidden, 48);
+  SimpleShapesEnv shapes;
+  spec.out_of_view = 0.1;
+  EXPECT_THROW(generate_dataset(shapes, spec, dir.str() + "/s", false), std::invalid_argument);
+}
+
 // How the pipeline cancels a dataset stage: the progress callback throws, the workers stop
 // before the end, and the exception reaches the caller.
 TEST(Dataset, ProgressCallbackCanStopGeneration) {

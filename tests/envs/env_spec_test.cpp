@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "envs/env.h"
 
 using namespace gwrl::envs;
@@ -36,6 +38,22 @@ TEST(EnvSpec, AgreesWithTheEnvironment) {
     env->sample_dataset_item(rng, attr.data(), image.data(), &state);
     std::vector<float> coverage(size_t(spec.image_size) * spec.image_size, -1.0f);
     EXPECT_EQ(env->object_coverage(state, coverage.data()), spec.maps_object_pixels);
+    // It draws items without its object exactly when its spec says the object can leave
+    // the view, and those items do not show it.
+    EXPECT_TRUE(env->object_visible(state));
+    if (spec.object_can_leave_view) {
+      env->sample_hidden_object_item(rng, attr.data(), image.data(), &state);
+      EXPECT_FALSE(env->object_visible(state));
+      if (spec.maps_object_pixels) {  // and its map of the object is empty
+        std::fill(coverage.begin(), coverage.end(), -1.0f);
+        ASSERT_TRUE(env->object_coverage(state, coverage.data()));
+        EXPECT_EQ(*std::max_element(coverage.begin(), coverage.end()), 0.0f);
+        EXPECT_EQ(*std::min_element(coverage.begin(), coverage.end()), 0.0f);
+      }
+    } else {
+      EXPECT_THROW(env->sample_hidden_object_item(rng, attr.data(), image.data(), &state),
+                   std::logic_error);
+    }
   }
 }
 

@@ -92,6 +92,13 @@ TEST(Config, ErrorsNameTheField) {
             "'simple-shapes' cannot tell where its object is");
   j = json{{"environments", {{"factory", {{"vae", {{"object_weight", 20}}}}}}}};
   EXPECT_EQ(error_of(j), "");
+  // Only an environment whose object can leave the view takes items without it.
+  j = json{{"environments", {{"simple-shapes", {{"dataset", {{"out_of_view", 0.25}}}}}}}};
+  EXPECT_EQ(error_of(j),
+            "config.environments.simple-shapes.dataset.out_of_view: must be 0: the object of "
+            "environment 'simple-shapes' never leaves the view");
+  j = json{{"environments", {{"factory", {{"dataset", {{"out_of_view", 0.25}}}}}}}};
+  EXPECT_EQ(error_of(j), "");
 
   j = json{{"environments", {{"simple-shapes", {{"ppo", {{"gamma", 2}}}}}}}};
   EXPECT_EQ(error_of(j).rfind("config.environments.simple-shapes.ppo.gamma: must be in [0, 1]", 0),
