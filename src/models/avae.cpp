@@ -197,7 +197,12 @@ AvaeModel train_avae(const envs::Dataset& data, Regime regime, const AvaeConfig&
     save_training_checkpoint(path, "avae", cfg, m.module(), optimiser, next);
   };
   loop.load = [&](const std::string& path) {
-    return load_training_checkpoint(path, "avae", cfg, m.module(), optimiser,
+    const ConfigReader read = [](const nlohmann::json& j) {
+      nlohmann::json out = j;
+      out["config"] = to_json(avae_config_from_json(j.at("config"), AvaeConfig{}));
+      return out;
+    };
+    return load_training_checkpoint(path, "avae", cfg, read, m.module(), optimiser,
                                     /*steps_may_grow=*/true);
   };
   m.set_training(true);

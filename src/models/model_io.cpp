@@ -3,7 +3,6 @@
 
 #include <stdexcept>
 
-#include "models/model_config.h"
 #include "nn/checkpoint.h"
 
 namespace gwrl::models {
@@ -66,14 +65,16 @@ nlohmann::json without_steps(nlohmann::json c) {
 }  // namespace
 
 int64_t load_training_checkpoint(const std::string& path, const std::string& kind,
-                                 const nlohmann::json& config, nn::Module& module,
-                                 nn::Optimizer& optimiser, bool steps_may_grow) {
+                                 const nlohmann::json& config, const ConfigReader& read_config,
+                                 nn::Module& module, nn::Optimizer& optimiser,
+                                 bool steps_may_grow) {
   const nn::Checkpoint ckpt = nn::load_checkpoint(path);
   nlohmann::json meta = parse_metadata(path, ckpt.metadata, kind);
-  meta["config"] = current_names(meta["config"]);
-  // A VAE checkpoint from before object_weight was plain MSE.
-  if (kind == "vae" && meta["config"].is_object() && !meta["config"].contains("object_weight"))
-    meta["config"]["object_weight"] = 1.0;
+  try {
+    meta["config"] = read_config(meta["config"]);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path + ": its config cannot be read: " + e.what());
+  }
   const bool only_steps_differ = without_steps(meta["config"]) == without_steps(config);
   if (meta["config"] != config && !(steps_may_grow && only_steps_differ))
     throw std::runtime_error(

@@ -261,7 +261,10 @@ VaeModel train_vae(const envs::Dataset& data, const VaeConfig& config,
     save_training_checkpoint(path, "vae", cfg, vae.module(), optimiser, next);
   };
   loop.load = [&](const std::string& path) {
-    return load_training_checkpoint(path, "vae", cfg, vae.module(), optimiser,
+    const ConfigReader read = [](const nlohmann::json& j) {
+      return to_json(vae_config_from_json(j, VaeConfig{}));
+    };
+    return load_training_checkpoint(path, "vae", cfg, read, vae.module(), optimiser,
                                     /*steps_may_grow=*/true);
   };
   vae.set_training(true);

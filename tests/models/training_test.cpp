@@ -13,6 +13,7 @@
 #include "models/latents.h"
 #include "models/model_io.h"
 #include "models/vae.h"
+#include "nn/checkpoint.h"
 #include "nn/optim.h"
 #include "nn/threads.h"
 #include "test_data.h"
@@ -241,6 +242,30 @@ TEST(Training, ResumeEqualsUninterrupted) {
     // Batch-norm running statistics are part of the fingerprint too.
     EXPECT_EQ(module_fingerprint(straight.module()), module_fingerprint(resumed.module()));
   }
+}
+
+// A VAE checkpoint written before object_weight existed (its stored config lacks the field)
+// resumes as the plain-MSE run it was: the stored config is read as a model file's is.
+TEST(Training, ResumesAVaeCheckpointFromBeforeObjectWeight) {
+  const auto& data = testing::tiny_shapes_dataset();
+  const VaeConfig c = tiny_vae(8);
+  const VaeModel straight = train_vae(data, c, quiet_options(8));
+  gwrl::test::TempDir dir("models_resume_old_vae");
+  TrainOptions o = quiet_options(8);
+  o.checkpoint_dir = dir.str();
+  o.stop_after = 3;
+  train_vae(data, c, o);
+  const std::string file = dir.str() + "/checkpoint.gwck";
+  nn::Checkpoint ckpt = nn::load_checkpoint(file);
+  nlohmann::json meta = nlohmann::json::parse(ckpt.metadata);
+  ASSERT_TRUE(meta["config"].contains("object_weight"));
+  meta["config"].erase("object_weight");
+  ckpt.metadata = meta.dump();
+  nn::save_checkpoint(file, ckpt);
+  o.stop_after = -1;
+  o.resume = true;
+  const VaeModel resumed = train_vae(data, c, o);
+  EXPECT_EQ(module_fingerprint(straight.module()), module_fingerprint(resumed.module()));
 }
 
 // A run stopped by its metrics sink (a cancelled stage throws from it) checkpoints the step
