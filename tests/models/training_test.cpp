@@ -5,6 +5,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <thread>
 
@@ -210,6 +211,22 @@ TEST(Training, ThreadCountDoesNotChangeTheModel) {
   nn::set_num_threads(threads);
 }
 
+// tiny_vae(8) trained 3 steps with a checkpoint in a fresh directory, the checkpoint file
+// handed to `edit`, then resumed to the end: the fingerprint of the model it ends with.
+uint64_t resumed_vae_fingerprint(const std::string& dir_name,
+                                 const std::function<void(const std::string&)>& edit) {
+  const auto& data = testing::tiny_shapes_dataset();
+  gwrl::test::TempDir dir(dir_name);
+  TrainOptions o = quiet_options(8);
+  o.checkpoint_dir = dir.str();
+  o.stop_after = 3;
+  train_vae(data, tiny_vae(8), o);
+  edit(dir.str() + "/checkpoint.gwck");
+  o.stop_after = -1;
+  o.resume = true;
+  return module_fingerprint(train_vae(data, tiny_vae(8), o).module());
+}
+
 TEST(Training, ResumeEqualsUninterrupted) {
   const auto& data = testing::tiny_shapes_dataset();
   {
@@ -228,44 +245,26 @@ TEST(Training, ResumeEqualsUninterrupted) {
     const GwModel resumed = train_gw(tiny_latents(), data, c, o);
     EXPECT_EQ(module_fingerprint(straight.module()), module_fingerprint(resumed.module()));
   }
-  {
-    const VaeConfig c = tiny_vae(8);
-    const VaeModel straight = train_vae(data, c, quiet_options(8));
-    gwrl::test::TempDir dir("models_resume_vae");
-    TrainOptions o = quiet_options(8);
-    o.checkpoint_dir = dir.str();
-    o.stop_after = 3;
-    train_vae(data, c, o);
-    o.stop_after = -1;
-    o.resume = true;
-    const VaeModel resumed = train_vae(data, c, o);
-    // Batch-norm running statistics are part of the fingerprint too.
-    EXPECT_EQ(module_fingerprint(straight.module()), module_fingerprint(resumed.module()));
-  }
+  // Batch-norm running statistics are part of the fingerprint too.
+  EXPECT_EQ(module_fingerprint(train_vae(data, tiny_vae(8), quiet_options(8)).module()),
+            resumed_vae_fingerprint("models_resume_vae", [](const std::string&) {}));
 }
 
 // A VAE checkpoint written before object_weight existed (its stored config lacks the field)
 // resumes as the plain-MSE run it was: the stored config is read as a model file's is.
 TEST(Training, ResumesAVaeCheckpointFromBeforeObjectWeight) {
   const auto& data = testing::tiny_shapes_dataset();
-  const VaeConfig c = tiny_vae(8);
-  const VaeModel straight = train_vae(data, c, quiet_options(8));
-  gwrl::test::TempDir dir("models_resume_old_vae");
-  TrainOptions o = quiet_options(8);
-  o.checkpoint_dir = dir.str();
-  o.stop_after = 3;
-  train_vae(data, c, o);
-  const std::string file = dir.str() + "/checkpoint.gwck";
-  nn::Checkpoint ckpt = nn::load_checkpoint(file);
-  nlohmann::json meta = nlohmann::json::parse(ckpt.metadata);
-  ASSERT_TRUE(meta["config"].contains("object_weight"));
-  meta["config"].erase("object_weight");
-  ckpt.metadata = meta.dump();
-  nn::save_checkpoint(file, ckpt);
-  o.stop_after = -1;
-  o.resume = true;
-  const VaeModel resumed = train_vae(data, c, o);
-  EXPECT_EQ(module_fingerprint(straight.module()), module_fingerprint(resumed.module()));
+  bool had_field = false;
+  const uint64_t resumed =
+      resumed_vae_fingerprint("models_resume_old_vae", [&](const std::string& file) {
+        nn::Checkpoint ckpt = nn::load_checkpoint(file);
+        nlohmann::json meta = nlohmann::json::parse(ckpt.metadata);
+        had_field = meta["config"].erase("object_weight") == 1;
+        ckpt.metadata = meta.dump();
+        nn::save_checkpoint(file, ckpt);
+      });
+  EXPECT_TRUE(had_field);
+  EXPECT_EQ(module_fingerprint(train_vae(data, tiny_vae(8), quiet_options(8)).module()), resumed);
 }
 
 // A run stopped by its metrics sink (a cancelled stage throws from it) checkpoints the step
