@@ -29,13 +29,6 @@ std::vector<std::string> split_list(const std::string& s) {
   return out;
 }
 
-// The representation of the other modality of `repr`'s multimodal model ("" if unimodal).
-std::string other_modality_repr(const std::string& repr) {
-  const rl::ReprSpec spec = rl::parse_repr(repr);
-  if (spec.unimodal()) return "";
-  return spec.model + (spec.modality == "v" ? "_attr" : "_v");
-}
-
 int run_eval(const std::vector<std::string>& args) {
   ArgParser p("gwrl eval", "evaluate policies (normalised return, bootstrap CI over seeds)");
   p.option("policy", "", "policy checkpoint(s), comma-separated (one per seed)", true)
@@ -101,8 +94,10 @@ int run_eval(const std::vector<std::string>& args) {
     std::unique_ptr<rl::EpisodeTrace> trace;
     rl::EvalOptions policy_eo = eo;
     if (trace_file.is_open()) {
-      const std::string other_repr = other_modality_repr(repr);
-      if (!other_repr.empty()) other = rl::make_observation_encoder_on(other_repr, *env, loaded);
+      const rl::ReprSpec spec = rl::parse_repr(repr);
+      if (!spec.unimodal())
+        other = rl::make_observation_encoder_on(
+            rl::acting_repr(repr, rl::other_modality(spec.modality)), *env, loaded);
       trace = std::make_unique<rl::EpisodeTrace>(trace_file, *env, *ck.policy, other.get(), path);
       if (&path == &paths.front()) trace->write_header();
       policy_eo.on_step = [&](const rl::StepRecord& r) { trace->record(r); };

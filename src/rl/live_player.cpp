@@ -6,21 +6,6 @@
 #include "models/image_batch.h"
 
 namespace gwrl::rl {
-namespace {
-
-// The representation a policy trained on `trained` acts through from `modality`.
-std::string acting_repr(const std::string& trained, const std::string& modality) {
-  if (modality != "attr" && modality != "v")
-    throw std::invalid_argument("unknown modality '" + modality + "' (known: attr, v)");
-  const ReprSpec spec = parse_repr(trained);
-  if (!spec.unimodal()) return spec.model + "_" + modality;
-  if (spec.modality != modality)
-    throw std::invalid_argument("this policy was trained on the unimodal representation '" +
-                                trained + "' and can only act from '" + spec.modality + "'");
-  return spec.name;
-}
-
-}  // namespace
 
 LivePlayer::LivePlayer(PolicyCheckpoint policy, const ModelPaths& models,
                        const std::string& modality, uint64_t seed, bool deterministic)
@@ -29,7 +14,7 @@ LivePlayer::LivePlayer(PolicyCheckpoint policy, const ModelPaths& models,
   // One load of the models for both modalities' encoders and the reconstructions.
   const std::shared_ptr<const LoadedModels> loaded = load_models(acting, *env_, models);
   encoder_ = make_observation_encoder_on(acting, *env_, loaded);
-  const std::string other = modality == "v" ? "attr" : "v";
+  const std::string other = other_modality(modality);
   if (!encoder_->spec().unimodal())
     other_ = make_observation_encoder_on(acting_repr(policy_.repr, other), *env_, loaded);
   live_ = std::make_unique<LiveEpisode>(

@@ -259,6 +259,22 @@ bool same_representation_space(const ReprSpec& trained, const ReprSpec& evaluate
   return !trained.unimodal() && trained.model == evaluated.model;
 }
 
+std::string other_modality(const std::string& modality) {
+  if (modality == "attr") return "v";
+  if (modality == "v") return "attr";
+  throw std::invalid_argument("unknown modality '" + modality + "' (known: attr, v)");
+}
+
+std::string acting_repr(const std::string& trained, const std::string& modality) {
+  other_modality(modality);  // checks the name
+  const ReprSpec spec = parse_repr(trained);
+  if (!spec.unimodal()) return spec.model + "_" + modality;
+  if (spec.modality != modality)
+    throw std::invalid_argument("this policy was trained on the unimodal representation '" +
+                                trained + "' and can only act from '" + spec.modality + "'");
+  return spec.name;
+}
+
 std::shared_ptr<const LoadedModels> load_models(const std::string& repr, const envs::Env& env,
                                                 const ModelPaths& paths) {
   const ReprSpec spec = parse_repr(repr);

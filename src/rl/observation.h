@@ -27,6 +27,12 @@ std::vector<std::string> repr_names();
 // Whether a policy trained on `trained` may be evaluated on `evaluated`: the same name,
 // or the two modalities of one multimodal model.
 bool same_representation_space(const ReprSpec& trained, const ReprSpec& evaluated);
+// "v" for "attr" and "attr" for "v"; throws std::invalid_argument for anything else.
+std::string other_modality(const std::string& modality);
+// The representation a policy trained on `trained` acts through from `modality`: the same
+// model's encoding of that modality (gw_attr from v: gw_v); a unimodal policy only from its
+// own modality (throws std::invalid_argument otherwise).
+std::string acting_repr(const std::string& trained, const std::string& modality);
 
 // Model files an encoder loads (a file, or the directory `gwrl train vae|gw|avae --out`
 // wrote, holding vae.gwck / gw.gwck / avae.gwck); the ones a representation does not use

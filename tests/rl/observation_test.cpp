@@ -26,6 +26,19 @@ TEST(Repr, NamesAndTransferCompatibility) {
   EXPECT_TRUE(same_representation_space(parse_repr("v"), parse_repr("v")));
 }
 
+TEST(Repr, ActingRepresentationFromEachModality) {
+  EXPECT_EQ(other_modality("attr"), "v");
+  EXPECT_EQ(other_modality("v"), "attr");
+  EXPECT_THROW(other_modality("audio"), std::invalid_argument);
+  EXPECT_EQ(acting_repr("gw_attr", "v"), "gw_v");
+  EXPECT_EQ(acting_repr("avae_v", "attr"), "avae_attr");
+  EXPECT_EQ(acting_repr("clip_v", "v"), "clip_v");
+  EXPECT_EQ(acting_repr("attr", "attr"), "attr");
+  EXPECT_THROW(acting_repr("attr", "v"), std::invalid_argument);
+  EXPECT_THROW(acting_repr("v", "attr"), std::invalid_argument);
+  EXPECT_THROW(acting_repr("gw_v", "audio"), std::invalid_argument);
+}
+
 TEST(ObservationEncoder, MissingModelFilesAreNamed) {
   auto env = envs::make_env("simple-shapes");
   try {
