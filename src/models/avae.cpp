@@ -197,7 +197,7 @@ AvaeModel train_avae(const envs::Dataset& data, Regime regime, const AvaeConfig&
     save_training_checkpoint(path, "avae", cfg, m.module(), optimiser, next);
   };
   loop.load = [&](const std::string& path) {
-    const ConfigReader read = [](const nlohmann::json& j) {
+    const StoredConfigReader read = [](const nlohmann::json& j) {
       nlohmann::json out = j;
       out["config"] = to_json(avae_config_from_json(j.at("config"), AvaeConfig{}));
       return out;

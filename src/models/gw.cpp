@@ -194,7 +194,7 @@ GwModel train_gw(const nn::Tensor& v_latents, const envs::Dataset& data, const G
     save_training_checkpoint(path, "gw", cfg, gw.module(), optimiser, next);
   };
   loop.load = [&](const std::string& path) {
-    const ConfigReader read = [](const nlohmann::json& j) {
+    const StoredConfigReader read = [](const nlohmann::json& j) {
       nlohmann::json out = j;
       out["config"] = to_json(gw_config_from_json(j.at("config"), GwConfig{}));
       return out;

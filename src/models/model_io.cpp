@@ -65,9 +65,9 @@ nlohmann::json without_steps(nlohmann::json c) {
 }  // namespace
 
 int64_t load_training_checkpoint(const std::string& path, const std::string& kind,
-                                 const nlohmann::json& config, const ConfigReader& read_config,
-                                 nn::Module& module, nn::Optimizer& optimiser,
-                                 bool steps_may_grow) {
+                                 const nlohmann::json& config,
+                                 const StoredConfigReader& read_config, nn::Module& module,
+                                 nn::Optimizer& optimiser, bool steps_may_grow) {
   const nn::Checkpoint ckpt = nn::load_checkpoint(path);
   nlohmann::json meta = parse_metadata(path, ckpt.metadata, kind);
   try {

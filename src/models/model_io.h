@@ -27,7 +27,7 @@ void save_training_checkpoint(const std::string& path, const std::string& kind,
                               nn::Optimizer& optimiser, int64_t next_step);
 // The trainer's reader of a stored config: the config as that kind of model reads it from
 // its model file (older names renamed, fields added since filled with what they were).
-using ConfigReader = std::function<nlohmann::json(const nlohmann::json&)>;
+using StoredConfigReader = std::function<nlohmann::json(const nlohmann::json&)>;
 // Restores module and optimiser and returns the step to resume at. Throws if the
 // checkpoint belongs to another kind of model or was written with another config: the
 // stored one, through `read_config`, must equal `config`. With `steps_may_grow` (for
@@ -35,9 +35,9 @@ using ConfigReader = std::function<nlohmann::json(const nlohmann::json&)>;
 // config that differs only in a larger "steps" (top level or under "config") is accepted:
 // the run is extended, and ends as a straight run that long.
 int64_t load_training_checkpoint(const std::string& path, const std::string& kind,
-                                 const nlohmann::json& config, const ConfigReader& read_config,
-                                 nn::Module& module, nn::Optimizer& optimiser,
-                                 bool steps_may_grow = false);
+                                 const nlohmann::json& config,
+                                 const StoredConfigReader& read_config, nn::Module& module,
+                                 nn::Optimizer& optimiser, bool steps_may_grow = false);
 
 // A hash of every parameter and buffer value (bitwise), to tie caches to one set of weights.
 uint64_t module_fingerprint(nn::Module& module);

@@ -261,7 +261,7 @@ VaeModel train_vae(const envs::Dataset& data, const VaeConfig& config,
     save_training_checkpoint(path, "vae", cfg, vae.module(), optimiser, next);
   };
   loop.load = [&](const std::string& path) {
-    const ConfigReader read = [](const nlohmann::json& j) {
+    const StoredConfigReader read = [](const nlohmann::json& j) {
       return to_json(vae_config_from_json(j, VaeConfig{}));
     };
     return load_training_checkpoint(path, "vae", cfg, read, vae.module(), optimiser,
