@@ -6,6 +6,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "envs/env.h"
 #include "envs/env_spec.h"
 #include "models/gw_losses.h"
 #include "models/image_batch.h"
@@ -163,6 +164,14 @@ std::vector<int64_t> evaluation_items(const envs::Dataset& data, int64_t limit) 
     throw std::invalid_argument("the dataset has no held-out split to evaluate on");
   if (int64_t(items.size()) > limit) items.resize(size_t(limit));
   return items;
+}
+
+std::vector<int64_t> visible_items(const envs::Dataset& data, std::span<const int64_t> items) {
+  const auto env = envs::make_env(data.env_name());
+  std::vector<int64_t> kept;
+  for (int64_t i : items)
+    if (env->object_visible({data.state(i), size_t(data.state_dim())})) kept.push_back(i);
+  return kept;
 }
 
 Metrics evaluate_vae(const VaeModel& vae, const envs::Dataset& data,

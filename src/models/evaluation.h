@@ -40,6 +40,9 @@ void add_alignment(Metrics& out, const std::string& prefix, const nn::Tensor& za
 
 // The held-out items used for evaluation: the dataset's held-out split, at most `limit`.
 std::vector<int64_t> evaluation_items(const envs::Dataset& data, int64_t limit = 2000);
+// Those of `items` whose object shows in the image (envs::Env::object_visible), in order:
+// a translation from an image without the table cannot know where the table is.
+std::vector<int64_t> visible_items(const envs::Dataset& data, std::span<const int64_t> items);
 
 // recon_mse (per pixel, [0, 1] scale, decoding the posterior mean), kl.
 Metrics evaluate_vae(const VaeModel& vae, const envs::Dataset& data,

@@ -386,17 +386,10 @@ Metrics probe_vae(const VaeModel& vae, const envs::Dataset& data,
   if (latents && (latents->rank() != 2 || latents->dim(0) != data.size() ||
                   latents->dim(1) != vae.latent_dim()))
     throw std::invalid_argument("probe_vae: latents must be [dataset size, latent]");
-  const auto env = envs::make_env(data.env_name());
-  auto visible = [&](std::span<const int64_t> items) {
-    std::vector<int64_t> kept;
-    for (int64_t i : items)
-      if (env->object_visible({data.state(i), size_t(data.state_dim())})) kept.push_back(i);
-    return kept;
-  };
   const auto u_v = data.u_v();
   const std::vector<int64_t> train =
-      visible(u_v.first(std::min<size_t>(u_v.size(), size_t(kProbeTrainItems))));
-  const std::vector<int64_t> test = visible(test_items);
+      visible_items(data, u_v.first(std::min<size_t>(u_v.size(), size_t(kProbeTrainItems))));
+  const std::vector<int64_t> test = visible_items(data, test_items);
   if (int64_t(train.size()) < 2 * ProbeOptions{}.validation_every)  // too few to fit: no scores
     return {{"probe_items/train", double(train.size())}, {"probe_items/test", double(test.size())}};
   auto z = [&](const std::vector<int64_t>& items) {

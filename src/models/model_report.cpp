@@ -16,6 +16,18 @@ std::vector<int64_t> first(const std::vector<int64_t>& items, size_t n) {
   return {items.begin(), items.begin() + std::min(n, items.size())};
 }
 
+// The items a translation is scored on: those whose object shows, or all of them when none
+// does (then the scores say what a translation of such views gives).
+std::vector<int64_t> scored_items(const envs::Dataset& data, const std::vector<int64_t>& items) {
+  std::vector<int64_t> shown = visible_items(data, items);
+  return shown.empty() ? items : shown;
+}
+
+Metrics with_items_left_out(Metrics m, size_t left_out) {
+  m.emplace_back("eval_items/not_visible", double(left_out));
+  return m;
+}
+
 Metrics write_eval(const Metrics& m, const std::string& dir) {
   write_json_file(dir + "/eval.json", metrics_json(m));
   return m;
@@ -41,17 +53,22 @@ Metrics write_vae_report(const VaeModel& vae, const envs::Dataset& data,
 Metrics write_gw_report(const GwModel& gw, const VaeModel& vae, const nn::Tensor& latents,
                         const envs::Dataset& data, const std::vector<int64_t>& items,
                         const std::string& dir) {
-  const Metrics m = write_eval(evaluate_gw(gw, vae, latents, data, items), dir);
+  const std::vector<int64_t> shown = scored_items(data, items);
+  const Metrics m = write_eval(
+      with_items_left_out(evaluate_gw(gw, vae, latents, data, shown), items.size() - shown.size()),
+      dir);
   write_png(dir + "/translations.png",
-            gw_translation_picture(gw, vae, latents, data, first(items, 8),
+            gw_translation_picture(gw, vae, latents, data, first(shown, 8),
                                    picture_scale(data.image_size())));
   return m;
 }
 
 Metrics write_avae_report(const AvaeModel& avae, const envs::Dataset& data,
                           const std::vector<int64_t>& items, const std::string& dir) {
-  const Metrics m = write_eval(evaluate_avae(avae, data, items), dir);
-  write_png(dir + "/translations.png", avae_translation_picture(avae, data, first(items, 8),
+  const std::vector<int64_t> shown = scored_items(data, items);
+  const Metrics m = write_eval(
+      with_items_left_out(evaluate_avae(avae, data, shown), items.size() - shown.size()), dir);
+  write_png(dir + "/translations.png", avae_translation_picture(avae, data, first(shown, 8),
                                                                 picture_scale(data.image_size())));
   return m;
 }

@@ -23,8 +23,9 @@ namespace gwrl::models {
 Metrics write_vae_report(const VaeModel& vae, const envs::Dataset& data,
                          const std::vector<int64_t>& items, const std::string& dir,
                          const nn::Tensor* latents = nullptr);
-// GW and AVAE: also translations.png (up to 8 items). `latents` are the VAE latents of
-// every dataset item, as cached_latents gives them.
+// GW and AVAE: scored on those of `items` whose object shows (visible_items; how many were
+// left out is eval_items/not_visible), and translations.png (up to 8 of them). `latents`
+// are the VAE latents of every dataset item, as cached_latents gives them.
 Metrics write_gw_report(const GwModel& gw, const VaeModel& vae, const nn::Tensor& latents,
                         const envs::Dataset& data, const std::vector<int64_t>& items,
                         const std::string& dir);

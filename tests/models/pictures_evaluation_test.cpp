@@ -201,5 +201,31 @@ TEST(ModelReport, WritesEvalAndPictures) {
   EXPECT_TRUE(std::filesystem::exists(dir.path / "translations.png"));
 }
 
+// A translation from a view without the table cannot know where it is: the GW's report
+// scores only the held-out items whose object shows and counts the others.
+TEST(ModelReport, GwScoresOnlyItemsWhoseObjectShows) {
+  const gwrl::test::TempDir dir("models_report_oov");
+  envs::DatasetSpec spec{32, 32, 1.0, 3, 2};
+  spec.out_of_view = 0.5;
+  envs::generate_dataset(*envs::make_env("factory"), spec, dir.str() + "/data", false);
+  const envs::Dataset data(dir.str() + "/data");
+  const std::vector<int64_t> items = evaluation_items(data, 32);
+  const std::vector<int64_t> shown = visible_items(data, items);
+  ASSERT_GT(shown.size(), 0u);
+  ASSERT_LT(shown.size(), items.size());
+  VaeConfig vc = default_vae_config("factory");
+  vc.width = 8;
+  const VaeModel vae(vc, 1);
+  GwConfig c = default_gw_config("factory", GwVariant::kGw, Regime::kFull);
+  c.hidden = 8;
+  c.layers = 1;
+  const GwModel gw(c, vae.latent_dim(), 1);
+  Tensor latents({data.size(), vae.latent_dim()}, 0.1f);
+  const Metrics report = write_gw_report(gw, vae, latents, data, items, dir.str());
+  EXPECT_EQ(metric(report, "eval_items/not_visible"), double(items.size() - shown.size()));
+  for (const auto& [name, value] : evaluate_gw(gw, vae, latents, data, shown))
+    EXPECT_EQ(metric(report, name), value) << name;
+}
+
 }  // namespace
 }  // namespace gwrl::models
