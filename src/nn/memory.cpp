@@ -40,13 +40,17 @@ const bool g_malloc_tuned = [] {
 class ThreadCache {
  public:
   ~ThreadCache();
-  void* take(size_t size) {
-    auto [lo, hi] = by_size_.equal_range(size);
-    if (lo == hi) return nullptr;
-    auto newest = std::prev(hi);  // equal keys keep their insertion order
+  // The newest parked block of the smallest size in [size, size * 5/4], with that size;
+  // {nullptr, 0} if none. A batch a little smaller than the last (an evaluation whose
+  // episodes end one by one) reuses its blocks instead of faulting in fresh pages.
+  std::pair<void*, size_t> take(size_t size) {
+    auto lo = by_size_.lower_bound(size);
+    if (lo == by_size_.end() || lo->first > size + size / 4) return {nullptr, 0};
+    const size_t found = lo->first;
+    auto newest = std::prev(by_size_.upper_bound(found));  // equal keys keep their order
     void* p = newest->second->block;
     erase(newest);
-    return p;
+    return {p, found};
   }
   // Parks `p` unless even an empty cache of this thread could not make room under the limit.
   bool park(void* p, size_t size) {
@@ -112,6 +116,14 @@ void* raw_allocate(size_t bytes) {
   return p;
 }
 
+// A cacheable block carries its capacity in a header of kAlign bytes before the storage,
+// since the cache may hand out a larger block than asked for and the caller frees with
+// the size it asked for.
+void* with_header(void* block, size_t capacity) {
+  *static_cast<size_t*>(block) = capacity;
+  return static_cast<char*>(block) + kAlign;
+}
+
 }  // namespace
 
 void* storage_allocate(size_t bytes) {
@@ -119,9 +131,9 @@ void* storage_allocate(size_t bytes) {
   if (bytes < kMinCached) return raw_allocate(bytes);
   const size_t size = rounded(bytes);
   if (ThreadCache* c = cache())
-    if (void* p = c->take(size)) return p;
+    if (auto [block, capacity] = c->take(size); block) return with_header(block, capacity);
   g_fresh.fetch_add(1, std::memory_order_relaxed);
-  return raw_allocate(size);
+  return with_header(raw_allocate(size + kAlign), size);
 }
 
 void storage_deallocate(void* p, size_t bytes) {
@@ -130,9 +142,11 @@ void storage_deallocate(void* p, size_t bytes) {
     std::free(p);
     return;
   }
-  const size_t size = rounded(bytes);
+  void* block = static_cast<char*>(p) - kAlign;
+  const size_t capacity = *static_cast<const size_t*>(block);
   ThreadCache* c = cache();
-  if (!c || size > g_limit.load(std::memory_order_relaxed) || !c->park(p, size)) std::free(p);
+  if (!c || capacity > g_limit.load(std::memory_order_relaxed) || !c->park(block, capacity))
+    std::free(block);
 }
 
 size_t storage_cached_bytes() { return g_bytes.load(std::memory_order_relaxed); }

@@ -1,7 +1,8 @@
 // Storage allocation for tensors: 64-byte aligned, not zero-filled unless asked, and large
-// blocks are recycled through a size-keyed cache of the thread that freed them. Training
-// allocates the same tensor sizes every step; recycling avoids the page faults and kernel
-// zeroing of fresh mmap'd memory.
+// blocks are recycled through a size-keyed cache of the thread that freed them (a request
+// gets a parked block of its size or up to a quarter larger). Training allocates the same
+// tensor sizes every step, an evaluation slightly smaller ones as its episodes end;
+// recycling avoids the page faults and kernel zeroing of fresh mmap'd memory.
 #pragma once
 
 #include <cstddef>

@@ -1,10 +1,11 @@
-// The storage recycling cache (nn/memory.h): blocks are reused by size, the cache stays
-// under its limit, and it evicts the least recently parked block, so a stage's working set
-// survives beside stale blocks left by earlier stages of the same process.
+// The storage recycling cache (nn/memory.h): blocks are reused by size (or a little larger), the
+// cache stays under its limit, and it evicts the least recently parked block, so a stage's working
+// set survives beside stale blocks left by earlier stages of the same process.
 #include "nn/memory.h"
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <thread>
 #include <vector>
 
@@ -43,6 +44,27 @@ TEST_F(StorageCache, ReusesAFreedBlockOfTheSameSize) {
   EXPECT_EQ(storage_fresh_allocations(), fresh);
   EXPECT_EQ(storage_cached_bytes(), 0u);
   storage_deallocate(b, 2 * kMiB);
+}
+
+// An evaluation's batch shrinks as its episodes end: a request up to a quarter smaller than
+// a parked block gets that block (which goes back at its own size); a much smaller one
+// leaves it for the sizes it fits.
+TEST_F(StorageCache, ASlightlySmallerRequestReusesALargerBlock) {
+  void* a = storage_allocate(4 * kMiB);
+  storage_deallocate(a, 4 * kMiB);
+  const size_t smaller = 4 * kMiB - 700 * 1024;
+  void* b = storage_allocate(smaller);
+  EXPECT_EQ(b, a);
+  EXPECT_EQ(storage_cached_bytes(), 0u);
+  std::memset(b, 1, smaller);
+  storage_deallocate(b, smaller);
+  EXPECT_EQ(storage_cached_bytes(), 4 * kMiB);
+  const uint64_t fresh = storage_fresh_allocations();
+  void* c = storage_allocate(2 * kMiB);
+  EXPECT_NE(c, a);
+  EXPECT_EQ(storage_fresh_allocations(), fresh + 1);
+  EXPECT_EQ(storage_cached_bytes(), 4 * kMiB);
+  storage_deallocate(c, 2 * kMiB);
 }
 
 TEST_F(StorageCache, StaysUnderItsLimit) {
