@@ -37,7 +37,8 @@ json standard() {
       },
       "factory": {
         "algorithms": ["ppo"],
-        "vae": {"width": 16, "steps": 3000},
+        "dataset": {"out_of_view": 0.25},
+        "vae": {"width": 64, "latent": 32, "steps": 6000, "object_weight": 20},
         "gw": {"steps": 5000},
         "avae": {"width": 16, "steps": 3000}
       }

@@ -1,6 +1,7 @@
 // Named experiment configs: `quick` (Simple Shapes, minutes), `standard` (both
-// environments, about 4 h on 2 cores with its robustness block), `paper` (the paper's data
-// and model sizes), and `smoke` (a few seconds, for tests of the pipeline machinery).
+// environments, about 3.5 h on 2 cores with its robustness block, estimated from stage times),
+// `paper` (the paper's data and model sizes), and `smoke` (a few seconds, for tests of the pipeline
+// machinery).
 #pragma once
 
 #include <nlohmann/json.hpp>

@@ -147,7 +147,7 @@ const std::map<std::string, std::string>& descriptions() {
   static const std::map<std::string, std::string> d = {
       {"quick", "Simple Shapes only, small models: about 19 minutes on 2 cores"},
       {"standard",
-       "both environments, moderate sizes, failing sensors: about 4 h on 2 cores (estimated from "
+       "both environments, moderate sizes, failing sensors: about 3.5 h on 2 cores (estimated from "
        "stage times)"},
       {"paper", "the paper's data and model sizes: days on 2 cores"},
       {"smoke", "a few seconds: checks the machinery, results mean nothing"}};
