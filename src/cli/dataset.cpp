@@ -2,39 +2,50 @@
 #include "envs/dataset.h"
 
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "cli/command.h"
+#include "cli/setting_flags.h"
+#include "envs/dataset_settings.h"
 #include "util/args.h"
 
 namespace gwrl::cli {
 namespace {
 
+// The dataset stage's settings as flags: their help, range and default come from its table,
+// as the experiment config reads them.
+const std::vector<SettingFlag>& dataset_flags() {
+  static const std::vector<SettingFlag> f = {
+      {"size", "size"}, {"held-out", "held_out"}, {"out-of-view", "out_of_view"}};
+  return f;
+}
+
 int run_dataset(const std::vector<std::string>& args) {
-  ArgParser p("gwrl dataset", "generate a dataset: images, attributes, states, U_v/U_attr/M");
-  p.option("env", "simple-shapes", environment_help())
-      .option("size", "", "training items (U_v = U_attr = all of them)", true)
-      .option("paired-fraction", "1", "fraction of training items in M: 1 full, 0.01 low")
-      .option("held-out", "1000", "extra items outside every training set")
-      .option("out-of-view", "0",
-              "share of items with the object out of view (Factory); 0 = the paper's")
+  const std::string cmd = "gwrl dataset";
+  ArgParser p(cmd, "generate a dataset: images, attributes, states, U_v/U_attr/M");
+  p.option("env", "simple-shapes", environment_help());
+  add_setting_flags(p, envs::dataset_settings(), dataset_flags(), "default: the table's");
+  p.option("paired-fraction", "1", "fraction of training items in M: 1 full, 0.01 low")
       .option("seed", "0", "generation seed")
       .option("threads", "1", "worker threads (the data does not depend on it)")
       .option("out", "", "output directory", true)
       .flag("no-progress", "no progress bar");
   if (!p.parse(args)) return 0;
+  if (!p.given("size")) throw UsageError(cmd + ": --size is required");
+  const nlohmann::json settings =
+      read_setting_flags(p, envs::dataset_settings(), dataset_flags(),
+                         envs::dataset_settings().defaults_json(p.get("env")), cmd);
   envs::DatasetSpec spec;
-  spec.size = p.get_int("size");
-  spec.held_out_size = p.get_int("held-out");
+  spec.size = settings.at("size").get<int64_t>();
+  spec.held_out_size = settings.at("held_out").get<int64_t>();
+  spec.out_of_view = settings.at("out_of_view").get<double>();
   spec.paired_fraction = p.get_double("paired-fraction");
-  spec.out_of_view = p.get_double("out-of-view");
   spec.seed = uint64_t(p.get_int("seed"));
   spec.threads = int(p.get_int("threads"));
-  if (spec.size <= 0) throw UsageError("gwrl dataset: --size must be positive");
-  if (spec.held_out_size < 0) throw UsageError("gwrl dataset: --held-out must be >= 0");
   if (!(spec.paired_fraction >= 0 && spec.paired_fraction <= 1))
-    throw UsageError("gwrl dataset: --paired-fraction must be in [0, 1]");
-  if (spec.threads <= 0) throw UsageError("gwrl dataset: --threads must be positive");
+    throw UsageError(cmd + ": --paired-fraction must be in [0, 1]");
+  if (spec.threads <= 0) throw UsageError(cmd + ": --threads must be positive");
   auto env = envs::make_env(p.get("env"));
   const std::string out = p.get("out");
   envs::generate_dataset(*env, spec, out, !p.get_flag("no-progress"));

@@ -13,7 +13,7 @@ const SettingTable& dataset_settings() {
         1e7,
         20000,
         {},
-        "items rendered per environment, held-out ones included"},
+        "training items (U_v = U_attr = all of them); the held-out ones come on top"},
        {"held_out", T::kInt, 0, 1e6, 1000, {}, "items kept out of training, for the evaluations"},
        // Beyond the paper, which keeps the Factory table in view in every item
        // (docs/datasets.md, "Objects out of view").

@@ -33,8 +33,14 @@ TEST(EnvsCli, DatasetWritesFilesAndIsDeterministic) {
   const auto meta = nlohmann::json::parse(std::ifstream(a / "meta.json"));
   EXPECT_EQ(meta.at("paired_size"), 3);
   EXPECT_EQ(meta.at("u_v_size"), 300);
-  EXPECT_EQ(run_gwrl("dataset --size 10 --paired-fraction 2 --out " + a.string()).code, 2);
-  EXPECT_EQ(run_gwrl("dataset --env nowhere --size 10 --out " + a.string()).code, 1);
+  EXPECT_EQ(run_gwrl("dataset --size 20 --paired-fraction 2 --out " + a.string()).code, 2);
+  EXPECT_EQ(run_gwrl("dataset --env nowhere --size 20 --out " + a.string()).code, 1);
+  // The dataset table's ranges, as a config's dataset block is checked.
+  const gwrl::test::RunResult small = run_gwrl("dataset --size 10 --out " + a.string());
+  EXPECT_EQ(small.code, 2);
+  EXPECT_NE(small.out.find("--size"), std::string::npos) << small.out;
+  EXPECT_EQ(run_gwrl("dataset --size 20 --out-of-view 1.5 --out " + a.string()).code, 2);
+  EXPECT_EQ(run_gwrl("dataset --out " + a.string()).code, 2);
 }
 
 TEST(EnvsCli, RenderWritesPngsAndStates) {
