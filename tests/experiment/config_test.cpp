@@ -25,6 +25,12 @@ std::string error_of(const json& j) {
 
 json minimal() { return json{{"environments", {"simple-shapes"}}}; }
 
+// A config that sets one setting of one environment's stage family.
+json one_setting(const std::string& env, const std::string& family, const std::string& name,
+                 const json& value) {
+  return json{{"environments", {{env, {{family, {{name, value}}}}}}}};
+}
+
 }  // namespace
 
 TEST(Config, MinimalConfigGetsDefaults) {
@@ -77,35 +83,35 @@ TEST(Config, ErrorsNameTheField) {
   j["colour"] = 1;
   EXPECT_EQ(error_of(j).rfind("config.colour: unknown field", 0), 0u) << error_of(j);
 
-  j = json{{"environments", {{"simple-shapes", {{"vae", {{"widht", 8}}}}}}}};
+  j = one_setting("simple-shapes", "vae", "widht", 8);
   EXPECT_EQ(error_of(j).rfind("config.environments.simple-shapes.vae.widht: unknown field", 0), 0u)
       << error_of(j);
 
-  j = json{{"environments", {{"simple-shapes", {{"vae", {{"width", 3.5}}}}}}}};
+  j = one_setting("simple-shapes", "vae", "width", 3.5);
   EXPECT_EQ(error_of(j),
             "config.environments.simple-shapes.vae.width: must be an integer (got 3.5)");
 
   // Only an environment that maps its object's pixels takes a weighted VAE loss.
-  j = json{{"environments", {{"simple-shapes", {{"vae", {{"object_weight", 20}}}}}}}};
+  j = one_setting("simple-shapes", "vae", "object_weight", 20);
   EXPECT_EQ(error_of(j),
             "config.environments.simple-shapes.vae.object_weight: must be 1: environment "
             "'simple-shapes' cannot tell where its object is");
-  j = json{{"environments", {{"factory", {{"vae", {{"object_weight", 20}}}}}}}};
+  j = one_setting("factory", "vae", "object_weight", 20);
   EXPECT_EQ(error_of(j), "");
   // Only an environment whose object can leave the view takes items without it.
-  j = json{{"environments", {{"simple-shapes", {{"dataset", {{"out_of_view", 0.25}}}}}}}};
+  j = one_setting("simple-shapes", "dataset", "out_of_view", 0.25);
   EXPECT_EQ(error_of(j),
             "config.environments.simple-shapes.dataset.out_of_view: must be 0: the object of "
             "environment 'simple-shapes' never leaves the view");
-  j = json{{"environments", {{"factory", {{"dataset", {{"out_of_view", 0.25}}}}}}}};
+  j = one_setting("factory", "dataset", "out_of_view", 0.25);
   EXPECT_EQ(error_of(j), "");
 
-  j = json{{"environments", {{"simple-shapes", {{"ppo", {{"gamma", 2}}}}}}}};
+  j = one_setting("simple-shapes", "ppo", "gamma", 2);
   EXPECT_EQ(error_of(j).rfind("config.environments.simple-shapes.ppo.gamma: must be in [0, 1]", 0),
             0u)
       << error_of(j);
 
-  j = json{{"environments", {{"simple-shapes", {{"a2c", {{"timesteps", 10}}}}}}}};
+  j = one_setting("simple-shapes", "a2c", "timesteps", 10);
   EXPECT_NE(error_of(j).find("config.environments.simple-shapes.a2c: settings for algorithm 'a2c'"),
             std::string::npos)
       << error_of(j);
