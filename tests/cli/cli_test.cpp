@@ -34,10 +34,10 @@ TEST(Cli, RunPrintsTheResolvedConfig) {
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   const auto& factory = j["environments"]["factory"];
-  EXPECT_EQ(factory["vae"]["width"], 16);      // standard's
-  EXPECT_EQ(factory["vae"]["latent"], 10);     // the table's Factory default
-  EXPECT_EQ(factory["ppo"]["n_steps"], 4096);  // the authors' PPO
-  EXPECT_EQ(factory["ppo"]["lr"], 1e-3);       // standard's, for Factory
+  EXPECT_EQ(factory["vae"]["width"], 64);       // standard's
+  EXPECT_EQ(factory["vae"]["batch_size"], 32);  // the table's Factory default
+  EXPECT_EQ(factory["ppo"]["n_steps"], 4096);   // the authors' PPO
+  EXPECT_EQ(factory["ppo"]["lr"], 1e-3);        // standard's, for Factory
   EXPECT_EQ(j["environments"]["simple-shapes"]["ppo"]["lr"], 3e-4);
   EXPECT_EQ(run_gwrl("run --preset nope --print-config").code, 2);
 }
