@@ -10,6 +10,9 @@
    server process and the load's clients spent (what the training could not have).
 2. Exhaustion: 256 open event streams plus 128 idle and 128 half-open connections; the
    time /api/health takes to answer while they are open.
+3. Wake-ups: the server's thread wake-ups (context switches, all threads, from /proc) per
+   API request, --rate requests a second for 10 s on an idle server: what each request
+   costs a training stage in preemptions, whatever the machine's speed.
 
   tools/load_test.py --gwrl build/bin/gwrl [--seconds 60] [--rate 300] [--pairs 2] [--vae-width 8]
 
@@ -226,6 +229,36 @@ def train_once(gwrl, work, port, steps, load=None):
         stop(server)
 
 
+def context_switches(pid):
+    """(voluntary, involuntary) context switches of all a process's threads so far."""
+    vol = invol = 0
+    for status in os.listdir(f"/proc/{pid}/task"):
+        try:
+            text = open(f"/proc/{pid}/task/{status}/status").read()
+        except OSError:  # the thread ended
+            continue
+        vol += int(re.search(r"^voluntary_ctxt_switches:\s+(\d+)", text, re.M).group(1))
+        invol += int(re.search(r"^nonvoluntary_ctxt_switches:\s+(\d+)", text, re.M).group(1))
+    return vol, invol
+
+
+def wakeups(gwrl, work, port, rate):
+    server = start_server(gwrl, os.path.join(work, "data-wakeups"), port)
+    try:
+        lua = os.path.join(work, "wakeups.lua")
+        open(lua, "w").write(WRK_LUA.replace("INTERVAL_MS", repr(1000.0 * 2 / rate)))
+        time.sleep(1)
+        v0, n0 = context_switches(server.pid)
+        text = subprocess.run(["wrk", "-t", "2", "-c", "30", "-d", "10s", "-s", lua,
+                               f"http://127.0.0.1:{port}"], capture_output=True, text=True).stdout
+        v1, n1 = context_switches(server.pid)
+        requests = parse_wrk(text)["requests"] or 1
+        return {"requests": requests, "voluntary_per_request": round((v1 - v0) / requests, 3),
+                "involuntary_per_request": round((n1 - n0) / requests, 3)}
+    finally:
+        stop(server)
+
+
 def exhaustion(gwrl, work, port):
     server = start_server(gwrl, os.path.join(work, "data-exhaust"), port)
     try:
@@ -256,7 +289,7 @@ def main():
                     help="the stage's VAE width (8: a small one, whose second thread barely pays; "
                          "64: the one quick and standard train)")
     ap.add_argument("--port", type=int, default=18419)
-    ap.add_argument("--skip-exhaustion", action="store_true")
+    ap.add_argument("--skip-exhaustion", action="store_true", help="and the wake-up count")
     ap.add_argument("--perf", default="", help="perf record the server under load into this file")
     args = ap.parse_args()
     VAE_CONFIG["environments"]["simple-shapes"]["vae"]["width"] = args.vae_width
@@ -270,6 +303,8 @@ def main():
     try:
         if not args.skip_exhaustion:
             out["exhaustion"] = exhaustion(args.gwrl, work, port)
+            port += 1
+            out["wakeups"] = wakeups(args.gwrl, work, port, args.rate)
         steps = args.steps
         if steps == 0:  # calibrate: two short runs give the fixed cost and the time per step
             port += 1

@@ -177,10 +177,23 @@ ConnectionLoop::~ConnectionLoop() {
 }
 
 void ConnectionLoop::adopt(int fd, std::string pending) {
+  // With nothing pending (a new connection, or a keep-alive one between requests) the
+  // socket is armed in epoll here and the loop takes it when it next wakes, for its bytes
+  // or its tick, instead of being woken for it: one wake-up less per request, which is what
+  // preempts a training stage's threads (docs/security.md, "Load"). Pushing and arming under
+  // the lock the loop takes its batch with means an event for fd implies its entry is there.
+  const bool arm = pending.empty();
   {
     std::lock_guard lock(adopt_mutex_);
     if (!stopping_) {
-      adopted_.emplace_back(fd, std::move(pending));
+      if (arm) {
+        ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
+        epoll_event ev{};
+        ev.events = EPOLLIN | EPOLLRDHUP;
+        ev.data.fd = fd;
+        epoll_ctl(epoll_, EPOLL_CTL_ADD, fd, &ev);
+      }
+      adopted_.push_back({fd, std::move(pending), arm});
       fd = -1;
     }
   }
@@ -188,6 +201,7 @@ void ConnectionLoop::adopt(int fd, std::string pending) {
     ::close(fd);
     return;
   }
+  if (arm) return;
   const uint64_t one = 1;
   [[maybe_unused]] auto n = ::write(wake_, &one, sizeof one);
 }
@@ -204,7 +218,7 @@ void ConnectionLoop::stop() {
   const uint64_t one = 1;
   [[maybe_unused]] auto n = ::write(wake_, &one, sizeof one);
   if (thread_.joinable()) thread_.join();
-  for (auto& [fd, pending] : adopted_) ::close(fd);
+  for (const Adopted& a : adopted_) ::close(a.fd);
   adopted_.clear();
 }
 
@@ -219,6 +233,7 @@ void ConnectionLoop::run() {
   epoll_event events[128];
   while (!stopping_) {
     const int n = epoll_wait(epoll_, events, 128, 100);
+    take_adopted();  // first: an armed socket's event may be among these
     for (int i = 0; i < n; ++i) {
       const int fd = events[i].data.fd;
       if (fd == wake_) {
@@ -237,7 +252,6 @@ void ConnectionLoop::run() {
       it = conns_.find(fd);
       if (it != conns_.end() && (events[i].events & EPOLLOUT)) flush(fd, it->second);
     }
-    take_adopted();
     if (hub_changed_.exchange(false)) fan_out();
     tick();
   }
@@ -254,24 +268,28 @@ void ConnectionLoop::run() {
 }
 
 void ConnectionLoop::take_adopted() {
-  std::vector<std::pair<int, std::string>> batch;
+  std::vector<Adopted> batch;
   {
     std::lock_guard lock(adopt_mutex_);
     batch.swap(adopted_);
   }
-  for (auto& [fd, pending] : batch) {
-    ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
+  for (Adopted& a : batch) {
+    const int fd = a.fd;
     if (conns_.size() >= options_.max_connections) {
+      if (a.armed) epoll_ctl(epoll_, EPOLL_CTL_DEL, fd, nullptr);
       const std::string r =
           simple_response(503, "application/json", json_error(503, "too many connections"));
+      ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
       [[maybe_unused]] auto n = ::send(fd, r.data(), r.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
       ::close(fd);
       continue;
     }
     Conn& c = conns_[fd];
     c = Conn{};
-    c.in = std::move(pending);
+    c.in = std::move(a.pending);
     c.deadline = Clock::now() + milliseconds(options_.request_timeout_ms);
+    if (a.armed) continue;  // adopt() put it in epoll already; its bytes wake the loop
+    ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
     watch(fd, c, true);
     if (!c.in.empty()) on_request_bytes(fd, c);  // a pipelined request may be complete
   }

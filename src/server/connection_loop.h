@@ -110,9 +110,14 @@ class ConnectionLoop {
   OpenStream open_stream_;
   Dispatch dispatch_;
   int epoll_ = -1;
-  int wake_ = -1;  // eventfd: adoptions, hub events, stop
+  int wake_ = -1;  // eventfd: adoptions with bytes pending, hub events, stop
   std::mutex adopt_mutex_;
-  std::vector<std::pair<int, std::string>> adopted_;
+  struct Adopted {
+    int fd;
+    std::string pending;  // bytes of the next request a worker already read
+    bool armed;           // in epoll already (nothing pending); no wake-up was sent
+  };
+  std::vector<Adopted> adopted_;
   std::unordered_map<int, Conn> conns_;
   std::atomic<bool> stopping_{false};
   std::atomic<size_t> streams_{0};
