@@ -297,6 +297,9 @@ std::optional<int64_t> RunStore::stage_that_computed(const std::string& hash) {
   return first_row(s.bind(1, hash), [](Statement& r) { return r.column_int(0); });
 }
 
+// started_at is this attempt's start (every attempt is in stage_runs): a stage resumed
+// after an interruption would otherwise report the gap as its time, and teach the time
+// estimates (experiment/time_left.h) that its kind takes that long.
 int64_t RunStore::start_stage(int64_t stage_id, int64_t pid) {
   int64_t run_id;
   {
@@ -304,8 +307,8 @@ int64_t RunStore::start_stage(int64_t stage_id, int64_t pid) {
     Transaction tx(*db_);
     const double t = now_seconds();
     stmt(
-        "UPDATE stages SET status='running', attempts=attempts+1, error='', "
-        "started_at=CASE WHEN started_at=0 THEN ? ELSE started_at END WHERE id=?")
+        "UPDATE stages SET status='running', attempts=attempts+1, error='', started_at=? "
+        "WHERE id=?")
         .bind_all(t, stage_id)
         .run();
     stmt("INSERT INTO stage_runs(stage_id, pid, started_at) VALUES(?,?,?)")

@@ -268,6 +268,25 @@ TEST(RunStore, ResetPutsInterruptedStagesBackToPending) {
   EXPECT_EQ(store.stage(stages[1].id)->status, "pending");
 }
 
+TEST(RunStore, ARestartedStageTimesItsLastAttempt) {
+  StoreDir t;
+  RunStore store(t.db());
+  const int64_t id = make_experiment(store);
+  const int64_t sid = store.stages(id)[0].id;
+  store.start_stage(sid, 1);
+  const double first = store.stage(sid)->started_at;
+  store.reset_unfinished_stages(id, false);  // the process died; a later one resumes
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  store.start_stage(sid, 2);
+  const auto s = store.stage(sid);
+  EXPECT_GT(s->started_at, first);
+  EXPECT_EQ(s->attempts, 2);
+  const auto runs = store.stage_runs(sid);
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs[0].started_at, first);
+  EXPECT_EQ(runs[1].started_at, s->started_at);
+}
+
 TEST(RunStore, MetricsAreBufferedThenReadable) {
   StoreDir t;
   RunStore store(t.db());
