@@ -1,5 +1,5 @@
 // Named experiment configs: `quick` (Simple Shapes, minutes), `standard` (both
-// environments, about 3.5 h on 2 cores with its robustness block, estimated from stage times),
+// environments, 3 h 28 min on 2 cores with its robustness block, docs/results.md),
 // `paper` (the paper's data and model sizes), and `smoke` (a few seconds, for tests of the pipeline
 // machinery).
 #pragma once

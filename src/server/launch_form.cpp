@@ -146,9 +146,7 @@ json labelled(const std::vector<std::string>& ids) {
 const std::map<std::string, std::string>& descriptions() {
   static const std::map<std::string, std::string> d = {
       {"quick", "Simple Shapes only, small models: about 19 minutes on 2 cores"},
-      {"standard",
-       "both environments, moderate sizes, failing sensors: about 3.5 h on 2 cores (estimated from "
-       "stage times)"},
+      {"standard", "both environments, moderate sizes, failing sensors: about 3.5 h on 2 cores"},
       {"paper", "the paper's data and model sizes: days on 2 cores"},
       {"smoke", "a few seconds: checks the machinery, results mean nothing"}};
   return d;
