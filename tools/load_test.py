@@ -151,6 +151,14 @@ end
 """
 
 
+def write_wrk_script(work, name, rate, threads):
+    """The paced script for wrk with `threads` threads sending `rate` requests/s in all."""
+    path = os.path.join(work, name)
+    with open(path, "w") as f:
+        f.write(WRK_LUA.replace("INTERVAL_MS", repr(1000.0 * threads / rate)))
+    return path
+
+
 def parse_wrk(text):
     out = {}
     m = re.search(r"Requests/sec:\s+([\d.]+)", text)
@@ -189,8 +197,7 @@ def train_once(gwrl, work, port, steps, load=None):
         if load:
             streams = Streams(port, 64)
             conns, threads = load["connections"], 2
-            lua = os.path.join(work, "load.lua")
-            open(lua, "w").write(WRK_LUA.replace("INTERVAL_MS", repr(1000.0 * threads / load["rate"])))
+            lua = write_wrk_script(work, "load.lua", load["rate"], threads)
             self0, kids0 = os.times(), resource.getrusage(resource.RUSAGE_CHILDREN)
             # Longer than the stage can take; stopped (SIGINT: wrk then reports) once it ends.
             wrk = subprocess.Popen(["wrk", "-t", str(threads), "-c", str(conns), "-d", "3600s",
@@ -245,8 +252,7 @@ def context_switches(pid):
 def wakeups(gwrl, work, port, rate):
     server = start_server(gwrl, os.path.join(work, "data-wakeups"), port)
     try:
-        lua = os.path.join(work, "wakeups.lua")
-        open(lua, "w").write(WRK_LUA.replace("INTERVAL_MS", repr(1000.0 * 2 / rate)))
+        lua = write_wrk_script(work, "wakeups.lua", rate, 2)
         time.sleep(1)
         v0, n0 = context_switches(server.pid)
         text = subprocess.run(["wrk", "-t", "2", "-c", "30", "-d", "10s", "-s", lua,

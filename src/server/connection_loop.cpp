@@ -66,6 +66,15 @@ std::string json_error(int status, const std::string& message) {
   return "{\"error\":\"" + escaped + "\",\"status\":" + std::to_string(status) + "}";
 }
 
+// What the loop waits for on a connection: its bytes or its hang-up, and room to write
+// while a response is still going out.
+epoll_event watched_event(int fd, bool sending) {
+  epoll_event ev{};
+  ev.events = EPOLLIN | EPOLLRDHUP | (sending ? uint32_t(EPOLLOUT) : 0u);
+  ev.data.fd = fd;
+  return ev;
+}
+
 }  // namespace
 
 std::string status_text(int status) {
@@ -183,14 +192,12 @@ void ConnectionLoop::adopt(int fd, std::string pending) {
   // preempts a training stage's threads (docs/security.md, "Load"). Pushing and arming under
   // the lock the loop takes its batch with means an event for fd implies its entry is there.
   const bool arm = pending.empty();
+  ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);  // the loop never blocks on fd
   {
     std::lock_guard lock(adopt_mutex_);
     if (!stopping_) {
       if (arm) {
-        ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
-        epoll_event ev{};
-        ev.events = EPOLLIN | EPOLLRDHUP;
-        ev.data.fd = fd;
+        epoll_event ev = watched_event(fd, false);
         epoll_ctl(epoll_, EPOLL_CTL_ADD, fd, &ev);
       }
       adopted_.push_back({fd, std::move(pending), arm});
@@ -223,9 +230,7 @@ void ConnectionLoop::stop() {
 }
 
 void ConnectionLoop::watch(int fd, const Conn& c, bool add) {
-  epoll_event ev{};
-  ev.events = EPOLLIN | EPOLLRDHUP | (c.out.empty() ? 0u : uint32_t(EPOLLOUT));
-  ev.data.fd = fd;
+  epoll_event ev = watched_event(fd, !c.out.empty());
   epoll_ctl(epoll_, add ? EPOLL_CTL_ADD : EPOLL_CTL_MOD, fd, &ev);
 }
 
@@ -279,7 +284,6 @@ void ConnectionLoop::take_adopted() {
       if (a.armed) epoll_ctl(epoll_, EPOLL_CTL_DEL, fd, nullptr);
       const std::string r =
           simple_response(503, "application/json", json_error(503, "too many connections"));
-      ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
       [[maybe_unused]] auto n = ::send(fd, r.data(), r.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
       ::close(fd);
       continue;
@@ -289,7 +293,6 @@ void ConnectionLoop::take_adopted() {
     c.in = std::move(a.pending);
     c.deadline = Clock::now() + milliseconds(options_.request_timeout_ms);
     if (a.armed) continue;  // adopt() put it in epoll already; its bytes wake the loop
-    ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
     watch(fd, c, true);
     if (!c.in.empty()) on_request_bytes(fd, c);  // a pipelined request may be complete
   }
