@@ -37,11 +37,16 @@ void check_options(const EvalOptions& o) {
     throw std::invalid_argument("evaluation: parallel_episodes must be >= 1");
 }
 
-// Runs episodes in parallel slots; `choose(obs, steps, action_rngs, sensor_rngs, actions)`
-// fills the actions of the active slots (steps: actions taken so far in each episode) and
-// returns the features the policy read, [active, dim] (empty when it reads none).
+// How run_episodes provides images: never (but always when tracing), or on demand: the
+// chooser calls render(i) for the active slots whose image it reads, and gets the image the
+// step would have rendered, so results are those of rendering every step.
+enum class Images { kNone, kOnDemand };
+
+// Runs episodes in parallel slots; `choose(obs, steps, action_rngs, sensor_rngs, render,
+// actions)` fills the actions of the active slots (steps: actions taken so far in each
+// episode) and returns the features the policy read, [active, dim] (empty when it reads none).
 template <typename Choose>
-EvalResult run_episodes(const envs::Env& prototype, const EvalOptions& options, bool render,
+EvalResult run_episodes(const envs::Env& prototype, const EvalOptions& options, Images images,
                         Choose&& choose) {
   check_options(options);
   const envs::ActionSpace space = prototype.action_space();
@@ -75,7 +80,7 @@ EvalResult run_episodes(const envs::Env& prototype, const EvalOptions& options, 
   const bool tracing = static_cast<bool>(options.on_step);
   for (auto& slot : s) {
     slot.env = prototype.clone();
-    slot.env->set_render(render || tracing);
+    slot.env->set_render(tracing);
     start(slot);
   }
   std::vector<Slot*> active;
@@ -83,6 +88,11 @@ EvalResult run_episodes(const envs::Env& prototype, const EvalOptions& options, 
   std::vector<Rng*> rngs, sensors;
   std::vector<int> steps;
   std::vector<float> actions, clipped(ad), state;
+  const std::function<void(int)> render = [&](int i) {
+    envs::Observation& o = active[size_t(i)]->obs;
+    if (o.image.empty()) o.image = active[size_t(i)]->env->observe().image;
+  };
+  const std::function<void(int)> no_render;
   for (;;) {
     active.clear();
     for (auto& slot : s)
@@ -99,7 +109,9 @@ EvalResult run_episodes(const envs::Env& prototype, const EvalOptions& options, 
       steps.push_back(slot->length);
     }
     actions.resize(active.size() * ad);
-    const std::span<const float> features = choose(obs, steps, rngs, sensors, actions.data());
+    const std::span<const float> features =
+        choose(obs, steps, rngs, sensors, images == Images::kOnDemand ? render : no_render,
+               actions.data());
     const size_t dim = features.size() / active.size();
     for (size_t i = 0; i < active.size(); ++i) {
       Slot& slot = *active[i];
@@ -150,12 +162,13 @@ EvalResult evaluate_policy(const ActorCriticPolicy& policy, const envs::Env& pro
   AlignedFloats features;
   const int ad = policy.action_dim();
   return run_episodes(
-      prototype, options, sensors.needs_image(),
+      prototype, options, sensors.needs_image() ? Images::kOnDemand : Images::kNone,
       [&](const std::vector<const envs::Observation*>& obs, const std::vector<int>& steps,
-          const std::vector<Rng*>& rngs, const std::vector<Rng*>& sensor_rngs, float* actions) {
+          const std::vector<Rng*>& rngs, const std::vector<Rng*>& sensor_rngs,
+          const std::function<void(int)>& render, float* actions) {
         const int n = static_cast<int>(obs.size());
         features.resize(static_cast<size_t>(n) * sensors.dim());
-        sensors.features(obs.data(), steps.data(), sensor_rngs.data(), n, features.data());
+        sensors.features(obs.data(), steps.data(), sensor_rngs.data(), n, features.data(), render);
         policy.forward(features.data(), n, ws);
         for (int i = 0; i < n; ++i)
           policy.select_action(ws, i, options.deterministic, *rngs[i],
@@ -167,9 +180,10 @@ EvalResult evaluate_policy(const ActorCriticPolicy& policy, const envs::Env& pro
 EvalResult random_policy_return(const envs::Env& prototype, const EvalOptions& options) {
   const envs::ActionSpace space = prototype.action_space();
   const int ad = space.discrete ? 1 : space.n;
-  return run_episodes(prototype, options, false,
+  return run_episodes(prototype, options, Images::kNone,
                       [&](const std::vector<const envs::Observation*>& obs, const std::vector<int>&,
-                          const std::vector<Rng*>& rngs, const std::vector<Rng*>&, float* actions) {
+                          const std::vector<Rng*>& rngs, const std::vector<Rng*>&,
+                          const std::function<void(int)>&, float* actions) {
                         for (size_t i = 0; i < obs.size(); ++i)
                           envs::sample_uniform_action(space, *rngs[i], actions + i * ad);
                         return std::span<const float>();

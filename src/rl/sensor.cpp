@@ -171,6 +171,21 @@ SensorModel::Source SensorModel::source_at(int step, Rng& rng) const {
   return Source::kTrained;
 }
 
+// Whether a slot with this source reads an image: a dead sensor keeps the training
+// modality's shape (a black image of the observation's size), fused reads both.
+bool SensorModel::reads_image(Source src) const {
+  switch (src) {
+    case Source::kTrained:
+    case Source::kDead:
+      return trained_modality_ == "v";
+    case Source::kOther:
+      return other_modality_ == "v";
+    case Source::kFused:
+      return true;
+  }
+  return true;
+}
+
 // The reading of one modality: the observation itself, or a noisy copy in `scratch`.
 const envs::Observation* SensorModel::read(const envs::Observation& obs,
                                            const std::string& modality, Rng& rng,
@@ -183,7 +198,7 @@ const envs::Observation* SensorModel::read(const envs::Observation& obs,
 }
 
 void SensorModel::features(const envs::Observation* const* obs, const int* steps, Rng* const* rngs,
-                           int n, float* out) {
+                           int n, float* out, const std::function<void(int)>& render) {
   const int d = dim();
   slots_.assign(size_t(n), Slot{});
   scratch_.resize(size_t(2 * n));  // before any pointer into it is taken
@@ -193,6 +208,7 @@ void SensorModel::features(const envs::Observation* const* obs, const int* steps
     envs::Observation& scratch = scratch_[size_t(2 * i)];
     Source src = source_at(steps[i], *rngs[i]);
     if (src == Source::kOther && !other_) src = Source::kDead;
+    if (render && reads_image(src)) render(i);
     switch (src) {
       case Source::kTrained:
         s = {trained_modality_, read(*obs[i], trained_modality_, *rngs[i], scratch), nullptr};

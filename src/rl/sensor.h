@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -67,9 +68,13 @@ class SensorModel {
   int dim() const { return trained_.dim(); }
   bool needs_image() const;
   // obs[i] is episode slot i's observation at step steps[i] (0 = just after reset); draws
-  // from rngs[i]. out: [n, dim()].
+  // from rngs[i]. out: [n, dim()]. With `render`, obs may come without images: render(i)
+  // is called once slot i's source is drawn and reads the image, before the image is read,
+  // so only the steps that look at the image pay for rendering it (a multimodal policy
+  // trained on attributes renders nothing in-modality). Without it, images must be there
+  // whenever needs_image().
   void features(const envs::Observation* const* obs, const int* steps, Rng* const* rngs, int n,
-                float* out);
+                float* out, const std::function<void(int)>& render = nullptr);
   // What slot i's sensors delivered in the last features() call: "attr", "v" (its reading
   // is reading(i)), "fused" (reading(i) is the training modality's) or "none" (a dead sensor).
   const std::string& source(int i) const { return slots_[size_t(i)].modality; }
@@ -83,6 +88,7 @@ class SensorModel {
   };
   enum class Source { kTrained, kOther, kFused, kDead };
   Source source_at(int step, Rng& rng) const;
+  bool reads_image(Source src) const;
   const envs::Observation* read(const envs::Observation& obs, const std::string& modality, Rng& rng,
                                 envs::Observation& scratch) const;
 

@@ -83,4 +83,17 @@ TEST_F(RlCli, BenchReportsStepsPerSecond) {
   EXPECT_NE(r.out.find("\"attr_steps_per_s\""), std::string::npos) << r.out;
 }
 
+// Both ways of providing images give the same returns in every condition of the block.
+TEST_F(RlCli, BenchEvalTimesEveryConditionBothWays) {
+  auto r = run_gwrl("bench eval --env simple-shapes --train v --episodes 2 --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["conditions"].size(), 11u) << r.out;  // standard's block on a multimodal policy
+  for (const auto& [label, c] : j["conditions"].items()) {
+    EXPECT_TRUE(c["same_returns"].get<bool>()) << label;
+    EXPECT_GT(c["on_demand_steps_per_s"].get<double>(), 0) << label;
+  }
+  EXPECT_GT(j["every_step_seconds"].get<double>(), 0);
+}
+
 }  // namespace

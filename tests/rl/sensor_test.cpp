@@ -139,6 +139,110 @@ TEST(Sensor, SourcesPerStepAndTheFusedState) {
   EXPECT_THROW(SensorModel(*f.attr, clip_v.get(), {}), std::invalid_argument);
 }
 
+// With a render callback the observations may come without images: the callback is called
+// for exactly the slots whose source reads an image, and the features are those of fully
+// rendered observations, bit for bit.
+TEST(Sensor, ImagesAreRenderedOnlyWhereRead) {
+  Fixture f;
+  f.env->set_render(true);
+  constexpr int n = 6;
+  std::vector<envs::Observation> full, bare;
+  for (int i = 0; i < n; ++i) full.push_back(f.env->reset(60 + i));
+  bare = full;
+  for (auto& o : bare) o.image.clear();
+  std::vector<const envs::Observation*> pf;
+  for (auto& o : full) pf.push_back(&o);
+  const int steps[n] = {0, 3, 5, 8, 20, 40};
+  auto v_unimodal = make_observation_encoder("v", *f.env, f.untrained);
+  struct Pair {
+    ObservationEncoder* trained;
+    ObservationEncoder* other;
+  };
+  const Pair pairs[] = {{f.attr.get(), f.v.get()},
+                        {f.v.get(), f.attr.get()},
+                        {v_unimodal.get(), nullptr},
+                        {f.raw.get(), nullptr}};
+  const SensorCondition conditions[] = {
+      {SensorSetting::kInModality, 0}, {SensorSetting::kCrossModal, 0},
+      {SensorSetting::kSwitch, 6},     {SensorSetting::kSwitchBack, 6},
+      {SensorSetting::kFlicker, 0.5},  {SensorSetting::kNoise, 0.1},
+      {SensorSetting::kFused, 0.5},    {SensorSetting::kFusedCut, 6},
+      {SensorSetting::kBlind, 0}};
+  int skipped = 0;
+  for (const Pair& pair : pairs)
+    for (const SensorCondition& c : conditions) {
+      if (needs_two_encoders(c.setting) && !pair.other) continue;
+      SCOPED_TRACE(pair.trained->spec().name + " " + c.label());
+      const int d = pair.trained->dim();
+      std::vector<float> expected(size_t(n * d)), lazy(size_t(n * d));
+      std::vector<Rng> r1, r2;
+      for (int i = 0; i < n; ++i) r1.emplace_back(100 + i);
+      r2 = r1;
+      std::vector<Rng*> p1, p2;
+      for (int i = 0; i < n; ++i) {
+        p1.push_back(&r1[size_t(i)]);
+        p2.push_back(&r2[size_t(i)]);
+      }
+      SensorModel eager(*pair.trained, pair.other, c), on_demand(*pair.trained, pair.other, c);
+      eager.features(pf.data(), steps, p1.data(), n, expected.data());
+      std::vector<int> rendered;
+      std::vector<envs::Observation> obs = bare;
+      std::vector<const envs::Observation*> po;
+      for (auto& o : obs) po.push_back(&o);
+      on_demand.features(po.data(), steps, p2.data(), n, lazy.data(), [&](int i) {
+        rendered.push_back(i);
+        obs[size_t(i)].image = full[size_t(i)].image;
+      });
+      EXPECT_EQ(lazy, expected);
+      std::vector<int> reads;
+      for (int i = 0; i < n; ++i) {
+        const std::string& src = eager.source(i);
+        EXPECT_EQ(on_demand.source(i), src);
+        if (src == "v" || src == "fused" || (src == "none" && pair.trained->needs_image()))
+          reads.push_back(i);
+      }
+      EXPECT_EQ(rendered, reads);
+      skipped += n - int(rendered.size());
+    }
+  EXPECT_GT(skipped, 0);
+}
+
+// Evaluation renders an image only when the sensors read it, and gets the image the step
+// would have rendered: the same returns as a traced evaluation, which renders every step.
+TEST(Sensor, OnDemandImagesGiveTheReturnsOfRenderingEveryStep) {
+  Fixture f;
+  auto v_unimodal = make_observation_encoder("v", *f.env, f.untrained);
+  // Large weights: a fresh VAE's codes move little with the image, and must still steer
+  // the argmax for a wrong image to show in the returns.
+  Rng init(8);
+  ActorCriticPolicy v_policy(v_unimodal->dim(), f.env->action_space(), ppo_defaults().policy, init);
+  for (float& w : v_policy.params()) w = init.normal(0.0f, 50.0f);
+  EvalOptions traced = f.options;
+  int traced_steps = 0;
+  traced.on_step = [&](const StepRecord& r) {
+    EXPECT_FALSE(r.obs->image.empty());
+    ++traced_steps;
+  };
+  for (const SensorCondition& c :
+       {SensorCondition{SensorSetting::kInModality, 0}, SensorCondition{SensorSetting::kSwitch, 4},
+        SensorCondition{SensorSetting::kFlicker, 0.5},
+        SensorCondition{SensorSetting::kNoise, 0.2}}) {
+    SCOPED_TRACE(c.label());
+    SensorModel m(*v_unimodal, nullptr, c);
+    const auto lazy = evaluate_policy(v_policy, *f.env, m, f.options).returns;
+    EXPECT_EQ(evaluate_policy(v_policy, *f.env, m, traced).returns, lazy);
+    SensorModel gw(*f.attr, f.v.get(), c);
+    EXPECT_EQ(evaluate_policy(f.policy, *f.env, gw, traced).returns,
+              evaluate_policy(f.policy, *f.env, gw, f.options).returns);
+  }
+  EXPECT_GT(traced_steps, 0);
+  // The image does steer this policy, so a wrong image would show in its returns.
+  SensorModel blind(*v_unimodal, nullptr, {SensorSetting::kBlind, 0});
+  SensorModel seeing(*v_unimodal, nullptr, {});
+  EXPECT_NE(evaluate_policy(v_policy, *f.env, blind, f.options).returns,
+            evaluate_policy(v_policy, *f.env, seeing, f.options).returns);
+}
+
 TEST(Sensor, DeadAndNoisyReadings) {
   Fixture f;
   f.env->set_render(true);
