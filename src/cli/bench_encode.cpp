@@ -14,11 +14,13 @@
 namespace gwrl::cli {
 namespace {
 
-void bench_encode(const char* env, const char* tag, int width, const BenchSettings& settings,
-                  nlohmann::json& out) {
+// latent 0: the environment's default.
+void bench_encode(const char* env, const char* tag, int width, int latent,
+                  const BenchSettings& settings, nlohmann::json& out) {
   models::VaeConfig config = models::default_vae_config(env);
   config.env = env;
   config.width = width;
+  if (latent > 0) config.latent_dim = latent;
   const models::VaeModel vae(config, 3);
   const int side = vae.image_size();
   Rng rng(5);
@@ -50,12 +52,15 @@ void bench_encode(const char* env, const char* tag, int width, const BenchSettin
 const BenchCaseRegistrar encode_ss_case(
     {"vae_encode_ss", "Simple Shapes VAE encoder (width 64) inference at batch 1, 8, 256", 13,
      [](const BenchSettings& s, nlohmann::json& o) {
-       bench_encode("simple-shapes", "ss_w64", 64, s, o);
+       bench_encode("simple-shapes", "ss_w64", 64, 0, s, o);
      }});
 const BenchCaseRegistrar encode_factory_case(
-    {"vae_encode_factory", "Factory VAE encoder (width 16, 128x128) inference at batch 1, 8, 256",
+    {"vae_encode_factory",
+     "Factory VAE encoder (128x128; width 16, and 64 with latent 32 as `standard`) inference "
+     "at batch 1, 8, 256",
      14, [](const BenchSettings& s, nlohmann::json& o) {
-       bench_encode("factory", "factory_w16", 16, s, o);
+       bench_encode("factory", "factory_w16", 16, 0, s, o);
+       bench_encode("factory", "factory_w64", 64, 32, s, o);
      }});
 
 }  // namespace
