@@ -21,12 +21,22 @@
 namespace gwrl::cli {
 namespace {
 
-std::vector<double> numbers(const std::string& list) {
+std::vector<double> numbers(const std::string& flag, const std::string& list) {
   std::vector<double> out;
   std::stringstream ss(list);
   std::string item;
-  while (std::getline(ss, item, ','))
-    if (!item.empty()) out.push_back(std::stod(item));
+  while (std::getline(ss, item, ',')) {
+    if (item.empty()) continue;
+    size_t used = 0;
+    try {
+      out.push_back(std::stod(item, &used));
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != item.size())
+      throw UsageError("gwrl bench eval: --" + flag + " takes numbers separated by commas, not '" +
+                       item + "'");
+  }
   return out;
 }
 
@@ -35,15 +45,16 @@ std::vector<double> numbers(const std::string& list) {
 std::vector<rl::SensorCondition> conditions(const ArgParser& p, bool multimodal) {
   using S = rl::SensorSetting;
   std::vector<rl::SensorCondition> out;
-  for (double k : numbers(p.get("switch-steps"))) {
+  for (double k : numbers("switch-steps", p.get("switch-steps"))) {
     out.push_back({S::kSwitch, k});
     out.push_back({S::kSwitchBack, k});
   }
-  for (double q : numbers(p.get("flicker"))) out.push_back({S::kFlicker, q});
-  for (double s : numbers(p.get("noise"))) out.push_back({S::kNoise, s});
+  for (double q : numbers("flicker", p.get("flicker"))) out.push_back({S::kFlicker, q});
+  for (double s : numbers("noise", p.get("noise"))) out.push_back({S::kNoise, s});
   if (multimodal) {
     out.push_back({S::kFused, 0.5});
-    for (double k : numbers(p.get("switch-steps"))) out.push_back({S::kFusedCut, k});
+    for (double k : numbers("switch-steps", p.get("switch-steps")))
+      out.push_back({S::kFusedCut, k});
   }
   return out;
 }
