@@ -1,16 +1,19 @@
-// `gwrl bench eval`: evaluation steps/s of a policy under each failing-sensor condition of a
-// robustness block (rl/sensor.h), with images rendered only for the steps that read them and,
-// for comparison, at every step (as a traced evaluation renders them). The policy is a fresh
-// one with random weights; the models are the given checkpoints or fresh `cpu`-size ones.
+// `gwrl bench eval`: evaluation steps/s of a policy under each failing-sensor condition of
+// a preset's robustness block (rl/sensor.h; the conditions its robust stages evaluate), with
+// images rendered only for the steps that read them and, for comparison, at every step (as
+// a traced evaluation renders them). The policy is a fresh one with random weights; the
+// models are the given checkpoints or fresh `cpu`-size ones.
 #include <chrono>
 #include <cstdio>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "cli/command.h"
 #include "envs/env.h"
+#include "experiment/config.h"
+#include "experiment/presets.h"
+#include "experiment/stages.h"
 #include "nn/threads.h"
 #include "rl/evaluation.h"
 #include "rl/observation.h"
@@ -21,55 +24,28 @@
 namespace gwrl::cli {
 namespace {
 
-std::vector<double> numbers(const std::string& flag, const std::string& list) {
-  std::vector<double> out;
-  std::stringstream ss(list);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (item.empty()) continue;
-    size_t used = 0;
-    try {
-      out.push_back(std::stod(item, &used));
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != item.size())
-      throw UsageError("gwrl bench eval: --" + flag + " takes numbers separated by commas, not '" +
-                       item + "'");
-  }
-  return out;
-}
-
-// Each failing-sensor setting at each value of its grid, as a robust stage of that
-// robustness block evaluates them (the defaults: `standard`'s block, 11 conditions).
-std::vector<rl::SensorCondition> conditions(const ArgParser& p, bool multimodal) {
-  using S = rl::SensorSetting;
+// The conditions a robust stage of `preset`'s robustness block evaluates for one policy.
+std::vector<rl::SensorCondition> conditions(const std::string& preset, bool multimodal) {
+  const experiment::ExperimentConfig c =
+      experiment::parse_config(experiment::preset_config(preset));
+  if (!c.robustness.enabled())
+    throw UsageError("gwrl bench eval: the preset '" + preset + "' has no robustness block");
   std::vector<rl::SensorCondition> out;
-  for (double k : numbers("switch-steps", p.get("switch-steps"))) {
-    out.push_back({S::kSwitch, k});
-    out.push_back({S::kSwitchBack, k});
-  }
-  for (double q : numbers("flicker", p.get("flicker"))) out.push_back({S::kFlicker, q});
-  for (double s : numbers("noise", p.get("noise"))) out.push_back({S::kNoise, s});
-  if (multimodal) {
-    out.push_back({S::kFused, 0.5});
-    for (double k : numbers("switch-steps", p.get("switch-steps")))
-      out.push_back({S::kFusedCut, k});
-  }
+  for (const auto& rc : experiment::robustness_conditions(c.robustness, !multimodal))
+    out.push_back({rl::parse_sensor_setting(rc.at("setting")), rc.at("level").get<double>()});
   return out;
 }
 
 struct Timed {
   rl::EvalResult result;
-  double steps_per_s = 0;
+  double seconds = 0;
 };
 
 Timed timed_eval(const rl::ActorCriticPolicy& policy, const envs::Env& env, rl::SensorModel& m,
                  const rl::EvalOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   Timed t{rl::evaluate_policy(policy, env, m, o), 0};
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  t.steps_per_s = t.result.mean_length * double(o.episodes) / s;
+  t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return t;
 }
 
@@ -80,9 +56,7 @@ int run_bench_eval(const std::vector<std::string>& args) {
       .option("repr", "gw", "the representation (attr, v, gw, gw_nocycle, clip, avae)")
       .option("train", "attr", "the policy's training modality (attr or v)")
       .option("episodes", "16", "episodes per condition")
-      .option("switch-steps", "25,50", "the switch, switch_back and fused_cut grid")
-      .option("flicker", "0.25,0.5", "the flicker grid")
-      .option("noise", "0.1,0.3", "the noise grid")
+      .option("preset", "standard", "the preset whose robustness block gives the conditions")
       .option("threads", "1", "threads of the observation encoders (a robust stage's share)")
       .option("vae", "", "image VAE checkpoint (default: a fresh one)")
       .option("model", "", "multimodal model checkpoint (default: a fresh one)")
@@ -120,21 +94,22 @@ int run_bench_eval(const std::vector<std::string>& args) {
     rl::evaluate_policy(policy, *env, m, one);
   }
   double lazy_s = 0, every_s = 0;
-  for (const rl::SensorCondition& c : conditions(p, multimodal)) {
+  for (const rl::SensorCondition& c : conditions(p.get("preset"), multimodal)) {
     rl::SensorModel m(*trained, other_enc.get(), c);
     const Timed a = timed_eval(policy, *env, m, lazy);
     const Timed b = timed_eval(policy, *env, m, every);
     const double steps = a.result.mean_length * lazy.episodes;
-    lazy_s += steps / a.steps_per_s;
-    every_s += steps / b.steps_per_s;
-    out["conditions"][c.label()] = {{"on_demand_steps_per_s", a.steps_per_s},
-                                    {"every_step_steps_per_s", b.steps_per_s},
+    const bool same = a.result.returns == b.result.returns;
+    lazy_s += a.seconds;
+    every_s += b.seconds;
+    out["conditions"][c.label()] = {{"on_demand_steps_per_s", steps / a.seconds},
+                                    {"every_step_steps_per_s", steps / b.seconds},
                                     {"mean_length", a.result.mean_length},
-                                    {"same_returns", a.result.returns == b.result.returns}};
+                                    {"same_returns", same}};
     if (!p.get_flag("json"))
       std::printf("%-16s on demand %8.0f steps/s   every step %8.0f steps/s   %s\n",
-                  c.label().c_str(), a.steps_per_s, b.steps_per_s,
-                  a.result.returns == b.result.returns ? "same returns" : "RETURNS DIFFER");
+                  c.label().c_str(), steps / a.seconds, steps / b.seconds,
+                  same ? "same returns" : "RETURNS DIFFER");
   }
   out["on_demand_seconds"] = lazy_s;
   out["every_step_seconds"] = every_s;

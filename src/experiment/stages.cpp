@@ -41,23 +41,6 @@ json asset_digests(const std::string& env) {
   return out;
 }
 
-// The failing-sensor conditions of one policy's robustness stage (fused ones need a
-// multimodal representation): [{"setting", "level"}], in the config's order.
-json robustness_conditions(const RobustnessConfig& r, bool unimodal) {
-  json out = json::array();
-  for (const auto& s : r.settings) {
-    if (unimodal && (s == "fused" || s == "fused_cut")) continue;
-    const std::string grid = rl::robustness_grid_of(s);
-    if (grid.empty()) {
-      out.push_back({{"setting", s}, {"level", 0.5}});
-      continue;
-    }
-    for (double v : r.grids.at(grid))
-      out.push_back({{"setting", s}, {"level", v == std::floor(v) ? json(int64_t(v)) : json(v)}});
-  }
-  return out;
-}
-
 class Builder {
  public:
   const StageSpec& add(std::string key, std::string kind, json config,
@@ -90,6 +73,21 @@ class Builder {
 };
 
 }  // namespace
+
+json robustness_conditions(const RobustnessConfig& r, bool unimodal) {
+  json out = json::array();
+  for (const auto& s : r.settings) {
+    if (unimodal && (s == "fused" || s == "fused_cut")) continue;
+    const std::string grid = rl::robustness_grid_of(s);
+    if (grid.empty()) {
+      out.push_back({{"setting", s}, {"level", 0.5}});
+      continue;
+    }
+    for (double v : r.grids.at(grid))
+      out.push_back({{"setting", s}, {"level", v == std::floor(v) ? json(int64_t(v)) : json(v)}});
+  }
+  return out;
+}
 
 int stage_code_version(const std::string& kind) {
   static const std::map<std::string, int> versions = {{"dataset", 1}, {"vae", 2},    {"gw", 2},

@@ -28,6 +28,11 @@ struct StageSpec {
 // In dependency order (every stage after its inputs).
 std::vector<StageSpec> expand_stages(const ExperimentConfig& config);
 
+// The failing-sensor conditions of one policy's robust stage (fused ones need a multimodal
+// representation): [{"setting", "level"}], in the block's order, each setting at each value
+// of its grid.
+nlohmann::json robustness_conditions(const RobustnessConfig& r, bool unimodal);
+
 // The version of each stage kind's executor; bump it when an executor's output changes
 // so that stale cache entries are not reused.
 int stage_code_version(const std::string& kind);
