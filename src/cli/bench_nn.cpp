@@ -11,7 +11,6 @@
 #include <fstream>
 #include <iostream>
 #include <map>
-#include <sstream>
 
 #include "cli/command.h"
 #include "nn/autodiff.h"
@@ -97,14 +96,6 @@ void bench_gemm(const BenchSettings& settings, nlohmann::json& out) {
 
 const BenchCaseRegistrar gemm_case({"gemm", "1024x1024 float GEMM (Eigen), all threads", 0,
                                     bench_gemm});
-std::vector<std::string> split_commas(const std::string& s) {
-  std::vector<std::string> parts;
-  std::stringstream ss(s);
-  for (std::string part; std::getline(ss, part, ',');)
-    if (!part.empty()) parts.push_back(part);
-  return parts;
-}
-
 int run_bench_nn(const std::vector<std::string>& args) {
   ArgParser parser("gwrl bench nn", "Throughput of the nn library (GEMM, VAE training steps)");
   parser.flag("json", "print one JSON object (default: one key per line)")
@@ -120,7 +111,7 @@ int run_bench_nn(const std::vector<std::string>& args) {
     for (const auto& c : cases) std::printf("%-16s %s\n", c.name.c_str(), c.summary.c_str());
     return 0;
   }
-  const auto only = split_commas(parser.get("only"));
+  const auto only = split_list(parser.get("only"));
   for (const auto& name : only)
     if (std::none_of(cases.begin(), cases.end(),
                      [&](const BenchCase& c) { return c.name == name; }))

@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cstdio>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 
 #include "cli/command.h"
@@ -75,10 +74,7 @@ int run_bench_rl(const std::vector<std::string>& args) {
                      {"threads", threads},
                      {"grad_threads", grad_threads},
                      {"n_envs", n_envs}};
-  std::stringstream ss(p.get("obs"));
-  std::string repr;
-  while (std::getline(ss, repr, ',')) {
-    if (repr.empty()) continue;
+  for (const std::string& repr : split_list(p.get("obs"))) {
     // Without model files, fresh models of the default size: speed does not depend on weights.
     auto enc = rl::make_observation_encoder(repr, *env, {p.get("vae"), p.get("model"), true});
     const int64_t steps = enc->needs_image() ? p.get_int("image-steps") : p.get_int("steps");

@@ -4,7 +4,6 @@
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 
 #include "cli/command.h"
@@ -19,15 +18,6 @@
 
 namespace gwrl::cli {
 namespace {
-
-std::vector<std::string> split_list(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ','))
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
 
 int run_eval(const std::vector<std::string>& args) {
   ArgParser p("gwrl eval", "evaluate policies (normalised return, bootstrap CI over seeds)");

@@ -1,22 +1,13 @@
 // The executor flags (see executor_flags.h).
 #include "cli/executor_flags.h"
 
-#include <sstream>
 #include <vector>
 
 #include "cli/setting_flags.h"
+#include "util/args.h"
 
 namespace gwrl::cli {
 namespace {
-
-std::vector<std::string> split_words(const std::string& text, char sep) {
-  std::vector<std::string> out;
-  std::stringstream ss(text);
-  std::string w;
-  while (std::getline(ss, w, sep))
-    if (!w.empty()) out.push_back(w);
-  return out;
-}
 
 // The --slurm-* flags of the executor block's settings (docs/cluster.md's table).
 const std::vector<SettingFlag>& executor_flags() {
@@ -43,7 +34,7 @@ nlohmann::json flag_block(const ArgParser& args) {
   block = read_setting_flags(args, table, executor_flags(), block, "gwrl", &flags);
   // --slurm-stage "vae:cpus=16,mem=32G;policy:cpus=2": a stage kind's resources.
   const SettingTable& stages = *table.find("stages")->table;
-  for (const auto& part : split_words(args.get("slurm-stage"), ';')) {
+  for (const auto& part : split_list(args.get("slurm-stage"), ';')) {
     const auto colon = part.find(':');
     const Setting* kind = colon == std::string::npos ? nullptr : stages.find(part.substr(0, colon));
     if (!kind)
@@ -51,7 +42,7 @@ nlohmann::json flag_block(const ArgParser& args) {
                        join_names(stages.names()) + ": '" + part + "'");
     nlohmann::json& stage = block["stages"][kind->name];
     if (stage.is_null()) stage = nlohmann::json::object();
-    for (const auto& fv : split_words(part.substr(colon + 1), ',')) {
+    for (const auto& fv : split_list(part.substr(colon + 1), ',')) {
       try {
         stage = kind->table->read_override_json(fv, "", stage);
       } catch (const SettingError& e) {

@@ -20,17 +20,6 @@
 namespace gwrl::cli {
 namespace {
 
-std::vector<std::string> split_list(const std::string& text) {
-  std::vector<std::string> out;
-  size_t pos = 0;
-  while (pos <= text.size()) {
-    const size_t comma = std::min(text.find(',', pos), text.size());
-    if (comma > pos) out.push_back(text.substr(pos, comma - pos));
-    pos = comma + 1;
-  }
-  return out;
-}
-
 struct TokenChoice {
   std::string value;   // empty: no token
   std::string source;  // "--token", "GWRL_TOKEN" or "generated"

@@ -117,4 +117,12 @@ std::string ArgParser::help() const {
   return out.str();
 }
 
+std::vector<std::string> split_list(const std::string& text, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  for (std::string piece; std::getline(ss, piece, sep);)
+    if (!piece.empty()) out.push_back(piece);
+  return out;
+}
+
 }  // namespace gwrl

@@ -49,4 +49,8 @@ class ArgParser {
   std::map<std::string, std::string> values_;
 };
 
+// The pieces of a list given as text ("a,b,,c" -> a, b, c): split at `sep`, empty pieces
+// dropped.
+std::vector<std::string> split_list(const std::string& text, char sep = ',');
+
 }  // namespace gwrl

@@ -6,6 +6,8 @@
 #include <regex>
 #include <sstream>
 
+#include "util/args.h"
+
 namespace gwrl {
 
 using nlohmann::json;
@@ -291,13 +293,7 @@ json Setting::check(const json& j, const std::string& path) const {
 json Setting::parse_text(const std::string& text) const {
   if (type == Type::kChoice || type == Type::kString) return text;
   if ((type == Type::kStringList || type == Type::kChoiceList) && text.rfind('[', 0) != 0) {
-    json list = json::array();
-    std::stringstream ss(text);
-    std::string item;
-    const char sep = type == Type::kStringList ? ' ' : ',';
-    while (std::getline(ss, item, sep))
-      if (!item.empty()) list.push_back(item);
-    return list;
+    return split_list(text, type == Type::kStringList ? ' ' : ',');
   }
   if ((type == Type::kIntList || type == Type::kNumberList) && !text.empty() &&
       text.front() != '[') {

@@ -41,4 +41,15 @@ TEST(ArgParser, HelpListsFlags) {
   EXPECT_NE(h.find("(required)"), std::string::npos);
 }
 
+TEST(SplitList, DropsEmptyPiecesAtAnySeparator) {
+  using List = std::vector<std::string>;
+  EXPECT_EQ(split_list(""), List{});
+  EXPECT_EQ(split_list(",,"), List{});
+  EXPECT_EQ(split_list("a"), List{"a"});
+  EXPECT_EQ(split_list("a,b,,c,"), (List{"a", "b", "c"}));
+  EXPECT_EQ(split_list(",a b,c"), (List{"a b", "c"}));
+  EXPECT_EQ(split_list("a b  c", ' '), (List{"a", "b", "c"}));
+  EXPECT_EQ(split_list("x:1;;y:2", ';'), (List{"x:1", "y:2"}));
+}
+
 }  // namespace gwrl
