@@ -236,6 +236,117 @@ def train_once(gwrl, work, port, steps, load=None):
         stop(server)
 
 
+def start_load(port, work, rate, conns):
+    """64 event streams and wrk at `rate` requests/s, until stop_load."""
+    streams = Streams(port, 64)
+    lua = write_wrk_script(work, "load.lua", rate, 2)
+    wrk = subprocess.Popen(["wrk", "-t", "2", "-c", str(conns), "-d", "3600s", "--latency", "-s", lua,
+                            f"http://127.0.0.1:{port}"],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    return streams, wrk
+
+
+def stop_load(load):
+    streams, wrk = load
+    wrk.send_signal(signal.SIGINT)
+    text = wrk.communicate(timeout=30)[0]
+    streams.close()
+    return parse_wrk(text)
+
+
+def step_times(data, stage_id):
+    """(time, step) of every logged step of a stage, from the store's metric points."""
+    import sqlite3
+    db = sqlite3.connect(f"file:{os.path.join(data, 'gwrl.db')}?mode=ro", uri=True, timeout=30)
+    try:
+        rows = db.execute("SELECT step, MIN(time) FROM metrics WHERE stage_id = ? GROUP BY step "
+                          "ORDER BY step", (stage_id,)).fetchall()
+    finally:
+        db.close()
+    return [(t, step) for step, t in rows]
+
+
+def phase_rate(points, begin, end):
+    """Steps per second between the first and the last logged step inside [begin, end]."""
+    inside = [(t, s) for t, s in points if begin <= t <= end]
+    if len(inside) < 2 or inside[-1][0] <= inside[0][0]:
+        return None
+    return (inside[-1][1] - inside[0][1]) / (inside[-1][0] - inside[0][0])
+
+
+def bootstrap_ci(values, draws=10000, seed=0):
+    import random
+    rng = random.Random(seed)
+    means = sorted(statistics.mean(rng.choices(values, k=len(values))) for _ in range(draws))
+    return [round(means[int(0.025 * draws)], 4), round(means[int(0.975 * draws) - 1], 4)]
+
+
+def renice_serving(pid, nice, serving):
+    """`nice` for the server's threads in `serving` (those there before the stage started),
+    0 for the others (the stage's own and its OpenMP threads, which inherited it)."""
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        try:
+            os.setpriority(os.PRIO_PROCESS, int(tid), nice if tid in serving else 0)
+        except OSError:  # the thread ended
+            pass
+
+
+def alternating(gwrl, work, port, phase_s, phases, rate, conns, serve_nice=0, settle_s=1.5):
+    """One long VAE stage; the load goes on and off in phases of `phase_s` seconds (in the
+    order off, on, on, off, ...: each pair holds one of each, and a linear drift cancels
+    over two pairs), and each phase's training rate comes from the store's (time, step)
+    points inside it, the first `settle_s` seconds left out. Drifts of the machine's speed
+    slower than a pair cancel out of each pair's ratio."""
+    data = os.path.join(work, f"data-{port}")
+    server = start_server(gwrl, data, port)
+    try:
+        cfg = json.loads(json.dumps(VAE_CONFIG))
+        cfg["environments"]["simple-shapes"]["vae"]["steps"] = 1000000  # cancelled after the phases
+        serving = set(os.listdir(f"/proc/{server.pid}/task"))
+        if serve_nice:
+            renice_serving(server.pid, serve_nice, serving)
+        exp = api(port, "/api/experiments", {"config": cfg})["id"]
+        stage = wait_stage(port, exp, {"running"})
+        time.sleep(3)  # past the stage's start-up (dataset, first steps)
+        if serve_nice:
+            renice_serving(server.pid, serve_nice, serving)
+        windows, loaded_stats = [], []
+        for i in range(phases):
+            on = (i % 4) in (1, 2)
+            load = start_load(port, work, rate, conns) if on else None
+            t0 = time.time()
+            time.sleep(phase_s)
+            t1 = time.time()
+            if load:
+                loaded_stats.append(stop_load(load))
+            windows.append((on, t0 + settle_s, t1))
+        api(port, f"/api/experiments/{exp}/cancel", {}, method="POST")
+        wait_stage(port, exp, {"cancelled", "failed", "done"}, timeout=120)
+        points = step_times(data, stage["id"])
+    finally:
+        stop(server)
+    rates = [(on, phase_rate(points, b, e)) for on, b, e in windows]
+    pairs = []
+    for k in range(0, len(rates) - 1, 2):
+        (on_a, ra), (on_b, rb) = rates[k], rates[k + 1]
+        if ra and rb:
+            alone, loaded = (rb, ra) if on_a else (ra, rb)
+            pairs.append(round(alone / loaded - 1, 4))
+    alone_r = [r for on, r in rates if not on and r]
+    loaded_r = [r for on, r in rates if on and r]
+    return {"phase_s": phase_s, "phases": phases, "serve_nice": serve_nice, "logged_steps": len(points),
+            "rates_steps_per_s": [[on, round(r, 3) if r else None] for on, r in rates],
+            "slowdown_per_pair": pairs,
+            "slowdown_mean_of_pairs": round(statistics.mean(pairs), 4) if pairs else None,
+            "slowdown_ci95": bootstrap_ci(pairs) if len(pairs) > 1 else None,
+            "slowdown_of_mean_rates": round(statistics.mean(alone_r) / statistics.mean(loaded_r) - 1, 4)
+            if alone_r and loaded_r else None,
+            "requests_per_s": [r["requests_per_s"] for r in loaded_stats],
+            "p50_ms": [r.get("p50_ms") for r in loaded_stats],
+            "p99_ms": [r.get("p99_ms") for r in loaded_stats],
+            "errors": sum((r["socket_errors"] != "none") + r["non_2xx"] for r in loaded_stats)}
+
+
 def context_switches(pid):
     """(voluntary, involuntary) context switches of all a process's threads so far."""
     vol = invol = 0
@@ -297,6 +408,12 @@ def main():
     ap.add_argument("--port", type=int, default=18419)
     ap.add_argument("--skip-exhaustion", action="store_true", help="and the wake-up count")
     ap.add_argument("--perf", default="", help="perf record the server under load into this file")
+    ap.add_argument("--alternate", type=float, default=0,
+                    help="instead of alone/loaded runs: one long stage, the load on and off in "
+                         "phases of this many seconds")
+    ap.add_argument("--phases", type=int, default=24, help="with --alternate: phases (a multiple of 4)")
+    ap.add_argument("--serve-nice", type=int, default=0,
+                    help="with --alternate: the nice value of the server's threads but the stage's")
     args = ap.parse_args()
     VAE_CONFIG["environments"]["simple-shapes"]["vae"]["width"] = args.vae_width
     if not shutil.which("wrk"):
@@ -311,42 +428,46 @@ def main():
             out["exhaustion"] = exhaustion(args.gwrl, work, port)
             port += 1
             out["wakeups"] = wakeups(args.gwrl, work, port, args.rate)
-        steps = args.steps
-        if steps == 0:  # calibrate: two short runs give the fixed cost and the time per step
-            port += 1
-            a, _ = train_once(args.gwrl, work, port, 50)
-            port += 1
-            b, _ = train_once(args.gwrl, work, port, 150)
-            per_step = max((b["stage_seconds"] - a["stage_seconds"]) / 100, 1e-3)
-            fixed = max(a["stage_seconds"] - 50 * per_step, 0)
-            steps = max(50, int((args.seconds - fixed) / per_step))
-            out["calibration"] = {"50_steps_s": a["stage_seconds"], "150_steps_s": b["stage_seconds"]}
-        out["vae_steps"] = steps
-        runs = []
-        for pair in range(args.pairs):
-            # ABBA order: the machine's speed drifts over minutes (the same stage's CPU
-            # seconds fell 40% over four runs on an idle VM), so alternate which run of a
-            # pair goes first and a linear drift cancels out of the mean.
-            for loaded in (False, True) if pair % 2 == 0 else (True, False):
+        if args.alternate:
+            out["alternating"] = alternating(args.gwrl, work, port + 2, args.alternate, args.phases,
+                                             args.rate, conns, args.serve_nice)
+        else:
+            steps = args.steps
+            if steps == 0:  # calibrate: two short runs give the fixed cost and the time per step
                 port += 1
-                r, _ = train_once(args.gwrl, work, port, steps,
-                                  {"rate": args.rate, "connections": conns, "perf": args.perf}
-                                  if loaded else None)
-                r["loaded"] = loaded
-                r["loadavg_after"] = open("/proc/loadavg").read().split()[:3]
-                runs.append(r)
-                print(json.dumps(r), file=sys.stderr, flush=True)
-        out["runs"] = runs
-        alone = [r["stage_seconds"] for r in runs if not r["loaded"]]
-        loaded = [r["stage_seconds"] for r in runs if r["loaded"]]
-        out["alone_s"], out["loaded_s"] = alone, loaded
-        out["slowdown_of_means"] = round(statistics.mean(loaded) / statistics.mean(alone) - 1, 4)
-        out["slowdown_per_pair"] = [round(l / a - 1, 4) for a, l in zip(alone, loaded)]
-        busy = [r for r in runs if r["loaded"]]
-        out["requests_per_s"] = [r["requests_per_s"] for r in busy]
-        out["p50_ms"] = [r.get("p50_ms") for r in busy]
-        out["p99_ms"] = [r.get("p99_ms") for r in busy]
-        out["errors"] = [{"socket": r["socket_errors"], "non_2xx": r["non_2xx"]} for r in busy]
+                a, _ = train_once(args.gwrl, work, port, 50)
+                port += 1
+                b, _ = train_once(args.gwrl, work, port, 150)
+                per_step = max((b["stage_seconds"] - a["stage_seconds"]) / 100, 1e-3)
+                fixed = max(a["stage_seconds"] - 50 * per_step, 0)
+                steps = max(50, int((args.seconds - fixed) / per_step))
+                out["calibration"] = {"50_steps_s": a["stage_seconds"], "150_steps_s": b["stage_seconds"]}
+            out["vae_steps"] = steps
+            runs = []
+            for pair in range(args.pairs):
+                # ABBA order: the machine's speed drifts over minutes (the same stage's CPU
+                # seconds fell 40% over four runs on an idle VM), so alternate which run of a
+                # pair goes first and a linear drift cancels out of the mean.
+                for loaded in (False, True) if pair % 2 == 0 else (True, False):
+                    port += 1
+                    r, _ = train_once(args.gwrl, work, port, steps,
+                                      {"rate": args.rate, "connections": conns, "perf": args.perf}
+                                      if loaded else None)
+                    r["loaded"] = loaded
+                    r["loadavg_after"] = open("/proc/loadavg").read().split()[:3]
+                    runs.append(r)
+                    print(json.dumps(r), file=sys.stderr, flush=True)
+            out["runs"] = runs
+            alone = [r["stage_seconds"] for r in runs if not r["loaded"]]
+            loaded = [r["stage_seconds"] for r in runs if r["loaded"]]
+            out["alone_s"], out["loaded_s"] = alone, loaded
+            out["slowdown_of_means"] = round(statistics.mean(loaded) / statistics.mean(alone) - 1, 4)
+            out["slowdown_per_pair"] = [round(l / a - 1, 4) for a, l in zip(alone, loaded)]
+            busy = [r for r in runs if r["loaded"]]
+            out["requests_per_s"] = [r["requests_per_s"] for r in busy]
+            out["p50_ms"] = [r.get("p50_ms") for r in busy]
+            out["p99_ms"] = [r.get("p99_ms") for r in busy]
+            out["errors"] = [{"socket": r["socket_errors"], "non_2xx": r["non_2xx"]} for r in busy]
     finally:
         out["loadavg_after"] = open("/proc/loadavg").read().split()[:3]
         shutil.rmtree(work, ignore_errors=True)
