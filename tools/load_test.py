@@ -287,8 +287,11 @@ def renice_serving(pid, nice, serving):
     for tid in os.listdir(f"/proc/{pid}/task"):
         try:
             os.setpriority(os.PRIO_PROCESS, int(tid), nice if tid in serving else 0)
-        except OSError:  # the thread ended
+        except ProcessLookupError:  # the thread ended
             pass
+        except PermissionError:
+            sys.exit("--serve-nice needs root: the stage's threads inherit the nice value "
+                     "and only root can lower it back to 0")
 
 
 def alternating(gwrl, work, port, phase_s, phases, rate, conns, serve_nice=0, settle_s=1.5):
