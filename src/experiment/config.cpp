@@ -107,6 +107,10 @@ const SettingTable& experiment_settings() {
                "policies trained per setting (seeds 0..n-1; a list in the JSON names them)"}
            .or_else(Setting::int_list("seeds", 0, 9e15, {0}, "the policy seeds").distinct_values()),
        {"eval_episodes", T::kInt, 1, 1e7, 100, {}, "per policy and test modality"},
+       Setting::boolean("models_per_seed", false,
+                        "one GW and AVAE per policy seed, seeded with it (the intervals then "
+                        "cover the representation's training too); off: one per regime, "
+                        "seeded with `seed`, under every policy seed"),
        // The lists the launch form offers as checkboxes; `environments` may also be an
        // object in the JSON (name -> its settings, environment_settings()).
        Setting::choice_list("environments", known_environments(), known_environments(),
@@ -240,6 +244,7 @@ ExperimentConfig parse_config(const json& j) {
     c.seeds = v.at("seeds").get<std::vector<int64_t>>();
   }
   c.eval_episodes = v.at("eval_episodes").get<int64_t>();
+  c.models_per_seed = v.at("models_per_seed").get<bool>();
   if (v.contains("robustness"))
     c.robustness = parse_robustness(j.at("robustness"), v.at("robustness"), c.eval_episodes);
   return c;
@@ -262,6 +267,7 @@ nlohmann::json ExperimentConfig::to_json() const {
   j["train_modalities"] = train_modalities;
   j["seeds"] = seeds;
   j["eval_episodes"] = eval_episodes;
+  if (models_per_seed) j["models_per_seed"] = true;  // off: the canonical JSON of before
   if (robustness.enabled()) j["robustness"] = robustness.to_json();
   nlohmann::json envs = nlohmann::json::object();
   for (const auto& e : environments) {

@@ -63,7 +63,8 @@ struct ExperimentConfig {
   std::vector<std::string> train_modalities;  // subset of {attr, v}
   std::vector<int64_t> seeds;                 // policy seeds
   int64_t eval_episodes = 100;
-  RobustnessConfig robustness;  // in the canonical JSON only when enabled
+  bool models_per_seed = false;  // a GW / AVAE per policy seed (in the canonical JSON when on)
+  RobustnessConfig robustness;   // in the canonical JSON only when enabled
 
   nlohmann::json to_json() const;  // canonical: every field, defaults filled in
   std::string canonical() const { return to_json().dump(); }

@@ -110,6 +110,26 @@ int stage_priority(const std::string& kind) {
   return it == p.end() ? 0 : it->second;
 }
 
+namespace {
+
+// The seeds the representation models are trained with: the experiment's, or with
+// models_per_seed one model per policy seed.
+std::vector<int64_t> model_seeds(const ExperimentConfig& c) {
+  return c.models_per_seed ? c.seeds : std::vector<int64_t>{int64_t(c.seed)};
+}
+
+// The stage of the model policy seed `seed` reads: "gw/<env>/<variant>/<regime>" or
+// "avae/<env>/<regime>", with "/s<seed>" when each policy seed has its own.
+std::string model_stage(const ExperimentConfig& c, const std::string& env, const std::string& m,
+                        const std::string& regime, int64_t seed) {
+  std::string name =
+      m == "avae" ? "avae/" + env + "/" + regime : "gw/" + env + "/" + m + "/" + regime;
+  if (c.models_per_seed) name += "/s" + std::to_string(seed);
+  return name;
+}
+
+}  // namespace
+
 std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
   Builder b;
   std::vector<std::string> evals;
@@ -136,7 +156,7 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
     const std::string random = "random/" + e;
     b.add(random, "random", {{"env", e}, {"episodes", c.eval_episodes}, {"seed", c.seed}}, {});
 
-    // Representation models, per regime.
+    // Representation models, per regime (and per policy seed with models_per_seed).
     for (const auto& regime : c.regimes) {
       const double fraction = regime == "full" ? 1.0 : env.low_paired_fraction();
       for (const auto& m : reps) {
@@ -145,16 +165,20 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
         mc["env"] = e;
         mc["regime"] = regime;
         mc["paired_fraction"] = fraction;
-        mc["seed"] = c.seed;
-        if (m == "avae") {
-          b.add("avae/" + e + "/" + regime, "avae", mc, {{"dataset", dataset}});
-        } else {
+        if (m != "avae") {
           mc["variant"] = m;
           mc["coefficients"] = gw_coefficients(env.gw, m, regime);
           // Carried by the coefficients; kept out so that they do not change other stages' hashes.
           mc.erase("cycles_full");
           mc.erase("cycles_low");
-          b.add("gw/" + e + "/" + m + "/" + regime, "gw", mc, {{"dataset", dataset}, {"vae", vae}});
+        }
+        const std::map<std::string, std::string> deps =
+            m == "avae" ? std::map<std::string, std::string>{{"dataset", dataset}}
+                        : std::map<std::string, std::string>{{"dataset", dataset}, {"vae", vae}};
+        const std::string kind = m == "avae" ? "avae" : "gw";
+        for (int64_t seed : model_seeds(c)) {
+          mc["seed"] = seed;
+          b.add(model_stage(c, e, m, regime, seed), kind, mc, deps);
         }
       }
     }
@@ -173,9 +197,7 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
               const std::string tail =
                   e + "/" + m + "/" + regime + "/" + mod + "/" + algo + "/s" + std::to_string(seed);
               std::map<std::string, std::string> deps;
-              if (!uni)
-                deps["model"] =
-                    (m == "avae" ? "avae/" + e + "/" + regime : "gw/" + e + "/" + m + "/" + regime);
+              if (!uni) deps["model"] = model_stage(c, e, m, regime, seed);
               if (m != "attr" && m != "avae") deps["vae"] = vae;
               json pc = ap;
               pc["env"] = e;

@@ -79,6 +79,48 @@ TEST(Stages, ExpandsTheExpectedDag) {
   EXPECT_EQ(hashes.size(), stages.size());
 }
 
+// models_per_seed: a GW and an AVAE per regime and policy seed, seeded with it, each
+// policy on its own seed's; seed 0's is the shared model of seed 0 (same hash), and
+// nothing else changes.
+TEST(Stages, ModelsPerSeedGiveEachPolicySeedItsOwnModel) {
+  json j = small();
+  j["seeds"] = json{0, 1, 2};
+  const auto shared = by_key(expand_stages(parse_config(j)));
+  j["models_per_seed"] = true;
+  const auto stages = expand_stages(parse_config(j));
+  const auto m = by_key(stages);
+  std::map<std::string, int> kinds;
+  for (const auto& s : stages) kinds[s.kind]++;
+  EXPECT_EQ(kinds["gw"], 2 * 3);  // {full, low} x 3 seeds
+  EXPECT_EQ(kinds["avae"], 2 * 3);
+  EXPECT_EQ(kinds["vae"], 1);  // the VAE and the dataset stay shared
+  EXPECT_EQ(kinds["policy"], 2 * 3 + 2 * 2 * 2 * 3);
+  for (int seed : {0, 1, 2}) {
+    const std::string s = "/s" + std::to_string(seed);
+    EXPECT_EQ(m.at("gw/simple-shapes/gw/low" + s).config.at("seed"), seed);
+    EXPECT_EQ(m.at("avae/simple-shapes/full" + s).config.at("seed"), seed);
+    EXPECT_EQ(m.at("policy/simple-shapes/gw/low/v/ppo" + s).deps.at("model"),
+              "gw/simple-shapes/gw/low" + s);
+    EXPECT_EQ(m.at("eval/simple-shapes/avae/full/attr/ppo" + s).deps.at("model"),
+              "avae/simple-shapes/full" + s);
+  }
+  EXPECT_EQ(m.at("gw/simple-shapes/gw/full/s0").hash, shared.at("gw/simple-shapes/gw/full").hash);
+  EXPECT_NE(m.at("gw/simple-shapes/gw/full/s1").hash, shared.at("gw/simple-shapes/gw/full").hash);
+  EXPECT_EQ(m.at("policy/simple-shapes/attr/all/attr/ppo/s1").hash,
+            shared.at("policy/simple-shapes/attr/all/attr/ppo/s1").hash);
+  EXPECT_EQ(m.at("policy/simple-shapes/gw/full/v/ppo/s0").hash,
+            shared.at("policy/simple-shapes/gw/full/v/ppo/s0").hash);
+  EXPECT_EQ(m.at("report").deps.size(), shared.at("report").deps.size());
+  std::set<std::string> seen;
+  for (const auto& s : stages) {
+    for (const auto& [role, dep] : s.deps)
+      EXPECT_TRUE(seen.count(dep)) << s.key << " before " << dep;
+    seen.insert(s.key);
+  }
+  EXPECT_EQ(parse_config(j).to_json().at("models_per_seed"), true);
+  EXPECT_FALSE(parse_config(small()).to_json().contains("models_per_seed"));
+}
+
 TEST(Stages, HashesAreStableAndPropagate) {
   const auto a = by_key(expand_stages(parse_config(small())));
   const auto b = by_key(expand_stages(parse_config(small())));
