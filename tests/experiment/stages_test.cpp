@@ -35,6 +35,16 @@ std::map<std::string, StageSpec> by_key(const std::vector<StageSpec>& v) {
   return m;
 }
 
+// Every stage comes after its inputs.
+void expect_inputs_first(const std::vector<StageSpec>& stages) {
+  std::set<std::string> seen;
+  for (const auto& s : stages) {
+    for (const auto& [role, dep] : s.deps)
+      EXPECT_TRUE(seen.count(dep)) << s.key << " before " << dep;
+    seen.insert(s.key);
+  }
+}
+
 }  // namespace
 
 TEST(Stages, ExpandsTheExpectedDag) {
@@ -69,13 +79,13 @@ TEST(Stages, ExpandsTheExpectedDag) {
   EXPECT_EQ(m.at("report").deps.size(), 20u);
 
   // Every stage comes after its inputs; keys and hashes are unique.
-  std::set<std::string> seen, hashes;
+  expect_inputs_first(stages);
+  std::set<std::string> keys, hashes;
   for (const auto& s : stages) {
-    for (const auto& [role, dep] : s.deps)
-      EXPECT_TRUE(seen.count(dep)) << s.key << " before " << dep;
-    seen.insert(s.key);
+    keys.insert(s.key);
     hashes.insert(s.hash);
   }
+  EXPECT_EQ(keys.size(), stages.size());
   EXPECT_EQ(hashes.size(), stages.size());
 }
 
@@ -111,12 +121,7 @@ TEST(Stages, ModelsPerSeedGiveEachPolicySeedItsOwnModel) {
   EXPECT_EQ(m.at("policy/simple-shapes/gw/full/v/ppo/s0").hash,
             shared.at("policy/simple-shapes/gw/full/v/ppo/s0").hash);
   EXPECT_EQ(m.at("report").deps.size(), shared.at("report").deps.size());
-  std::set<std::string> seen;
-  for (const auto& s : stages) {
-    for (const auto& [role, dep] : s.deps)
-      EXPECT_TRUE(seen.count(dep)) << s.key << " before " << dep;
-    seen.insert(s.key);
-  }
+  expect_inputs_first(stages);
   EXPECT_EQ(parse_config(j).to_json().at("models_per_seed"), true);
   EXPECT_FALSE(parse_config(small()).to_json().contains("models_per_seed"));
 }
