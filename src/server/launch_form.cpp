@@ -47,6 +47,15 @@ NumberField setting_field(const std::string& family, const std::string& name,
           hint.empty() ? s->help : hint + ": " + s->help};
 }
 
+// The experiment table's switches (models_per_seed): the form shows them under "All
+// settings" and a request with a preset may set them.
+std::vector<std::string> experiment_switches() {
+  std::vector<std::string> names;
+  for (const auto& s : experiment::experiment_settings().settings())
+    if (s.type == Setting::Type::kBool) names.push_back(s.name);
+  return names;
+}
+
 // Seeds, evaluation episodes, dataset size and each family's training budget, under the
 // name the pipeline uses for it (steps, epochs or timesteps).
 const std::vector<NumberField>& number_fields() {
@@ -321,6 +330,8 @@ json build_config(const json& request) {
   std::vector<std::string> allowed = list_keys;
   for (const char* k : {"seeds", "eval_episodes", "seed", "robustness", "executor"})
     allowed.push_back(k);
+  const std::vector<std::string> switches = experiment_switches();
+  allowed.insert(allowed.end(), switches.begin(), switches.end());
   allowed.insert(allowed.end(), families.begin(), families.end());
   for (const auto& [key, value] : overrides.items()) {
     if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
@@ -382,6 +393,8 @@ json build_config(const json& request) {
   for (const char* key :
        {"regimes", "representations", "train_modalities", "seeds", "eval_episodes", "seed"})
     if (overrides.contains(key)) config[key] = overrides[key];
+  for (const auto& key : switches)
+    if (overrides.contains(key)) config[key] = overrides[key];  // checked with the config
   return config;
 }
 

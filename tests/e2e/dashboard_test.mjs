@@ -178,15 +178,18 @@ async function main() {
     // The form's fields come from /api/options: a checkbox per choice of each list the
     // experiment table declares (environments, regimes, ...), and in "All settings" one
     // field per setting of every family's table but the nested tables and those the form
-    // shows above (the step budgets and the experiment table's), each bound to its config
-    // path: the robustness block's episodes and grids too.
+    // shows above (the step budgets and the experiment table's, but for its switches, at
+    // the config's top level), each bound to its config path: the robustness block's
+    // episodes and grids too.
     const options = await (await fetch(`${base}/api/options`)).json();
     const shown = new Set(options.numbers.map((n) => n.key));
     const expected = [];
     for (const [family, settings] of Object.entries(options.settings))
-      if (family !== "experiment")  // the form's own fields
-        for (const s of settings)
-          if (s.type !== "table" && !shown.has(`${family}.${s.name}`)) expected.push(`config.${family}.${s.name}`);
+      for (const s of settings)
+        if (family === "experiment") {
+          if (s.type === "bool") expected.push(`config.${s.name}`);  // models_per_seed
+        } else if (s.type !== "table" && !shown.has(`${family}.${s.name}`)) expected.push(`config.${family}.${s.name}`);
+    check(expected.includes("config.models_per_seed"), "the experiment's switch is on the form");
     const fields = await page.eval(`[...document.querySelectorAll("#launch-form .all-settings [data-field]")].map((n) => n.dataset.field)`);
     check(expected.length > 20 && JSON.stringify(fields) === JSON.stringify(expected),
           `"All settings" fields ${fields.length} of /api/options' ${expected.length}: ${fields.filter((f) => !expected.includes(f))} extra, ${expected.filter((f) => !fields.includes(f))} missing`);

@@ -101,6 +101,15 @@ TEST(LaunchForm, OverridesApplyToEveryEnvironment) {
   EXPECT_EQ(matching_preset(c.to_json()), "custom");
 }
 
+// The experiment table's switches (models_per_seed) reach the config from a preset's form.
+TEST(LaunchForm, ExperimentSwitchesFromTheForm) {
+  const auto on = experiment::parse_config(
+      build_config({{"preset", "quick"}, {"config", {{"models_per_seed", true}}}}));
+  EXPECT_TRUE(on.models_per_seed);
+  EXPECT_FALSE(experiment::parse_config(build_config({{"preset", "quick"}})).models_per_seed);
+  EXPECT_EQ(matching_preset(on.to_json()), "custom");
+}
+
 // The failing-sensor choice: the preset's grids for the settings kept, none turns the block
 // off, and a preset without one gets the default grids.
 TEST(LaunchForm, FailingSensorSettingsOverThePresetsGrids) {
@@ -219,6 +228,8 @@ TEST(LaunchForm, BadOverridesNameTheFormField) {
   EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"regimes", {"full", "full"}}}}}),
             "config:config.regimes[1]");
   EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"seeds", 1}}}}), "accepted");
+  EXPECT_EQ(field_of({{"preset", "smoke"}, {"config", {{"models_per_seed", 1}}}}),
+            "config:config.models_per_seed");
   // A complete config (no preset) keeps the pipeline's own paths.
   EXPECT_EQ(field_of({{"config", {{"environments", {{"factory", {{"gw", {{"steps", 0}}}}}}}}}}),
             "config:config.environments.factory.gw.steps");

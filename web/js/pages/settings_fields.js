@@ -78,12 +78,14 @@ export function settingsFields(options, skip, errorSlot) {
   const fields = [];  // {family, setting, input}
   const groups = [];
   for (const [family, settings] of Object.entries(options.settings || {})) {
-    // The experiment table's are the form's own fields (lists, seeds, episodes).
-    if (family === "experiment") continue;
+    // The experiment table's are the form's own fields (lists, seeds, episodes), but for
+    // its switches (models_per_seed), which sit at the config's top level.
+    const experiment = family === "experiment";
     const rows = [];
     for (const s of settings) {
       if (s.type === "table" || skip.has(`${family}.${s.name}`)) continue;
-      const path = `config.${family}.${s.name}`;
+      if (experiment && s.type !== "bool") continue;
+      const path = experiment ? `config.${s.name}` : `config.${family}.${s.name}`;
       const input = inputFor(s, path);
       fields.push({ family, setting: s, input });
       rows.push(fieldRow(s, input, path, defaultText(options, s), errorSlot));
@@ -96,8 +98,11 @@ export function settingsFields(options, skip, errorSlot) {
   const collect = (config, showError) => {
     let ok = true;
     for (const { family, setting, input } of fields) {
-      const value = typedValue(setting, input, `config.${family}.${setting.name}`, showError);
+      const experiment = family === "experiment";
+      const path = experiment ? `config.${setting.name}` : `config.${family}.${setting.name}`;
+      const value = typedValue(setting, input, path, showError);
       if (value === null) ok = false;
+      else if (value !== undefined && experiment) config[setting.name] = value;
       else if (value !== undefined) (config[family] ||= {})[setting.name] = value;
     }
     return ok;
@@ -106,7 +111,7 @@ export function settingsFields(options, skip, errorSlot) {
   // block's grids), as the field's placeholder.
   const showPreset = (presetConfig) => {
     for (const { family, setting, input } of fields) {
-      const v = (presetConfig[family] || {})[setting.name];
+      const v = family === "experiment" ? presetConfig[setting.name] : (presetConfig[family] || {})[setting.name];
       input.placeholder = v === undefined ? "(preset)" : `(preset: ${show(v)})`;
     }
   };
