@@ -66,7 +66,7 @@ int run_bench_eval(const std::vector<std::string>& args) {
   const auto env = envs::make_env(p.get("env"));
   const std::string rep = p.get("repr"), train = p.get("train");
   if (train != "attr" && train != "v") throw UsageError("gwrl bench eval: --train attr or v");
-  const bool multimodal = rep != "attr" && rep != "v";
+  const bool multimodal = !experiment::is_unimodal(rep);
   const std::string other = train == "v" ? "attr" : "v";
   const rl::ModelPaths paths{p.get("vae"), p.get("model"), true};
   auto name = [&](const std::string& m) { return multimodal ? rep + "_" + m : m; };

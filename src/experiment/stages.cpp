@@ -172,9 +172,8 @@ std::vector<StageSpec> expand_stages(const ExperimentConfig& c) {
           mc.erase("cycles_full");
           mc.erase("cycles_low");
         }
-        const std::map<std::string, std::string> deps =
-            m == "avae" ? std::map<std::string, std::string>{{"dataset", dataset}}
-                        : std::map<std::string, std::string>{{"dataset", dataset}, {"vae", vae}};
+        std::map<std::string, std::string> deps{{"dataset", dataset}};
+        if (m != "avae") deps["vae"] = vae;  // the AVAE encodes raw images itself
         const std::string kind = m == "avae" ? "avae" : "gw";
         for (int64_t seed : model_seeds(c)) {
           mc["seed"] = seed;
