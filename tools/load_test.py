@@ -183,61 +183,17 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def train_once(gwrl, work, port, steps, load=None):
-    """Trains the VAE stage once; with load {rate, connections}, under load until it ends."""
-    data = os.path.join(work, f"data-{port}")
-    server = start_server(gwrl, data, port)
-    try:
-        cfg = json.loads(json.dumps(VAE_CONFIG))
-        cfg["environments"]["simple-shapes"]["vae"]["steps"] = steps
-        exp = api(port, "/api/experiments", {"config": cfg})["id"]
-        wait_stage(port, exp, {"running"})
-        cpu0 = cpu_seconds(server.pid)
-        result = {}
-        if load:
-            streams = Streams(port, 64)
-            conns, threads = load["connections"], 2
-            lua = write_wrk_script(work, "load.lua", load["rate"], threads)
-            self0, kids0 = os.times(), resource.getrusage(resource.RUSAGE_CHILDREN)
-            # Longer than the stage can take; stopped (SIGINT: wrk then reports) once it ends.
-            wrk = subprocess.Popen(["wrk", "-t", str(threads), "-c", str(conns), "-d", "3600s",
-                                    "--latency", "-s", lua, f"http://127.0.0.1:{port}"],
-                                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-            perf = None
-            if load.get("perf"):  # a CPU profile of the server (training and serving) under load
-                perf = subprocess.Popen(["perf", "record", "-e", "cpu-clock", "-F", "499", "-g",
-                                         "-p", str(server.pid), "-o", load["perf"]],
-                                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            t0 = time.monotonic()
-            try:
-                s = wait_stage(port, exp, {"done", "failed"})
-            finally:
-                wrk.send_signal(signal.SIGINT)
-                text = wrk.communicate(timeout=30)[0]
-                if perf:
-                    perf.send_signal(signal.SIGINT)
-                    perf.wait(timeout=60)
-            load_s = time.monotonic() - t0
-            self1, kids1 = os.times(), resource.getrusage(resource.RUSAGE_CHILDREN)
-            result = parse_wrk(text)
-            result["load_seconds"] = round(load_s, 1)
-            result["event_bytes_received"] = streams.bytes
-            result["wrk_cpu_s"] = round(kids1.ru_utime + kids1.ru_stime - kids0.ru_utime - kids0.ru_stime, 2)
-            result["client_python_cpu_s"] = round(self1.user + self1.system - self0.user - self0.system, 2)
-            streams.close()
-        else:
-            s = wait_stage(port, exp, {"done", "failed"})
-        result["server_cpu_s"] = round(cpu_seconds(server.pid) - cpu0, 2)
-        if s["status"] != "done":
-            sys.exit(f"vae stage {s['status']}: {s.get('error')}")
-        result["stage_seconds"] = round(s["finished_at"] - s["started_at"], 2) if isinstance(s.get("finished_at"), (int, float)) else None
-        return result, s
-    finally:
-        stop(server)
+def launch_vae(port, steps):
+    """Launches the experiment of the one VAE stage, `steps` steps; returns its id."""
+    cfg = json.loads(json.dumps(VAE_CONFIG))
+    cfg["environments"]["simple-shapes"]["vae"]["steps"] = steps
+    return api(port, "/api/experiments", {"config": cfg})["id"]
 
 
 def start_load(port, work, rate, conns):
-    """64 event streams and wrk at `rate` requests/s, until stop_load."""
+    """64 event streams and wrk at `rate` requests/s over `conns` connections, until
+    stop_load: wrk runs longer than any stage, and stop_load stops it (SIGINT: wrk then
+    reports)."""
     streams = Streams(port, 64)
     lua = write_wrk_script(work, "load.lua", rate, 2)
     wrk = subprocess.Popen(["wrk", "-t", "2", "-c", str(conns), "-d", "3600s", "--latency", "-s", lua,
@@ -247,11 +203,55 @@ def start_load(port, work, rate, conns):
 
 
 def stop_load(load):
+    """wrk's figures (parse_wrk) and the bytes of events the streams received."""
     streams, wrk = load
     wrk.send_signal(signal.SIGINT)
     text = wrk.communicate(timeout=30)[0]
     streams.close()
-    return parse_wrk(text)
+    result = parse_wrk(text)
+    result["event_bytes_received"] = streams.bytes
+    return result
+
+
+def train_once(gwrl, work, port, steps, load=None):
+    """Trains the VAE stage once; with load {rate, connections}, under load until it ends."""
+    data = os.path.join(work, f"data-{port}")
+    server = start_server(gwrl, data, port)
+    try:
+        exp = launch_vae(port, steps)
+        wait_stage(port, exp, {"running"})
+        cpu0 = cpu_seconds(server.pid)
+        result = {}
+        if load:
+            self0, kids0 = os.times(), resource.getrusage(resource.RUSAGE_CHILDREN)
+            running = start_load(port, work, load["rate"], load["connections"])
+            perf = None
+            if load.get("perf"):  # a CPU profile of the server (training and serving) under load
+                perf = subprocess.Popen(["perf", "record", "-e", "cpu-clock", "-F", "499", "-g",
+                                         "-p", str(server.pid), "-o", load["perf"]],
+                                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            t0 = time.monotonic()
+            try:
+                s = wait_stage(port, exp, {"done", "failed"})
+            finally:
+                result = stop_load(running)
+                if perf:
+                    perf.send_signal(signal.SIGINT)
+                    perf.wait(timeout=60)
+            load_s = time.monotonic() - t0
+            self1, kids1 = os.times(), resource.getrusage(resource.RUSAGE_CHILDREN)
+            result["load_seconds"] = round(load_s, 1)
+            result["wrk_cpu_s"] = round(kids1.ru_utime + kids1.ru_stime - kids0.ru_utime - kids0.ru_stime, 2)
+            result["client_python_cpu_s"] = round(self1.user + self1.system - self0.user - self0.system, 2)
+        else:
+            s = wait_stage(port, exp, {"done", "failed"})
+        result["server_cpu_s"] = round(cpu_seconds(server.pid) - cpu0, 2)
+        if s["status"] != "done":
+            sys.exit(f"vae stage {s['status']}: {s.get('error')}")
+        result["stage_seconds"] = round(s["finished_at"] - s["started_at"], 2) if isinstance(s.get("finished_at"), (int, float)) else None
+        return result, s
+    finally:
+        stop(server)
 
 
 def step_times(data, stage_id):
@@ -303,12 +303,10 @@ def alternating(gwrl, work, port, phase_s, phases, rate, conns, serve_nice=0, se
     data = os.path.join(work, f"data-{port}")
     server = start_server(gwrl, data, port)
     try:
-        cfg = json.loads(json.dumps(VAE_CONFIG))
-        cfg["environments"]["simple-shapes"]["vae"]["steps"] = 1000000  # cancelled after the phases
         serving = set(os.listdir(f"/proc/{server.pid}/task"))
         if serve_nice:
             renice_serving(server.pid, serve_nice, serving)
-        exp = api(port, "/api/experiments", {"config": cfg})["id"]
+        exp = launch_vae(port, 1000000)  # cancelled after the phases
         stage = wait_stage(port, exp, {"running"})
         time.sleep(3)  # past the stage's start-up (dataset, first steps)
         if serve_nice:
