@@ -75,7 +75,7 @@ function typedValue(s, input, path, showError) {
 // `skip`: "family.name" keys the form already has a field for; `errorSlot(path)` makes the
 // element a message for that field goes in.
 export function settingsFields(options, skip, errorSlot) {
-  const fields = [];  // {family, setting, input}
+  const fields = [];  // {block, setting, input, path}; block: the family, or null at the top level
   const groups = [];
   for (const [family, settings] of Object.entries(options.settings || {})) {
     // The experiment table's are the form's own fields (lists, seeds, episodes), but for
@@ -85,9 +85,10 @@ export function settingsFields(options, skip, errorSlot) {
     for (const s of settings) {
       if (s.type === "table" || skip.has(`${family}.${s.name}`)) continue;
       if (experiment && s.type !== "bool") continue;
-      const path = experiment ? `config.${s.name}` : `config.${family}.${s.name}`;
+      const block = experiment ? null : family;
+      const path = block ? `config.${block}.${s.name}` : `config.${s.name}`;
       const input = inputFor(s, path);
-      fields.push({ family, setting: s, input });
+      fields.push({ block, setting: s, input, path });
       rows.push(fieldRow(s, input, path, defaultText(options, s), errorSlot));
     }
     if (rows.length)
@@ -97,21 +98,18 @@ export function settingsFields(options, skip, errorSlot) {
   // Adds the values typed to `config`; false (and a message by the field) if one is wrong.
   const collect = (config, showError) => {
     let ok = true;
-    for (const { family, setting, input } of fields) {
-      const experiment = family === "experiment";
-      const path = experiment ? `config.${setting.name}` : `config.${family}.${setting.name}`;
+    for (const { block, setting, input, path } of fields) {
       const value = typedValue(setting, input, path, showError);
       if (value === null) ok = false;
-      else if (value !== undefined && experiment) config[setting.name] = value;
-      else if (value !== undefined) (config[family] ||= {})[setting.name] = value;
+      else if (value !== undefined) (block ? (config[block] ||= {}) : config)[setting.name] = value;
     }
     return ok;
   };
   // A preset's own value of a field, where the form values carry it (the robustness
   // block's grids), as the field's placeholder.
   const showPreset = (presetConfig) => {
-    for (const { family, setting, input } of fields) {
-      const v = family === "experiment" ? presetConfig[setting.name] : (presetConfig[family] || {})[setting.name];
+    for (const { block, setting, input } of fields) {
+      const v = (block ? presetConfig[block] || {} : presetConfig)[setting.name];
       input.placeholder = v === undefined ? "(preset)" : `(preset: ${show(v)})`;
     }
   };
